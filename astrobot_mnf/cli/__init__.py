@@ -1,0 +1,1 @@
+"""The ``astrobot-mnf`` command line: one module per subcommand."""

@@ -1,0 +1,201 @@
+"""Vectorized two-arm kinematics: forward, inverse, Jacobians, limits.
+
+Every function takes a :class:`~astrobot_mnf.layout.RobotArrays` (``layout.arrays``)
+and an ``(N, 2)`` array of joint angles ``[alpha, beta]`` in radians, one row per
+robot, and works on all robots at once. Lengths are millimetres.
+
+World angles: the alpha arm points along ``theta_a = orientation + alpha`` and the
+beta arm along ``theta_b = theta_a + beta``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from astrobot_mnf.layout.model import RobotArrays
+
+ALPHA_ARM, BETA_ARM = 0, 1
+
+
+def _unit(theta: np.ndarray) -> np.ndarray:
+    return np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+
+
+def _perp(theta: np.ndarray) -> np.ndarray:
+    return np.stack([-np.sin(theta), np.cos(theta)], axis=-1)
+
+
+def arm_angles(arr: RobotArrays, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World angles ``(theta_a, theta_b)`` of the two arms, each ``(N,)``."""
+    angles = np.asarray(angles, dtype=float)
+    ta = arr.orientation + angles[..., 0]
+    return ta, ta + angles[..., 1]
+
+
+def elbow(arr: RobotArrays, angles: np.ndarray) -> np.ndarray:
+    """Elbow (beta axis) positions ``(N, 2)``."""
+    ta, _ = arm_angles(arr, angles)
+    return arr.base + arr.alpha_len[:, None] * _unit(ta)
+
+
+def arm_point(arr: RobotArrays, angles: np.ndarray, arm: int, s: np.ndarray) -> np.ndarray:
+    """Point at distance ``s`` (mm, ``(N,)`` or scalar) along an arm axis, ``(N, 2)``.
+
+    ``arm`` is :data:`ALPHA_ARM` (``s`` from the base) or :data:`BETA_ARM` (``s``
+    from the elbow).
+    """
+    ta, tb = arm_angles(arr, angles)
+    s = np.broadcast_to(np.asarray(s, float), ta.shape)
+    if arm == ALPHA_ARM:
+        return arr.base + s[:, None] * _unit(ta)
+    return arr.base + arr.alpha_len[:, None] * _unit(ta) + s[:, None] * _unit(tb)
+
+
+def fiber(arr: RobotArrays, angles: np.ndarray) -> np.ndarray:
+    """Fiber positions ``(N, 2)``."""
+    return arm_point(arr, angles, BETA_ARM, arr.beta_len)
+
+
+def beta_segment(arr: RobotArrays, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """End points ``(p0, p1)``, each ``(N, 2)``, of the beta collision segments."""
+    return (arm_point(arr, angles, BETA_ARM, arr.beta_capsule[:, 0]),
+            arm_point(arr, angles, BETA_ARM, arr.beta_capsule[:, 1]))
+
+
+def alpha_segment(arr: RobotArrays, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """End points of the alpha collision segments (nan rows where a robot has none)."""
+    return (arm_point(arr, angles, ALPHA_ARM, arr.alpha_capsule[:, 0]),
+            arm_point(arr, angles, ALPHA_ARM, arr.alpha_capsule[:, 1]))
+
+
+def point_jacobian(arr: RobotArrays, angles: np.ndarray, arm: int, s: np.ndarray) -> np.ndarray:
+    """Jacobian ``d p / d (alpha, beta)`` of the point at distance ``s`` on an arm.
+
+    Returns
+    -------
+    ndarray, shape (N, 2, 2)
+        ``J[n, :, 0]`` is the derivative of the point's ``(x, y)`` w.r.t. alpha,
+        ``J[n, :, 1]`` w.r.t. beta (mm/rad).
+    """
+    ta, tb = arm_angles(arr, angles)
+    s = np.broadcast_to(np.asarray(s, float), ta.shape)
+    jac = np.zeros(ta.shape + (2, 2))
+    if arm == ALPHA_ARM:
+        jac[..., :, 0] = s[:, None] * _perp(ta)
+        return jac
+    along_b = s[:, None] * _perp(tb)
+    jac[..., :, 0] = arr.alpha_len[:, None] * _perp(ta) + along_b
+    jac[..., :, 1] = along_b
+    return jac
+
+
+def jacobian_at(arr: RobotArrays, angles: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Jacobian ``(N, 2, 2)`` of world points rigidly attached to the beta arm.
+
+    ``points`` ``(N, 2)`` are positions in the focal plane (for example FCL
+    witness points on the beta capsule); the result is the velocity of each such
+    point per unit alpha and beta rate. Points on the alpha arm have a zero beta
+    column: use :func:`point_jacobian` with :data:`ALPHA_ARM` for them.
+    """
+    el = elbow(arr, angles)
+    rb = points - el  # elbow to point
+    ra = points - arr.base  # base to point
+    jac = np.empty(points.shape[:-1] + (2, 2))
+    jac[..., 0, 0], jac[..., 1, 0] = -ra[..., 1], ra[..., 0]
+    jac[..., 0, 1], jac[..., 1, 1] = -rb[..., 1], rb[..., 0]
+    return jac
+
+
+def wrap_into_limits(arr: RobotArrays, alpha: np.ndarray) -> np.ndarray:
+    """Shift alpha by multiples of 2*pi to fall in ``[alpha_min, alpha_min + 2*pi)``."""
+    lo = arr.alpha_limits[:, 0]
+    return lo + np.mod(alpha - lo, 2 * np.pi)
+
+
+def within_limits(arr: RobotArrays, angles: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """Boolean ``(N,)``: each robot's ``(alpha, beta)`` lies inside its joint limits."""
+    angles = np.asarray(angles, float)
+    a, b = angles[..., 0], angles[..., 1]
+    return ((a >= arr.alpha_limits[:, 0] - tol) & (a <= arr.alpha_limits[:, 1] + tol)
+            & (b >= arr.beta_limits[:, 0] - tol) & (b <= arr.beta_limits[:, 1] + tol))
+
+
+def clip_to_limits(arr: RobotArrays, angles: np.ndarray) -> np.ndarray:
+    """Angles clipped into the joint limits, ``(N, 2)``."""
+    angles = np.asarray(angles, float)
+    return np.stack([np.clip(angles[..., 0], arr.alpha_limits[:, 0], arr.alpha_limits[:, 1]),
+                     np.clip(angles[..., 1], arr.beta_limits[:, 0], arr.beta_limits[:, 1])],
+                    axis=-1)
+
+
+def inverse(arr: RobotArrays, xy: np.ndarray, branch: int | None = None,
+            tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles that put each fiber on ``xy``.
+
+    Parameters
+    ----------
+    arr : RobotArrays
+        Robot parameters.
+    xy : ndarray, shape (N, 2)
+        Fiber targets in the focal-plane frame (mm).
+    branch : {+1, -1, None}
+        ``+1``: the elbow branch with ``beta >= 0`` (mod 2*pi, ``beta in [0, pi]``);
+        ``-1``: ``beta in [-pi, 0]``; ``None``: the first branch, ``+1`` then ``-1``,
+        whose angles lie inside the joint limits.
+    tol : float
+        Tolerance (mm) on reachability at the annulus edges.
+
+    Returns
+    -------
+    angles : ndarray, shape (N, 2)
+        ``[alpha, beta]`` (rad), alpha wrapped into the alpha limits; ``nan`` rows
+        where ``ok`` is False.
+    ok : ndarray of bool, shape (N,)
+        The target is reachable (within the patrol annulus and, for
+        ``branch=None``, by a branch the joint limits allow).
+    """
+    xy = np.asarray(xy, float)
+    d = xy - arr.base
+    r2 = np.einsum("ij,ij->i", d, d)
+    a, b = arr.alpha_len, arr.beta_len
+    r = np.sqrt(r2)
+    reach = (r <= a + b + tol) & (r >= np.abs(a - b) - tol)
+    cosb = np.clip((r2 - a * a - b * b) / (2 * a * b), -1.0, 1.0)
+    beta_pos = np.arccos(cosb)
+    phi = np.arctan2(d[:, 1], d[:, 0]) - arr.orientation
+
+    def solve(beta):
+        alpha = phi - np.arctan2(b * np.sin(beta), a + b * np.cos(beta))
+        return np.stack([wrap_into_limits(arr, alpha), beta], axis=1)
+
+    if branch in (1, -1):
+        ang = solve(branch * beta_pos)
+        ok = reach
+    elif branch is None:
+        pos, neg = solve(beta_pos), solve(-beta_pos)
+        ok_pos, ok_neg = within_limits(arr, pos), within_limits(arr, neg)
+        ang = np.where(ok_pos[:, None], pos, neg)
+        ok = reach & (ok_pos | ok_neg)
+    else:
+        raise ValueError(f"branch: expected +1, -1 or None, got {branch!r}")
+    ang = np.where(ok[:, None], ang, np.nan)
+    return ang, ok
+
+
+def patrol_radii(arr: RobotArrays) -> tuple[np.ndarray, np.ndarray]:
+    """Inner and outer fiber radius ``(N,)`` reachable within the beta limits.
+
+    The fiber radius ``sqrt(a^2 + b^2 + 2ab cos(beta))`` is monotone in
+    ``|beta|`` on ``[0, pi]``, so the extremes lie at the limits or at 0 / pi.
+    """
+    a, b = arr.alpha_len, arr.beta_len
+    lo, hi = arr.beta_limits[:, 0], arr.beta_limits[:, 1]
+    cands = np.stack([lo, hi], axis=1)
+    rad = np.sqrt(a[:, None] ** 2 + b[:, None] ** 2 + 2 * (a * b)[:, None] * np.cos(cands))
+    rmin, rmax = rad.min(1), rad.max(1)
+    # beta = 0 (mod 2 pi) inside the range gives the outer edge, pi the inner one
+    k0 = np.ceil(lo / (2 * np.pi)) * 2 * np.pi
+    rmax = np.where(k0 <= hi, a + b, rmax)
+    kpi = np.ceil((lo - np.pi) / (2 * np.pi)) * 2 * np.pi + np.pi
+    rmin = np.where(kpi <= hi, np.abs(a - b), rmin)
+    return rmin, rmax

@@ -1,0 +1,337 @@
+"""Layout JSON format, version 1: load, validate, save.
+
+The format is documented in ``docs/formats.md`` and described by the JSON Schema
+``astrobot_mnf/schemas/layout-v1.schema.json``. Every error names the JSON path
+of the bad value (``$.robots[3].alpha_len``) and the value itself.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from astrobot_mnf.errors import InputError, LayoutError
+from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot
+
+FORMAT = "astrobot-mnf-layout"
+VERSION = 1
+UNITS = {"length": "mm", "angle": "deg"}
+
+_TOP_KEYS = {
+    "format", "version", "units", "name", "description", "pitch",
+    "field_radius", "robot_defaults", "robots", "fiducials",
+}
+_ROBOT_KEYS = {
+    "id", "hole", "x", "y", "orientation", "alpha_len", "beta_len",
+    "alpha_limits", "beta_limits", "fold", "beta_collision", "alpha_collision",
+    "offline", "offline_angles",
+}
+_DEFAULT_KEYS = _ROBOT_KEYS - {"id", "hole", "x", "y"}
+_REQUIRED_ROBOT = (
+    "id", "x", "y", "alpha_len", "beta_len", "alpha_limits", "beta_limits",
+    "fold", "beta_collision",
+)
+_CAPSULE_KEYS = {"start", "end", "radius"}
+_FIDUCIAL_KEYS = {"id", "x", "y", "radius"}
+_OPTIONAL_DEFAULTS: dict[str, Any] = {
+    "orientation": 0.0, "alpha_collision": None, "hole": None,
+    "offline": False, "offline_angles": None,
+}
+
+
+def load_layout(path: str | Path) -> Layout:
+    """Read and validate a layout JSON file.
+
+    Parameters
+    ----------
+    path : str or Path
+        File to read.
+
+    Returns
+    -------
+    Layout
+
+    Raises
+    ------
+    LayoutError
+        Missing, empty, unreadable or malformed file, or an invalid layout; the
+        message names the file, the JSON path and the bad value.
+    """
+    path = Path(path)
+    src = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise LayoutError("no such file", src) from None
+    except IsADirectoryError:
+        raise LayoutError("is a directory, not a layout file", src) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise LayoutError(f"cannot read: {exc}", src) from None
+    if not text.strip():
+        raise LayoutError("empty file (expected a JSON layout object)", src)
+    try:
+        doc = json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise LayoutError(
+            f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})", src
+        ) from None
+    except ValueError as exc:  # NaN / Infinity literals
+        raise LayoutError(str(exc), src) from None
+    try:
+        return layout_from_dict(doc)
+    except InputError as exc:
+        raise LayoutError(exc.detail, src) from None
+
+
+def _reject_constant(name: str):
+    raise ValueError(f"non-finite number {name} is not allowed in a layout")
+
+
+def layout_from_dict(doc: Any) -> Layout:
+    """Build a :class:`Layout` from a parsed JSON document (version 1).
+
+    Raises
+    ------
+    LayoutError
+        With the JSON path of the first invalid value.
+    """
+    if not isinstance(doc, dict):
+        raise LayoutError(f"$: expected a JSON object, got {_kind(doc)}")
+    _unknown(doc, _TOP_KEYS, "$")
+    fmt = doc.get("format")
+    if fmt != FORMAT:
+        raise LayoutError(f"$.format: expected {FORMAT!r}, got {fmt!r}")
+    ver = doc.get("version")
+    if ver != VERSION or isinstance(ver, bool):
+        raise LayoutError(f"$.version: unsupported version {ver!r} (this reader knows {VERSION})")
+    units = doc.get("units", UNITS)
+    if units != UNITS:
+        raise LayoutError(f"$.units: only {UNITS} is supported, got {units!r}")
+    name = _opt_str(doc, "name", "$")
+    description = _opt_str(doc, "description", "$")
+    pitch = _opt_num(doc, "pitch", "$")
+    field_radius = _opt_num(doc, "field_radius", "$")
+
+    defaults = doc.get("robot_defaults", {})
+    if not isinstance(defaults, dict):
+        raise LayoutError(f"$.robot_defaults: expected an object, got {_kind(defaults)}")
+    _unknown(defaults, _DEFAULT_KEYS, "$.robot_defaults")
+
+    if "robots" not in doc:
+        raise LayoutError("$.robots: missing (a layout needs a list of robots)")
+    robots_raw = doc["robots"]
+    if not isinstance(robots_raw, list):
+        raise LayoutError(f"$.robots: expected a list, got {_kind(robots_raw)}")
+    if not robots_raw:
+        raise LayoutError("$.robots: empty list (a layout needs at least one robot)")
+    robots = [_robot(entry, defaults, f"$.robots[{k}]") for k, entry in enumerate(robots_raw)]
+
+    fid_raw = doc.get("fiducials", [])
+    if not isinstance(fid_raw, list):
+        raise LayoutError(f"$.fiducials: expected a list, got {_kind(fid_raw)}")
+    fiducials = [_fiducial(entry, f"$.fiducials[{k}]") for k, entry in enumerate(fid_raw)]
+
+    try:
+        return Layout(
+            robots=tuple(robots), fiducials=tuple(fiducials), field_radius=field_radius,
+            name=name or "", description=description or "", pitch=pitch,
+        )
+    except LayoutError as exc:
+        raise LayoutError(f"$.{exc.detail}") from None
+
+
+def _robot(entry: Any, defaults: dict, path: str) -> Robot:
+    if not isinstance(entry, dict):
+        raise LayoutError(f"{path}: expected an object, got {_kind(entry)}")
+    _unknown(entry, _ROBOT_KEYS, path)
+    merged = {**_OPTIONAL_DEFAULTS, **defaults, **entry}
+    for key in _REQUIRED_ROBOT:
+        if key not in merged:
+            raise LayoutError(f"{path}.{key}: missing (not in the robot nor in robot_defaults)")
+
+    def where(key):
+        return f"{path}.{key}" if key in entry else f"$.robot_defaults.{key}"
+
+    rid = merged["id"]
+    if isinstance(rid, bool) or not isinstance(rid, int):
+        raise LayoutError(f"{path}.id: expected an integer, got {rid!r}")
+    hole = merged["hole"]
+    if hole is not None and not isinstance(hole, str):
+        raise LayoutError(f"{path}.hole: expected a string, got {hole!r}")
+    offline = merged["offline"]
+    if not isinstance(offline, bool):
+        raise LayoutError(f"{where('offline')}: expected true or false, got {offline!r}")
+    nums = {k: _num(merged[k], where(k)) for k in
+            ("x", "y", "orientation", "alpha_len", "beta_len")}
+    pairs = {k: _deg_pair(merged[k], where(k)) for k in ("alpha_limits", "beta_limits", "fold")}
+    for key in ("alpha_limits", "beta_limits"):
+        lo, hi = merged[key]
+        if hi <= lo:
+            raise LayoutError(f"{where(key)}: empty joint range [{lo!r}, {hi!r}] (need min < max)")
+    off_angles = merged["offline_angles"]
+    if off_angles is not None:
+        off_angles = _deg_pair(off_angles, where("offline_angles"))
+    for key in ("fold", "offline_angles"):
+        if merged[key] is None:
+            continue
+        (a, b), lim_a, lim_b = merged[key], merged["alpha_limits"], merged["beta_limits"]
+        if not (lim_a[0] <= a <= lim_a[1] and lim_b[0] <= b <= lim_b[1]):
+            raise LayoutError(f"{where(key)}: ({a!r}, {b!r}) deg is outside the joint limits "
+                              f"alpha {lim_a!r}, beta {lim_b!r}")
+    beta_cap = _capsule(merged["beta_collision"], where("beta_collision"))
+    alpha_cap = merged["alpha_collision"]
+    if alpha_cap is not None:
+        alpha_cap = _capsule(alpha_cap, where("alpha_collision"))
+    try:
+        return Robot(
+            id=rid, x=nums["x"], y=nums["y"], alpha_len=nums["alpha_len"],
+            beta_len=nums["beta_len"], orientation=math.radians(nums["orientation"]),
+            alpha_limits=pairs["alpha_limits"], beta_limits=pairs["beta_limits"],
+            fold=pairs["fold"], beta_collision=beta_cap, alpha_collision=alpha_cap,
+            hole=hole, offline=offline, offline_angles=off_angles,
+        )
+    except LayoutError as exc:
+        key = exc.detail.split(":", 1)[0]
+        raise LayoutError(f"{where(key) if key in _ROBOT_KEYS else path}:"
+                          f"{exc.detail.split(':', 1)[1]}") from None
+
+
+def _capsule(raw: Any, path: str) -> Capsule:
+    if not isinstance(raw, dict):
+        raise LayoutError(f"{path}: expected an object with start, end, radius, got {_kind(raw)}")
+    _unknown(raw, _CAPSULE_KEYS, path)
+    for key in _CAPSULE_KEYS:
+        if key not in raw:
+            raise LayoutError(f"{path}.{key}: missing")
+    vals = {k: _num(raw[k], f"{path}.{k}") for k in _CAPSULE_KEYS}
+    try:
+        return Capsule(**vals)
+    except LayoutError as exc:
+        raise LayoutError(f"{path}.{exc.detail}") from None
+
+
+def _fiducial(raw: Any, path: str) -> Fiducial:
+    if not isinstance(raw, dict):
+        raise LayoutError(f"{path}: expected an object, got {_kind(raw)}")
+    _unknown(raw, _FIDUCIAL_KEYS, path)
+    for key in ("id", "x", "y", "radius"):
+        if key not in raw:
+            raise LayoutError(f"{path}.{key}: missing")
+    fid = raw["id"]
+    if isinstance(fid, bool) or not isinstance(fid, int):
+        raise LayoutError(f"{path}.id: expected an integer, got {fid!r}")
+    vals = {k: _num(raw[k], f"{path}.{k}") for k in ("x", "y", "radius")}
+    try:
+        return Fiducial(id=fid, **vals)
+    except LayoutError as exc:
+        raise LayoutError(f"{path}.{exc.detail}") from None
+
+
+def layout_to_dict(layout: Layout) -> dict:
+    """Serialise a layout to a version-1 JSON document.
+
+    Values shared by every robot are written once under ``robot_defaults``; each
+    robot entry carries only its id, hole, position and what differs.
+    """
+    entries = [_robot_dict(r) for r in layout.robots]
+    defaults = {}
+    for key in sorted(_DEFAULT_KEYS):
+        values = [e.get(key, _OPTIONAL_DEFAULTS.get(key)) for e in entries]
+        first = values[0]
+        if all(v == first for v in values):
+            defaults[key] = first
+            for e in entries:
+                e.pop(key, None)
+    doc: dict[str, Any] = {"format": FORMAT, "version": VERSION, "units": dict(UNITS)}
+    if layout.name:
+        doc["name"] = layout.name
+    if layout.description:
+        doc["description"] = layout.description
+    if layout.pitch is not None:
+        doc["pitch"] = layout.pitch
+    if layout.field_radius is not None:
+        doc["field_radius"] = layout.field_radius
+    doc["robot_defaults"] = {k: v for k, v in defaults.items()
+                             if not (k in _OPTIONAL_DEFAULTS and v == _OPTIONAL_DEFAULTS[k])}
+    doc["robots"] = entries
+    doc["fiducials"] = [
+        {"id": f.id, "x": _r(f.x), "y": _r(f.y), "radius": f.radius} for f in layout.fiducials
+    ]
+    return doc
+
+
+def _robot_dict(r: Robot) -> dict:
+    d: dict[str, Any] = {"id": int(r.id)}
+    if r.hole is not None:
+        d["hole"] = r.hole
+    d.update(
+        x=_r(r.x), y=_r(r.y), orientation=_deg(r.orientation), alpha_len=r.alpha_len,
+        beta_len=r.beta_len, alpha_limits=[_deg(v) for v in r.alpha_limits],
+        beta_limits=[_deg(v) for v in r.beta_limits], fold=[_deg(v) for v in r.fold],
+        beta_collision=_cap_dict(r.beta_collision),
+        alpha_collision=_cap_dict(r.alpha_collision) if r.alpha_collision else None,
+        offline=r.offline,
+        offline_angles=[_deg(v) for v in r.offline_angles] if r.offline_angles else None,
+    )
+    return d
+
+
+def _cap_dict(c: Capsule) -> dict:
+    return {"start": c.start, "end": c.end, "radius": c.radius}
+
+
+def save_layout(layout: Layout, path: str | Path) -> None:
+    """Write ``layout`` as version-1 JSON, atomically (temp file + rename)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(layout_to_dict(layout), indent=1) + "\n", encoding="utf-8")
+    tmp.replace(path)
+
+
+# -- small validators ---------------------------------------------------------
+def _r(v: float) -> float:
+    return round(float(v), 6)
+
+
+def _deg(v: float) -> float:
+    return round(math.degrees(v), 9)
+
+
+def _kind(v: Any) -> str:
+    return {dict: "an object", list: "a list", str: "a string", bool: "a boolean",
+            type(None): "null"}.get(type(v), type(v).__name__)
+
+
+def _unknown(d: dict, allowed: set, path: str) -> None:
+    extra = sorted(set(d) - allowed)
+    if extra:
+        raise LayoutError(f"{path}.{extra[0]}: unknown key (allowed: {', '.join(sorted(allowed))})")
+
+
+def _num(v: Any, path: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise LayoutError(f"{path}: expected a number, got {v!r}")
+    if not math.isfinite(v):
+        raise LayoutError(f"{path}: must be finite, got {v!r}")
+    return float(v)
+
+
+def _deg_pair(v: Any, path: str) -> tuple[float, float]:
+    if not isinstance(v, list) or len(v) != 2:
+        raise LayoutError(f"{path}: expected a list of two angles in degrees, got {v!r}")
+    a, b = (_num(x, f"{path}[{k}]") for k, x in enumerate(v))
+    return math.radians(a), math.radians(b)
+
+
+def _opt_num(d: dict, key: str, path: str) -> float | None:
+    v = d.get(key)
+    return None if v is None else _num(v, f"{path}.{key}")
+
+
+def _opt_str(d: dict, key: str, path: str) -> str | None:
+    v = d.get(key)
+    if v is not None and not isinstance(v, str):
+        raise LayoutError(f"{path}.{key}: expected a string, got {v!r}")
+    return v

@@ -1,0 +1,367 @@
+"""Immutable, validated description of a focal plane: robots, fiducials, boundary.
+
+All lengths are in millimetres and all angles in **radians** inside this module;
+the JSON format (``astrobot_mnf.layout.io``) stores degrees and converts at the
+boundary.
+
+Conventions
+-----------
+A robot's alpha joint sits at its base ``(x, y)``. The alpha arm points along the
+world angle ``orientation + alpha``; the beta arm points along
+``orientation + alpha + beta``. The fiber sits on the beta-arm axis at distance
+``beta_len`` from the elbow. Collision capsules are segments along an arm axis,
+given by their start and end distance from that arm's joint, plus a radius.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from astrobot_mnf.errors import LayoutError
+
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """A collision capsule along an arm axis.
+
+    Parameters
+    ----------
+    start, end : float
+        Distance (mm) of the segment ends from the arm's joint, along the arm.
+    radius : float
+        Capsule radius (mm): half the arm width plus the collision buffer.
+    """
+
+    start: float
+    end: float
+    radius: float
+
+    def __post_init__(self):
+        _finite(self.start, "start")
+        _finite(self.end, "end")
+        _finite(self.radius, "radius")
+        if self.radius <= 0:
+            raise LayoutError(f"radius: must be > 0, got {self.radius!r}")
+        if self.end <= self.start:
+            raise LayoutError(
+                f"end: must be > start ({self.start!r}), got {self.end!r}"
+            )
+
+    @property
+    def length(self) -> float:
+        """Length of the capsule's core segment (mm)."""
+        return self.end - self.start
+
+
+@dataclass(frozen=True)
+class Robot:
+    """One two-arm positioner.
+
+    Parameters
+    ----------
+    id : int
+        Unique robot id.
+    x, y : float
+        Base (alpha axis) position in the focal-plane frame (mm).
+    alpha_len, beta_len : float
+        Alpha arm length (base to elbow) and elbow-to-fiber distance (mm).
+    alpha_limits, beta_limits : tuple of float
+        ``(min, max)`` joint ranges (rad). Alpha is measured from ``orientation``.
+    fold : tuple of float
+        The folded (lattice) configuration ``(alpha, beta)`` (rad).
+    beta_collision : Capsule
+        Collision capsule of the beta arm, distances from the elbow.
+    alpha_collision : Capsule or None
+        Collision capsule of the alpha arm, distances from the base; ``None``
+        when the alpha arm stays inside the robot body and cannot collide.
+    orientation : float
+        Angle (rad) of the robot's alpha zero direction in the focal plane.
+    hole : str or None
+        Hole name on the focal plate, for the user's reference.
+    offline : bool
+        An offline robot never moves; it is a fixed obstacle at ``offline_angles``.
+    offline_angles : tuple of float or None
+        ``(alpha, beta)`` (rad) of an offline robot; ``None`` means ``fold``.
+    """
+
+    id: int
+    x: float
+    y: float
+    alpha_len: float
+    beta_len: float
+    alpha_limits: tuple[float, float]
+    beta_limits: tuple[float, float]
+    fold: tuple[float, float]
+    beta_collision: Capsule
+    alpha_collision: Capsule | None = None
+    orientation: float = 0.0
+    hole: str | None = None
+    offline: bool = False
+    offline_angles: tuple[float, float] | None = None
+
+    def __post_init__(self):
+        if isinstance(self.id, bool) or not isinstance(self.id, int | np.integer):
+            raise LayoutError(f"id: must be an integer, got {self.id!r}")
+        for name in ("x", "y", "alpha_len", "beta_len", "orientation"):
+            _finite(getattr(self, name), name)
+        for name in ("alpha_len", "beta_len"):
+            if getattr(self, name) <= 0:
+                raise LayoutError(f"{name}: must be > 0, got {getattr(self, name)!r}")
+        for name in ("alpha_limits", "beta_limits"):
+            lo, hi = _pair(getattr(self, name), name)
+            if hi <= lo:
+                raise LayoutError(f"{name}: empty range [{lo!r}, {hi!r}] (need min < max)")
+            if hi - lo > TWO_PI + 1e-9:
+                raise LayoutError(f"{name}: range wider than 360 deg: [{lo!r}, {hi!r}]")
+        for name in ("fold", "offline_angles"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            a, b = _pair(value, name)
+            if not self.within_limits(a, b):
+                raise LayoutError(f"{name}: ({a!r}, {b!r}) is outside the joint limits")
+
+    def within_limits(self, alpha: float, beta: float, tol: float = 1e-9) -> bool:
+        """Whether ``(alpha, beta)`` (rad) lies inside the joint limits."""
+        return (
+            self.alpha_limits[0] - tol <= alpha <= self.alpha_limits[1] + tol
+            and self.beta_limits[0] - tol <= beta <= self.beta_limits[1] + tol
+        )
+
+    @property
+    def parked_angles(self) -> tuple[float, float]:
+        """Where an offline robot stands: ``offline_angles`` or else ``fold``."""
+        return self.offline_angles if self.offline_angles is not None else self.fold
+
+    @property
+    def reach(self) -> float:
+        """Largest distance from the base of any collision-capsule point (mm)."""
+        r = self.alpha_len + self.beta_collision.end + self.beta_collision.radius
+        if self.alpha_collision is not None:
+            r = max(r, self.alpha_collision.end + self.alpha_collision.radius)
+        return r
+
+
+@dataclass(frozen=True)
+class Fiducial:
+    """A fixed fiducial fiber: a disc (cylinder) obstacle in the focal plane.
+
+    Parameters
+    ----------
+    id : int
+        Unique fiducial id.
+    x, y : float
+        Centre (mm).
+    radius : float
+        Collision radius (mm), buffer included.
+    """
+
+    id: int
+    x: float
+    y: float
+    radius: float
+
+    def __post_init__(self):
+        if isinstance(self.id, bool) or not isinstance(self.id, int | np.integer):
+            raise LayoutError(f"id: must be an integer, got {self.id!r}")
+        for name in ("x", "y", "radius"):
+            _finite(getattr(self, name), name)
+        if self.radius <= 0:
+            raise LayoutError(f"radius: must be > 0, got {self.radius!r}")
+
+
+@dataclass(frozen=True)
+class RobotArrays:
+    """Per-robot parameters as numpy arrays, indexed like ``Layout.robots``.
+
+    Built once per layout (``Layout.arrays``) so that kinematics and collision
+    code can vectorize over robots without touching Python objects.
+    """
+
+    ids: np.ndarray  # (N,) int
+    base: np.ndarray  # (N, 2) mm
+    orientation: np.ndarray  # (N,) rad
+    alpha_len: np.ndarray  # (N,)
+    beta_len: np.ndarray  # (N,)
+    alpha_limits: np.ndarray  # (N, 2) rad
+    beta_limits: np.ndarray  # (N, 2) rad
+    fold: np.ndarray  # (N, 2) rad
+    beta_capsule: np.ndarray  # (N, 3): start, end, radius
+    alpha_capsule: np.ndarray  # (N, 3); rows of robots without one are nan
+    has_alpha_capsule: np.ndarray  # (N,) bool
+    offline: np.ndarray  # (N,) bool
+    parked: np.ndarray  # (N, 2) rad: fold, or offline_angles for offline robots
+
+    @property
+    def limits(self) -> np.ndarray:
+        """Joint limits as an ``(N, 2, 2)`` array: ``[robot, joint, min/max]``."""
+        return np.stack([self.alpha_limits, self.beta_limits], axis=1)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """A validated focal-plane layout.
+
+    Parameters
+    ----------
+    robots : tuple of Robot
+        At least one robot; ids unique; bases may not overlap.
+    fiducials : tuple of Fiducial
+        Fixed disc obstacles; ids unique.
+    field_radius : float or None
+        Radius (mm) of the circular field boundary around the origin, if any.
+    name, description : str
+        Free text for humans.
+    pitch : float or None
+        Nominal lattice pitch (mm), when the layout came from a grid.
+
+    Notes
+    -----
+    Two robot bases *overlap* when they are closer than the longer of their two
+    alpha arms (the alpha arm turns inside the robot body, so no real plate can
+    have that). A robot base overlaps a fiducial when it lies within the
+    fiducial radius plus the robot's alpha length.
+    """
+
+    robots: tuple[Robot, ...]
+    fiducials: tuple[Fiducial, ...] = ()
+    field_radius: float | None = None
+    name: str = ""
+    description: str = ""
+    pitch: float | None = None
+    _index: dict = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "robots", tuple(self.robots))
+        object.__setattr__(self, "fiducials", tuple(self.fiducials))
+        if not self.robots:
+            raise LayoutError("robots: the layout has no robots")
+        if self.field_radius is not None:
+            _finite(self.field_radius, "field_radius")
+            if self.field_radius <= 0:
+                raise LayoutError(f"field_radius: must be > 0, got {self.field_radius!r}")
+        if self.pitch is not None:
+            _finite(self.pitch, "pitch")
+            if self.pitch <= 0:
+                raise LayoutError(f"pitch: must be > 0, got {self.pitch!r}")
+        index: dict[int, int] = {}
+        for k, r in enumerate(self.robots):
+            if r.id in index:
+                raise LayoutError(f"robots[{k}].id: duplicate robot id {r.id}")
+            index[int(r.id)] = k
+        object.__setattr__(self, "_index", index)
+        seen: set[int] = set()
+        for k, f in enumerate(self.fiducials):
+            if f.id in seen:
+                raise LayoutError(f"fiducials[{k}].id: duplicate fiducial id {f.id}")
+            seen.add(f.id)
+        self._check_overlaps()
+
+    def _check_overlaps(self):
+        arr = self.arrays
+        if len(self.robots) > 1:
+            tree = cKDTree(arr.base)
+            max_alpha = float(arr.alpha_len.max())
+            for i, j in sorted(tree.query_pairs(max_alpha)):
+                d = float(np.hypot(*(arr.base[i] - arr.base[j])))
+                if d < max(arr.alpha_len[i], arr.alpha_len[j]):
+                    raise LayoutError(
+                        f"robots[{j}]: base ({arr.base[j][0]:g}, {arr.base[j][1]:g}) overlaps "
+                        f"robot {arr.ids[i]} at distance {d:.4g} mm"
+                    )
+        if self.fiducials:
+            fxy = np.array([(f.x, f.y) for f in self.fiducials])
+            frad = np.array([f.radius for f in self.fiducials])
+            tree = cKDTree(fxy)
+            reach = float(frad.max() + arr.alpha_len.max())
+            for i, hits in enumerate(tree.query_ball_point(arr.base, reach)):
+                for k in hits:
+                    d = float(np.hypot(*(arr.base[i] - fxy[k])))
+                    if d < frad[k] + arr.alpha_len[i]:
+                        raise LayoutError(
+                            f"robots[{i}]: base overlaps fiducial {self.fiducials[k].id} "
+                            f"at distance {d:.4g} mm"
+                        )
+
+    # -- lookup --------------------------------------------------------------
+    def index_of(self, robot_id: int) -> int:
+        """Position of robot ``robot_id`` in ``robots`` (and in every per-robot array).
+
+        Raises
+        ------
+        KeyError
+            If no robot has that id.
+        """
+        return self._index[int(robot_id)]
+
+    def has_robot(self, robot_id: int) -> bool:
+        """Whether a robot with this id exists."""
+        return int(robot_id) in self._index
+
+    @property
+    def n_robots(self) -> int:
+        """Number of robots, offline ones included."""
+        return len(self.robots)
+
+    @cached_property
+    def arrays(self) -> RobotArrays:
+        """Per-robot parameters as numpy arrays (computed once)."""
+        rs = self.robots
+        nan3 = (np.nan, np.nan, np.nan)
+
+        def cap(c):
+            return (c.start, c.end, c.radius) if c is not None else nan3
+
+        return RobotArrays(
+            ids=np.array([r.id for r in rs], dtype=np.int64),
+            base=np.array([(r.x, r.y) for r in rs], dtype=float),
+            orientation=np.array([r.orientation for r in rs], dtype=float),
+            alpha_len=np.array([r.alpha_len for r in rs], dtype=float),
+            beta_len=np.array([r.beta_len for r in rs], dtype=float),
+            alpha_limits=np.array([r.alpha_limits for r in rs], dtype=float),
+            beta_limits=np.array([r.beta_limits for r in rs], dtype=float),
+            fold=np.array([r.fold for r in rs], dtype=float),
+            beta_capsule=np.array([cap(r.beta_collision) for r in rs], dtype=float),
+            alpha_capsule=np.array([cap(r.alpha_collision) for r in rs], dtype=float),
+            has_alpha_capsule=np.array([r.alpha_collision is not None for r in rs]),
+            offline=np.array([r.offline for r in rs], dtype=bool),
+            parked=np.array([r.parked_angles for r in rs], dtype=float),
+        )
+
+    @cached_property
+    def fiducial_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """Fiducial centres ``(M, 2)`` and radii ``(M,)`` as arrays."""
+        xy = np.array([(f.x, f.y) for f in self.fiducials], dtype=float).reshape(-1, 2)
+        rad = np.array([f.radius for f in self.fiducials], dtype=float)
+        return xy, rad
+
+    def estimated_pitch(self) -> float:
+        """The nominal pitch, or the median nearest-neighbour base distance (mm)."""
+        if self.pitch is not None:
+            return self.pitch
+        if self.n_robots < 2:
+            return float("nan")
+        d, _ = cKDTree(self.arrays.base).query(self.arrays.base, k=2)
+        return float(np.median(d[:, 1]))
+
+
+def _finite(value, name):
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise LayoutError(f"{name}: must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise LayoutError(f"{name}: must be finite, got {value!r}")
+
+
+def _pair(value, name):
+    if not isinstance(value, tuple | list) or len(value) != 2:
+        raise LayoutError(f"{name}: must be a pair (min, max), got {value!r}")
+    for v in value:
+        _finite(v, name)
+    return value[0], value[1]

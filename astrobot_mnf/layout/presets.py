@@ -1,0 +1,35 @@
+"""Locate the bundled layout files (``layouts/*.json``).
+
+In an installed wheel the files live in ``astrobot_mnf/layouts``; in a source
+checkout (editable install) they live in the repository's ``layouts/``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from astrobot_mnf.errors import InputError
+
+DEFAULT_LAYOUT = "sdss-v-like"
+
+
+def layouts_dir() -> Path:
+    """The directory holding the bundled layout JSON files."""
+    here = Path(__file__).resolve().parent.parent
+    for candidate in (here / "layouts", here.parent / "layouts"):
+        if candidate.is_dir():
+            return candidate
+    raise InputError("bundled layouts not found (is the package installed correctly?)")
+
+
+def bundled_layouts() -> list[str]:
+    """Names of the bundled layouts."""
+    return sorted(p.stem for p in layouts_dir().glob("*.json"))
+
+
+def bundled_layout_path(name: str = DEFAULT_LAYOUT) -> Path:
+    """Path of a bundled layout by name (``demo-19``, ``sdss-v-like``, ...)."""
+    path = layouts_dir() / f"{name}.json"
+    if not path.is_file():
+        raise InputError(f"layout: no bundled layout {name!r} (have: {', '.join(bundled_layouts())})")
+    return path
