@@ -45,15 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def available_commands() -> list[str]:
     """Subcommand modules present in this installation."""
-    out = []
-    for name in COMMAND_MODULES:
-        try:
-            importlib.util.find_spec(f"astrobot_mnf.cli.{name}_cmd")
-        except ModuleNotFoundError:
-            continue
-        if importlib.util.find_spec(f"astrobot_mnf.cli.{name}_cmd") is not None:
-            out.append(name)
-    return out
+    return [name for name in COMMAND_MODULES
+            if importlib.util.find_spec(f"astrobot_mnf.cli.{name}_cmd") is not None]
 
 
 def _normalise(argv: list[str], commands: list[str]) -> list[str]:

@@ -233,8 +233,7 @@ PRESETS: dict[str, tuple[HexSpec, str]] = {
         "MOONS-like: beta arm about twice the alpha arm (8 / 17 mm), 25 mm pitch",
     ),
     "desi-petal-like": (
-        HexSpec(GEOMETRIES["desi"], PITCHES["desi"], clip_radius=386.0, diameter=772.0,
-                sector=(0.0, 36.0)),
+        HexSpec(GEOMETRIES["desi"], PITCHES["desi"], diameter=772.0, sector=(0.0, 36.0)),
         "DESI-petal-like: one 36 degree petal of a 10.4 mm pitch grid, arms 3 mm each",
     ),
     "desi-5000": (

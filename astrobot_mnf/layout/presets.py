@@ -31,5 +31,6 @@ def bundled_layout_path(name: str = DEFAULT_LAYOUT) -> Path:
     """Path of a bundled layout by name (``demo-19``, ``sdss-v-like``, ...)."""
     path = layouts_dir() / f"{name}.json"
     if not path.is_file():
-        raise InputError(f"layout: no bundled layout {name!r} (have: {', '.join(bundled_layouts())})")
+        have = ", ".join(bundled_layouts())
+        raise InputError(f"layout: no bundled layout {name!r} (have: {have})")
     return path

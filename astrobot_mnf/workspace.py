@@ -1,0 +1,176 @@
+"""Workspace geometry with shapely: patrol zones, coverage, overlaps.
+
+A robot's *patrol zone* is the set of fiber positions its joint limits allow.
+With a full alpha range it is the annulus between the inner and outer fiber
+radius; with a partial alpha range it is the union of the cells of a fine
+joint-space grid mapped into the focal plane.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from scipy.spatial import cKDTree
+
+from astrobot_mnf import kinematics as kin
+from astrobot_mnf.layout.model import Layout
+
+_QUAD_SEGS = 32  # segments per quarter circle: area error below 0.1 %
+
+
+def patrol_zones(layout: Layout) -> np.ndarray:
+    """Patrol-zone polygons, one shapely geometry per robot (offline robots: empty).
+
+    Returns
+    -------
+    ndarray of shapely.Geometry, shape (N,)
+    """
+    arr = layout.arrays
+    rmin, rmax = kin.patrol_radii(arr)
+    centres = shapely.points(arr.base)
+    outer = shapely.buffer(centres, rmax, quad_segs=_QUAD_SEGS)
+    inner = shapely.buffer(centres, np.maximum(rmin, 0.0), quad_segs=_QUAD_SEGS)
+    full_alpha = (arr.alpha_limits[:, 1] - arr.alpha_limits[:, 0]) >= 2 * math.pi - 1e-9
+    zones = np.where(rmin > 1e-9, shapely.difference(outer, inner), outer)
+    for i in np.flatnonzero(~full_alpha):
+        zones[i] = _partial_zone(arr, i)
+    zones[arr.offline] = shapely.Polygon()
+    return zones
+
+
+def _partial_zone(arr, i: int, n_alpha: int = 90, n_beta: int = 30):
+    """Patrol zone of one robot with a partial alpha range, from a joint-space grid."""
+    a = np.linspace(*arr.alpha_limits[i], n_alpha + 1)
+    b = np.linspace(*arr.beta_limits[i], n_beta + 1)
+    aa, bb = np.meshgrid(a, b, indexing="ij")
+    th_a = arr.orientation[i] + aa
+    x = arr.base[i, 0] + arr.alpha_len[i] * np.cos(th_a) + arr.beta_len[i] * np.cos(th_a + bb)
+    y = arr.base[i, 1] + arr.alpha_len[i] * np.sin(th_a) + arr.beta_len[i] * np.sin(th_a + bb)
+    corners = [(x[:-1, :-1], y[:-1, :-1]), (x[1:, :-1], y[1:, :-1]),
+               (x[1:, 1:], y[1:, 1:]), (x[:-1, 1:], y[:-1, 1:])]
+    ring = np.stack([np.stack([cx.ravel(), cy.ravel()], -1) for cx, cy in corners], axis=1)
+    cells = shapely.polygons(ring)
+    return shapely.make_valid(shapely.union_all(shapely.buffer(cells, 1e-6)))
+
+
+def field_region(layout: Layout):
+    """The region coverage is measured over.
+
+    The field-boundary disc when the layout has a ``field_radius``; otherwise the
+    convex hull of all robot and fiducial positions (the populated plate).
+    """
+    if layout.field_radius is not None:
+        return shapely.buffer(shapely.Point(0.0, 0.0), layout.field_radius, quad_segs=64)
+    pts = layout.arrays.base
+    fxy, _ = layout.fiducial_arrays
+    if len(fxy):
+        pts = np.vstack([pts, fxy])
+    return shapely.convex_hull(shapely.multipoints(pts))
+
+
+@dataclass(frozen=True)
+class Coverage:
+    """Coverage of the field by patrol zones.
+
+    Attributes
+    ----------
+    field_area : float
+        Area of :func:`field_region` (mm^2).
+    fractions : dict
+        ``{1: f1, 2: f2, 3: f3}``: fraction of the field reachable by at least
+        1, 2, 3 robots.
+    mean_multiplicity : float
+        Mean number of robots that can reach a point of the field.
+    patrol_area_mean : float
+        Mean patrol-zone area (mm^2).
+    overlap_neighbours_mean : float
+        Mean number of other robots whose patrol zone overlaps a robot's.
+    overlap_fraction_mean : float
+        Mean fraction of a robot's patrol zone that some other robot also reaches.
+    """
+
+    field_area: float
+    fractions: dict
+    mean_multiplicity: float
+    patrol_area_mean: float
+    overlap_neighbours_mean: float
+    overlap_fraction_mean: float
+
+    def to_dict(self) -> dict:
+        """A JSON-ready dictionary."""
+        return {
+            "field_area_mm2": self.field_area,
+            "coverage": {f">={k}": v for k, v in self.fractions.items()},
+            "mean_multiplicity": self.mean_multiplicity,
+            "patrol_area_mean_mm2": self.patrol_area_mean,
+            "overlap_neighbours_mean": self.overlap_neighbours_mean,
+            "overlap_fraction_mean": self.overlap_fraction_mean,
+        }
+
+
+def coverage(layout: Layout, samples_per_pitch: int = 24) -> Coverage:
+    """Coverage fractions and overlap statistics of a layout.
+
+    Multi-coverage is measured on a regular grid of points inside the field
+    (``samples_per_pitch`` points per pitch length along each axis; the default
+    gives about 500 points per robot). Each point is tested against the patrol
+    zones of nearby robots with ``shapely.contains_xy``, so the counts are exact
+    for the points; the fractions carry a sampling error well below 1 %.
+    Overlap statistics are exact shapely polygon intersections.
+
+    Parameters
+    ----------
+    layout : Layout
+    samples_per_pitch : int
+        Grid resolution.
+
+    Returns
+    -------
+    Coverage
+    """
+    zones = patrol_zones(layout)
+    region = field_region(layout)
+    arr = layout.arrays
+    _, rmax = kin.patrol_radii(arr)
+    step = layout.estimated_pitch() / samples_per_pitch
+    if not math.isfinite(step):
+        step = float(rmax.max()) / samples_per_pitch
+    x0, y0, x1, y1 = region.bounds
+    xs = np.arange(x0 + step / 2, x1, step)
+    ys = np.arange(y0 + step / 2, y1, step)
+    gx, gy = (g.ravel() for g in np.meshgrid(xs, ys))
+    inside = shapely.contains_xy(region, gx, gy)
+    px, py = gx[inside], gy[inside]
+    counts = np.zeros(px.size, dtype=np.int32)
+    tree = cKDTree(np.stack([px, py], -1))
+    for i, cand in enumerate(tree.query_ball_point(arr.base, rmax + 1e-9)):
+        if cand and not arr.offline[i]:
+            cand = np.asarray(cand)
+            counts[cand] += shapely.contains_xy(zones[i], px[cand], py[cand])
+    n = max(px.size, 1)
+    fractions = {k: float(np.count_nonzero(counts >= k)) / n for k in (1, 2, 3)}
+
+    areas = shapely.area(zones)
+    online = np.flatnonzero(~arr.offline)
+    pairs = cKDTree(arr.base[online]).query_pairs(2 * float(rmax.max()), output_type="ndarray")
+    pairs = online[pairs] if len(pairs) else np.zeros((0, 2), int)
+    inter = shapely.intersection(zones[pairs[:, 0]], zones[pairs[:, 1]]) if len(pairs) else []
+    overlapping = shapely.area(inter) > 1e-9 if len(pairs) else np.zeros(0, bool)
+    nb = np.bincount(pairs[overlapping].ravel(), minlength=layout.n_robots)
+    shared = np.zeros(layout.n_robots)
+    if len(pairs):
+        for i in online:  # one union per robot; not a per-step path
+            mask = overlapping & ((pairs[:, 0] == i) | (pairs[:, 1] == i))
+            if mask.any():
+                shared[i] = shapely.area(shapely.union_all(inter[mask])) / max(areas[i], 1e-12)
+    return Coverage(
+        field_area=float(region.area),
+        fractions=fractions,
+        mean_multiplicity=float(counts.mean()) if counts.size else 0.0,
+        patrol_area_mean=float(areas[online].mean()),
+        overlap_neighbours_mean=float(nb[online].mean()),
+        overlap_fraction_mean=float(shared[online].mean()),
+    )
