@@ -57,7 +57,7 @@ def exact_distance(p0, p1, q0, q1):
 
 def sin2(p0, p1, q0, q1):
     u, v = np.subtract(p1, p0), np.subtract(q1, q0)
-    return float(np.cross(u, v) ** 2 / (u @ u) / (v @ v))
+    return float((u[0] * v[1] - u[1] * v[0]) ** 2 / (u @ u) / (v @ v))
 
 
 def kernel(p0, p1, q0, q1):
