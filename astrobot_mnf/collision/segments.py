@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+
 def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return u[..., 0] * v[..., 0] + u[..., 1] * v[..., 1]
 
