@@ -151,11 +151,7 @@ def test_bad_input_raises(sdss):
 def test_verify_catches_collision_between_samples():
     m = CollisionModel(pair_layout())
     # robot 1 points at robot 0; robot 0 swings its extended arm from +90 to -90 deg
-    traj = np.array([[[np.pi / 2, 0.0], [np.pi, 0.0]],
-                     [[-np.pi / 2 + 2 * np.pi, 0.0], [np.pi, 0.0]]])
-    traj[1, 0, 0] = 0.0  # alpha limits are [0, 2 pi): go from pi/2 down to 0 ...
-    traj = np.array([[[np.pi / 2, 0.0], [np.pi, 0.0]], [[1.5 * np.pi, 0.0], [np.pi, 0.0]]])
-    traj[:, 0, 0] = [np.pi * 0.5, -np.pi * 0.5]  # ... or simply through 0
+    traj = np.array([[[np.pi / 2, 0.0], [np.pi, 0.0]], [[-np.pi / 2, 0.0], [np.pi, 0.0]]])
     assert all(m.clearances(t).rr.min() > 0 for t in traj)
     rep = verify(m, traj)
     assert not rep.ok and rep.n_collisions == 1
