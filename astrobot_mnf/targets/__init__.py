@@ -1,0 +1,8 @@
+"""Targets: files (JSON, CSV), matching to a layout with a report, random fields."""
+
+from astrobot_mnf.targets.assign import REASONS, Assignment, TargetProblem, assign_targets
+from astrobot_mnf.targets.io import Targets, load_targets, parse_csv, parse_json, save_targets
+from astrobot_mnf.targets.random import random_targets
+
+__all__ = ["Targets", "load_targets", "save_targets", "parse_csv", "parse_json",
+           "Assignment", "TargetProblem", "assign_targets", "REASONS", "random_targets"]

@@ -1,0 +1,228 @@
+"""Target files: JSON and CSV, read and written.
+
+A target names a robot by id and gives either the fiber position ``x, y`` (mm,
+layout frame) or the joint angles ``alpha, beta`` (deg). Reading validates the
+file's *form* (types, finiteness, columns); whether each target suits the layout
+is decided by :func:`astrobot_mnf.targets.assign.assign_targets`, which reports
+per-target problems instead of failing.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from astrobot_mnf.errors import TargetsError
+
+FORMAT = "astrobot-mnf-targets"
+VERSION = 1
+_ENTRY_KEYS = {"robot", "x", "y", "alpha", "beta"}
+_TOP_KEYS = {"format", "version", "units", "layout", "seed", "targets"}
+
+
+@dataclass(frozen=True)
+class Targets:
+    """Targets as read from a file, before matching them to a layout.
+
+    Attributes
+    ----------
+    robot_ids : ndarray of int, shape (K,)
+    xy : ndarray, shape (K, 2)
+        Fiber positions (mm); ``nan`` rows for targets given as angles.
+    angles : ndarray, shape (K, 2)
+        ``(alpha, beta)`` in **radians**; ``nan`` rows for targets given as x/y.
+    layout_name : str
+        The layout the file says it was made for (informative only).
+    seed : int or None
+        The seed that generated a random field, when known.
+    """
+
+    robot_ids: np.ndarray
+    xy: np.ndarray
+    angles: np.ndarray
+    layout_name: str = ""
+    seed: int | None = None
+
+    def __len__(self) -> int:
+        return len(self.robot_ids)
+
+    @property
+    def given_as_angles(self) -> np.ndarray:
+        """Boolean ``(K,)``: the target was given as alpha/beta."""
+        return ~np.isnan(self.angles[:, 0])
+
+
+def _entry(raw, path: str) -> tuple[int, tuple, tuple]:
+    if not isinstance(raw, dict):
+        raise TargetsError(f"{path}: expected an object, got {type(raw).__name__}")
+    extra = sorted(set(raw) - _ENTRY_KEYS)
+    if extra:
+        raise TargetsError(f"{path}.{extra[0]}: unknown key (allowed: robot, x, y, alpha, beta)")
+    rid = raw.get("robot")
+    if isinstance(rid, bool) or not isinstance(rid, int):
+        raise TargetsError(f"{path}.robot: expected an integer robot id, got {rid!r}")
+    has_xy = "x" in raw or "y" in raw
+    has_ang = "alpha" in raw or "beta" in raw
+    if has_xy == has_ang:
+        raise TargetsError(f"{path}: give either x and y, or alpha and beta")
+    keys = ("x", "y") if has_xy else ("alpha", "beta")
+    vals = []
+    for key in keys:
+        v = raw.get(key)
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise TargetsError(f"{path}.{key}: expected a number, got {v!r}")
+        if not math.isfinite(v):
+            raise TargetsError(f"{path}.{key}: must be finite, got {v!r}")
+        vals.append(float(v))
+    nan2 = (math.nan, math.nan)
+    if has_xy:
+        return rid, tuple(vals), nan2
+    return rid, nan2, (math.radians(vals[0]), math.radians(vals[1]))
+
+
+def _build(entries, layout_name="", seed=None) -> Targets:
+    ids = np.array([e[0] for e in entries], dtype=np.int64)
+    xy = np.array([e[1] for e in entries], dtype=float).reshape(-1, 2)
+    ang = np.array([e[2] for e in entries], dtype=float).reshape(-1, 2)
+    return Targets(robot_ids=ids, xy=xy, angles=ang, layout_name=layout_name, seed=seed)
+
+
+def parse_json(text: str, source: str = "targets") -> Targets:
+    """Parse a targets JSON document (see ``docs/formats.md``)."""
+    try:
+        doc = json.loads(text, parse_constant=_reject)
+    except json.JSONDecodeError as exc:
+        raise TargetsError(f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})",
+                           source) from None
+    except ValueError as exc:
+        raise TargetsError(str(exc), source) from None
+    try:
+        if isinstance(doc, list):  # a bare list of entries is accepted too
+            doc = {"format": FORMAT, "version": VERSION, "targets": doc}
+        if not isinstance(doc, dict):
+            raise TargetsError(f"$: expected a JSON object, got {type(doc).__name__}")
+        extra = sorted(set(doc) - _TOP_KEYS)
+        if extra:
+            raise TargetsError(f"$.{extra[0]}: unknown key")
+        if doc.get("format") != FORMAT:
+            raise TargetsError(f"$.format: expected {FORMAT!r}, got {doc.get('format')!r}")
+        if doc.get("version") != VERSION:
+            raise TargetsError(f"$.version: unsupported version {doc.get('version')!r}")
+        units = doc.get("units", {"length": "mm", "angle": "deg"})
+        if units != {"length": "mm", "angle": "deg"}:
+            raise TargetsError(f"$.units: only mm and deg are supported, got {units!r}")
+        raw = doc.get("targets")
+        if not isinstance(raw, list):
+            raise TargetsError(f"$.targets: expected a list, got {type(raw).__name__}")
+        entries = [_entry(e, f"$.targets[{k}]") for k, e in enumerate(raw)]
+        seed = doc.get("seed")
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
+            raise TargetsError(f"$.seed: expected an integer, got {seed!r}")
+        name = doc.get("layout", "")
+        if not isinstance(name, str):
+            raise TargetsError(f"$.layout: expected a string, got {name!r}")
+    except TargetsError as exc:
+        raise TargetsError(exc.detail, source) from None
+    return _build(entries, name, seed)
+
+
+def _reject(name):
+    raise ValueError(f"non-finite number {name} is not allowed")
+
+
+def parse_csv(text: str, source: str = "targets") -> Targets:
+    """Parse a targets CSV: header with ``robot`` and ``x,y`` and/or ``alpha,beta``.
+
+    Each row fills either its x/y cells or its alpha/beta cells (deg). Lines
+    starting with ``#`` are comments.
+    """
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise TargetsError("empty CSV (expected a header line)", source)
+    reader = csv.DictReader(io.StringIO("\n".join(lines)))
+    header = [h.strip() for h in (reader.fieldnames or [])]
+    reader.fieldnames = header
+    unknown = sorted(set(header) - _ENTRY_KEYS)
+    if "robot" not in header or unknown:
+        bad = unknown[0] if unknown else "robot"
+        raise TargetsError(f"header: {'unknown column ' + repr(bad) if unknown else 'missing robot'}"
+                           " (columns: robot, x, y, alpha, beta)", source)
+    entries = []
+    for k, row in enumerate(reader, start=2):
+        if None in row:
+            raise TargetsError(f"line {k}: more cells than header columns", source)
+        raw: dict = {}
+        for key, cell in row.items():
+            cell = (cell or "").strip()
+            if not cell:
+                continue
+            try:
+                raw[key] = int(cell) if key == "robot" else float(cell)
+            except ValueError:
+                raise TargetsError(f"line {k}, column {key}: not a number: {cell!r}",
+                                   source) from None
+        try:
+            entries.append(_entry(raw, f"line {k}"))
+        except TargetsError as exc:
+            raise TargetsError(exc.detail, source) from None
+    return _build(entries)
+
+
+def load_targets(path: str | Path) -> Targets:
+    """Read a targets file; ``.csv`` files as CSV, everything else as JSON.
+
+    Raises
+    ------
+    TargetsError
+        Missing, empty or malformed file, naming the file and the bad value.
+    """
+    path = Path(path)
+    src = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise TargetsError("no such file", src) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TargetsError(f"cannot read: {exc}", src) from None
+    if not text.strip():
+        raise TargetsError("empty file", src)
+    if path.suffix.lower() == ".csv":
+        return parse_csv(text, src)
+    return parse_json(text, src)
+
+
+def save_targets(targets: Targets, path: str | Path) -> None:
+    """Write targets as JSON (or CSV when ``path`` ends in ``.csv``), atomically."""
+    path = Path(path)
+    rows = []
+    for rid, xy, ang in zip(targets.robot_ids.tolist(), targets.xy, targets.angles, strict=True):
+        if np.isnan(ang[0]):
+            rows.append({"robot": rid, "x": round(float(xy[0]), 9), "y": round(float(xy[1]), 9)})
+        else:
+            rows.append({"robot": rid, "alpha": round(math.degrees(ang[0]), 9),
+                         "beta": round(math.degrees(ang[1]), 9)})
+    if path.suffix.lower() == ".csv":
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=["robot", "x", "y", "alpha", "beta"],
+                                lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+        text = buf.getvalue()
+    else:
+        doc = {"format": FORMAT, "version": VERSION, "units": {"length": "mm", "angle": "deg"},
+               "layout": targets.layout_name, "targets": rows}
+        if targets.seed is not None:
+            doc["seed"] = targets.seed
+        text = json.dumps(doc, indent=1) + "\n"
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        tmp.replace(path)
+    except OSError as exc:
+        raise TargetsError(f"cannot write: {exc.strerror}", str(path)) from None
