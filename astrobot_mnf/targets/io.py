@@ -150,9 +150,8 @@ def parse_csv(text: str, source: str = "targets") -> Targets:
     reader.fieldnames = header
     unknown = sorted(set(header) - _ENTRY_KEYS)
     if "robot" not in header or unknown:
-        bad = unknown[0] if unknown else "robot"
-        raise TargetsError(f"header: {'unknown column ' + repr(bad) if unknown else 'missing robot'}"
-                           " (columns: robot, x, y, alpha, beta)", source)
+        what = f"unknown column {unknown[0]!r}" if unknown else "missing robot"
+        raise TargetsError(f"header: {what} (columns: robot, x, y, alpha, beta)", source)
     entries = []
     for k, row in enumerate(reader, start=2):
         if None in row:
