@@ -1,0 +1,136 @@
+"""Gradient-descent coordinator: the paper's Algorithm 1, all agents stepping together."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from astrobot_mnf.errors import InputError
+from astrobot_mnf.result import Result
+from astrobot_mnf.scene import Scene
+
+Guard = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class CoordinatorConfig:
+    """Settings of :func:`coordinate`.
+
+    Attributes
+    ----------
+    gamma : float
+        Step factor: the raw step is ``-gamma * gradient``.
+    max_step : float or tuple of 2 floats
+        Largest displacement per step and dimension (a speed limit times dt). A
+        longer step is scaled down as a whole, keeping its direction.
+    dt : float
+        Time per step (convergence times are steps * dt).
+    max_steps : int
+        Step limit.
+    tolerance : float
+        An agent with |e_i| <= tolerance is snapped to its target and stops.
+    deadlock_window : int
+        Steps over which progress is measured.
+    deadlock_threshold : float
+        An agent whose |e_i| decreased by no more than this over the last window
+        (and is not at target) is deadlocked and stops.
+    """
+
+    gamma: float = 1.0
+    max_step: float | tuple[float, float] = 0.05
+    dt: float = 1.0
+    max_steps: int = 5000
+    tolerance: float = 0.05
+    deadlock_window: int = 200
+    deadlock_threshold: float = 1e-3
+
+    def __post_init__(self):
+        ms = np.broadcast_to(np.asarray(self.max_step, dtype=float), (2,))
+        checks = {"gamma": self.gamma, "dt": self.dt, "tolerance": self.tolerance,
+                  "deadlock_threshold": self.deadlock_threshold}
+        for name, v in checks.items():
+            if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
+                raise InputError(f"{name}: must be a finite number > 0, got {v!r}")
+        if not np.all(np.isfinite(ms) & (ms > 0)):
+            raise InputError(f"max_step: must be > 0, got {self.max_step!r}")
+        for name in ("max_steps", "deadlock_window"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and v >= 1):
+                raise InputError(f"{name}: must be an integer >= 1, got {v!r}")
+
+
+def clip_steps(step: np.ndarray, max_step: np.ndarray) -> np.ndarray:
+    """Scale each row of ``step`` (N, 2) so no component exceeds ``max_step`` (2,)."""
+    ratio = np.max(np.abs(step) / max_step, axis=1)
+    return step / np.maximum(ratio, 1.0)[:, None]
+
+
+def coordinate(scene: Scene, potential, config: CoordinatorConfig, q0: np.ndarray,
+               guard: Guard | None = None) -> Result:
+    """Drive every agent down its own potential until all reach, deadlock, or time runs out.
+
+    Parameters
+    ----------
+    scene : Scene
+        Agents, targets, bounds and clearances.
+    potential : object
+        Has ``value(q, dist)`` and ``gradient(q, dist)``; ``prepare(scene, q0)``
+        is called first when present.
+    config : CoordinatorConfig
+    q0 : array_like, shape (N, 2)
+        Start configuration.
+    guard : callable, optional
+        ``guard(q_old, q_proposed, moving_mask) -> q_accepted``, e.g. to revert
+        moves that would collide.
+
+    Returns
+    -------
+    Result
+    """
+    q = np.array(q0, dtype=float)
+    n = scene.n_agents
+    if q.shape != (n, 2) or not np.all(np.isfinite(q)):
+        raise InputError(f"q0: expected a finite ({n}, 2) array, got shape {q.shape}")
+    if hasattr(potential, "prepare"):
+        potential.prepare(scene, q)
+    targets = np.asarray(scene.targets, dtype=float)
+    max_step = np.broadcast_to(np.asarray(config.max_step, dtype=float), (2,))
+    w = config.deadlock_window
+
+    err = np.linalg.norm(q - targets, axis=1)
+    reached = err <= config.tolerance
+    q[reached] = targets[reached]
+    conv = np.where(reached, 0, -1)
+    dead = np.zeros(n, dtype=bool)
+    dist = scene.distances(q)
+    paths, pots, errs = [q.copy()], [potential.value(q, dist)], [err]
+    collisions = scene.collisions(q)
+    step_no = 0
+    while step_no < config.max_steps and not np.all(reached | dead):
+        step_no += 1
+        moving = ~(reached | dead)
+        step = clip_steps(-config.gamma * potential.gradient(q, dist), max_step)
+        proposed = np.where(moving[:, None], q + step, q)
+        proposed = np.clip(proposed, scene.lower, scene.upper)
+        q = guard(q, proposed, moving) if guard is not None else proposed
+        err = np.linalg.norm(q - targets, axis=1)
+        arrive = moving & (err <= config.tolerance)
+        q[arrive] = targets[arrive]
+        err[arrive] = 0.0
+        reached |= arrive
+        conv[arrive] = step_no
+        if step_no >= w:
+            # Progress over the window, for all agents at once.
+            stalled = (errs[step_no - w] - err) <= config.deadlock_threshold
+            dead |= stalled & ~reached
+        dist = scene.distances(q)
+        paths.append(q.copy())
+        pots.append(potential.value(q, dist))
+        errs.append(err)
+        collisions += scene.collisions(q)
+    return Result(paths=np.array(paths), reached=reached, convergence_step=conv,
+                  deadlocked=dead, potentials=np.array(pots), steps=step_no,
+                  collisions=int(collisions), method=getattr(potential, "name", "potential"),
+                  dt=config.dt)

@@ -1,0 +1,111 @@
+"""Seeded random scenarios with the paper's agent/obstacle counts and areas.
+
+Units: lengths in the paper's area units (the areas are 30 x 15 and 40 x 25);
+time in coordinator steps (dt = 1). Agents are discs of radius 0.2, obstacles
+discs of radius 0.4 (the paper does not give sizes; these keep the densest
+scenario, 150 objects in 40 x 25, well away from jamming). Starts, targets and
+obstacles are sampled uniformly with a minimum centre separation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from astrobot_mnf.coordinator import CoordinatorConfig
+from astrobot_mnf.potentials import DNFParams, MNFParams
+from astrobot_mnf.point_scene import PointScene
+
+AGENT_RADIUS = 0.2
+OBSTACLE_RADIUS = 0.4
+MIN_SEPARATION = 1.5
+MARGIN = 0.5
+
+
+@dataclass(frozen=True)
+class Setup:
+    """One column of a paper table."""
+
+    agents: int
+    obstacles: int
+    area: tuple[float, float]
+    lambda2: float
+    lambda3: float
+    coalitions: int = 1
+
+
+#: Table 1 (total associations): counts, areas and potential setups of the paper.
+TABLE1 = (
+    Setup(20, 12, (30.0, 15.0), 12.0, 0.001),
+    Setup(30, 21, (30.0, 15.0), 13.0, 0.0005),
+    Setup(80, 40, (40.0, 25.0), 14.0, 0.0002),
+    Setup(100, 50, (40.0, 25.0), 15.0, 0.0001),
+)
+#: Table 1's published results (kappa, alpha-dagger).
+TABLE1_PAPER = ((0.734, 5.396), (0.681, 7.410), (0.593, 8.198), (0.502, 7.364))
+
+#: Table 2 (partial associations): 100 agents, 50 obstacles, 40 x 25, K coalitions.
+TABLE2 = (
+    Setup(100, 50, (40.0, 25.0), 12.0, 0.001, 5),
+    Setup(100, 50, (40.0, 25.0), 13.0, 0.0005, 10),
+    Setup(100, 50, (40.0, 25.0), 14.0, 0.0002, 20),
+    Setup(100, 50, (40.0, 25.0), 15.0, 0.0001, 50),
+)
+TABLE2_PAPER = (0.522, 0.47, 0.602, 0.689)
+
+BETA = 10.0
+LAMBDA1 = 0.4
+
+
+def sample_points(rng: np.random.Generator, count: int, area, existing: np.ndarray,
+                  min_sep: float = MIN_SEPARATION) -> np.ndarray:
+    """``count`` points in the area at least ``min_sep`` from each other and ``existing``."""
+    pts = list(existing)
+    out = []
+    lo = np.array([MARGIN, MARGIN])
+    hi = np.array(area, dtype=float) - MARGIN
+    tries = 0
+    while len(out) < count:
+        tries += 1
+        if tries > 200000:
+            raise RuntimeError("could not place points; the scenario is too dense")
+        p = rng.uniform(lo, hi)
+        if pts and np.min(np.linalg.norm(np.asarray(pts) - p, axis=1)) < min_sep:
+            continue
+        pts.append(p)
+        out.append(p)
+    return np.array(out).reshape(-1, 2)
+
+
+def make_scenario(setup: Setup, seed: int) -> tuple[PointScene, np.ndarray]:
+    """Scene and start configuration for one seeded random scenario."""
+    rng = np.random.default_rng(seed)
+    obstacles = sample_points(rng, setup.obstacles, setup.area, np.zeros((0, 2)))
+    targets = sample_points(rng, setup.agents, setup.area, obstacles)
+    starts = sample_points(rng, setup.agents, setup.area, obstacles, min_sep=MIN_SEPARATION)
+    # Starts only need to avoid obstacles and each other; re-sample those on a target.
+    scene = PointScene(targets, obstacles, setup.area, AGENT_RADIUS, OBSTACLE_RADIUS)
+    return scene, starts
+
+
+def mnf_params(setup: Setup) -> MNFParams:
+    """The paper's potential setup for one column (alpha solved per agent)."""
+    return MNFParams(lambda1=LAMBDA1, lambda2=setup.lambda2, lambda3=setup.lambda3, beta=BETA)
+
+
+def dnf_params() -> DNFParams:
+    """The DNF baseline's parameters (not given in the paper; see docs/paper-reproduction.md)."""
+    return DNFParams(k=2.0, sensing_radius=1.5)
+
+
+def coordinator_config(method: str, max_steps: int = 4000) -> CoordinatorConfig:
+    """Same speed limit, tolerance and step limit for both methods.
+
+    The step factors differ because the potentials' gradients differ in scale
+    (psi grows like |e|^2, the DNF is bounded by 1): each is chosen so that
+    steps saturate the speed limit away from the target.
+    """
+    gamma = 1.0 if method == "MNF" else 200.0
+    return CoordinatorConfig(gamma=gamma, max_step=0.05, dt=1.0, max_steps=max_steps,
+                             tolerance=0.05, deadlock_window=300, deadlock_threshold=1e-3)

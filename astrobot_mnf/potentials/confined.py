@@ -1,0 +1,96 @@
+"""The confined function psi of the seed paper (eq. psi) and its analytic gradient.
+
+For agent i with e_i = q_i - q_i^t, clearances d_ij to every other object j
+(agents and obstacles) and coalition peer sum S_i = sum_k |e_k|^2:
+
+    psi_i = l1 |e_i|^2 + (l2/a) |e_i|^(1/a) sum_j 1/d_ij^2 + l3 |e_i|^2 S_i
+
+The gradient is each agent's own: w.r.t. q_i with the peers' errors in S_i held
+fixed (each agent descends its own potential; peers only shape it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from astrobot_mnf.potentials.params import MNFParams
+from astrobot_mnf.scene import SceneDistances
+
+
+def repulsion_sums(n: int, pairs: np.ndarray, obstacle_pairs: np.ndarray,
+                   dist: SceneDistances, d_floor: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per-agent sum of 1/d^2 over its objects and the gradient of that sum.
+
+    Parameters
+    ----------
+    n : int
+        Number of agents.
+    pairs, obstacle_pairs : ndarray
+        The scene's pair index arrays.
+    dist : SceneDistances
+        Clearances at the current configuration.
+    d_floor : float
+        Clearances below it count as ``d_floor``; the gradient there keeps the
+        value it has at ``d_floor`` so a touching agent is still pushed apart.
+
+    Returns
+    -------
+    rsum : ndarray, shape (N,)
+    rgrad : ndarray, shape (N, 2)
+        Gradient of ``rsum[i]`` w.r.t. q_i.
+    """
+    dp = np.maximum(dist.pair, d_floor)
+    do = np.maximum(dist.obstacle, d_floor)
+    inv2p, inv2o = dp ** -2, do ** -2
+    gp = (-2.0 * dp ** -3)[:, None]
+    go = (-2.0 * do ** -3)[:, None]
+    i, j, a = pairs[:, 0], pairs[:, 1], obstacle_pairs[:, 0]
+    rsum = (np.bincount(i, inv2p, n) + np.bincount(j, inv2p, n) + np.bincount(a, inv2o, n))
+    rgrad = np.zeros((n, 2))
+    np.add.at(rgrad, i, gp * dist.pair_grad_i)
+    np.add.at(rgrad, j, gp * dist.pair_grad_j)
+    np.add.at(rgrad, a, go * dist.obstacle_grad)
+    return rsum, rgrad
+
+
+def psi_value(e: np.ndarray, rsum: np.ndarray, peer: np.ndarray, alpha: np.ndarray,
+              p: MNFParams) -> np.ndarray:
+    """Confined function from its ingredients; any leading shape ``(..., 2)``.
+
+    Parameters
+    ----------
+    e : ndarray, shape (..., 2)
+        Error to the target.
+    rsum : ndarray, shape (...)
+        Sum of 1/d^2 over the agent's objects.
+    peer : ndarray, shape (...)
+        Associative peer sum S_i.
+    alpha : ndarray or float
+        Confinement factor, broadcast against ``rsum``.
+    p : MNFParams
+        Factors.
+    """
+    en2 = np.einsum("...k,...k->...", e, e)
+    en = np.sqrt(en2)
+    return (p.lambda1 * en2 + (p.lambda2 / alpha) * en ** (1.0 / alpha) * rsum
+            + p.lambda3 * en2 * peer)
+
+
+def psi_gradient(e: np.ndarray, rsum: np.ndarray, rgrad: np.ndarray, peer: np.ndarray,
+                 alpha: np.ndarray, p: MNFParams) -> np.ndarray:
+    """Gradient of :func:`psi_value` w.r.t. the agent's own configuration, shape (..., 2).
+
+    ``rgrad`` (..., 2) is the gradient of ``rsum``. At e = 0 the term
+    |e|^(1/a-2) e is singular; it is set to 0 there (the MNF never uses psi
+    inside the confinement region, which contains the target).
+    """
+    alpha = np.asarray(alpha, dtype=float)
+    en = np.sqrt(np.einsum("...k,...k->...", e, e))
+    ia = 1.0 / alpha
+    with np.errstate(divide="ignore", invalid="ignore"):
+        radial = np.where(en > 0, ia * en ** (ia - 2.0), 0.0)
+    rep = (p.lambda2 * ia)[..., None] if np.ndim(ia) else p.lambda2 * ia
+    gradient = (2.0 * (p.lambda1 + p.lambda3 * peer))[..., None] * e
+    gradient = gradient + rep * ((radial * rsum)[..., None] * e
+                                 + (en ** ia)[..., None] * rgrad)
+    return gradient
