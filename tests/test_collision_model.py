@@ -34,11 +34,11 @@ def test_folded_lattice_has_no_collision(name):
     assert len(m.rr_pairs) > 0
 
 
-def test_desi_field_radius_clips_bases_not_arms():
-    # the preset's field radius clips lattice sites, so folded edge robots stick out
+def test_desi_field_boundary_clears_the_folded_lattice():
+    # the field radius lies one patrol radius beyond the outermost sites
     layout = preset_layout("desi-5000")
     c = CollisionModel(layout).clearances(layout.arrays.fold)
-    assert c.boundary is not None and c.boundary.min() < 0
+    assert c.boundary is not None and c.boundary.min() > 0
 
 
 def test_neighbours_pointed_at_each_other_collide():

@@ -30,7 +30,7 @@ def test_partial_alpha_zone_is_a_fraction():
 def test_single_robot_coverage():
     lay = generate_hex(HexSpec(GEOMETRIES["sdss-v"], 22.4, rings=0, clip_radius=22.4))
     cov = coverage(lay, samples_per_pitch=60)
-    assert cov.fractions[1] == pytest.approx((22.4**2 - 7.6**2) / 22.4**2, abs=0.01)
+    assert cov.fractions[1] == pytest.approx((22.4**2 - 7.6**2) / 44.8**2, abs=0.01)
     assert cov.fractions[2] == 0.0
 
 

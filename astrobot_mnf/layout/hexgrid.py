@@ -94,7 +94,9 @@ class HexSpec:
         ``0`` for none; otherwise a fiducial on every ``k``-th site of the ring just
         outside the grid.
     clip_radius : float or None
-        Drop sites farther than this from the centre (mm); becomes the field radius.
+        Drop sites farther than this from the centre (mm). The layout's field
+        radius becomes ``clip_radius + alpha_len + beta_len``: the farthest fiber
+        reach of the outermost robots, so that no folded robot crosses it.
     sector : tuple of float or None
         Keep only sites whose polar angle lies in ``[start, end)`` (deg), e.g. one
         DESI petal is a 36 degree sector.
@@ -210,8 +212,11 @@ def generate_hex(spec: HexSpec, name: str = "", description: str = "") -> Layout
             fiducials.append(Fiducial(id=len(fiducials), x=x, y=y, radius=geom.fiducial_radius))
     if not robots:
         raise InputError("the grid parameters leave no robot")
+    field_radius = None
+    if spec.clip_radius is not None:
+        field_radius = spec.clip_radius + geom.alpha_len + geom.beta_len
     return Layout(robots=tuple(robots), fiducials=tuple(fiducials),
-                  field_radius=spec.clip_radius, name=name, description=description,
+                  field_radius=field_radius, name=name, description=description,
                   pitch=spec.pitch)
 
 
