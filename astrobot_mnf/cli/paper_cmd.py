@@ -1,0 +1,48 @@
+"""``astrobot-mnf paper``: reproduce the seed paper's tables and figures."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from astrobot_mnf.errors import InputError
+
+
+def _positive_int(name: str, value: int) -> int:
+    if value < 1:
+        raise InputError(f"--{name}: must be >= 1, got {value}")
+    return value
+
+
+def _table(which: int):
+    def run(args) -> int:
+        from astrobot_mnf.paper.tables import format_table, run_table
+
+        data = run_table(which, _positive_int("seeds", args.seeds),
+                         _positive_int("max-steps", args.max_steps))
+        sys.stdout.write((json.dumps(data) if args.json else format_table(data)) + "\n")
+        return 0
+    return run
+
+
+def _figures(args) -> int:
+    from astrobot_mnf.paper.figures import make_figures
+
+    for p in make_figures(args.output):
+        sys.stdout.write(f"{p}\n")
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add the ``paper`` subcommand (table1, table2, figures)."""
+    parser = subparsers.add_parser("paper", help="reproduce the seed paper's simulations")
+    sub = parser.add_subparsers(dest="paper_command", metavar="WHAT", required=True)
+    for which in (1, 2):
+        p = sub.add_parser(f"table{which}", help=f"the paper's Table {which}")
+        p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+        p.add_argument("--seeds", type=int, default=2, help="random scenarios per column")
+        p.add_argument("--max-steps", type=int, default=4000, help="step limit per run")
+        p.set_defaults(func=_table(which))
+    p = sub.add_parser("figures", help="trajectory and potential figures (6 agents)")
+    p.add_argument("-o", "--output", required=True, help="output directory")
+    p.set_defaults(func=_figures)
