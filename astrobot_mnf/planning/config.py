@@ -1,0 +1,142 @@
+"""The validated, frozen configuration of one astrobot coordination run."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+
+from astrobot_mnf.errors import InputError
+
+METHODS = ("mnf", "dnf")
+DIRECTIONS = ("reverse", "forward")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Settings of :func:`astrobot_mnf.planning.plan_field`.
+
+    Attributes
+    ----------
+    method : {"mnf", "dnf"}
+        Potential that steers each robot in joint space.
+    direction : {"reverse", "forward"}
+        ``reverse``: plan targets -> fold, then play it backwards (all robots share
+        one collision-free destination); ``forward``: plan fold -> targets directly.
+    speed_deg_s : float
+        Joint speed limit (deg/s), the same for alpha and beta.
+    step_deg : float
+        Largest joint move per step (deg); the time step is ``step_deg / speed_deg_s``.
+    max_steps : int
+        Step limit of one descent.
+    lambda1, lambda2, lambda3, kernel_beta : float
+        MNF attractive, repulsive, associative and kernel factors (joint-space errors
+        in rad, clearances in units of ``length_scale_mm``).
+    alpha : float or None
+        Confinement factor (> 1); ``None`` solves alpha-dagger per robot (slow).
+    association : str
+        ``"total"``, ``"none"`` or ``"K"`` (an integer string): K uniform coalitions.
+    length_scale_mm : float
+        Clearances are divided by this before entering the potentials.
+    dnf_k, dnf_sensing_mm : float
+        DNF exponent and sensing radius (mm).
+    deadlock_window : int
+        Steps without a new best distance to the goal that mark a robot stuck.
+    perturb_steps : int
+        Length (steps) of one random escape manoeuvre of a stuck robot.
+    max_escapes : int
+        Escape manoeuvres before a robot is declared deadlocked.
+    replan_rounds : int
+        Reverse direction: times the field is re-planned after dropping the targets of
+        robots that could not fold.
+    buffer_mm : float
+        Extra collision buffer added to every robot capsule (mm).
+    seed : int
+        Seed of the escape manoeuvres (and of the random field when none is given).
+    """
+
+    method: str = "mnf"
+    direction: str = "reverse"
+    speed_deg_s: float = 30.0
+    step_deg: float = 1.0
+    max_steps: int = 1500
+    lambda1: float = 1.0
+    lambda2: float = 1.0
+    lambda3: float = 0.001
+    kernel_beta: float = 10.0
+    alpha: float | None = 2.0
+    association: str = "total"
+    length_scale_mm: float = 1.0
+    dnf_k: float = 2.0
+    dnf_sensing_mm: float = 3.0
+    deadlock_window: int = 30
+    perturb_steps: int = 12
+    max_escapes: int = 6
+    replan_rounds: int = 3
+    buffer_mm: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise InputError(f"method: expected one of {', '.join(METHODS)}, got {self.method!r}")
+        if self.direction not in DIRECTIONS:
+            raise InputError(f"direction: expected one of {', '.join(DIRECTIONS)}, "
+                             f"got {self.direction!r}")
+        for name in ("speed_deg_s", "step_deg", "lambda1", "lambda2", "kernel_beta",
+                     "length_scale_mm", "dnf_k", "dnf_sensing_mm"):
+            _positive(name, getattr(self, name))
+        for name in ("lambda3", "buffer_mm"):
+            _positive(name, getattr(self, name), strict=False)
+        if self.step_deg > 10:
+            raise InputError(f"step_deg: at most 10 deg per step, got {self.step_deg!r}")
+        if self.alpha is not None:
+            _positive("alpha", self.alpha)
+            if self.alpha <= 1:
+                raise InputError(f"alpha: must be > 1, got {self.alpha!r}")
+        for name in ("max_steps", "deadlock_window", "perturb_steps"):
+            _integer(name, getattr(self, name), 1)
+        for name in ("max_escapes", "replan_rounds", "seed"):
+            _integer(name, getattr(self, name), 0)
+        a = self.association
+        if not (a in ("total", "none") or (isinstance(a, str) and a.isdigit() and int(a) >= 1)):
+            raise InputError(f"association: expected 'total', 'none' or a coalition count, "
+                             f"got {a!r}")
+
+    @property
+    def dt(self) -> float:
+        """Seconds per step."""
+        return self.step_deg / self.speed_deg_s
+
+    @property
+    def max_step_rad(self) -> float:
+        """Largest joint move per step (rad)."""
+        return math.radians(self.step_deg)
+
+    def to_dict(self) -> dict:
+        """JSON-ready dictionary of every field."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> RunConfig:
+        """Build from a dictionary, rejecting unknown keys."""
+        known = {f.name for f in fields(cls)}
+        extra = sorted(set(d) - known)
+        if extra:
+            raise InputError(f"config: unknown setting {extra[0]!r}")
+        return cls(**d)
+
+    @classmethod
+    def field_names(cls) -> list[str]:
+        """Names of all settings (what ``--sweep NAME=...`` accepts)."""
+        return [f.name for f in fields(cls)]
+
+
+def _positive(name, v, strict=True):
+    ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+    if not ok or (v <= 0 if strict else v < 0):
+        raise InputError(f"{name}: must be a finite number {'>' if strict else '>='} 0, "
+                         f"got {v!r}")
+
+
+def _integer(name, v, lo):
+    if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+        raise InputError(f"{name}: must be an integer >= {lo}, got {v!r}")

@@ -1,0 +1,207 @@
+"""Plan one field: directions, re-planning, verification, and the per-robot report.
+
+- **reverse** (default): descend from the targets to the fold, drop the targets of
+  robots that could not fold and plan again (they then wait folded), and play the
+  final plan backwards. Every robot starts folded and the robots that were kept end
+  exactly on their targets.
+- **forward**: descend from the fold to the targets; robots that stall stay where
+  they stopped.
+
+Whatever the direction, the trajectory is verified with the collision engine
+(``verify``) before it is reported.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from astrobot_mnf.collision import CollisionModel, verify
+from astrobot_mnf.planning.config import RunConfig
+from astrobot_mnf.planning.descent import Descent, descend
+from astrobot_mnf.targets import Assignment, assign_targets, random_targets
+
+#: How many nearest neighbours are logged as blocking a failed robot.
+N_BLOCKING = 3
+
+
+@dataclass
+class FieldResult:
+    """Trajectories and per-robot status of one planned field.
+
+    Attributes
+    ----------
+    robot_ids : ndarray of int, shape (N,)
+    has_target : ndarray of bool, shape (N,)
+        The robot had a usable target.
+    target_angles : ndarray, shape (N, 2)
+        Targets (rad); fold rows for robots without one.
+    reached : ndarray of bool, shape (N,)
+        The robot ends exactly on its target.
+    convergence_step : ndarray of int, shape (N,)
+        Step after which the robot no longer moves, for reached robots; -1 otherwise.
+    failure : ndarray of str, shape (N,)
+        ``""`` (reached or no target), ``"deadlock"`` (stalled, target given up),
+        ``"target_rejected"`` (the target failed validation).
+    blocking : ndarray of int, shape (N, 3)
+        Ids of the nearest neighbours (smallest clearance) of each failed robot where
+        it stalled, -1 padded.
+    paths : ndarray, shape (T+1, N, 2)
+        Joint angles of every robot at every step (rad), starting at the fold.
+    steps, motion_time_s, wall_s : int, float, float
+    collisions : int
+        Collisions found by ``verify`` (must be 0).
+    verification : dict
+        ``VerifyReport.to_dict()``.
+    strategy : dict
+        What the planner did: replanning rounds, escapes, guard fallbacks.
+    rejected : list of dict
+        The target validation problems.
+    """
+
+    robot_ids: np.ndarray
+    has_target: np.ndarray
+    target_angles: np.ndarray
+    reached: np.ndarray
+    convergence_step: np.ndarray
+    failure: np.ndarray
+    blocking: np.ndarray
+    paths: np.ndarray
+    steps: int
+    motion_time_s: float
+    wall_s: float
+    collisions: int
+    verification: dict = field(default_factory=dict)
+    strategy: dict = field(default_factory=dict)
+    rejected: list = field(default_factory=list)
+
+    @property
+    def completeness(self) -> float:
+        """Fraction of robots with a usable target that reach it (1.0 without targets)."""
+        n = int(self.has_target.sum())
+        return float(self.reached.sum()) / n if n else 1.0
+
+    def to_summary(self) -> dict:
+        """JSON-ready summary (the ``--json`` output of the run command)."""
+        failed = np.flatnonzero(self.has_target & ~self.reached)
+        return {
+            "robots": int(len(self.robot_ids)),
+            "targets": int(self.has_target.sum()),
+            "completeness": self.completeness,
+            "reached": int(self.reached.sum()),
+            "deadlocked": [int(self.robot_ids[i]) for i in failed],
+            "failures": {str(int(self.robot_ids[i])): {
+                "reason": str(self.failure[i]),
+                "blocking": [int(b) for b in self.blocking[i] if b >= 0]} for i in failed},
+            "rejected_targets": self.rejected,
+            "collisions": int(self.collisions),
+            "steps": int(self.steps),
+            "motion_time_s": float(self.motion_time_s),
+            "wall_s": float(self.wall_s),
+            "strategy": self.strategy,
+        }
+
+
+def _blocking(model: CollisionModel, q: np.ndarray, robots: np.ndarray) -> np.ndarray:
+    out = np.full((model.n_robots, N_BLOCKING), -1, dtype=np.int64)
+    if not robots.size:
+        return out
+    c = model.clearances(q, gradients=False)
+    ids = model.arrays.ids
+    for i in robots:  # failed robots only: a handful, once per field
+        rows = np.flatnonzero((model.rr_pairs == i).any(axis=1))
+        other = np.where(model.rr_pairs[rows, 0] == i, model.rr_pairs[rows, 1],
+                         model.rr_pairs[rows, 0])
+        order = np.argsort(c.rr[rows], kind="stable")[:N_BLOCKING]
+        out[i, :order.size] = ids[other[order]]
+    return out
+
+
+def _convergence(path: np.ndarray, reached: np.ndarray) -> np.ndarray:
+    moved = np.any(path != path[-1], axis=2)  # (T+1, N): not yet at the final angles
+    last = np.where(moved.any(axis=0), moved.shape[0] - 1 - np.argmax(moved[::-1], axis=0), -1)
+    return np.where(reached, last + 1, -1)
+
+
+def plan_field(model: CollisionModel, assignment: Assignment, config: RunConfig,
+               verify_result: bool = True) -> FieldResult:
+    """Plan collision-free moves from the fold to the targets of ``assignment``.
+
+    Parameters
+    ----------
+    model : CollisionModel
+        Collision model of the layout (its buffer is the one planned with).
+    assignment : Assignment
+        Usable targets (``assign_targets``).
+    config : RunConfig
+    verify_result : bool
+        Verify the trajectory with the collision engine (always on in the CLI).
+
+    Returns
+    -------
+    FieldResult
+    """
+    t0 = time.perf_counter()
+    arr = model.arrays
+    rng = np.random.default_rng(config.seed)
+    fold = arr.parked.copy()
+    has = assignment.has_target.copy()
+    targets = assignment.angles
+    failure = np.full(model.n_robots, "", dtype=object)
+    escapes = 0
+    rounds = 0
+    if config.direction == "reverse":
+        keep = has.copy()
+        for rounds in range(1, config.replan_rounds + 2):
+            q0 = np.where(keep[:, None], targets, fold)
+            res = descend(model, q0, fold, keep, config, rng)
+            escapes += int(res.escapes.sum())
+            if not res.deadlocked.any() or rounds > config.replan_rounds:
+                break
+            stalled_at = res.path[-1]
+            failure[res.deadlocked] = "deadlock"
+            blocking_src = (stalled_at, res.deadlocked.copy())
+            keep &= ~res.deadlocked
+        if res.deadlocked.any():  # still stuck after the last round: keep them folded
+            keep &= ~res.deadlocked
+            failure[res.deadlocked] = "deadlock"
+            res = descend(model, np.where(keep[:, None], targets, fold), fold, keep, config, rng)
+        path = res.path[::-1].copy()
+        reached = keep & res.reached
+        fallbacks = res.fallbacks
+    else:
+        res = descend(model, fold, targets, has, config, rng)
+        path, reached, fallbacks = res.path, has & res.reached, res.fallbacks
+        escapes, rounds = int(res.escapes.sum()), 1
+        failure[has & ~reached] = "deadlock"
+    failed = np.flatnonzero(has & ~reached)
+    if config.direction == "reverse" and failed.size:
+        q_block, _ = blocking_src
+    else:
+        q_block = path[-1]
+    blocking = _blocking(model, q_block, failed)
+    report = verify(model, path).to_dict() if verify_result else {}
+    return FieldResult(
+        robot_ids=arr.ids.copy(), has_target=has, target_angles=targets.copy(),
+        reached=reached, convergence_step=_convergence(path, reached),
+        failure=np.array(failure, dtype=str), blocking=blocking, paths=path,
+        steps=len(path) - 1, motion_time_s=(len(path) - 1) * config.dt,
+        wall_s=time.perf_counter() - t0,
+        collisions=int(report.get("n_collisions", 0)), verification=report,
+        strategy={"direction": config.direction, "method": config.method,
+                  "rounds": rounds, "escapes": escapes,
+                  "guard_full": int(fallbacks[0]), "guard_beta_only": int(fallbacks[1]),
+                  "guard_alpha_only": int(fallbacks[2]), "guard_stayed": int(fallbacks[3])},
+        rejected=[p.to_dict() for p in assignment.problems],
+    )
+
+
+def run_random_field(model: CollisionModel, seed: int, config: RunConfig) -> FieldResult:
+    """Plan a random collision-free field drawn with ``seed`` (see ``random_targets``)."""
+    assignment = assign_targets(model, random_targets(model, seed))
+    return plan_field(model, assignment, config)
+
+
+__all__ = ["FieldResult", "plan_field", "run_random_field", "Descent"]

@@ -1,0 +1,118 @@
+"""``AstrobotScene``: two-arm robots in joint space, seen through the scene interface.
+
+Each agent's configuration is its ``(alpha, beta)`` in radians; its "distance" to a
+neighbour or a fiducial is the arm-capsule clearance from the collision engine,
+divided by ``length_scale`` (mm) so that the potentials see a dimensionless number;
+the gradient is the clearance gradient w.r.t. the robot's own joints (mm/rad,
+divided by the same scale). The field boundary, when the layout has one, is one
+more obstacle per robot. Joint limits are the box bounds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from astrobot_mnf.collision import CollisionModel
+from astrobot_mnf.planning.pairs import PairClearances, pair_clearances
+from astrobot_mnf.scene import Scene, SceneDistances
+
+#: Clearance reported for pairs that are not evaluated (no live robot in them).
+FAR = np.inf
+
+
+class AstrobotScene(Scene):
+    """Robots of a layout in joint space, with goals and a set of live robots.
+
+    Parameters
+    ----------
+    model : CollisionModel
+        Collision model of the layout.
+    goals : ndarray, shape (N, 2)
+        Joint-space goal of every robot (rad): the targets going forward, the fold
+        in reverse.
+    length_scale : float
+        Clearance unit (mm) the potentials see.
+
+    Notes
+    -----
+    Only pairs with at least one *live* robot (``set_live``) are evaluated; the
+    others read as infinitely far, which removes them from every repulsion sum.
+    A robot that no longer moves needs no gradient, and its neighbours still see it
+    through the pairs they share with it.
+    """
+
+    def __init__(self, model: CollisionModel, goals: np.ndarray, length_scale: float = 1.0):
+        self.model = model
+        self.targets = np.asarray(goals, dtype=float)
+        arr = model.arrays
+        self.lower = np.stack([arr.alpha_limits[:, 0], arr.beta_limits[:, 0]], axis=1)
+        self.upper = np.stack([arr.alpha_limits[:, 1], arr.beta_limits[:, 1]], axis=1)
+        self.pairs = model.rr_pairs
+        n = model.n_robots
+        bd = np.stack([np.arange(n), len(model.rf_pairs) + np.arange(n)], axis=1)
+        self._has_bd = model.field_radius is not None
+        self.obstacle_pairs = (np.vstack([model.rf_pairs, bd]) if self._has_bd
+                               else model.rf_pairs)
+        self.scale = float(length_scale)
+        self.set_live(np.ones(n, dtype=bool))
+        self.last: PairClearances | None = None
+
+    def set_live(self, live: np.ndarray) -> None:
+        """Evaluate only the pairs that involve a robot of boolean mask ``live`` (N,)."""
+        live = np.asarray(live, dtype=bool)
+        self.live = live
+        self.rr_idx = np.flatnonzero(live[self.model.rr_pairs].any(axis=1))
+        self.rf_idx = np.flatnonzero(live[self.model.rf_pairs[:, 0]])
+        self.bd_idx = np.flatnonzero(live)
+
+    def raw(self, q: np.ndarray, gradients: bool = True) -> PairClearances:
+        """Clearances (mm) of the live pairs at ``q``, as a :class:`PairClearances`."""
+        ang = self.model.prepare(q)
+        return pair_clearances(self.model, ang, self.rr_idx, self.rf_idx, self.bd_idx,
+                               gradients)
+
+    def distances(self, q: np.ndarray) -> SceneDistances:
+        """Scaled clearances and gradients of every pair (non-live pairs read as far)."""
+        c = self.last = self.raw(q, gradients=True)
+        s = self.scale
+        P, F, n = len(self.model.rr_pairs), len(self.model.rf_pairs), self.n_agents
+        pair = np.full(P, FAR)
+        gi, gj = np.zeros((P, 2)), np.zeros((P, 2))
+        pair[self.rr_idx] = c.rr / s
+        gi[self.rr_idx], gj[self.rr_idx] = c.rr_grad_i / s, c.rr_grad_j / s
+        M = F + (n if self._has_bd else 0)
+        obs, og = np.full(M, FAR), np.zeros((M, 2))
+        obs[self.rf_idx] = c.rf / s
+        og[self.rf_idx] = c.rf_grad / s
+        if self._has_bd:
+            obs[F + self.bd_idx] = c.bd / s
+            og[F + self.bd_idx] = c.bd_grad / s
+        # offline robots have zero gradients from the model already
+        return SceneDistances(pair, gi, gj, obs, og)
+
+    def confinement_radius(self) -> np.ndarray:
+        """Provable object-free joint-space radius around each goal (rad).
+
+        With every robot at its goal, robot i's smallest clearance ``c_i`` (mm) to
+        anything cannot close while its joints move by less than
+        ``c_i / sqrt(R_alpha^2 + R_beta^2)``: a joint move ``(da, db)`` moves every
+        capsule point by at most ``|da| R_alpha + |db| R_beta``, and Cauchy-Schwarz
+        bounds that by ``|(da, db)| sqrt(R_alpha^2 + R_beta^2)``.
+        """
+        c = self.model.clearances(self.targets, gradients=False)
+        n = self.n_agents
+        cmin = np.full(n, np.inf)
+        np.minimum.at(cmin, self.model.rr_pairs[:, 0], c.rr)
+        np.minimum.at(cmin, self.model.rr_pairs[:, 1], c.rr)
+        np.minimum.at(cmin, self.model.rf_pairs[:, 0], c.rf)
+        if c.boundary is not None:
+            cmin = np.minimum(cmin, c.boundary)
+        lever = np.hypot(self.model.reach_alpha, self.model.reach_beta)
+        # an isolated robot: bound r by a full turn so omega stays meaningful
+        return np.minimum(cmin / lever, 2 * np.pi)
+
+    def collisions(self, q: np.ndarray) -> int:
+        """Number of pairs in contact (clearance <= 0) at ``q``, over all pairs."""
+        c = self.model.clearances(q, gradients=False)
+        bd = 0 if c.boundary is None else int(np.count_nonzero(c.boundary <= 0))
+        return int(np.count_nonzero(c.rr <= 0) + np.count_nonzero(c.rf <= 0)) + bd
