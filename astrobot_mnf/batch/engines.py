@@ -1,0 +1,201 @@
+"""Where fields are planned: in-process, a local process pool, or Dask distributed.
+
+Every engine runs the same worker function, :func:`solve`, and yields
+:class:`~astrobot_mnf.batch.store.FieldRecord` objects as fields complete; the caller
+(one process) writes them. Workers build the :class:`CollisionModel` once per layout
+and keep it, because building neighbour lists costs more than a small field.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import json
+import os
+import signal
+from collections.abc import Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+
+import numpy as np
+
+from astrobot_mnf.batch.jobs import FieldJob
+from astrobot_mnf.batch.store import FieldRecord
+from astrobot_mnf.errors import InputError
+
+ARRAYS = ("robot_ids", "has_target", "target_angles", "reached", "convergence_step",
+          "failure", "blocking")
+
+
+@dataclass(frozen=True)
+class SolveContext:
+    """What every field of a batch shares, apart from the layout (sent once)."""
+
+    layout_key: str
+    solver: str
+    config: dict
+    keep_paths: bool
+
+
+def layout_key(layout: dict) -> str:
+    """A digest of the layout dictionary, naming it in the per-process model cache."""
+    return hashlib.sha256(json.dumps(layout, sort_keys=True).encode()).hexdigest()[:16]
+
+
+_MODELS: dict = {}  # layout_key -> CollisionModel, per worker process
+_POOL_LAYOUT: dict = {}
+
+
+def _model(key: str, layout: dict):
+    if key not in _MODELS:
+        from astrobot_mnf.collision import CollisionModel
+        from astrobot_mnf.layout import layout_from_dict
+        _MODELS.clear()  # one layout at a time is all a batch needs
+        _MODELS[key] = CollisionModel(layout_from_dict(layout))
+    return _MODELS[key]
+
+
+def record_from_result(res, job: FieldJob, keep_paths: bool) -> FieldRecord:
+    """Turn a solver's ``FieldResult`` into what the writer stores.
+
+    The summary counts are computed here from the per-robot arrays, so the table
+    does not depend on how the solver formats its own summary.
+    """
+    arrays = {k: np.asarray(getattr(res, k)) for k in ARRAYS}
+    arrays["failure"] = np.asarray([str(x) for x in arrays["failure"]], dtype=object)
+    if keep_paths:
+        arrays["paths"] = np.asarray(res.paths)
+    has = arrays["has_target"].astype(bool)
+    summary = {
+        "job": job.job, "field": job.field, "combo": job.combo, "seed": job.seed,
+        "targets_file": job.targets or "", "robots": int(has.size),
+        "targets": int(has.sum()),
+        "reached": int((arrays["reached"].astype(bool) & has).sum()),
+        "deadlocked": int((arrays["failure"] == "deadlock").sum()),
+        "completeness": float(res.completeness), "steps": int(res.steps),
+        "motion_time_s": float(res.motion_time_s), "wall_s": float(res.wall_s),
+        "collisions": int(res.collisions),
+    }
+    summary.update({f"param_{k}": v for k, v in job.params.items()})
+    return FieldRecord(job=job.job, field=job.field, combo=job.combo, seed=job.seed,
+                       targets=job.targets or "", params=dict(job.params), arrays=arrays,
+                       summary=summary)
+
+
+def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:
+    """Plan one field (the worker function of every engine).
+
+    Parameters
+    ----------
+    layout : dict
+        Layout dictionary (the model is cached per process by ``ctx.layout_key``).
+    ctx : SolveContext
+        Solver module, base configuration, whether to keep paths.
+    job : FieldJob
+        The field: seed or targets file, swept settings.
+
+    Returns
+    -------
+    FieldRecord
+    """
+    from astrobot_mnf.planning.config import RunConfig
+
+    model = _model(ctx.layout_key, layout)
+    solver = importlib.import_module(ctx.solver)
+    config = RunConfig.from_dict({**ctx.config, **job.params})
+    if job.targets:
+        from astrobot_mnf.targets import assign_targets, load_targets
+        res = solver.plan_field(model, assign_targets(model, load_targets(job.targets)),
+                                config)
+    else:
+        res = solver.run_random_field(model, job.seed, config)
+    return record_from_result(res, job, ctx.keep_paths)
+
+
+def _pool_init(layout: dict) -> None:
+    # Ctrl-C goes to the whole process group; the parent alone decides what stops.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _POOL_LAYOUT.clear()
+    _POOL_LAYOUT["layout"] = layout
+
+
+def _pool_solve(ctx: SolveContext, job: FieldJob) -> FieldRecord:
+    return solve(_POOL_LAYOUT["layout"], ctx, job)
+
+
+def run_inline(layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob]) -> Iterator:
+    """Plan the fields one after another in this process (``--workers 1``)."""
+    for job in jobs:
+        yield solve(layout, ctx, job)
+
+
+def run_pool(layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob],
+             workers: int) -> Iterator[FieldRecord]:
+    """Plan the fields on a local process pool, yielding each as it completes.
+
+    At most ``2 * workers`` fields are in flight, so results (with paths, large)
+    never pile up in memory.
+    """
+    jobs = list(jobs)
+    ex = ProcessPoolExecutor(max_workers=workers, initializer=_pool_init,
+                             initargs=(layout,))
+    pending, nxt = set(), 0
+    try:
+        while nxt < len(jobs) or pending:
+            while nxt < len(jobs) and len(pending) < 2 * workers:
+                pending.add(ex.submit(_pool_solve, ctx, jobs[nxt]))
+                nxt += 1
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                yield fut.result()
+        ex.shutdown(wait=True)
+    finally:
+        if pending or nxt < len(jobs):
+            # Interrupted: workers ignore SIGINT, so stop them instead of waiting for
+            # their current fields (which would be redone on resume anyway).
+            for proc in list(getattr(ex, "_processes", {}).values()):
+                proc.terminate()
+            ex.shutdown(wait=False, cancel_futures=True)
+
+
+def run_dask(layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob], scheduler: str,
+             workers: int) -> Iterator[FieldRecord]:
+    """Plan the fields on Dask distributed, yielding each as it completes.
+
+    Parameters
+    ----------
+    scheduler : str
+        ``tcp://HOST:PORT`` of a running scheduler, or ``local`` to start a
+        ``LocalCluster`` of ``workers`` single-threaded processes on loopback.
+    """
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise InputError("--scheduler needs dask[distributed] "
+                         "(pip install 'astrobot-mnf[dask]')") from None
+    cluster = None
+    try:
+        if scheduler == "local":
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, host="127.0.0.1")
+            client = Client(cluster)
+        else:
+            client = Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        if cluster is not None:
+            cluster.close()
+        raise InputError(f"--scheduler: cannot connect to {scheduler!r} ({exc})") from None
+    try:
+        # The layout travels to each worker once, not with every field.
+        lay = client.scatter(layout, broadcast=True, hash=False)
+        tag = os.urandom(4).hex()
+        futs = [client.submit(solve, lay, ctx, job, key=f"astrobot-field-{tag}-{job.job}",
+                              pure=False) for job in jobs]
+        for fut in as_completed(futs):
+            rec = fut.result()
+            fut.release()
+            yield rec
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

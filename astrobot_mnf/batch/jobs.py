@@ -1,0 +1,254 @@
+"""What a batch runs: the specification, sweeps, per-field jobs and their seeds.
+
+A batch is ``fields`` field seeds (or target files) times the cartesian product of
+the swept parameter values. Every parameter combination runs on the *same* field
+seeds, so completeness versus a parameter is a paired comparison.
+
+Field seeds are derived from the batch seed ``S`` and the field number ``i`` as
+``numpy.random.SeedSequence([S, i]).generate_state(1)[0]`` (a 32-bit integer): they
+are independent of the engine, of the worker count and of completion order.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from astrobot_mnf.errors import InputError
+from astrobot_mnf.planning.config import RunConfig
+
+#: Target files a ``--targets-dir`` contributes, in sorted name order.
+TARGET_SUFFIXES = (".json", ".csv")
+#: Where the field solver lives; tests substitute a fast stand-in.
+DEFAULT_SOLVER = "astrobot_mnf.planning"
+
+
+def field_seed(batch_seed: int, field_index: int) -> int:
+    """The seed of field ``field_index`` of a batch seeded with ``batch_seed``.
+
+    Parameters
+    ----------
+    batch_seed : int
+        The ``--seed`` of the batch (>= 0).
+    field_index : int
+        Field number, 0-based.
+
+    Returns
+    -------
+    int
+        A seed in ``[0, 2**32)``, the same on every machine and engine.
+    """
+    ss = np.random.SeedSequence([int(batch_seed), int(field_index)])
+    return int(ss.generate_state(1, dtype=np.uint32)[0])
+
+
+def _setting_kind(name: str) -> str:
+    # RunConfig uses postponed annotations, so its field types are strings.
+    types = {f.name: str(f.type) for f in dataclasses.fields(RunConfig)}
+    if name not in types:
+        raise InputError(f"--sweep/--set: unknown setting {name!r} (known: "
+                         f"{', '.join(types)})")
+    return types[name]
+
+
+def parse_value(name: str, text: str):
+    """Convert the text of a setting value to the type of that RunConfig field.
+
+    Parameters
+    ----------
+    name : str
+        A :class:`~astrobot_mnf.planning.RunConfig` field name.
+    text : str
+        The value as typed on the command line.
+
+    Returns
+    -------
+    object
+        ``int``, ``float``, ``str``, ``bool`` or ``None`` (``"none"`` for an optional).
+
+    Raises
+    ------
+    InputError
+        Unknown name, or a value that does not convert or fails validation.
+    """
+    kind = _setting_kind(name)
+    t = text.strip()
+    try:
+        if "None" in kind and t.lower() == "none":
+            value = None
+        elif kind.startswith("bool"):
+            if t.lower() not in ("true", "false", "1", "0"):
+                raise ValueError(t)
+            value = t.lower() in ("true", "1")
+        elif kind.startswith("int"):
+            value = int(t)
+        elif kind.startswith("float"):
+            value = float(t)
+        else:
+            value = t
+    except ValueError:
+        raise InputError(f"{name}: cannot read {text!r} as {kind}") from None
+    dataclasses.replace(RunConfig(), **{name: value})  # validates; raises InputError
+    return value
+
+
+def parse_assignment(spec: str, many: bool) -> tuple[str, list]:
+    """Parse ``NAME=V`` (``many=False``) or ``NAME=V1,V2,...`` (``many=True``)."""
+    opt = "--sweep" if many else "--set"
+    name, sep, values = spec.partition("=")
+    name = name.strip()
+    if not sep or not name or not values.strip():
+        raise InputError(f"{opt}: expected NAME={'V1,V2,...' if many else 'VALUE'}, "
+                         f"got {spec!r}")
+    parts = [v for v in values.split(",")] if many else [values]
+    if any(not p.strip() for p in parts):
+        raise InputError(f"{opt}: empty value in {spec!r}")
+    parsed = [parse_value(name, p) for p in parts]
+    if len(set(map(repr, parsed))) != len(parsed):
+        raise InputError(f"{opt}: repeated value in {spec!r}")
+    return name, parsed
+
+
+@dataclass(frozen=True)
+class FieldJob:
+    """One field to plan: which field, which parameters, which seed or targets file.
+
+    Attributes
+    ----------
+    job : int
+        Position in the batch, ``combo * n_fields + field``; the HDF5 group name.
+    field : int
+        Field number within its parameter combination.
+    combo : int
+        Index of the parameter combination (0 when nothing is swept).
+    seed : int
+        Field seed (see :func:`field_seed`).
+    params : dict
+        The swept settings of this combination.
+    targets : str or None
+        Targets file, or ``None`` for random targets from ``seed``.
+    """
+
+    job: int
+    field: int
+    combo: int
+    seed: int
+    params: dict
+    targets: str | None = None
+
+
+@dataclass(frozen=True)
+class BatchSpec:
+    """Everything that determines a batch's results (not how it is executed).
+
+    Attributes
+    ----------
+    layout : dict
+        The layout as its JSON dictionary (``layout_to_dict``).
+    fields : int
+        Fields per parameter combination.
+    seed : int
+        Batch seed.
+    config : dict
+        Base :class:`RunConfig` as a dictionary.
+    sweep : tuple of (str, tuple)
+        Swept settings and their values, in command-line order.
+    targets : tuple of str
+        Target files (empty for random fields).
+    keep_paths : bool
+        Store every field's joint paths.
+    solver : str
+        Module providing ``run_random_field`` and ``plan_field``.
+    """
+
+    layout: dict
+    fields: int
+    seed: int = 0
+    config: dict = field(default_factory=lambda: RunConfig().to_dict())
+    sweep: tuple = ()
+    targets: tuple = ()
+    keep_paths: bool = False
+    solver: str = DEFAULT_SOLVER
+
+    def __post_init__(self):
+        if isinstance(self.fields, bool) or not isinstance(self.fields, int) or self.fields < 1:
+            raise InputError(f"--fields: must be an integer >= 1, got {self.fields!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise InputError(f"--seed: must be an integer >= 0, got {self.seed!r}")
+        if self.targets and self.fields > len(self.targets):
+            raise InputError(f"--fields: {self.fields} fields asked for but only "
+                             f"{len(self.targets)} target files given")
+        RunConfig.from_dict(self.config)
+        names = [n for n, _ in self.sweep]
+        if len(set(names)) != len(names):
+            raise InputError("--sweep: a setting is swept twice")
+
+    @property
+    def sweep_names(self) -> list[str]:
+        """Swept setting names, in order."""
+        return [n for n, _ in self.sweep]
+
+    def combos(self) -> list[dict]:
+        """Every parameter combination (cartesian product), first name slowest."""
+        values = [vals for _, vals in self.sweep]
+        return [dict(zip(self.sweep_names, c, strict=True))
+                for c in itertools.product(*values)]
+
+    def jobs(self) -> list[FieldJob]:
+        """All field jobs of the batch, in job order."""
+        out = []
+        for c, params in enumerate(self.combos()):
+            for i in range(self.fields):
+                out.append(FieldJob(job=c * self.fields + i, field=i, combo=c,
+                                    seed=field_seed(self.seed, i), params=params,
+                                    targets=self.targets[i] if self.targets else None))
+        return out
+
+    def identity(self) -> dict:
+        """JSON-ready dictionary of the settings a resumed run must match."""
+        return {"layout_sha256": hashlib.sha256(_canon(self.layout).encode()).hexdigest(),
+                "fields": self.fields, "seed": self.seed, "config": self.config,
+                "sweep": [[n, list(v)] for n, v in self.sweep],
+                "targets": [_file_digest(p) for p in self.targets],
+                "keep_paths": self.keep_paths}
+
+    def to_dict(self) -> dict:
+        """JSON-ready dictionary of the whole specification (layout excluded)."""
+        return {"fields": self.fields, "seed": self.seed, "config": self.config,
+                "sweep": [[n, list(v)] for n, v in self.sweep],
+                "targets": list(self.targets), "keep_paths": self.keep_paths,
+                "solver": self.solver,
+                "seed_rule": "numpy.random.SeedSequence([seed, field]).generate_state(1)[0]"}
+
+
+def _canon(obj) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"))
+
+
+def _file_digest(path: str) -> list:
+    data = Path(path).read_bytes()
+    return [Path(path).name, hashlib.sha256(data).hexdigest()]
+
+
+def target_files(directory: str | Path) -> list[str]:
+    """Target files of a ``--targets-dir``, sorted by name.
+
+    Raises
+    ------
+    InputError
+        The directory does not exist or holds no ``.json``/``.csv`` file.
+    """
+    d = Path(directory)
+    if not d.is_dir():
+        raise InputError(f"--targets-dir: {directory}: not a directory")
+    files = sorted(str(p) for p in d.iterdir()
+                   if p.is_file() and p.suffix.lower() in TARGET_SUFFIXES)
+    if not files:
+        raise InputError(f"--targets-dir: {directory}: no .json or .csv target files")
+    return files

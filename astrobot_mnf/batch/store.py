@@ -1,0 +1,351 @@
+"""The HDF5 batch file: schema, the single writer, validation on open, ``load_batch``.
+
+Layout of a batch file (format ``astrobot-mnf-batch``, version 1; see
+``docs/formats.md``)::
+
+    /                 attrs: format, format_version, package_version, created,
+                             command_line, spec_json, identity_json, layout_json,
+                             units_json, n_jobs, sweep_names
+    /fields/000042    one group per finished field (name = job number, 6 digits)
+        attrs: job, field, combo, seed, targets, params_json, summary_json,
+               finished (written last)
+        robot_ids (N,) int64, has_target (N,) bool, target_angles (N, 2) float64 rad,
+        reached (N,) bool, convergence_step (N,) int64 (-1: never),
+        failure (N,) str, blocking (N, K) int64 (-1 padded),
+        paths (T+1, N, 2) float32 rad, gzip   [only with --keep-paths]
+    /summary          one row per finished field, compound dtype (SUMMARY_COLUMNS
+                      plus param_<name> per swept setting), in completion order
+
+Crash safety: only this module's :class:`BatchWriter` writes, from one process. A
+field's datasets are written first, then its summary row, then its ``finished``
+attribute, then the file is flushed; a group without ``finished`` is incomplete and
+is dropped when the file is next opened for writing, and the summary table can be
+rebuilt from the finished groups' ``summary_json``. The file uses the default
+(oldest) HDF5 format on purpose: the ``libver='latest'`` superblock records "open
+for writing" and a killed writer would leave a file HDF5 refuses to open.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+from dataclasses import dataclass
+
+import h5py
+import numpy as np
+
+from astrobot_mnf import __version__
+from astrobot_mnf.errors import InputError
+
+FORMAT = "astrobot-mnf-batch"
+FORMAT_VERSION = 1
+#: Fixed summary columns and their dtypes (swept settings add ``param_<name>``).
+SUMMARY_COLUMNS = (
+    ("job", "i8"), ("field", "i8"), ("combo", "i8"), ("seed", "i8"),
+    ("targets_file", "str"), ("robots", "i8"), ("targets", "i8"), ("reached", "i8"),
+    ("deadlocked", "i8"), ("completeness", "f8"), ("steps", "i8"),
+    ("motion_time_s", "f8"), ("wall_s", "f8"), ("collisions", "i8"),
+)
+UNITS = {"target_angles": "rad", "paths": "rad", "motion_time_s": "s", "wall_s": "s",
+         "convergence_step": "steps"}
+_STR = h5py.string_dtype("utf-8")
+
+
+def _np_dtype(kind):
+    return _STR if kind == "str" else np.dtype(kind)
+
+
+def param_kind(values) -> str:
+    """Column dtype of a swept setting with these values (None stored as NaN)."""
+    vals = [v for v in values if v is not None]
+    if all(isinstance(v, bool) for v in vals):
+        return "?" if len(vals) == len(values) else "f8"
+    if all(isinstance(v, int) for v in vals) and len(vals) == len(values):
+        return "i8"
+    if all(isinstance(v, int | float) for v in vals):
+        return "f8"
+    return "str"
+
+
+def summary_dtype(sweep) -> np.dtype:
+    """The compound dtype of the summary table for a sweep ``[(name, values), ...]``."""
+    cols = list(SUMMARY_COLUMNS) + [(f"param_{n}", param_kind(list(v))) for n, v in sweep]
+    return np.dtype([(n, _np_dtype(k)) for n, k in cols])
+
+
+@dataclass
+class FieldRecord:
+    """A finished field as it travels from a worker to the writer.
+
+    Attributes
+    ----------
+    job, field, combo, seed : int
+        Identity of the field (see :class:`~astrobot_mnf.batch.jobs.FieldJob`).
+    targets : str
+        Targets file, '' for a random field.
+    params : dict
+        Swept settings of this field.
+    arrays : dict of str to numpy.ndarray
+        ``robot_ids``, ``has_target``, ``target_angles``, ``reached``,
+        ``convergence_step``, ``failure``, ``blocking`` and optionally ``paths``.
+    summary : dict
+        The summary row (JSON-ready scalars).
+    """
+
+    job: int
+    field: int
+    combo: int
+    seed: int
+    targets: str
+    params: dict
+    arrays: dict
+    summary: dict
+
+
+def _utcnow() -> str:
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+
+
+def _open(path, mode):
+    try:
+        return h5py.File(path, mode)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot open the batch file ({exc}); it may be in use by "
+                         "another run, or not an HDF5 file") from None
+
+
+class BatchWriter:
+    """The only writer of a batch file; creates it or reopens it to resume.
+
+    Parameters
+    ----------
+    path : str or Path
+        The batch file.
+    identity : dict
+        The settings a resumed run must match (``BatchSpec.identity()``).
+    attrs : dict
+        Root attributes for a new file (``spec_json``, ``layout_json``, ...).
+    sweep : list of (str, list)
+        Swept settings, to build the summary dtype.
+    n_jobs : int
+        Fields the batch holds when complete.
+
+    Raises
+    ------
+    InputError
+        The file exists but is not a batch file, or was made with other settings.
+    """
+
+    def __init__(self, path, identity: dict, attrs: dict, sweep, n_jobs: int):
+        self.path = str(path)
+        self._identity = json.dumps(identity, sort_keys=True)
+        self._dtype = summary_dtype(sweep)
+        self.resumed = os.path.exists(self.path)
+        self.done: set[int] = set()
+        self.f = _open(self.path, "a" if self.resumed else "x")
+        try:
+            if self.resumed:
+                self._check_resumable(identity)
+                self._repair()
+            else:
+                self._create(attrs, n_jobs)
+        except BaseException:
+            self.f.close()
+            raise
+
+    def _create(self, attrs, n_jobs):
+        a = self.f.attrs
+        a["format"] = FORMAT
+        a["format_version"] = FORMAT_VERSION
+        a["package_version"] = __version__
+        a["created"] = _utcnow()
+        a["identity_json"] = self._identity
+        a["units_json"] = json.dumps(UNITS)
+        a["n_jobs"] = n_jobs
+        for k, v in attrs.items():
+            a[k] = v
+        self.f.create_group("fields")
+        self.f.create_dataset("summary", shape=(0,), maxshape=(None,), dtype=self._dtype,
+                              chunks=(256,))
+        self.f.flush()
+
+    def _check_resumable(self, identity):
+        a = self.f.attrs
+        if a.get("format") != FORMAT:
+            raise InputError(f"{self.path}: exists and is not an astrobot-mnf batch file; "
+                             "choose another --out")
+        old = json.loads(a["identity_json"])
+        if old != json.loads(self._identity):
+            diff = sorted(k for k in set(old) | set(identity) if old.get(k) != identity.get(k))
+            raise InputError(f"{self.path}: made with a different configuration "
+                             f"(differs in: {', '.join(diff)}); refusing to resume — "
+                             "choose another --out or delete the file")
+
+    def _repair(self):
+        """Drop incomplete field groups; rebuild the summary if it disagrees."""
+        fields = self.f["fields"]
+        done = {}
+        for name in list(fields):
+            g = fields[name]
+            if g.attrs.get("finished", False):
+                done[int(g.attrs["job"])] = json.loads(g.attrs["summary_json"])
+            else:
+                del fields[name]
+        table = self.f["summary"][:]
+        jobs = list(table["job"]) if len(table) else []
+        if sorted(jobs) != sorted(done) or len(set(jobs)) != len(jobs):
+            rows = [done[j] for j in sorted(done)]
+            self.f["summary"].resize((len(rows),))
+            if rows:
+                self.f["summary"][:] = self._rows(rows)
+        self.f.attrs["n_finished"] = len(done)
+        self.f.flush()
+        self.done = set(done)
+
+    @property
+    def finished(self) -> set[int]:
+        """Job numbers of the fields already in the file."""
+        return self.done
+
+    def _rows(self, rows) -> np.ndarray:
+        out = np.zeros(len(rows), dtype=self._dtype)
+        for i, r in enumerate(rows):
+            for name in self._dtype.names:
+                v = r.get(name)
+                if v is None:
+                    v = np.nan if self._dtype[name].kind == "f" else ""
+                out[name][i] = v
+        return out
+
+    def write(self, rec: FieldRecord) -> None:
+        """Append one finished field, then flush (see the module notes on ordering)."""
+        name = f"{rec.job:06d}"
+        fields = self.f["fields"]
+        if name in fields:  # an unfinished leftover of this same job
+            del fields[name]
+        g = fields.create_group(name)
+        for key, arr in rec.arrays.items():
+            if key == "paths":
+                d = g.create_dataset(key, data=np.asarray(arr, dtype=np.float32),
+                                     compression="gzip", compression_opts=4, shuffle=True,
+                                     chunks=True)
+            elif key == "failure":
+                d = g.create_dataset(key, data=np.asarray(arr, dtype=object), dtype=_STR)
+            else:
+                d = g.create_dataset(key, data=np.asarray(arr))
+            if key in UNITS:
+                d.attrs["units"] = UNITS[key]
+        row = dict(rec.summary)
+        g.attrs.update({"job": rec.job, "field": rec.field, "combo": rec.combo,
+                        "seed": rec.seed, "targets": rec.targets,
+                        "params_json": json.dumps(rec.params),
+                        "summary_json": json.dumps(row)})
+        table = self.f["summary"]
+        n = table.shape[0]
+        table.resize((n + 1,))
+        table[n] = self._rows([row])[0]
+        g.attrs["finished"] = True  # last: marks the group complete
+        self.finished.add(rec.job)
+        self.f.attrs["n_finished"] = len(self.finished)
+        self.f.flush()
+
+    def close(self) -> None:
+        """Flush and close the file."""
+        if self.f.id.valid:
+            self.f.flush()
+            self.f.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+@dataclass
+class Batch:
+    """A batch file read into memory (see :func:`load_batch`).
+
+    Attributes
+    ----------
+    path : str
+        The file.
+    attrs : dict
+        Root attributes (``spec``, ``layout`` and ``identity`` decoded from JSON).
+    summary : dict of str to numpy.ndarray
+        Summary columns, one entry per finished field, sorted by job;
+        ``pandas.DataFrame(batch.summary)`` gives a table.
+    sweep_names : list of str
+        Swept settings; their columns are ``param_<name>``.
+    """
+
+    path: str
+    attrs: dict
+    summary: dict
+    sweep_names: list
+
+    def field(self, job: int) -> dict:
+        """Arrays and attributes of one field (``paths`` when stored)."""
+        with h5py.File(self.path, "r") as f:
+            g = f["fields"][f"{job:06d}"]
+            out = {k: g[k].asstr()[()] if k == "failure" else g[k][()] for k in g}
+            out.update({k: v for k, v in g.attrs.items()})
+            out["params"] = json.loads(out.pop("params_json"))
+            return out
+
+    def failures(self) -> dict:
+        """Count of each failure reason over all finished fields (robots with a target)."""
+        counts: dict = {}
+        with h5py.File(self.path, "r") as f:
+            for job in self.summary["job"]:
+                fail = f["fields"][f"{int(job):06d}"]["failure"].asstr()[()]
+                for reason, n in zip(*np.unique(fail[fail != ""], return_counts=True),
+                                     strict=True):
+                    counts[str(reason)] = counts.get(str(reason), 0) + int(n)
+        return dict(sorted(counts.items(), key=lambda kv: -kv[1]))
+
+
+def load_batch(path) -> Batch:
+    """Read a batch file's attributes and summary table (finished fields only).
+
+    Parameters
+    ----------
+    path : str or Path
+        A file written by ``astrobot-mnf batch``.
+
+    Returns
+    -------
+    Batch
+        Summary columns as numpy arrays sorted by job, plus decoded attributes.
+
+    Raises
+    ------
+    InputError
+        Missing, unreadable or not a batch file.
+    """
+    f = _open(path, "r")
+    with f:
+        a = dict(f.attrs)
+        if a.get("format") != FORMAT:
+            raise InputError(f"{path}: not an astrobot-mnf batch file")
+        for key in ("spec_json", "layout_json", "identity_json", "units_json"):
+            if key in a:
+                a[key[:-5]] = json.loads(a.pop(key))
+        done = {int(g.attrs["job"]) for g in f["fields"].values()
+                if g.attrs.get("finished", False)}
+        table = f["summary"][:]
+    keep, seen = [], set()
+    for i, j in enumerate(table["job"] if len(table) else []):
+        if int(j) in done and int(j) not in seen:
+            seen.add(int(j))
+            keep.append(i)
+    table = table[keep]
+    table = table[np.argsort(table["job"], kind="stable")]
+    summary = {}
+    for name in table.dtype.names:
+        col = table[name]
+        summary[name] = (np.array([x.decode() if isinstance(x, bytes) else x for x in col],
+                                  dtype=str) if col.dtype == object else np.asarray(col))
+    names = [n[len("param_"):] for n in table.dtype.names if n.startswith("param_")]
+    return Batch(path=str(path), attrs=a, summary=summary, sweep_names=names)
