@@ -15,7 +15,7 @@ import numpy as np
 
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.planning.config import RunConfig
-from astrobot_mnf.planning.guard import MotionGuard
+from astrobot_mnf.planning.guard import FALLBACKS, MotionGuard
 from astrobot_mnf.planning.scene import AstrobotScene
 from astrobot_mnf.potentials import DNF, MNF, Association, DNFParams, MNFParams
 
@@ -34,8 +34,8 @@ class Descent:
         The robot gave up after ``max_escapes`` escape manoeuvres.
     escapes : ndarray of int, shape (N,)
         Escape manoeuvres started by each robot.
-    fallbacks : ndarray of int, shape (4,)
-        Robot-steps per guard outcome: full move, beta only, alpha only, stayed.
+    fallbacks : ndarray of int, shape (len(FALLBACKS),)
+        Robot-steps per guard outcome (index into ``guard.FALLBACKS``).
     """
 
     path: np.ndarray
@@ -107,7 +107,7 @@ def descend(model: CollisionModel, q0: np.ndarray, goals: np.ndarray, active: np
     best, since = err.copy(), np.zeros(n, int)
     escapes, esc_left = np.zeros(n, int), np.zeros(n, int)
     esc_dir = np.zeros((n, 2))
-    fallbacks = np.zeros(4, int)
+    fallbacks = np.zeros(len(FALLBACKS), int)
     path = [q.copy()]
     for _ in range(config.max_steps):
         moving = ~(reached | dead)
@@ -130,7 +130,7 @@ def descend(model: CollisionModel, q0: np.ndarray, goals: np.ndarray, active: np
         d[near] = rem[near]
         prop = np.where(moving[:, None], np.clip(q + d, scene.lower, scene.upper), q)
         q, level = guard(q, prop, moving, err, c_old)
-        fallbacks += np.bincount(level[moving], minlength=4)
+        fallbacks += np.bincount(level[moving], minlength=len(FALLBACKS))
         err = np.linalg.norm(q - goals, axis=1)
         reached |= moving & np.all(q == goals, axis=1)
         better = err < best - 1e-9

@@ -192,8 +192,7 @@ def plan_field(model: CollisionModel, assignment: Assignment, config: RunConfig,
         collisions=int(report.get("n_collisions", 0)), verification=report,
         strategy={"direction": config.direction, "method": config.method,
                   "rounds": rounds, "escapes": escapes,
-                  "guard_full": int(fallbacks[0]), "guard_beta_only": int(fallbacks[1]),
-                  "guard_alpha_only": int(fallbacks[2]), "guard_stayed": int(fallbacks[3])},
+                  "guard_levels": [int(v) for v in fallbacks]},
         rejected=[p.to_dict() for p in assignment.problems],
     )
 

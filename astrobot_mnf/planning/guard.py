@@ -8,9 +8,13 @@ guard accepts a set of moves only when every pair involving a moving robot has
 ``c1 > margin`` and ``c0 + c1 - B > 2 margin``, so the executed trajectory is
 collision-free by construction, and ``verify`` certifies it with the same bound.
 
-Moves that fail fall back, robot by robot, to a beta-only move, an alpha-only move,
-and finally to standing still. In a conflict between two moving robots, the one
-with the lower priority falls back first.
+Moves that fail fall back, robot by robot, through :data:`FALLBACKS`: the same
+move at half and a quarter of the length (the motion bound shrinks with the step
+while the clearances stay, so short steps pass where the bound is loose), a
+beta-only and an alpha-only move, short single-joint moves, and finally standing
+still. In a conflict between two moving robots, the one with the lower priority
+falls back first. Only pairs whose robots changed their candidate move are
+evaluated again.
 """
 
 from __future__ import annotations
@@ -22,7 +26,10 @@ from astrobot_mnf.planning.pairs import pair_clearances
 
 #: Clearance (mm) the guard keeps at and between samples.
 MARGIN = 1e-3
-FULL, BETA_ONLY, ALPHA_ONLY, STAY = 0, 1, 2, 3
+#: Fallback moves as fractions of the proposed (alpha, beta) step; the last is "stay".
+FALLBACKS = np.array([(1.0, 1.0), (0.5, 0.5), (0.25, 0.25), (0.0, 1.0), (1.0, 0.0),
+                      (0.0, 0.25), (0.25, 0.0), (0.0, 0.0)])
+STAY = len(FALLBACKS) - 1
 
 
 class MotionGuard:
@@ -64,46 +71,56 @@ class MotionGuard:
         -------
         q_new : ndarray, shape (N, 2)
         level : ndarray of int, shape (N,)
-            0 full move, 1 beta only, 2 alpha only, 3 stayed.
+            Index into :data:`FALLBACKS` of the move each robot made (``STAY``: none).
         """
         m = self.model
         n = m.n_robots
-        cands = np.stack([q_prop, np.column_stack([q_old[:, 0], q_prop[:, 1]]),
-                          np.column_stack([q_prop[:, 0], q_old[:, 1]]), q_old])
-        level = np.where(moving, FULL, STAY)
+        step = q_prop - q_old
+        cands = q_old[None] + FALLBACKS[:, None, :] * step[None]  # (L, N, 2)
+        level = np.where(moving, 0, STAY)
         rows = np.arange(n)
-        for _ in range(4 * n + 1):
+        rr_all = np.flatnonzero(moving[m.rr_pairs].any(axis=1))
+        rf_all = np.flatnonzero(moving[m.rf_pairs[:, 0]])
+        bad_rr = np.zeros(len(m.rr_pairs), bool)
+        bad_rf = np.zeros(len(m.rf_pairs), bool)
+        bad_bd = np.zeros(n, bool)
+        dirty = moving.copy()
+        for _ in range(len(FALLBACKS) * n + 1):
             q_try = cands[level, rows]
             disp = np.abs(q_try - q_old)
             mov = disp.any(axis=1)
-            if not mov.any():
-                return q_try, level
             bound = (disp * self.reach).sum(axis=1)
-            rr_idx = np.flatnonzero(mov[m.rr_pairs].any(axis=1))
-            rf_idx = np.flatnonzero(mov[m.rf_pairs[:, 0]])
-            bd_idx = np.flatnonzero(mov)
+            rr_idx = rr_all[dirty[m.rr_pairs[rr_all]].any(axis=1)]
+            rf_idx = rf_all[dirty[m.rf_pairs[rf_all, 0]]]
+            bd_idx = np.flatnonzero(dirty)
             c1 = pair_clearances(m, q_try, rr_idx, rf_idx, bd_idx)
             c0 = c_old(rr_idx, rf_idx, bd_idx)
             i, j = m.rr_pairs[rr_idx, 0], m.rr_pairs[rr_idx, 1]
-            bad_rr = self._bad(c0[0], c1.rr, bound[i] + bound[j])
-            bad_rf = self._bad(c0[1], c1.rf, bound[m.rf_pairs[rf_idx, 0]])
+            moved_pair = mov[i] | mov[j]
+            bad_rr[rr_idx] = moved_pair & self._bad(c0[0], c1.rr, bound[i] + bound[j])
+            f = m.rf_pairs[rf_idx, 0]
+            bad_rf[rf_idx] = mov[f] & self._bad(c0[1], c1.rf, bound[f])
+            if self.has_bd:
+                bad_bd[bd_idx] = mov[bd_idx] & self._bad(c0[2], c1.bd, bound[bd_idx])
             bump = np.zeros(n, dtype=bool)
             if bad_rr.any():
-                bi, bj = i[bad_rr], j[bad_rr]
+                bi, bj = m.rr_pairs[bad_rr, 0], m.rr_pairs[bad_rr, 1]
                 # both moving: the lower priority gives way; else the moving one
                 pick_i = mov[bi] & (~mov[bj] | (priority[bi] < priority[bj])
                                     | ((priority[bi] == priority[bj]) & (bi > bj)))
                 bump[np.where(pick_i, bi, bj)] = True
-            bump[m.rf_pairs[rf_idx[bad_rf], 0]] = True
-            if self.has_bd:
-                bump[bd_idx[self._bad(c0[2], c1.bd, bound[bd_idx])]] = True
+            bump[m.rf_pairs[bad_rf, 0]] = True
+            bump |= bad_bd
             bump &= mov
             if not bump.any():
                 return q_try, level
             level = np.where(bump, level + 1, level)
-            for _ in range(2):  # skip fallbacks that equal standing still
+            for _ in range(len(FALLBACKS)):  # skip fallbacks that do not move
                 same = bump & (level < STAY) & (cands[level, rows] == q_old).all(axis=1)
+                if not same.any():
+                    break
                 level = np.where(same, level + 1, level)
+            dirty = bump
         return q_old.copy(), np.full(n, STAY)
 
     def _bad(self, c0: np.ndarray, c1: np.ndarray, bound: np.ndarray) -> np.ndarray:
