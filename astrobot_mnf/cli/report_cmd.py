@@ -1,0 +1,34 @@
+"""``astrobot-mnf report``: figures and summaries of a batch file."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from astrobot_mnf.errors import InputError
+
+
+def register(sub) -> None:
+    """Add the ``report`` command."""
+    p = sub.add_parser("report", help="figures and summary of a batch file",
+                       description="Completeness and convergence distributions, completeness "
+                                   "versus each swept setting and failure reasons: PNG "
+                                   "figures plus report.md and report.json.")
+    p.add_argument("batch", help="batch HDF5 file written by 'astrobot-mnf batch'")
+    p.add_argument("-o", "--outdir", default=None,
+                   help="output directory (default: BATCH_report next to the file)")
+    p.set_defaults(func=_report)
+
+
+def _report(args: argparse.Namespace) -> int:
+    from astrobot_mnf.batch.report import make_report  # matplotlib only when needed
+
+    path = Path(args.batch)
+    if not path.is_file():
+        raise InputError(f"{args.batch}: batch file not found")
+    outdir = Path(args.outdir) if args.outdir else path.with_name(path.stem + "_report")
+    report = make_report(path, outdir)
+    c = report["completeness"]
+    print(f"{outdir}: {len(report['figures'])} figures, report.md, report.json "
+          f"({report['fields_finished']} fields, mean completeness {100 * c['mean']:.2f} %)")
+    return 0
