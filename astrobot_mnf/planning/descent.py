@@ -90,6 +90,7 @@ def descend(model: CollisionModel, q0: np.ndarray, goals: np.ndarray, active: np
     active = np.asarray(active, bool) & model.online
     goals = np.where(active[:, None], goals, q0)
     scene = AstrobotScene(model, goals, config.length_scale_mm)
+    scene.set_live(active)
     potential = make_potential(config, n)
     potential.prepare(scene, q0)
     guard = MotionGuard(model)

@@ -203,4 +203,31 @@ def run_random_field(model: CollisionModel, seed: int, config: RunConfig) -> Fie
     return plan_field(model, assignment, config)
 
 
-__all__ = ["FieldResult", "plan_field", "run_random_field", "Descent"]
+
+
+def plan_transition(model: CollisionModel, start: Assignment, goal: Assignment,
+                    config: RunConfig) -> FieldResult:
+    """Field to field: from the targets of ``start`` through the fold to those of ``goal``.
+
+    Both legs are planned as fields from the fold (so in reverse by default); the
+    first is played backwards (start -> fold) and followed by the second
+    (fold -> goal). Robots that could not be placed on ``start`` stay folded during
+    the first leg. Status, completeness and failures refer to ``goal``.
+    """
+    t0 = time.perf_counter()
+    leg_a = plan_field(model, start, config, verify_result=False)
+    leg_b = plan_field(model, goal, config, verify_result=False)
+    path = np.concatenate([leg_a.paths[::-1], leg_b.paths[1:]])
+    report = verify(model, path).to_dict()
+    offset = len(leg_a.paths) - 1
+    conv = np.where(leg_b.reached, leg_b.convergence_step + offset, -1)
+    strategy = {"legs": [leg_a.strategy, leg_b.strategy],
+                "start_reached": int(leg_a.reached.sum()), "start_targets":
+                int(leg_a.has_target.sum())}
+    return FieldResult(
+        robot_ids=leg_b.robot_ids, has_target=leg_b.has_target,
+        target_angles=leg_b.target_angles, reached=leg_b.reached, convergence_step=conv,
+        failure=leg_b.failure, blocking=leg_b.blocking, paths=path, steps=len(path) - 1,
+        motion_time_s=(len(path) - 1) * config.dt, wall_s=time.perf_counter() - t0,
+        collisions=int(report["n_collisions"]), verification=report, strategy=strategy,
+        rejected=leg_b.rejected)

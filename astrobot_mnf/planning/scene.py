@@ -109,7 +109,12 @@ class AstrobotScene(Scene):
             cmin = np.minimum(cmin, c.boundary)
         lever = np.hypot(self.model.reach_alpha, self.model.reach_beta)
         # an isolated robot: bound r by a full turn so omega stays meaningful
-        return np.minimum(cmin / lever, 2 * np.pi)
+        r = np.minimum(cmin / lever, 2 * np.pi)
+        # robots that do not move never use r; a goal that touches something (a fold
+        # blocked by an offline robot) gets a vanishing region: the guard keeps the
+        # robot off its goal and it is reported as failed
+        r[~self.live] = 2 * np.pi
+        return np.maximum(r, 1e-9)
 
     def collisions(self, q: np.ndarray) -> int:
         """Number of pairs in contact (clearance <= 0) at ``q``, over all pairs."""

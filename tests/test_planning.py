@@ -1,0 +1,176 @@
+"""Astrobot coordination: scene, guard, descent, field planning, directions."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from astrobot_mnf.collision import CollisionModel, verify
+from astrobot_mnf.errors import InputError
+from astrobot_mnf.layout import preset_layout
+from astrobot_mnf.planning import (
+    AstrobotScene,
+    MotionGuard,
+    RunConfig,
+    plan_field,
+    plan_transition,
+    run_random_field,
+)
+from astrobot_mnf.planning.guard import STAY
+from astrobot_mnf.potentials import MNF, MNFParams
+from astrobot_mnf.targets import assign_targets, random_targets
+
+
+@pytest.fixture(scope="module")
+def model():
+    return CollisionModel(preset_layout("demo-19"))
+
+
+@pytest.fixture(scope="module")
+def field(model):
+    return assign_targets(model, random_targets(model, 5))
+
+
+def test_scene_gradients_match_finite_differences(model, field):
+    scene = AstrobotScene(model, model.arrays.fold, length_scale=2.0)
+    q = field.angles
+    d = scene.distances(q)
+    h = 1e-6
+    for k in range(2):
+        dq = np.zeros_like(q)
+        dq[:, k] = h
+        # move every robot: pair gradient = grad_i . dq_i + grad_j . dq_j
+        fd = (scene.distances(q + dq).pair - scene.distances(q - dq).pair) / (2 * h)
+        ok = d.pair > 0.05
+        np.testing.assert_allclose(fd[ok], (d.pair_grad_i[:, k] + d.pair_grad_j[:, k])[ok],
+                                   atol=1e-5)
+
+
+def test_scene_live_pairs_only(model, field):
+    scene = AstrobotScene(model, model.arrays.fold)
+    live = np.zeros(model.n_robots, bool)
+    live[0] = True
+    scene.set_live(live)
+    d = scene.distances(field.angles)
+    involved = (model.rr_pairs == 0).any(axis=1)
+    assert np.isfinite(d.pair[involved]).all() and np.isinf(d.pair[~involved]).all()
+
+
+def test_confinement_radius_is_object_free(model):
+    scene = AstrobotScene(model, model.arrays.fold)
+    r = scene.confinement_radius()
+    assert np.all(r > 0)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        u = rng.normal(size=(model.n_robots, 2))
+        u *= (0.999 * r / np.linalg.norm(u, axis=1))[:, None]
+        # each robot alone displaced within its radius, the others folded
+        for i in range(0, model.n_robots, 5):
+            q = model.arrays.fold.copy()
+            q[i] += u[i]
+            assert not model.robots_in_collision(q).any()
+
+
+def test_mnf_runs_unchanged_on_astrobot_scene(model, field):
+    scene = AstrobotScene(model, model.arrays.fold)
+    mnf = MNF(MNFParams(lambda1=1.0, lambda2=1.0, alpha=2.0))
+    mnf.prepare(scene, field.angles)
+    g = mnf.gradient(field.angles, scene.distances(field.angles))
+    assert g.shape == (model.n_robots, 2) and np.isfinite(g).all()
+
+
+def test_guard_never_accepts_a_colliding_step(model):
+    guard = MotionGuard(model)
+    arr = model.arrays
+    rng = np.random.default_rng(1)
+    i, j = model.rr_pairs[0]
+    q0 = arr.fold.copy()
+    # point i at j's base; the proposed step of j swings into i
+    base_dir = arr.base[j] - arr.base[i]
+    q0[i] = [np.arctan2(base_dir[1], base_dir[0]) % (2 * np.pi), 0.0]
+    if model.robots_in_collision(q0).any():
+        q0[i, 1] = 0.9
+    assert not model.robots_in_collision(q0).any()
+    for _ in range(30):
+        prop = q0 + rng.uniform(-0.2, 0.2, q0.shape)
+        moving = np.ones(model.n_robots, bool)
+        c = model.clearances(q0, gradients=False)
+        bd = c.boundary if c.boundary is not None else np.zeros(model.n_robots)
+
+        def c_old(rr, rf, b, c=c, bd=bd):
+            return c.rr[rr], c.rf[rf], bd[b]
+
+        q1, level = guard(q0, prop, moving, np.zeros(model.n_robots), c_old)
+        assert verify(model, np.stack([q0, q1])).ok
+        assert np.all((level == STAY) == np.all(q1 == q0, axis=1))
+
+
+def test_reverse_field_complete_and_verified(model, field):
+    res = plan_field(model, field, RunConfig())
+    assert res.collisions == 0 and res.verification["ok"]
+    assert res.completeness == 1.0
+    np.testing.assert_array_equal(res.paths[0], model.arrays.fold)
+    np.testing.assert_allclose(res.paths[-1][res.has_target], field.angles[res.has_target])
+    step = np.abs(np.diff(res.paths, axis=0)).max()
+    assert step <= np.radians(1.0) + 1e-12
+    assert (res.convergence_step[res.reached] > 0).all()
+
+
+def test_deterministic(model):
+    a = run_random_field(model, 3, RunConfig())
+    b = run_random_field(model, 3, RunConfig())
+    np.testing.assert_array_equal(a.paths, b.paths)
+
+
+@pytest.mark.parametrize("kw", [{"direction": "forward"}, {"method": "dnf"},
+                                {"association": "none"}, {"association": "3"}])
+def test_other_methods_are_collision_free(model, field, kw):
+    res = plan_field(model, field, dataclasses.replace(RunConfig(), max_steps=600, **kw))
+    assert res.collisions == 0
+    assert 0.0 <= res.completeness <= 1.0
+    # whatever failed is reported with a reason
+    failed = res.has_target & ~res.reached
+    assert all(res.failure[failed] != "")
+
+
+def test_field_to_field(model):
+    a = assign_targets(model, random_targets(model, 1))
+    b = assign_targets(model, random_targets(model, 2))
+    res = plan_transition(model, a, b, RunConfig())
+    assert res.collisions == 0
+    np.testing.assert_allclose(res.paths[0][a.has_target], a.angles[a.has_target])
+    np.testing.assert_allclose(res.paths[-1][res.reached], b.angles[res.reached])
+
+
+def test_offline_robot_is_an_obstacle():
+    from astrobot_mnf.layout import layout_from_dict, layout_to_dict
+
+    doc = layout_to_dict(preset_layout("demo-19"))
+    doc["robots"][0]["offline"] = True
+    doc["robots"][0]["offline_angles"] = [30.0, 150.0]
+    lay = layout_from_dict(doc)
+    m = CollisionModel(lay)
+    res = run_random_field(m, 4, RunConfig())
+    assert res.collisions == 0
+    assert not res.has_target[0]
+    np.testing.assert_allclose(res.paths[:, 0], np.broadcast_to(np.radians([30.0, 150.0]),
+                                                               res.paths[:, 0].shape))
+
+
+@pytest.mark.parametrize("kw, name", [({"method": "rrt"}, "method"),
+                                      ({"step_deg": 0}, "step_deg"),
+                                      ({"max_steps": 0}, "max_steps"),
+                                      ({"association": "some"}, "association"),
+                                      ({"alpha": 0.5}, "alpha")])
+def test_bad_config(kw, name):
+    with pytest.raises(InputError, match=name):
+        RunConfig(**kw)
+
+
+def test_config_dict_round_trip():
+    c = RunConfig(method="dnf", seed=4)
+    assert RunConfig.from_dict(c.to_dict()) == c
+    with pytest.raises(InputError, match="unknown setting"):
+        RunConfig.from_dict({"speed": 3})
