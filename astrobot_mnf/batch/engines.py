@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import importlib
 import json
+import multiprocessing
 import os
 import signal
 from collections.abc import Iterable, Iterator
@@ -137,8 +138,11 @@ def run_pool(layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob],
     never pile up in memory.
     """
     jobs = list(jobs)
+    # Not fork: forked workers would inherit the open batch file, and with it its
+    # lock, which would then outlive a killed parent until the orphans exit.
     ex = ProcessPoolExecutor(max_workers=workers, initializer=_pool_init,
-                             initargs=(layout,))
+                             initargs=(layout,),
+                             mp_context=multiprocessing.get_context("forkserver"))
     pending, nxt = set(), 0
     try:
         while nxt < len(jobs) or pending:
