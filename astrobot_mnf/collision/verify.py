@@ -78,7 +78,7 @@ def _validate(model: CollisionModel, trajectory) -> np.ndarray:
 
 
 def verify(model: CollisionModel, trajectory, *, min_bound: float = 1e-7,
-           boundary: bool = True) -> VerifyReport:
+           boundary: bool = True, stride: int = 8) -> VerifyReport:
     """Check a trajectory with FCL at every sample and, provably, between samples.
 
     Parameters
@@ -93,6 +93,8 @@ def verify(model: CollisionModel, trajectory, *, min_bound: float = 1e-7,
         this; an uncertified piece is then reported as a contact.
     boundary : bool
         Also check the field boundary (when the layout has one).
+    stride : int
+        Coarse screening stride (samples); 1 screens every sample of every pair.
 
     Returns
     -------
@@ -100,7 +102,11 @@ def verify(model: CollisionModel, trajectory, *, min_bound: float = 1e-7,
 
     Notes
     -----
-    All pairs at all samples are screened with the numpy kernel; FCL then measures
+    Screening is coarse to fine: every pair is measured every ``stride`` samples,
+    and a coarse interval whose summed motion bound certifies it, by the bound in
+    the module docstring, is free at every time inside it. The pairs of the other
+    coarse intervals are measured at every sample. ``min_clearance`` is the
+    smallest clearance among the measured samples. FCL then measures
     every sample clearance below ``SCREEN_TOL`` and every interval whose screened
     bound ``(c0 + c1 - B) / 2`` is not above ``SCREEN_TOL``, so the decisions rest
     on FCL. The between-sample guarantee is the bound in the module docstring.
@@ -112,17 +118,13 @@ def verify(model: CollisionModel, trajectory, *, min_bound: float = 1e-7,
     use_bd = boundary and model.field_radius is not None
     if use_bd:
         kinds.append(("boundary", np.arange(model.n_robots), None))
-    clear = {k[0]: np.empty((T, len(k[1]))) for k in kinds}
-    for t in range(T):
-        c = model.clearances(traj[t], gradients=False)
-        clear["robot-robot"][t], clear["robot-fiducial"][t] = c.rr, c.rf
-        if use_bd:
-            clear["boundary"][t] = c.boundary
     step = np.abs(np.diff(traj, axis=0))  # (T-1, N, 2)
     bound = step[..., 0] * model.reach_alpha + step[..., 1] * model.reach_beta
+    clear = _screen(model, traj, kinds, bound, stride)
     checker = _Checker(model, traj)
     collisions: list[Collision] = []
-    min_c = min((float(v.min()) for v in clear.values() if v.size), default=float("inf"))
+    min_c = min((float(v[np.isfinite(v)].min()) for v in clear.values()
+                 if np.isfinite(v).any()), default=float("inf"))
     for kind, ri, rj in kinds:
         cs = clear[kind]
         b = bound[:, ri] + (bound[:, rj] if rj is not None else 0.0)
@@ -145,6 +147,60 @@ def verify(model: CollisionModel, trajectory, *, min_bound: float = 1e-7,
     return VerifyReport(ok=not collisions, n_collisions=len(collisions), collisions=collisions,
                         min_clearance=min_c, n_checks=checker.n_checks, n_steps=T,
                         n_pairs=sum(len(k[1]) for k in kinds))
+
+
+def _screen(model: CollisionModel, traj: np.ndarray, kinds, bound: np.ndarray,
+            stride: int) -> dict:
+    """Numpy sample clearances ``(T, P)`` per kind; ``inf`` where certified unmeasured."""
+    T = len(traj)
+    if not (isinstance(stride, int) and stride >= 1):
+        raise ValueError(f"stride: must be an integer >= 1, got {stride!r}")
+    coarse = np.unique(np.r_[np.arange(0, T, stride), T - 1])
+    cum = np.vstack([np.zeros((1, model.n_robots)), np.cumsum(bound, axis=0)])
+    sampled = [model.clearances(traj[t], gradients=False) for t in coarse]
+    out = {}
+    for kind, ri, rj in kinds:
+        P = len(ri)
+        cs = np.full((T, P), np.inf)
+        if kind == "robot-robot":
+            cc = np.array([c.rr for c in sampled]).reshape(len(coarse), P)
+        elif kind == "robot-fiducial":
+            cc = np.array([c.rf for c in sampled]).reshape(len(coarse), P)
+        else:
+            cc = np.array([c.boundary for c in sampled]).reshape(len(coarse), P)
+        cs[coarse] = cc
+        if len(coarse) > 1 and P:
+            span = cum[coarse[1:]] - cum[coarse[:-1]]  # (I, N) motion bound per interval
+            b = span[:, ri] + (span[:, rj] if rj is not None else 0.0)
+            need_i, need_p = np.nonzero((cc[:-1] + cc[1:] - b) / 2 <= SCREEN_TOL)
+            if need_i.size:
+                lo, hi = coarse[need_i] + 1, coarse[need_i + 1]
+                count = hi - lo
+                t_idx = np.repeat(lo, count) + _ramp(count)
+                p_idx = np.repeat(need_p, count)
+                cs[t_idx, p_idx] = _pair_values(model, traj, kind, ri, rj, t_idx, p_idx)
+        out[kind] = cs
+    return out
+
+
+def _ramp(count: np.ndarray) -> np.ndarray:
+    """``0..count[k]-1`` for each k, concatenated."""
+    if not count.size:
+        return np.zeros(0, dtype=int)
+    starts = np.repeat(np.cumsum(count) - count, count)
+    return np.arange(int(count.sum())) - starts
+
+
+def _pair_values(model, traj, kind, ri, rj, t_idx, p_idx) -> np.ndarray:
+    """Numpy clearances of pair rows ``p_idx`` of ``kind`` at samples ``t_idx``."""
+    i = ri[p_idx]
+    gi = model.geometry(i, traj[t_idx, i])
+    if kind == "robot-robot":
+        j = rj[p_idx]
+        return model.rr_eval(p_idx, gi, model.geometry(j, traj[t_idx, j]), False)[0]
+    if kind == "robot-fiducial":
+        return model.rf_eval(p_idx, gi, False)[0]
+    return model.boundary_eval(i, gi, False)[0]
 
 
 class _Checker:

@@ -81,6 +81,15 @@ class MotionGuard:
         rows = np.arange(n)
         rr_all = np.flatnonzero(moving[m.rr_pairs].any(axis=1))
         rf_all = np.flatnonzero(moving[m.rf_pairs[:, 0]])
+        # Pairs farther apart than both robots can move are safe for every fallback
+        # (fallbacks only shorten moves): c1 >= c0 - B, so c0 - B > margin gives
+        # c1 > margin and c0 + c1 - B > 2 margin. Only the near pairs are evaluated.
+        b_max = (np.abs(step) * self.reach).sum(axis=1)
+        c0_rr, c0_rf, c0_bd = c_old(rr_all, rf_all, np.arange(n))
+        i0, j0 = m.rr_pairs[rr_all, 0], m.rr_pairs[rr_all, 1]
+        rr_all = rr_all[c0_rr - b_max[i0] - b_max[j0] <= self.margin]
+        rf_all = rf_all[c0_rf - b_max[m.rf_pairs[rf_all, 0]] <= self.margin]
+        bd_near = (c0_bd - b_max <= self.margin) if self.has_bd else np.zeros(n, bool)
         bad_rr = np.zeros(len(m.rr_pairs), bool)
         bad_rf = np.zeros(len(m.rf_pairs), bool)
         bad_bd = np.zeros(n, bool)
@@ -92,7 +101,7 @@ class MotionGuard:
             bound = (disp * self.reach).sum(axis=1)
             rr_idx = rr_all[dirty[m.rr_pairs[rr_all]].any(axis=1)]
             rf_idx = rf_all[dirty[m.rf_pairs[rf_all, 0]]]
-            bd_idx = np.flatnonzero(dirty)
+            bd_idx = np.flatnonzero(dirty & bd_near)
             c1 = pair_clearances(m, q_try, rr_idx, rf_idx, bd_idx)
             c0 = c_old(rr_idx, rf_idx, bd_idx)
             i, j = m.rr_pairs[rr_idx, 0], m.rr_pairs[rr_idx, 1]
