@@ -102,7 +102,7 @@ def test_guard_never_accepts_a_colliding_step(model):
         def c_old(rr, rf, b, c=c, bd=bd):
             return c.rr[rr], c.rf[rf], bd[b]
 
-        q1, level = guard(q0, prop, moving, np.zeros(model.n_robots), c_old)
+        q1, level = guard(q0, prop, moving, c_old)
         assert verify(model, np.stack([q0, q1])).ok
         assert np.all((level == STAY) == np.all(q1 == q0, axis=1))
 

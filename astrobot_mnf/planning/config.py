@@ -39,6 +39,10 @@ class RunConfig:
         Clearances are divided by this before entering the potentials.
     dnf_k, dnf_sensing_mm : float
         DNF exponent and sensing radius (mm).
+    beta_weight : float
+        Preconditioner of the descent: the beta component of the negative gradient
+        is multiplied by this (> 0). Values above 1 retract the beta arm before the
+        alpha arm swings, which frees most interlocked neighbours.
     deadlock_window : int
         Steps without a new best distance to the goal that mark a robot stuck.
     perturb_steps : int
@@ -68,6 +72,7 @@ class RunConfig:
     length_scale_mm: float = 1.0
     dnf_k: float = 2.0
     dnf_sensing_mm: float = 3.0
+    beta_weight: float = 1.0
     deadlock_window: int = 30
     perturb_steps: int = 12
     max_escapes: int = 6
@@ -82,7 +87,7 @@ class RunConfig:
             raise InputError(f"direction: expected one of {', '.join(DIRECTIONS)}, "
                              f"got {self.direction!r}")
         for name in ("speed_deg_s", "step_deg", "lambda1", "lambda2", "kernel_beta",
-                     "length_scale_mm", "dnf_k", "dnf_sensing_mm"):
+                     "length_scale_mm", "dnf_k", "dnf_sensing_mm", "beta_weight"):
             _positive(name, getattr(self, name))
         for name in ("lambda3", "buffer_mm"):
             _positive(name, getattr(self, name), strict=False)

@@ -95,6 +95,7 @@ def descend(model: CollisionModel, q0: np.ndarray, goals: np.ndarray, active: np
     potential.prepare(scene, q0)
     guard = MotionGuard(model)
     step_max = config.max_step_rad
+    precond = np.array([1.0, config.beta_weight])
     P, F = len(model.rr_pairs), len(model.rf_pairs)
     c_rr, c_rf, c_bd = np.full(P, np.inf), np.full(F, np.inf), np.full(n, np.inf)
 
@@ -120,7 +121,12 @@ def descend(model: CollisionModel, q0: np.ndarray, goals: np.ndarray, active: np
         c_rr[scene.rr_idx], c_rf[scene.rf_idx] = raw.rr, raw.rf
         if raw.bd is not None:
             c_bd[scene.bd_idx] = raw.bd
-        d = -potential.gradient(q, dist)
+        # preconditioned descent: beta_weight > 1 makes beta fold first (a metric
+        # on joint space; still a descent direction of the same potential)
+        d = -potential.gradient(q, dist) * precond
+        # a joint at its limit cannot follow a push beyond it: drop that component
+        # before normalising, so the free joint moves at full speed
+        d[((q <= scene.lower) & (d < 0)) | ((q >= scene.upper) & (d > 0))] = 0.0
         size = np.abs(d).max(axis=1)
         # full joint speed along the descent direction (the speed limit is the clip)
         d *= (step_max / np.where(size > 0, size, np.inf))[:, None]
@@ -130,7 +136,7 @@ def descend(model: CollisionModel, q0: np.ndarray, goals: np.ndarray, active: np
         near = moving & (np.abs(rem).max(axis=1) <= step_max)
         d[near] = rem[near]
         prop = np.where(moving[:, None], np.clip(q + d, scene.lower, scene.upper), q)
-        q, level = guard(q, prop, moving, err, c_old)
+        q, level = guard(q, prop, moving, c_old)
         fallbacks += np.bincount(level[moving], minlength=len(FALLBACKS))
         err = np.linalg.norm(q - goals, axis=1)
         reached |= moving & np.all(q == goals, axis=1)

@@ -12,8 +12,7 @@ Moves that fail fall back, robot by robot, through :data:`FALLBACKS`: the same
 move at half and a quarter of the length (the motion bound shrinks with the step
 while the clearances stay, so short steps pass where the bound is loose), a
 beta-only and an alpha-only move, short single-joint moves, and finally standing
-still. In a conflict between two moving robots, the one with the lower priority
-falls back first. Only pairs whose robots changed their candidate move are
+still. Both robots of a conflicting pair fall back together. Only pairs whose robots changed their candidate move are
 evaluated again.
 """
 
@@ -28,7 +27,9 @@ from astrobot_mnf.planning.pairs import pair_clearances
 MARGIN = 1e-3
 #: Fallback moves as fractions of the proposed (alpha, beta) step; the last is "stay".
 FALLBACKS = np.array([(1.0, 1.0), (0.5, 0.5), (0.25, 0.25), (0.0, 1.0), (1.0, 0.0),
-                      (0.0, 0.25), (0.25, 0.0), (0.0, 0.0)])
+                      (0.0, 0.25), (0.25, 0.0), (1 / 16, 1 / 16), (0.0, 1 / 16),
+                      (1 / 16, 0.0), (1 / 64, 1 / 64), (1 / 256, 1 / 256),
+                      (1 / 1024, 1 / 1024), (0.0, 0.0)])
 STAY = len(FALLBACKS) - 1
 
 
@@ -50,7 +51,7 @@ class MotionGuard:
         self.has_bd = model.field_radius is not None
 
     def __call__(self, q_old: np.ndarray, q_prop: np.ndarray, moving: np.ndarray,
-                 priority: np.ndarray, c_old) -> tuple[np.ndarray, np.ndarray]:
+                 c_old) -> tuple[np.ndarray, np.ndarray]:
         """Return the accepted configuration and the fallback level of each robot.
 
         Parameters
@@ -61,8 +62,6 @@ class MotionGuard:
             Proposed configuration (rows of non-moving robots equal ``q_old``).
         moving : ndarray of bool, shape (N,)
             Robots that propose a move.
-        priority : ndarray, shape (N,)
-            Larger moves first in conflicts.
         c_old : callable
             ``c_old(rr_idx, rf_idx, bd_idx)`` -> clearances at ``q_old`` of those pairs
             (mm), as a tuple ``(rr, rf, bd)``.
@@ -113,11 +112,11 @@ class MotionGuard:
                 bad_bd[bd_idx] = mov[bd_idx] & self._bad(c0[2], c1.bd, bound[bd_idx])
             bump = np.zeros(n, dtype=bool)
             if bad_rr.any():
-                bi, bj = m.rr_pairs[bad_rr, 0], m.rr_pairs[bad_rr, 1]
-                # both moving: the lower priority gives way; else the moving one
-                pick_i = mov[bi] & (~mov[bj] | (priority[bi] < priority[bj])
-                                    | ((priority[bi] == priority[bj]) & (bi > bj)))
-                bump[np.where(pick_i, bi, bj)] = True
+                # both robots of a violating pair shorten their moves: conflicts are
+                # resolved symmetrically (a priority order that made one robot give
+                # way completely left interlocked pairs stuck, see docs/method-astrobots.md)
+                bump[m.rr_pairs[bad_rr, 0]] = True
+                bump[m.rr_pairs[bad_rr, 1]] = True
             bump[m.rf_pairs[bad_rf, 0]] = True
             bump |= bad_bd
             bump &= mov
