@@ -12,8 +12,8 @@ Moves that fail fall back, robot by robot, through :data:`FALLBACKS`: the same
 move at half and a quarter of the length (the motion bound shrinks with the step
 while the clearances stay, so short steps pass where the bound is loose), a
 beta-only and an alpha-only move, short single-joint moves, and finally standing
-still. Both robots of a conflicting pair fall back together. Only pairs whose robots changed their candidate move are
-evaluated again.
+still. Both robots of a conflicting pair fall back together. Only pairs whose
+robots changed their candidate move are evaluated again.
 """
 
 from __future__ import annotations
