@@ -174,3 +174,28 @@ def test_config_dict_round_trip():
     assert RunConfig.from_dict(c.to_dict()) == c
     with pytest.raises(InputError, match="unknown setting"):
         RunConfig.from_dict({"speed": 3})
+
+
+def test_targets_overlapping_a_waiting_fold_are_dropped(model):
+    from astrobot_mnf.planning.field import _drop_displaced
+
+    arr = model.arrays
+    i, j = model.rr_pairs[0]
+    d = arr.base[j] - arr.base[i]
+    targets = arr.fold.copy()
+    targets[i] = [np.arctan2(d[1], d[0]) % (2 * np.pi), 0.0]  # i stretched over j's base
+    assert model.robots_in_collision(targets).any()
+    keep = np.zeros(model.n_robots, bool)
+    keep[i] = True  # j gave up its target and waits folded
+    failure = np.full(model.n_robots, "", dtype=object)
+    out = _drop_displaced(model, targets, arr.fold, keep, failure)
+    assert not out[i] and failure[i] == "displaced"
+
+
+def test_regression_dropped_fold_collision():
+    # batch field 25 of seed 0 once reported a verified collision: a robot that gave up
+    # its target waited folded on top of a neighbour's target
+    m = CollisionModel(preset_layout("sdss-v-like"))
+    res = run_random_field(m, 2145829404, RunConfig())
+    assert res.collisions == 0 and res.verification["ok"]
+    np.testing.assert_array_equal(res.paths[0], m.arrays.fold)

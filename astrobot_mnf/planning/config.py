@@ -49,9 +49,6 @@ class RunConfig:
         Length (steps) of one random escape manoeuvre of a stuck robot.
     max_escapes : int
         Escape manoeuvres before a robot is declared deadlocked.
-    replan_rounds : int
-        Reverse direction: times the field is re-planned after dropping the targets of
-        robots that could not fold.
     buffer_mm : float
         Extra collision buffer added to every robot capsule (mm).
     seed : int
@@ -76,7 +73,6 @@ class RunConfig:
     deadlock_window: int = 30
     perturb_steps: int = 12
     max_escapes: int = 6
-    replan_rounds: int = 3
     buffer_mm: float = 0.0
     seed: int = 0
 
@@ -99,7 +95,7 @@ class RunConfig:
                 raise InputError(f"alpha: must be > 1, got {self.alpha!r}")
         for name in ("max_steps", "deadlock_window", "perturb_steps"):
             _integer(name, getattr(self, name), 1)
-        for name in ("max_escapes", "replan_rounds", "seed"):
+        for name in ("max_escapes", "seed"):
             _integer(name, getattr(self, name), 0)
         a = self.association
         if not (a in ("total", "none") or (isinstance(a, str) and a.isdigit() and int(a) >= 1)):

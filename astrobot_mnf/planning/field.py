@@ -1,8 +1,9 @@
 """Plan one field: directions, re-planning, verification, and the per-robot report.
 
 - **reverse** (default): descend from the targets to the fold, drop the targets of
-  robots that could not fold and plan again (they then wait folded), and play the
-  final plan backwards. Every robot starts folded and the robots that were kept end
+  robots that could not fold (they then wait folded, and so do neighbours whose
+  targets their folded arms overlap) and plan again until every kept robot folds,
+  and play that plan backwards. Every robot starts folded and the robots that were kept end
   exactly on their targets.
 - **forward**: descend from the fold to the targets; robots that stall stay where
   they stopped.
@@ -44,7 +45,8 @@ class FieldResult:
         Step after which the robot no longer moves, for reached robots; -1 otherwise.
     failure : ndarray of str, shape (N,)
         ``""`` (reached or no target), ``"deadlock"`` (stalled, target given up),
-        ``"target_rejected"`` (the target failed validation).
+        ``"displaced"`` (its target overlaps the fold of a robot that had to give up
+        its own target and waits folded).
     blocking : ndarray of int, shape (N, 3)
         Ids of the nearest neighbours (smallest clearance) of each failed robot where
         it stalled, -1 padded.
@@ -119,6 +121,26 @@ def _blocking(model: CollisionModel, q: np.ndarray, robots: np.ndarray) -> np.nd
     return out
 
 
+def _drop_displaced(model: CollisionModel, targets: np.ndarray, fold: np.ndarray,
+                    keep: np.ndarray, failure: np.ndarray) -> np.ndarray:
+    """Drop kept robots whose target overlaps the fold of a robot that waits folded.
+
+    A robot whose target was given up waits at its fold for the whole move; a
+    neighbour's target that its folded arm touches can then not be reached either.
+    """
+    keep = keep.copy()
+    while True:
+        q = np.where(keep[:, None], targets, fold)
+        c = model.clearances(q, gradients=False)
+        bad = model.rr_pairs[c.rr < 0]
+        pairs = bad[keep[bad[:, 0]] != keep[bad[:, 1]]]
+        if not len(pairs):
+            return keep
+        victims = np.where(keep[pairs[:, 0]], pairs[:, 0], pairs[:, 1])
+        keep[victims] = False
+        failure[victims] = "displaced"
+
+
 def _convergence(path: np.ndarray, reached: np.ndarray) -> np.ndarray:
     moved = np.any(path != path[-1], axis=2)  # (T+1, N): not yet at the final angles
     last = np.where(moved.any(axis=0), moved.shape[0] - 1 - np.argmax(moved[::-1], axis=0), -1)
@@ -154,20 +176,18 @@ def plan_field(model: CollisionModel, assignment: Assignment, config: RunConfig,
     rounds = 0
     if config.direction == "reverse":
         keep = has.copy()
-        for rounds in range(1, config.replan_rounds + 2):
+        stalled = np.zeros_like(fold)
+        while True:  # ends: every round that does not succeed drops a robot
+            rounds += 1
+            keep = _drop_displaced(model, targets, fold, keep, failure)
             q0 = np.where(keep[:, None], targets, fold)
             res = descend(model, q0, fold, keep, config, rng)
             escapes += int(res.escapes.sum())
-            if not res.deadlocked.any() or rounds > config.replan_rounds:
+            if not res.deadlocked.any():
                 break
-            stalled_at = res.path[-1]
+            stalled[res.deadlocked] = res.path[-1][res.deadlocked]
             failure[res.deadlocked] = "deadlock"
-            blocking_src = (stalled_at, res.deadlocked.copy())
             keep &= ~res.deadlocked
-        if res.deadlocked.any():  # still stuck after the last round: keep them folded
-            keep &= ~res.deadlocked
-            failure[res.deadlocked] = "deadlock"
-            res = descend(model, np.where(keep[:, None], targets, fold), fold, keep, config, rng)
         path = res.path[::-1].copy()
         reached = keep & res.reached
         fallbacks = res.fallbacks
@@ -177,8 +197,10 @@ def plan_field(model: CollisionModel, assignment: Assignment, config: RunConfig,
         escapes, rounds = int(res.escapes.sum()), 1
         failure[has & ~reached] = "deadlock"
     failed = np.flatnonzero(has & ~reached)
-    if config.direction == "reverse" and failed.size:
-        q_block, _ = blocking_src
+    if config.direction == "reverse":
+        # where the failed robots stalled, with the others at their targets or folds
+        q_block = np.where(reached[:, None], targets, fold)
+        q_block[failure == "deadlock"] = stalled[failure == "deadlock"]
     else:
         q_block = path[-1]
     blocking = _blocking(model, q_block, failed)
