@@ -35,12 +35,18 @@ def pair_clearances(model: CollisionModel, ang: np.ndarray, rr_idx: np.ndarray,
                     gradients: bool = False) -> PairClearances:
     """Clearances of robot-robot rows ``rr_idx``, robot-fiducial rows ``rf_idx`` and
     boundary robots ``bd_idx`` at angles ``ang`` (N, 2), already ``model.prepare``-d."""
-    g = model.geometry(np.arange(model.n_robots), ang)
     i, j = model.rr_pairs[rr_idx, 0], model.rr_pairs[rr_idx, 1]
-    rr, _, _, gi, gj = model.rr_eval(rr_idx, _take(g, i), _take(g, j), gradients)
     f = model.rf_pairs[rf_idx, 0]
-    rf, _, gf = model.rf_eval(rf_idx, _take(g, f), gradients)
+    # geometry of the robots these pairs involve only
+    need = np.zeros(model.n_robots, dtype=bool)
+    for part in (i, j, f, bd_idx):
+        need[part] = True
+    idx = np.flatnonzero(need)
+    pos = np.cumsum(need) - 1
+    g = model.geometry(idx, ang[idx])
+    rr, _, _, gi, gj = model.rr_eval(rr_idx, _take(g, pos[i]), _take(g, pos[j]), gradients)
+    rf, _, gf = model.rf_eval(rf_idx, _take(g, pos[f]), gradients)
     bd, gb = (None, None)
     if model.field_radius is not None:
-        bd, gb = model.boundary_eval(bd_idx, _take(g, bd_idx), gradients)
+        bd, gb = model.boundary_eval(bd_idx, _take(g, pos[bd_idx]), gradients)
     return PairClearances(rr, gi, gj, rf, gf, bd, gb)

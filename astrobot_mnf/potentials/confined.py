@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf.potentials.params import MNFParams
+from astrobot_mnf.potentials.sums import per_agent_sums
 from astrobot_mnf.scene import SceneDistances
 
 
@@ -41,16 +42,8 @@ def repulsion_sums(n: int, pairs: np.ndarray, obstacle_pairs: np.ndarray,
     """
     dp = np.maximum(dist.pair, d_floor)
     do = np.maximum(dist.obstacle, d_floor)
-    inv2p, inv2o = dp ** -2, do ** -2
-    gp = (-2.0 * dp ** -3)[:, None]
-    go = (-2.0 * do ** -3)[:, None]
-    i, j, a = pairs[:, 0], pairs[:, 1], obstacle_pairs[:, 0]
-    rsum = (np.bincount(i, inv2p, n) + np.bincount(j, inv2p, n) + np.bincount(a, inv2o, n))
-    rgrad = np.zeros((n, 2))
-    np.add.at(rgrad, i, gp * dist.pair_grad_i)
-    np.add.at(rgrad, j, gp * dist.pair_grad_j)
-    np.add.at(rgrad, a, go * dist.obstacle_grad)
-    return rsum, rgrad
+    return per_agent_sums(n, pairs, obstacle_pairs, dist, dp ** -2, do ** -2,
+                          -2.0 * dp ** -3, -2.0 * do ** -3)
 
 
 def psi_value(e: np.ndarray, rsum: np.ndarray, peer: np.ndarray, alpha: np.ndarray,

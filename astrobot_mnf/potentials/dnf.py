@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf.potentials.params import DNFParams
+from astrobot_mnf.potentials.sums import per_agent_sums
 from astrobot_mnf.scene import Scene, SceneDistances
 
 
@@ -62,13 +63,8 @@ class DNF:
         pairs, opairs = self.scene.pairs, self.scene.obstacle_pairs
         sp, dsp = sigma(np.maximum(dist.pair, p.d_floor), p.sensing_radius)
         so, dso = sigma(np.maximum(dist.obstacle, p.d_floor), p.sensing_radius)
-        logg = (np.bincount(pairs[:, 0], np.log(sp), n) + np.bincount(pairs[:, 1], np.log(sp), n)
-                + np.bincount(opairs[:, 0], np.log(so), n))
-        wp, wo = (dsp / sp)[:, None], (dso / so)[:, None]
-        dlog = np.zeros((n, 2))
-        np.add.at(dlog, pairs[:, 0], wp * dist.pair_grad_i)
-        np.add.at(dlog, pairs[:, 1], wp * dist.pair_grad_j)
-        np.add.at(dlog, opairs[:, 0], wo * dist.obstacle_grad)
+        logg, dlog = per_agent_sums(n, pairs, opairs, dist, np.log(sp), np.log(so),
+                                    dsp / sp, dso / so)
         return e, gamma, np.exp(logg), dlog
 
     def value(self, q: np.ndarray, dist: SceneDistances) -> np.ndarray:
