@@ -14,6 +14,7 @@ from typing import Any
 
 from astrobot_mnf.errors import InputError, LayoutError
 from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot
+from astrobot_mnf.validation import read_text
 
 FORMAT = "astrobot-mnf-layout"
 VERSION = 1
@@ -59,18 +60,8 @@ def load_layout(path: str | Path) -> Layout:
         Missing, empty, unreadable or malformed file, or an invalid layout; the
         message names the file, the JSON path and the bad value.
     """
-    path = Path(path)
     src = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise LayoutError("no such file", src) from None
-    except IsADirectoryError:
-        raise LayoutError("is a directory, not a layout file", src) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise LayoutError(f"cannot read: {exc}", src) from None
-    if not text.strip():
-        raise LayoutError("empty file (expected a JSON layout object)", src)
+    text = read_text(path, LayoutError)
     try:
         doc = json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:

@@ -6,6 +6,7 @@ import math
 from dataclasses import asdict, dataclass, fields
 
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.validation import integer, positive
 
 METHODS = ("mnf", "dnf")
 DIRECTIONS = ("reverse", "forward")
@@ -84,19 +85,19 @@ class RunConfig:
                              f"got {self.direction!r}")
         for name in ("speed_deg_s", "step_deg", "lambda1", "lambda2", "kernel_beta",
                      "length_scale_mm", "dnf_k", "dnf_sensing_mm", "beta_weight"):
-            _positive(name, getattr(self, name))
+            positive(name, getattr(self, name))
         for name in ("lambda3", "buffer_mm"):
-            _positive(name, getattr(self, name), strict=False)
+            positive(name, getattr(self, name), strict=False)
         if self.step_deg > 10:
             raise InputError(f"step_deg: at most 10 deg per step, got {self.step_deg!r}")
         if self.alpha is not None:
-            _positive("alpha", self.alpha)
+            positive("alpha", self.alpha)
             if self.alpha <= 1:
                 raise InputError(f"alpha: must be > 1, got {self.alpha!r}")
         for name in ("max_steps", "deadlock_window", "perturb_steps"):
-            _integer(name, getattr(self, name), 1)
+            integer(name, getattr(self, name), 1)
         for name in ("max_escapes", "seed"):
-            _integer(name, getattr(self, name), 0)
+            integer(name, getattr(self, name), 0)
         a = self.association
         if not (a in ("total", "none") or (isinstance(a, str) and a.isdigit() and int(a) >= 1)):
             raise InputError(f"association: expected 'total', 'none' or a coalition count, "
@@ -130,14 +131,3 @@ class RunConfig:
         """Names of all settings (what ``--sweep NAME=...`` accepts)."""
         return [f.name for f in fields(cls)]
 
-
-def _positive(name, v, strict=True):
-    ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-    if not ok or (v <= 0 if strict else v < 0):
-        raise InputError(f"{name}: must be a finite number {'>' if strict else '>='} 0, "
-                         f"got {v!r}")
-
-
-def _integer(name, v, lo):
-    if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-        raise InputError(f"{name}: must be an integer >= {lo}, got {v!r}")

@@ -2,18 +2,10 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from astrobot_mnf.errors import InputError
-
-
-def _positive(name: str, value, strict: bool = True) -> None:
-    ok = isinstance(value, int | float) and math.isfinite(value)
-    ok = ok and (value > 0 if strict else value >= 0)
-    if not ok:
-        raise InputError(f"{name}: must be a finite number {'>' if strict else '>='} 0, "
-                         f"got {value!r}")
+from astrobot_mnf.validation import positive
 
 
 @dataclass(frozen=True)
@@ -46,13 +38,13 @@ class MNFParams:
     d_floor: float = 1e-3
 
     def __post_init__(self):
-        _positive("lambda1", self.lambda1)
-        _positive("lambda2", self.lambda2)
-        _positive("lambda3", self.lambda3, strict=False)
-        _positive("beta", self.beta)
-        _positive("d_floor", self.d_floor)
+        positive("lambda1", self.lambda1)
+        positive("lambda2", self.lambda2)
+        positive("lambda3", self.lambda3, strict=False)
+        positive("beta", self.beta)
+        positive("d_floor", self.d_floor)
         if self.alpha is not None:
-            _positive("alpha", self.alpha)
+            positive("alpha", self.alpha)
             if not self.alpha > 1:
                 raise InputError(f"alpha: the confinement factor must be > 1, got {self.alpha!r}")
 
@@ -81,8 +73,8 @@ class DNFParams:
     d_floor: float = 1e-6
 
     def __post_init__(self):
-        _positive("k", self.k)
-        _positive("sensing_radius", self.sensing_radius)
-        _positive("d_floor", self.d_floor)
+        positive("k", self.k)
+        positive("sensing_radius", self.sensing_radius)
+        positive("d_floor", self.d_floor)
         if self.scale is not None:
-            _positive("scale", self.scale)
+            positive("scale", self.scale)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from astrobot_mnf.errors import TargetsError
+from astrobot_mnf.validation import read_text
 
 FORMAT = "astrobot-mnf-targets"
 VERSION = 1
@@ -183,14 +184,7 @@ def load_targets(path: str | Path) -> Targets:
     """
     path = Path(path)
     src = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise TargetsError("no such file", src) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TargetsError(f"cannot read: {exc}", src) from None
-    if not text.strip():
-        raise TargetsError("empty file", src)
+    text = read_text(path, TargetsError)
     if path.suffix.lower() == ".csv":
         return parse_csv(text, src)
     return parse_json(text, src)

@@ -1,0 +1,47 @@
+"""Checks shared by every configuration object and input reader.
+
+Each raises an :class:`~astrobot_mnf.errors.InputError` (or the given subclass)
+whose message names the field and the bad value.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from astrobot_mnf.errors import InputError
+
+
+def positive(name: str, value, strict: bool = True) -> None:
+    """``value`` is a finite real number ``> 0`` (``>= 0`` when not ``strict``)."""
+    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    if not ok or (value <= 0 if strict else value < 0):
+        raise InputError(f"{name}: must be a finite number {'>' if strict else '>='} 0, "
+                         f"got {value!r}")
+
+
+def integer(name: str, value, minimum: int) -> None:
+    """``value`` is an integer ``>= minimum`` (booleans are not integers)."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise InputError(f"{name}: must be an integer >= {minimum}, got {value!r}")
+
+
+def read_text(path: str | Path, error: type[InputError] = InputError) -> str:
+    """The text of an input file, or ``error`` naming the file and what is wrong.
+
+    Missing files, directories, unreadable or non-UTF-8 files and empty files are
+    all reported as one-line errors.
+    """
+    path = Path(path)
+    src = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise error("no such file", src) from None
+    except IsADirectoryError:
+        raise error("is a directory, not a file", src) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"cannot read: {exc}", src) from None
+    if not text.strip():
+        raise error("empty file", src)
+    return text
