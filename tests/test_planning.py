@@ -199,3 +199,21 @@ def test_regression_dropped_fold_collision():
     res = run_random_field(m, 2145829404, RunConfig())
     assert res.collisions == 0 and res.verification["ok"]
     np.testing.assert_array_equal(res.paths[0], m.arrays.fold)
+
+
+def test_probe_matches_generic_probe(model, field):
+    from astrobot_mnf.scene import Scene
+
+    scene = AstrobotScene(model, model.arrays.fold, length_scale=1.5)
+    rng = np.random.default_rng(2)
+    for i in (0, 4, 11):
+        qi = field.angles[i] + rng.uniform(-0.2, 0.2, (5, 2))
+        fast_d, fast_g = scene.probe(i, qi, field.angles)
+        slow_d, slow_g = Scene.probe(scene, i, qi, field.angles)
+        np.testing.assert_allclose(fast_d, slow_d, atol=1e-12)
+        np.testing.assert_allclose(fast_g, slow_g, atol=1e-12)
+
+
+def test_alpha_dagger_on_astrobots(model, field):
+    res = plan_field(model, field, RunConfig(alpha=None, max_steps=500))
+    assert res.collisions == 0 and res.completeness > 0.9

@@ -20,6 +20,10 @@ from astrobot_mnf.scene import Scene, SceneDistances
 FAR = np.inf
 
 
+def _expand(mask: np.ndarray, like: np.ndarray) -> np.ndarray:
+    return mask.reshape(mask.shape + (1,) * (like.ndim - 1))
+
+
 class AstrobotScene(Scene):
     """Robots of a layout in joint space, with goals and a set of live robots.
 
@@ -89,6 +93,44 @@ class AstrobotScene(Scene):
             og[F + self.bd_idx] = c.bd_grad / s
         # offline robots have zero gradients from the model already
         return SceneDistances(pair, gi, gj, obs, og)
+
+    def probe(self, i: int, qi: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Clearances of robot ``i`` at K trial configurations, all others frozen at ``q``.
+
+        Vectorized over trials and robot i's pairs (see :meth:`Scene.probe`); the
+        values are scaled by ``length_scale`` like :meth:`distances`.
+        """
+        m = self.model
+        qi = np.atleast_2d(np.asarray(qi, dtype=float))
+        k = len(qi)
+        q = m.prepare(q)
+        pi = np.flatnonzero((m.rr_pairs[:, 0] == i) | (m.rr_pairs[:, 1] == i))
+        oi = np.flatnonzero(m.rf_pairs[:, 0] == i)
+        first = m.rr_pairs[pi, 0] == i
+        other = np.where(first, m.rr_pairs[pi, 1], m.rr_pairs[pi, 0])
+        # robot i at every trial, once per pair: (K * n_pairs) rows
+        rows_i = np.repeat(qi, pi.size, axis=0)
+        gi = m.geometry(np.full(k * pi.size, i), rows_i)
+        go = m.geometry(np.tile(other, k), q[np.tile(other, k)])
+        pair_rows = np.tile(pi, k)
+        a, b = (gi, go), (go, gi)
+        flip = np.tile(~first, k)
+        # rr_eval expects (geometry of pair[0], geometry of pair[1])
+        g0 = type(gi)(*(np.where(_expand(flip, x), y, x) for x, y in zip(*a, strict=True)))
+        g1 = type(gi)(*(np.where(_expand(flip, x), y, x) for x, y in zip(*b, strict=True)))
+        c, _, _, d0, d1 = m.rr_eval(pair_rows, g0, g1, gradients=True)
+        grr = np.where(flip[:, None], d1, d0)
+        gf = m.geometry(np.full(k * oi.size, i), np.repeat(qi, oi.size, axis=0))
+        cf, _, gff = m.rf_eval(np.tile(oi, k), gf, gradients=True)
+        parts_d = [c.reshape(k, pi.size), cf.reshape(k, oi.size)]
+        parts_g = [grr.reshape(k, pi.size, 2), gff.reshape(k, oi.size, 2)]
+        if self._has_bd:
+            gb = m.geometry(np.full(k, i), qi)
+            cb, gbd = m.boundary_eval(np.full(k, i), gb, gradients=True)
+            parts_d.append(cb.reshape(k, 1))
+            parts_g.append(gbd.reshape(k, 1, 2))
+        s = self.scale
+        return np.concatenate(parts_d, axis=1) / s, np.concatenate(parts_g, axis=1) / s
 
     def confinement_radius(self) -> np.ndarray:
         """Provable object-free joint-space radius around each goal (rad).
