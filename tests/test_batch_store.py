@@ -81,7 +81,7 @@ def test_write_then_load(spec, tmp_path):
     assert set(b.failures()) <= {"deadlock", "dropped"}
     with h5py.File(path, "r") as f:  # plain h5py is enough
         assert f["summary"].shape == (6,)
-        assert f["fields/000004/target_angles"].attrs["units"] == "rad"
+        assert f["fields/000004/target_angles"].attrs["units"] == "deg"
 
 
 def test_resume_drops_incomplete_groups(spec, tmp_path):

@@ -64,15 +64,18 @@ def record_from_result(res, job: FieldJob, keep_paths: bool) -> FieldRecord:
     """
     arrays = {k: np.asarray(getattr(res, k)) for k in ARRAYS}
     arrays["failure"] = np.asarray([str(x) for x in arrays["failure"]], dtype=object)
+    # files carry degrees, like every other file of the toolkit
+    arrays["target_angles"] = np.degrees(arrays["target_angles"])
     if keep_paths:
-        arrays["paths"] = np.asarray(res.paths)
+        arrays["paths"] = np.degrees(np.asarray(res.paths))
     has = arrays["has_target"].astype(bool)
     summary = {
         "job": job.job, "field": job.field, "combo": job.combo, "seed": job.seed,
         "targets_file": job.targets or "", "robots": int(has.size),
         "targets": int(has.sum()),
         "reached": int((arrays["reached"].astype(bool) & has).sum()),
-        "deadlocked": int((arrays["failure"] == "deadlock").sum()),
+        # every robot that missed its target, whatever the reason (as in `run --json`)
+        "deadlocked": int((has & ~arrays["reached"].astype(bool)).sum()),
         "completeness": float(res.completeness), "steps": int(res.steps),
         "motion_time_s": float(res.motion_time_s), "wall_s": float(res.wall_s),
         "collisions": int(res.collisions),

@@ -9,10 +9,10 @@ Layout of a batch file (format ``astrobot-mnf-batch``, version 1; see
     /fields/000042    one group per finished field (name = job number, 6 digits)
         attrs: job, field, combo, seed, targets, params_json, summary_json,
                finished (written last)
-        robot_ids (N,) int64, has_target (N,) bool, target_angles (N, 2) float64 rad,
+        robot_ids (N,) int64, has_target (N,) bool, target_angles (N, 2) float64 deg,
         reached (N,) bool, convergence_step (N,) int64 (-1: never),
         failure (N,) str, blocking (N, K) int64 (-1 padded),
-        paths (T+1, N, 2) float32 rad, gzip   [only with --keep-paths]
+        paths (T+1, N, 2) float32 deg, gzip   [only with --keep-paths]
     /summary          one row per finished field, compound dtype (SUMMARY_COLUMNS
                       plus param_<name> per swept setting), in completion order
 
@@ -47,7 +47,7 @@ SUMMARY_COLUMNS = (
     ("deadlocked", "i8"), ("completeness", "f8"), ("steps", "i8"),
     ("motion_time_s", "f8"), ("wall_s", "f8"), ("collisions", "i8"),
 )
-UNITS = {"target_angles": "rad", "paths": "rad", "motion_time_s": "s", "wall_s": "s",
+UNITS = {"target_angles": "deg", "paths": "deg", "motion_time_s": "s", "wall_s": "s",
          "convergence_step": "steps"}
 _STR = h5py.string_dtype("utf-8")
 
