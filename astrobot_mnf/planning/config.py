@@ -50,6 +50,9 @@ class RunConfig:
         Length (steps) of one random escape manoeuvre of a stuck robot.
     max_escapes : int
         Escape manoeuvres before a robot is declared deadlocked.
+    escape_single_joint : bool
+        The first two escapes move beta, then alpha, straight towards the goal;
+        the others (and all when False) take a random joint direction.
     buffer_mm : float
         Extra collision buffer added to every robot capsule (mm).
     seed : int
@@ -74,6 +77,7 @@ class RunConfig:
     deadlock_window: int = 30
     perturb_steps: int = 12
     max_escapes: int = 6
+    escape_single_joint: bool = True
     buffer_mm: float = 0.0
     seed: int = 0
 
@@ -88,6 +92,9 @@ class RunConfig:
             positive(name, getattr(self, name))
         for name in ("lambda3", "buffer_mm"):
             positive(name, getattr(self, name), strict=False)
+        if not isinstance(self.escape_single_joint, bool):
+            raise InputError(f"escape_single_joint: must be true or false, "
+                             f"got {self.escape_single_joint!r}")
         if self.step_deg > 10:
             raise InputError(f"step_deg: at most 10 deg per step, got {self.step_deg!r}")
         if self.alpha is not None:

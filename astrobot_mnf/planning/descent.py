@@ -151,6 +151,16 @@ def descend(model: CollisionModel, q0: np.ndarray, goals: np.ndarray, active: np
         if start.size:
             theta = rng.uniform(0.0, 2 * np.pi, start.size)
             u = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+            if config.escape_single_joint:
+                # the first two escapes move one joint straight to its goal: beta, then
+                # alpha (a robot whose descent mixes both often slides into a
+                # neighbour that a single-joint move would avoid); then random
+                rem = np.sign(goals[start] - q[start])
+                first, second = escapes[start] == 0, escapes[start] == 1
+                u[first] = np.stack([np.zeros(first.sum()), rem[first, 1]], axis=1)
+                u[second] = np.stack([rem[second, 0], np.zeros(second.sum())], axis=1)
+                dead_end = ~np.any(u != 0, axis=1)  # that joint is already there
+                u[dead_end] = np.stack([np.cos(theta[dead_end]), np.sin(theta[dead_end])], 1)
             esc_dir[start] = u * (step_max / np.abs(u).max(axis=1))[:, None]
             esc_left[start] = config.perturb_steps
             escapes[start] += 1
