@@ -40,8 +40,10 @@ def read_text(path: str | Path, error: type[InputError] = InputError) -> str:
         raise error("no such file", src) from None
     except IsADirectoryError:
         raise error("is a directory, not a file", src) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise error(f"cannot read: {exc}", src) from None
+    except UnicodeDecodeError:
+        raise error("not a UTF-8 text file (binary file?)", src) from None
+    except OSError as exc:
+        raise error(f"cannot read: {exc.strerror or exc}", src) from None
     if not text.strip():
         raise error("empty file", src)
     return text
