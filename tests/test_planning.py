@@ -217,3 +217,37 @@ def test_probe_matches_generic_probe(model, field):
 def test_alpha_dagger_on_astrobots(model, field):
     res = plan_field(model, field, RunConfig(alpha=None, max_steps=500))
     assert res.collisions == 0 and res.completeness > 0.9
+
+
+def test_guard_separates_a_pair_that_starts_almost_touching(model):
+    from scipy.optimize import brentq
+
+    arr = model.arrays
+    i, j = model.rr_pairs[0]
+    d = arr.base[j] - arr.base[i]
+    q = arr.fold.copy()
+    heading = np.arctan2(d[1], d[0]) % (2 * np.pi)
+    p = np.flatnonzero((model.rr_pairs == [i, j]).all(axis=1))[0]
+
+    def gap(beta, q=q):
+        qq = q.copy()
+        qq[i] = [heading, beta]
+        return model.clearances(qq, gradients=False).rr[p] - 2e-4
+
+    q[i] = [heading, brentq(gap, 0.0, np.pi)]  # 0.2 micrometre from robot j
+    guard = MotionGuard(model)
+    moving = np.zeros(model.n_robots, bool)
+    moving[[i, j]] = True
+    traj = [q.copy()]
+    for _ in range(40):
+        c = model.clearances(q)
+        bd = c.boundary if c.boundary is not None else np.zeros(model.n_robots)
+        step = np.zeros_like(q)
+        # both push straight apart at full speed, which the motion bound forbids at first
+        step[i] = np.sign(c.rr_grad_i[p]) * np.radians(1.0)
+        step[j] = np.sign(c.rr_grad_j[p]) * np.radians(1.0)
+        q, _ = guard(q, q + step, moving, lambda rr, rf, b, c=c, bd=bd: (c.rr[rr], c.rf[rf],
+                                                                           bd[b]))
+        traj.append(q.copy())
+    assert model.clearances(q, gradients=False).rr[p] > 0.5
+    assert verify(model, np.array(traj)).ok

@@ -5,14 +5,15 @@ capsule-axis points by at most ``B_i = |da| R_alpha,i + |db| R_beta,i``. For a p
 with end clearances ``c0`` and ``c1`` the clearance during the step is at least
 ``(c0 + c1 - B_i - B_j) / 2`` (for a fiducial or the boundary, ``B_j = 0``). The
 guard accepts a set of moves only when every pair involving a moving robot has
-``c1 > margin`` and ``c0 + c1 - B > 2 margin``, so the executed trajectory is
-collision-free by construction, and ``verify`` certifies it with the same bound.
+``c1 > m`` and ``c0 + c1 - B > 2 m`` with ``m = min(margin, c0 / 4) > 0``, so the
+executed trajectory is collision-free by construction, and ``verify`` certifies it
+with the same bound.
 
 Moves that fail fall back, robot by robot, through :data:`FALLBACKS`: the same
 move at half and a quarter of the length (the motion bound shrinks with the step
 while the clearances stay, so short steps pass where the bound is loose), a
-beta-only and an alpha-only move, short single-joint moves, and finally standing
-still. Both robots of a conflicting pair fall back together. Only pairs whose
+beta-only and an alpha-only move, short single-joint moves, moves of 2^-6 down to
+2^-20 of the step, and finally standing still. Both robots of a conflicting pair fall back together. Only pairs whose
 robots changed their candidate move are evaluated again.
 """
 
@@ -28,8 +29,11 @@ MARGIN = 1e-3
 #: Fallback moves as fractions of the proposed (alpha, beta) step; the last is "stay".
 FALLBACKS = np.array([(1.0, 1.0), (0.5, 0.5), (0.25, 0.25), (0.0, 1.0), (1.0, 0.0),
                       (0.0, 0.25), (0.25, 0.0), (1 / 16, 1 / 16), (0.0, 1 / 16),
-                      (1 / 16, 0.0), (1 / 64, 1 / 64), (1 / 256, 1 / 256),
-                      (1 / 1024, 1 / 1024), (0.0, 0.0)])
+                      (1 / 16, 0.0)]
+                     # then ever shorter moves, down to 2^-20 of a step: a pair that
+                     # starts c0 apart needs steps of about c0 / B to pass the bound
+                     + [(2.0 ** -k, 2.0 ** -k) for k in range(6, 21, 2)]
+                     + [(0.0, 0.0)])
 STAY = len(FALLBACKS) - 1
 
 
@@ -77,7 +81,6 @@ class MotionGuard:
         step = q_prop - q_old
         cands = q_old[None] + FALLBACKS[:, None, :] * step[None]  # (L, N, 2)
         level = np.where(moving, 0, STAY)
-        rows = np.arange(n)
         rr_all = np.flatnonzero(moving[m.rr_pairs].any(axis=1))
         rf_all = np.flatnonzero(moving[m.rf_pairs[:, 0]])
         # Pairs farther apart than both robots can move are safe for every fallback
@@ -89,10 +92,34 @@ class MotionGuard:
         rr_all = rr_all[c0_rr - b_max[i0] - b_max[j0] <= self.margin]
         rf_all = rf_all[c0_rf - b_max[m.rf_pairs[rf_all, 0]] <= self.margin]
         bd_near = (c0_bd - b_max <= self.margin) if self.has_bd else np.zeros(n, bool)
+        ctx = (q_old, cands, rr_all, rf_all, bd_near, c_old)
+        dirty = moving.copy()
+        for _ in range(2):
+            level = self._settle(level, dirty, *ctx)
+            starved = moving & (level == STAY)
+            if not starved.any():
+                break
+            # Both robots of a pair can be starved: each alone could take a short
+            # step, but not both at once. One robot of every such pair (the lower
+            # index) tries again while its partner stands still.
+            pr = m.rr_pairs[rr_all]
+            both = starved[pr].all(axis=1)
+            chosen = starved.copy()
+            chosen[pr[both].max(axis=1)] = False
+            level = np.where(chosen, 0, level)
+            dirty = chosen
+        else:
+            level = self._settle(level, dirty, *ctx)
+        return cands[level, np.arange(n)], level
+
+    def _settle(self, level, dirty, q_old, cands, rr_all, rf_all, bd_near, c_old):
+        """Bump levels until no evaluated pair violates the bound; STAY for all on failure."""
+        m = self.model
+        n = m.n_robots
+        rows = np.arange(n)
         bad_rr = np.zeros(len(m.rr_pairs), bool)
         bad_rf = np.zeros(len(m.rf_pairs), bool)
         bad_bd = np.zeros(n, bool)
-        dirty = moving.copy()
         for _ in range(len(FALLBACKS) * n + 1):
             q_try = cands[level, rows]
             disp = np.abs(q_try - q_old)
@@ -121,7 +148,7 @@ class MotionGuard:
             bump |= bad_bd
             bump &= mov
             if not bump.any():
-                return q_try, level
+                return level
             level = np.where(bump, level + 1, level)
             for _ in range(len(FALLBACKS)):  # skip fallbacks that do not move
                 same = bump & (level < STAY) & (cands[level, rows] == q_old).all(axis=1)
@@ -129,7 +156,11 @@ class MotionGuard:
                     break
                 level = np.where(same, level + 1, level)
             dirty = bump
-        return q_old.copy(), np.full(n, STAY)
+        return np.full(n, STAY)
 
     def _bad(self, c0: np.ndarray, c1: np.ndarray, bound: np.ndarray) -> np.ndarray:
-        return (c1 <= self.margin) | (c0 + c1 - bound <= 2 * self.margin)
+        # a pair already closer than the margin (a target with a tiny clearance) keeps
+        # a quarter of its clearance as margin: with a fixed margin it could never separate,
+        # since c0 + c1 - B > 2 margin needs c0 > margin when B exceeds the gain
+        m = np.minimum(self.margin, 0.25 * c0)
+        return (c1 <= m) | (c0 + c1 - bound <= 2 * m)
