@@ -48,8 +48,12 @@ class CoordinatorConfig:
 
     def __post_init__(self):
         ms = np.broadcast_to(np.asarray(self.max_step, dtype=float), (2,))
-        checks = {"gamma": self.gamma, "dt": self.dt, "tolerance": self.tolerance,
-                  "deadlock_threshold": self.deadlock_threshold}
+        checks = {
+            "gamma": self.gamma,
+            "dt": self.dt,
+            "tolerance": self.tolerance,
+            "deadlock_threshold": self.deadlock_threshold,
+        }
         for name, v in checks.items():
             if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
                 raise InputError(f"{name}: must be a finite number > 0, got {v!r}")
@@ -67,8 +71,9 @@ def clip_steps(step: np.ndarray, max_step: np.ndarray) -> np.ndarray:
     return step / np.maximum(ratio, 1.0)[:, None]
 
 
-def coordinate(scene: Scene, potential, config: CoordinatorConfig, q0: np.ndarray,
-               guard: Guard | None = None) -> Result:
+def coordinate(
+    scene: Scene, potential, config: CoordinatorConfig, q0: np.ndarray, guard: Guard | None = None
+) -> Result:
     """Drive every agent down its own potential until all reach, deadlock, or time runs out.
 
     Parameters
@@ -130,7 +135,14 @@ def coordinate(scene: Scene, potential, config: CoordinatorConfig, q0: np.ndarra
         pots.append(potential.value(q, dist))
         errs.append(err)
         collisions += scene.collisions(q)
-    return Result(paths=np.array(paths), reached=reached, convergence_step=conv,
-                  deadlocked=dead, potentials=np.array(pots), steps=step_no,
-                  collisions=int(collisions), method=getattr(potential, "name", "potential"),
-                  dt=config.dt)
+    return Result(
+        paths=np.array(paths),
+        reached=reached,
+        convergence_step=conv,
+        deadlocked=dead,
+        potentials=np.array(pots),
+        steps=step_no,
+        collisions=int(collisions),
+        method=getattr(potential, "name", "potential"),
+        dt=config.dt,
+    )

@@ -58,14 +58,18 @@ def fiber(arr: RobotArrays, angles: np.ndarray) -> np.ndarray:
 
 def beta_segment(arr: RobotArrays, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """End points ``(p0, p1)``, each ``(N, 2)``, of the beta collision segments."""
-    return (arm_point(arr, angles, BETA_ARM, arr.beta_capsule[:, 0]),
-            arm_point(arr, angles, BETA_ARM, arr.beta_capsule[:, 1]))
+    return (
+        arm_point(arr, angles, BETA_ARM, arr.beta_capsule[:, 0]),
+        arm_point(arr, angles, BETA_ARM, arr.beta_capsule[:, 1]),
+    )
 
 
 def alpha_segment(arr: RobotArrays, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """End points of the alpha collision segments (nan rows where a robot has none)."""
-    return (arm_point(arr, angles, ALPHA_ARM, arr.alpha_capsule[:, 0]),
-            arm_point(arr, angles, ALPHA_ARM, arr.alpha_capsule[:, 1]))
+    return (
+        arm_point(arr, angles, ALPHA_ARM, arr.alpha_capsule[:, 0]),
+        arm_point(arr, angles, ALPHA_ARM, arr.alpha_capsule[:, 1]),
+    )
 
 
 def point_jacobian(arr: RobotArrays, angles: np.ndarray, arm: int, s: np.ndarray) -> np.ndarray:
@@ -116,20 +120,29 @@ def within_limits(arr: RobotArrays, angles: np.ndarray, tol: float = 1e-9) -> np
     """Boolean ``(N,)``: each robot's ``(alpha, beta)`` lies inside its joint limits."""
     angles = np.asarray(angles, float)
     a, b = angles[..., 0], angles[..., 1]
-    return ((a >= arr.alpha_limits[:, 0] - tol) & (a <= arr.alpha_limits[:, 1] + tol)
-            & (b >= arr.beta_limits[:, 0] - tol) & (b <= arr.beta_limits[:, 1] + tol))
+    return (
+        (a >= arr.alpha_limits[:, 0] - tol)
+        & (a <= arr.alpha_limits[:, 1] + tol)
+        & (b >= arr.beta_limits[:, 0] - tol)
+        & (b <= arr.beta_limits[:, 1] + tol)
+    )
 
 
 def clip_to_limits(arr: RobotArrays, angles: np.ndarray) -> np.ndarray:
     """Angles clipped into the joint limits, ``(N, 2)``."""
     angles = np.asarray(angles, float)
-    return np.stack([np.clip(angles[..., 0], arr.alpha_limits[:, 0], arr.alpha_limits[:, 1]),
-                     np.clip(angles[..., 1], arr.beta_limits[:, 0], arr.beta_limits[:, 1])],
-                    axis=-1)
+    return np.stack(
+        [
+            np.clip(angles[..., 0], arr.alpha_limits[:, 0], arr.alpha_limits[:, 1]),
+            np.clip(angles[..., 1], arr.beta_limits[:, 0], arr.beta_limits[:, 1]),
+        ],
+        axis=-1,
+    )
 
 
-def inverse(arr: RobotArrays, xy: np.ndarray, branch: int | None = None,
-            tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
+def inverse(
+    arr: RobotArrays, xy: np.ndarray, branch: int | None = None, tol: float = 1e-9
+) -> tuple[np.ndarray, np.ndarray]:
     """Joint angles that put each fiber on ``xy``.
 
     Parameters

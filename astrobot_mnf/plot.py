@@ -52,8 +52,9 @@ def field_figure(layout: Layout, result, path_png: str, title: str = "") -> None
     fxy, frad = layout.fiducial_arrays
     for (x, y), r in zip(fxy, frad, strict=True):
         ax.add_patch(Circle((x, y), r, color="tab:orange", lw=0))
-    fib = np.stack([kin.fiber(arr, q) for q in result.paths[:: max(1, len(result.paths) // 200)]],
-                   axis=0)
+    fib = np.stack(
+        [kin.fiber(arr, q) for q in result.paths[:: max(1, len(result.paths) // 200)]], axis=0
+    )
     segs = np.transpose(fib, (1, 0, 2))
     ax.add_collection(LineCollection(segs, colors="tab:blue", linewidths=0.4, alpha=0.6))
     final = result.paths[-1]
@@ -63,8 +64,14 @@ def field_figure(layout: Layout, result, path_png: str, title: str = "") -> None
     failed = np.flatnonzero(result.has_target & ~result.reached)
     if failed.size:
         draw_arms(ax, layout, final, color="tab:red", lw=2.5, robots=failed)
-        ax.plot(*kin.fiber(arr, result.target_angles)[failed].T, "o", mfc="none",
-                color="tab:red", ms=8, label="missed target")
+        ax.plot(
+            *kin.fiber(arr, result.target_angles)[failed].T,
+            "o",
+            mfc="none",
+            color="tab:red",
+            ms=8,
+            label="missed target",
+        )
         for i in failed:
             ax.annotate(str(int(arr.ids[i])), arr.base[i], color="tab:red", fontsize=7)
     ax.plot(arr.base[:, 0], arr.base[:, 1], ".", color="k", ms=1.5)
@@ -75,8 +82,11 @@ def field_figure(layout: Layout, result, path_png: str, title: str = "") -> None
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     n_t = int(result.has_target.sum())
-    ax.set_title(title or f"{layout.name}: {int(result.reached.sum())}/{n_t} targets reached, "
-                 f"{result.steps} steps, {result.collisions} collisions")
+    ax.set_title(
+        title
+        or f"{layout.name}: {int(result.reached.sum())}/{n_t} targets reached, "
+        f"{result.steps} steps, {result.collisions} collisions"
+    )
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
     fig.savefig(path_png)

@@ -73,12 +73,12 @@ class PointScene(Scene):
         dv = q[self.pairs[:, 0]] - q[self.pairs[:, 1]]
         dn = np.linalg.norm(dv, axis=1)
         # Coincident centres have no defined direction; any unit vector will do.
-        u = np.divide(dv, dn[:, None], out=np.tile([1.0, 0.0], (len(dn), 1)),
-                      where=dn[:, None] > 0)
+        u = np.divide(dv, dn[:, None], out=np.tile([1.0, 0.0], (len(dn), 1)), where=dn[:, None] > 0)
         ov = q[self.obstacle_pairs[:, 0]] - self.obstacles[self.obstacle_pairs[:, 1]]
         on = np.linalg.norm(ov, axis=1)
-        uo = np.divide(ov, on[:, None], out=np.tile([1.0, 0.0], (len(on), 1)),
-                       where=on[:, None] > 0)
+        uo = np.divide(
+            ov, on[:, None], out=np.tile([1.0, 0.0], (len(on), 1)), where=on[:, None] > 0
+        )
         return SceneDistances(
             pair=dn - 2.0 * self.agent_radius,
             pair_grad_i=u,
@@ -97,8 +97,11 @@ class PointScene(Scene):
             np.fill_diagonal(dt, np.inf)
             r = np.minimum(r, dt.min(axis=1))
         if len(self.obstacles):
-            do = (np.linalg.norm(t[:, None, :] - self.obstacles[None, :, :], axis=2)
-                  - self.agent_radius - self.obstacle_radius[None, :])
+            do = (
+                np.linalg.norm(t[:, None, :] - self.obstacles[None, :, :], axis=2)
+                - self.agent_radius
+                - self.obstacle_radius[None, :]
+            )
             r = np.minimum(r, do.min(axis=1))
         return r
 

@@ -53,8 +53,16 @@ def write_result(path: str | Path, layout: Layout, config, result, command: str 
             a["config"] = json.dumps(config.to_dict())
             a["layout"] = json.dumps(layout_to_dict(layout))
             summary = result.to_summary()
-            for key in ("robots", "targets", "completeness", "reached", "collisions", "steps",
-                        "motion_time_s", "wall_s"):
+            for key in (
+                "robots",
+                "targets",
+                "completeness",
+                "reached",
+                "collisions",
+                "steps",
+                "motion_time_s",
+                "wall_s",
+            ):
                 a[key] = summary[key]
             a["dt_s"] = config.dt
             a["verification"] = json.dumps(result.verification)
@@ -72,9 +80,14 @@ def write_result(path: str | Path, layout: Layout, config, result, command: str 
             xy = kin.fiber(layout.arrays, result.target_angles)
             g["target_xy"] = np.where(result.has_target[:, None], xy, np.nan)
             g["target_xy"].attrs["units"] = "mm"
-            d = f.create_dataset("paths", data=np.degrees(result.paths), compression="gzip",
-                                 compression_opts=4, shuffle=True,
-                                 chunks=(min(len(result.paths), 256), result.paths.shape[1], 2))
+            d = f.create_dataset(
+                "paths",
+                data=np.degrees(result.paths),
+                compression="gzip",
+                compression_opts=4,
+                shuffle=True,
+                chunks=(min(len(result.paths), 256), result.paths.shape[1], 2),
+            )
             d.attrs["units"] = "deg"
             d.attrs["axes"] = "step, robot, (alpha, beta)"
         tmp.replace(path)
@@ -91,7 +104,8 @@ def read_result(path: str | Path) -> dict:
         out = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
         for k, v in f["robots"].items():
             out[k] = v[()]
-        out["failure"] = np.array([s.decode() if isinstance(s, bytes) else s
-                                   for s in out["failure"]])
+        out["failure"] = np.array(
+            [s.decode() if isinstance(s, bytes) else s for s in out["failure"]]
+        )
         out["paths"] = f["paths"][()]
     return out

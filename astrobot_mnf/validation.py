@@ -16,8 +16,9 @@ def positive(name: str, value, strict: bool = True) -> None:
     """``value`` is a finite real number ``> 0`` (``>= 0`` when not ``strict``)."""
     ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
     if not ok or (value <= 0 if strict else value < 0):
-        raise InputError(f"{name}: must be a finite number {'>' if strict else '>='} 0, "
-                         f"got {value!r}")
+        raise InputError(
+            f"{name}: must be a finite number {'>' if strict else '>='} 0, got {value!r}"
+        )
 
 
 def integer(name: str, value, minimum: int) -> None:

@@ -49,8 +49,12 @@ def _partial_zone(arr, i: int, n_alpha: int = 90, n_beta: int = 30):
     th_a = arr.orientation[i] + aa
     x = arr.base[i, 0] + arr.alpha_len[i] * np.cos(th_a) + arr.beta_len[i] * np.cos(th_a + bb)
     y = arr.base[i, 1] + arr.alpha_len[i] * np.sin(th_a) + arr.beta_len[i] * np.sin(th_a + bb)
-    corners = [(x[:-1, :-1], y[:-1, :-1]), (x[1:, :-1], y[1:, :-1]),
-               (x[1:, 1:], y[1:, 1:]), (x[:-1, 1:], y[:-1, 1:])]
+    corners = [
+        (x[:-1, :-1], y[:-1, :-1]),
+        (x[1:, :-1], y[1:, :-1]),
+        (x[1:, 1:], y[1:, 1:]),
+        (x[:-1, 1:], y[:-1, 1:]),
+    ]
     ring = np.stack([np.stack([cx.ravel(), cy.ravel()], -1) for cx, cy in corners], axis=1)
     cells = shapely.polygons(ring)
     return shapely.make_valid(shapely.union_all(shapely.buffer(cells, 1e-6)))

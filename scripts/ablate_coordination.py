@@ -39,13 +39,22 @@ def main(argv=None) -> int:
         rows = []
         for seed in range(args.seeds):
             r = run_random_field(model, seed, config)
-            rows.append({"seed": seed, "completeness": r.completeness,
-                         "collisions": r.collisions, "wall_s": r.wall_s})
+            rows.append(
+                {
+                    "seed": seed,
+                    "completeness": r.completeness,
+                    "collisions": r.collisions,
+                    "wall_s": r.wall_s,
+                }
+            )
         comp = np.array([r["completeness"] for r in rows])
-        print(f"{text:40s} {comp.mean():8.2%} {comp.min():8.2%} "
-              f"{int((comp == 1).sum()):>4d}/{len(comp):<4d} "
-              f"{sum(r['collisions'] for r in rows):4d} "
-              f"{np.mean([r['wall_s'] for r in rows]):7.2f}", flush=True)
+        print(
+            f"{text:40s} {comp.mean():8.2%} {comp.min():8.2%} "
+            f"{int((comp == 1).sum()):>4d}/{len(comp):<4d} "
+            f"{sum(r['collisions'] for r in rows):4d} "
+            f"{np.mean([r['wall_s'] for r in rows]):7.2f}",
+            flush=True,
+        )
         out.append({"variant": json.loads(text), "fields": rows})
     if args.json:
         with open(args.json, "w") as f:

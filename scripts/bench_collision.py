@@ -19,8 +19,13 @@ from astrobot_mnf.layout import preset_layout
 def _random_angles(model: CollisionModel, rng: np.random.Generator) -> np.ndarray:
     a = model.arrays
     u = rng.uniform(size=(model.n_robots, 2))
-    return np.stack([a.alpha_limits[:, 0] + u[:, 0] * np.diff(a.alpha_limits)[:, 0],
-                     a.beta_limits[:, 0] + u[:, 1] * np.diff(a.beta_limits)[:, 0]], axis=1)
+    return np.stack(
+        [
+            a.alpha_limits[:, 0] + u[:, 0] * np.diff(a.alpha_limits)[:, 0],
+            a.beta_limits[:, 0] + u[:, 1] * np.diff(a.beta_limits)[:, 0],
+        ],
+        axis=1,
+    )
 
 
 def _time(fn, repeat: int) -> float:
@@ -49,20 +54,40 @@ def main(argv=None) -> int:
         ang = _random_angles(m, rng)
         t_np = _time(lambda m=m, ang=ang: m.clearances(ang), args.repeat)
         t_fcl = _time(lambda m=m, ang=ang: m.fcl_clearances(ang), args.fcl_repeat)
-        rows.append(dict(layout=name, robots=m.n_robots, rr_pairs=len(m.rr_pairs),
-                         rf_pairs=len(m.rf_pairs), numpy_ms=1e3 * t_np, fcl_ms=1e3 * t_fcl,
-                         numpy_evals_per_s=1 / t_np, fcl_evals_per_s=1 / t_fcl))
-    hdr = (f"{'layout':<14}{'robots':>7}{'pairs':>8}{'numpy ms':>10}{'FCL ms':>10}"
-           f"{'numpy ev/s':>12}{'FCL ev/s':>10}")
+        rows.append(
+            dict(
+                layout=name,
+                robots=m.n_robots,
+                rr_pairs=len(m.rr_pairs),
+                rf_pairs=len(m.rf_pairs),
+                numpy_ms=1e3 * t_np,
+                fcl_ms=1e3 * t_fcl,
+                numpy_evals_per_s=1 / t_np,
+                fcl_evals_per_s=1 / t_fcl,
+            )
+        )
+    hdr = (
+        f"{'layout':<14}{'robots':>7}{'pairs':>8}{'numpy ms':>10}{'FCL ms':>10}"
+        f"{'numpy ev/s':>12}{'FCL ev/s':>10}"
+    )
     print(hdr)
     for r in rows:
-        print(f"{r['layout']:<14}{r['robots']:>7}{r['rr_pairs'] + r['rf_pairs']:>8}"
-              f"{r['numpy_ms']:>10.3f}{r['fcl_ms']:>10.1f}{r['numpy_evals_per_s']:>12.0f}"
-              f"{r['fcl_evals_per_s']:>10.1f}")
+        print(
+            f"{r['layout']:<14}{r['robots']:>7}{r['rr_pairs'] + r['rf_pairs']:>8}"
+            f"{r['numpy_ms']:>10.3f}{r['fcl_ms']:>10.1f}{r['numpy_evals_per_s']:>12.0f}"
+            f"{r['fcl_evals_per_s']:>10.1f}"
+        )
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump({"machine": platform.platform(), "python": platform.python_version(),
-                       "results": rows}, fh, indent=2)
+            json.dump(
+                {
+                    "machine": platform.platform(),
+                    "python": platform.python_version(),
+                    "results": rows,
+                },
+                fh,
+                indent=2,
+            )
     return 0
 
 

@@ -21,8 +21,13 @@ import time
 
 import numpy as np
 
-DEFAULT_SETS = [("demo-19", 20), ("sdss-v-like", 20), ("moons-like", 20),
-                ("desi-petal-like", 20), ("desi-5000", 3)]
+DEFAULT_SETS = [
+    ("demo-19", 20),
+    ("sdss-v-like", 20),
+    ("moons-like", 20),
+    ("desi-petal-like", 20),
+    ("desi-5000", 3),
+]
 
 
 def _worker(layout_name: str, method: str, fields: int, overrides: dict, queue) -> None:
@@ -37,16 +42,31 @@ def _worker(layout_name: str, method: str, fields: int, overrides: dict, queue) 
     rows = []
     for seed in range(fields):
         res = run_random_field(model, seed, config)
-        rows.append({"seed": seed, "targets": int(res.has_target.sum()),
-                     "completeness": res.completeness, "failed": int(
-                         (res.has_target & ~res.reached).sum()),
-                     "collisions": res.collisions, "steps": res.steps,
-                     "motion_time_s": res.motion_time_s, "wall_s": res.wall_s,
-                     "rounds": res.strategy.get("rounds"),
-                     "escapes": res.strategy.get("escapes")})
+        rows.append(
+            {
+                "seed": seed,
+                "targets": int(res.has_target.sum()),
+                "completeness": res.completeness,
+                "failed": int((res.has_target & ~res.reached).sum()),
+                "collisions": res.collisions,
+                "steps": res.steps,
+                "motion_time_s": res.motion_time_s,
+                "wall_s": res.wall_s,
+                "rounds": res.strategy.get("rounds"),
+                "escapes": res.strategy.get("escapes"),
+            }
+        )
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    queue.put({"layout": layout_name, "method": method, "robots": model.n_robots,
-               "setup_s": setup, "peak_rss_mb": peak_mb, "fields": rows})
+    queue.put(
+        {
+            "layout": layout_name,
+            "method": method,
+            "robots": model.n_robots,
+            "setup_s": setup,
+            "peak_rss_mb": peak_mb,
+            "fields": rows,
+        }
+    )
 
 
 def run_set(layout_name: str, method: str, fields: int, overrides: dict) -> dict:
@@ -60,15 +80,18 @@ def run_set(layout_name: str, method: str, fields: int, overrides: dict) -> dict
     rows = out["fields"]
     comp = np.array([r["completeness"] for r in rows])
     out["summary"] = {
-        "completeness_mean": float(comp.mean()), "completeness_min": float(comp.min()),
-        "fields_complete": int(np.sum(comp == 1.0)), "fields": len(rows),
+        "completeness_mean": float(comp.mean()),
+        "completeness_min": float(comp.min()),
+        "fields_complete": int(np.sum(comp == 1.0)),
+        "fields": len(rows),
         "collisions_total": int(sum(r["collisions"] for r in rows)),
         "steps_mean": float(np.mean([r["steps"] for r in rows])),
         "motion_time_s_mean": float(np.mean([r["motion_time_s"] for r in rows])),
         "wall_s_mean": float(np.mean([r["wall_s"] for r in rows])),
         "wall_s_max": float(np.max([r["wall_s"] for r in rows])),
-        "wall_ms_per_robot_step": float(np.mean([r["wall_s"] / r["steps"] for r in rows])
-                                        / out["robots"] * 1e3),
+        "wall_ms_per_robot_step": float(
+            np.mean([r["wall_s"] / r["steps"] for r in rows]) / out["robots"] * 1e3
+        ),
     }
     return out
 
@@ -85,21 +108,25 @@ def main(argv=None) -> int:
         sets = [(s.split(":")[0], int(s.split(":")[1]) if ":" in s else 20) for s in args.layouts]
     overrides = {"max_steps": args.max_steps} if args.max_steps else {}
     results = []
-    head = (f"{'layout':16s} {'method':6s} {'robots':>6s} {'fields':>6s} {'compl mean':>10s} "
-            f"{'compl min':>9s} {'complete':>8s} {'coll':>4s} {'steps':>6s} {'motion s':>8s} "
-            f"{'wall s':>7s} {'wall max':>8s} {'peak MB':>7s}")
+    head = (
+        f"{'layout':16s} {'method':6s} {'robots':>6s} {'fields':>6s} {'compl mean':>10s} "
+        f"{'compl min':>9s} {'complete':>8s} {'coll':>4s} {'steps':>6s} {'motion s':>8s} "
+        f"{'wall s':>7s} {'wall max':>8s} {'peak MB':>7s}"
+    )
     print(head)
     print("-" * len(head))
     for name, fields in sets:
         for method in args.methods:
             r = run_set(name, method, fields, overrides)
             s = r["summary"]
-            print(f"{name:16s} {method:6s} {r['robots']:6d} {s['fields']:6d} "
-                  f"{s['completeness_mean']:10.2%} {s['completeness_min']:9.2%} "
-                  f"{s['fields_complete']:>4d}/{s['fields']:<3d} {s['collisions_total']:4d} "
-                  f"{s['steps_mean']:6.0f} {s['motion_time_s_mean']:8.1f} "
-                  f"{s['wall_s_mean']:7.2f} {s['wall_s_max']:8.2f} {r['peak_rss_mb']:7.0f}",
-                  flush=True)
+            print(
+                f"{name:16s} {method:6s} {r['robots']:6d} {s['fields']:6d} "
+                f"{s['completeness_mean']:10.2%} {s['completeness_min']:9.2%} "
+                f"{s['fields_complete']:>4d}/{s['fields']:<3d} {s['collisions_total']:4d} "
+                f"{s['steps_mean']:6.0f} {s['motion_time_s_mean']:8.1f} "
+                f"{s['wall_s_mean']:7.2f} {s['wall_s_max']:8.2f} {r['peak_rss_mb']:7.0f}",
+                flush=True,
+            )
             results.append(r)
     if args.json:
         from pathlib import Path

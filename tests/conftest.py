@@ -29,5 +29,8 @@ def run_cli(*args, cwd=None, timeout=300):
     """Run ``astrobot-mnf`` in a subprocess; returns the CompletedProcess."""
     return subprocess.run(
         [sys.executable, "-m", "astrobot_mnf.cli.main", *map(str, args)],
-        capture_output=True, text=True, cwd=cwd, timeout=timeout,
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
     )

@@ -36,8 +36,21 @@ def _assert_same(a, b):
 
 def test_cli_batch_resume_and_report(tmp_path):
     out = tmp_path / "b.h5"
-    args = ["batch", "demo-19", "--fields", "3", "--seed", "2", "--sweep", "max_steps=60,120",
-            "--out", out, "--workers", "2", "--keep-paths"]
+    args = [
+        "batch",
+        "demo-19",
+        "--fields",
+        "3",
+        "--seed",
+        "2",
+        "--sweep",
+        "max_steps=60,120",
+        "--out",
+        out,
+        "--workers",
+        "2",
+        "--keep-paths",
+    ]
     r = run_cli(*args)
     assert r.returncode == 0, r.stderr
     assert r.stderr == ""  # no progress bar when stderr is not a terminal
@@ -53,19 +66,28 @@ def test_cli_batch_resume_and_report(tmp_path):
     r = run_cli("report", out, "-o", rep)
     assert r.returncode == 0, r.stderr
     names = {p.name for p in rep.iterdir()}
-    assert {"completeness.png", "convergence.png", "completeness_vs_max_steps.png",
-            "failures.png", "report.md", "report.json"} <= names
+    assert {
+        "completeness.png",
+        "convergence.png",
+        "completeness_vs_max_steps.png",
+        "failures.png",
+        "report.md",
+        "report.json",
+    } <= names
     assert (rep / "completeness.png").read_bytes()[:4] == b"\x89PNG"
 
 
-@pytest.mark.parametrize("args, message", [
-    (["nowhere.json", "--fields", "2"], "not found"),
-    (["demo-19", "--fields", "0"], "--fields"),
-    (["demo-19", "--fields", "2", "--sweep", "max_steps"], "--sweep"),
-    (["demo-19", "--fields", "2", "--sweep", "warp=1,2"], "unknown setting"),
-    (["demo-19", "--fields", "2", "--set", "max_steps=-3"], "max_steps"),
-    (["demo-19", "--fields", "2", "--targets-dir", "nodir"], "--targets-dir"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["nowhere.json", "--fields", "2"], "not found"),
+        (["demo-19", "--fields", "0"], "--fields"),
+        (["demo-19", "--fields", "2", "--sweep", "max_steps"], "--sweep"),
+        (["demo-19", "--fields", "2", "--sweep", "warp=1,2"], "unknown setting"),
+        (["demo-19", "--fields", "2", "--set", "max_steps=-3"], "max_steps"),
+        (["demo-19", "--fields", "2", "--targets-dir", "nodir"], "--targets-dir"),
+    ],
+)
 def test_cli_bad_input(tmp_path, args, message):
     r = run_cli("batch", *args, "--out", tmp_path / "b.h5")
     assert r.returncode == 2
@@ -74,8 +96,9 @@ def test_cli_bad_input(tmp_path, args, message):
 
 def test_cli_refuses_other_configuration(tmp_path):
     out = tmp_path / "b.h5"
-    assert run_cli("batch", "demo-19", "--fields", "1", *FAST, "--out", out,
-                   "--quiet").returncode == 0
+    assert (
+        run_cli("batch", "demo-19", "--fields", "1", *FAST, "--out", out, "--quiet").returncode == 0
+    )
     r = run_cli("batch", "demo-19", "--fields", "1", "--method", "dnf", *FAST, "--out", out)
     assert r.returncode == 2 and "refusing to resume" in r.stderr and "config" in r.stderr
 
@@ -84,11 +107,16 @@ def test_targets_dir(tmp_path):
     tdir = tmp_path / "t"
     tdir.mkdir()
     for seed in (1, 2):
-        assert run_cli("targets", "random", "demo-19", "--seed", seed, "-o",
-                       tdir / f"f{seed}.json").returncode == 0
+        assert (
+            run_cli(
+                "targets", "random", "demo-19", "--seed", seed, "-o", tdir / f"f{seed}.json"
+            ).returncode
+            == 0
+        )
     out = tmp_path / "b.h5"
-    r = run_cli("batch", "demo-19", "--targets-dir", tdir, *FAST, "--out", out, "--quiet",
-                "--workers", "1")
+    r = run_cli(
+        "batch", "demo-19", "--targets-dir", tdir, *FAST, "--out", out, "--quiet", "--workers", "1"
+    )
     assert r.returncode == 0, r.stderr
     s = load_batch(out).summary
     assert [os.path.basename(x) for x in s["targets_file"]] == ["f1.json", "f2.json"]
@@ -96,8 +124,12 @@ def test_targets_dir(tmp_path):
 
 def test_pool_inline_and_dask_agree(tmp_path, demo_layout):
     """Same seeds, same summary table on every engine (real solver, loopback cluster)."""
-    spec = BatchSpec(layout=layout_to_dict(demo_layout), fields=4, seed=3,
-                     config={**BatchSpec(layout={}, fields=1).config, "max_steps": 120})
+    spec = BatchSpec(
+        layout=layout_to_dict(demo_layout),
+        fields=4,
+        seed=3,
+        config={**BatchSpec(layout={}, fields=1).config, "max_steps": 120},
+    )
     run_batch(spec, tmp_path / "inline.h5", workers=1, quiet=True)
     run_batch(spec, tmp_path / "pool.h5", workers=2, quiet=True)
     run_batch(spec, tmp_path / "dask.h5", workers=2, scheduler="local", quiet=True)
@@ -140,10 +172,8 @@ def test_killed_run_keeps_finished_fields_and_resumes(tmp_path, sig):
     kept = load_batch(out)  # readable right after the kill
     done = len(kept.summary["job"])
     assert 6 <= done < n
-    subprocess.run(cmd, cwd=REPO, env={**env, "FAKE_SOLVER_SLEEP": "0"}, check=True,
-                   timeout=60)
-    subprocess.run(cmd[:-2] + [str(tmp_path / "ref.h5"), str(n)], cwd=REPO, check=True,
-                   timeout=60)
+    subprocess.run(cmd, cwd=REPO, env={**env, "FAKE_SOLVER_SLEEP": "0"}, check=True, timeout=60)
+    subprocess.run(cmd[:-2] + [str(tmp_path / "ref.h5"), str(n)], cwd=REPO, check=True, timeout=60)
     _assert_same(_table(out), _table(tmp_path / "ref.h5"))
     with h5py.File(out, "r") as f:
         assert len(f["fields"]) == n

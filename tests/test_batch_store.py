@@ -18,8 +18,9 @@ from tests.test_batch_support import fake_result
 
 @pytest.fixture
 def spec(demo_layout):
-    return BatchSpec(layout=layout_to_dict(demo_layout), fields=3, seed=5,
-                     sweep=(("max_steps", (50, 100)),))
+    return BatchSpec(
+        layout=layout_to_dict(demo_layout), fields=3, seed=5, sweep=(("max_steps", (50, 100)),)
+    )
 
 
 def _records(spec, jobs=None):
@@ -30,8 +31,13 @@ def _records(spec, jobs=None):
 
 
 def _writer(spec, path):
-    return BatchWriter(path, spec.identity(), {"spec_json": json.dumps(spec.to_dict())},
-                       spec.sweep, len(spec.jobs()))
+    return BatchWriter(
+        path,
+        spec.identity(),
+        {"spec_json": json.dumps(spec.to_dict())},
+        spec.sweep,
+        len(spec.jobs()),
+    )
 
 
 def test_seeds_are_deterministic_and_paired(spec):
@@ -42,9 +48,20 @@ def test_seeds_are_deterministic_and_paired(spec):
     assert [j.params["max_steps"] for j in jobs] == [50, 50, 50, 100, 100, 100]
 
 
-@pytest.mark.parametrize("text", ["max_steps", "max_steps=", "=1,2", "max_steps=1,,2",
-                                  "nope=1,2", "max_steps=a,b", "max_steps=0", "method=mnf,xyz",
-                                  "max_steps=3,3"])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "max_steps",
+        "max_steps=",
+        "=1,2",
+        "max_steps=1,,2",
+        "nope=1,2",
+        "max_steps=a,b",
+        "max_steps=0",
+        "method=mnf,xyz",
+        "max_steps=3,3",
+    ],
+)
 def test_bad_sweeps_are_input_errors(text):
     with pytest.raises(InputError):
         parse_assignment(text, many=True)
@@ -106,8 +123,7 @@ def test_resume_refuses_other_configuration(spec, tmp_path, demo_layout):
     path = tmp_path / "b.h5"
     with _writer(spec, path) as w:
         w.write(next(_records(spec)))
-    other = BatchSpec(layout=layout_to_dict(demo_layout), fields=3, seed=6,
-                      sweep=spec.sweep)
+    other = BatchSpec(layout=layout_to_dict(demo_layout), fields=3, seed=6, sweep=spec.sweep)
     with pytest.raises(InputError, match="different configuration.*seed"):
         _writer(other, path)
     (tmp_path / "x.h5").write_text("not hdf5")
@@ -122,4 +138,3 @@ def test_progress_bar_silent_without_tty(tmp_path):
         bar.close()
     assert (tmp_path / "log").read_text() == ""
     assert progress_bar(10, quiet=True).disable
-

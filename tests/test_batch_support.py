@@ -28,12 +28,20 @@ def fake_result(n_robots: int, seed: int, max_steps: int = 100, keep=True):
     conv = np.where(reached, rng.integers(1, steps, n_robots), -1)
     n_t = int(has.sum())
     return SimpleNamespace(
-        robot_ids=np.arange(n_robots) + 100, has_target=has,
-        target_angles=rng.uniform(-1, 1, (n_robots, 2)), reached=reached,
-        convergence_step=conv, failure=failure, blocking=blocking,
-        paths=rng.uniform(-1, 1, (steps + 1, n_robots, 2)), steps=steps,
-        motion_time_s=steps / 30.0, wall_s=float(rng.random()), collisions=0,
-        completeness=float(reached.sum()) / n_t if n_t else 1.0)
+        robot_ids=np.arange(n_robots) + 100,
+        has_target=has,
+        target_angles=rng.uniform(-1, 1, (n_robots, 2)),
+        reached=reached,
+        convergence_step=conv,
+        failure=failure,
+        blocking=blocking,
+        paths=rng.uniform(-1, 1, (steps + 1, n_robots, 2)),
+        steps=steps,
+        motion_time_s=steps / 30.0,
+        wall_s=float(rng.random()),
+        collisions=0,
+        completeness=float(reached.sum()) / n_t if n_t else 1.0,
+    )
 
 
 def run_random_field(model, seed, config):

@@ -17,9 +17,17 @@ def test_version():
     assert proc.returncode == 0 and __version__ in proc.stdout
 
 
-@pytest.mark.parametrize("args", [["--help"], ["layout", "--help"], ["layout", "hex", "--help"],
-                                  ["layout", "info", "--help"], ["layout", "preset", "--help"],
-                                  ["run", "--help"]])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--help"],
+        ["layout", "--help"],
+        ["layout", "hex", "--help"],
+        ["layout", "info", "--help"],
+        ["layout", "preset", "--help"],
+        ["run", "--help"],
+    ],
+)
 def test_help_everywhere(args):
     proc = run_cli(*args)
     assert proc.returncode == 0 and "usage:" in proc.stdout
@@ -36,8 +44,9 @@ def test_layout_info_json_sdss():
 
 def test_layout_hex_writes_valid_file(tmp_path):
     out = tmp_path / "g.json"
-    proc = run_cli("layout", "hex", "--rings", "3", "--geometry", "moons", "--fiducial-every",
-                   "2", "-o", out)
+    proc = run_cli(
+        "layout", "hex", "--rings", "3", "--geometry", "moons", "--fiducial-every", "2", "-o", out
+    )
     assert proc.returncode == 0, proc.stderr
     lay = load_layout(out)
     assert lay.n_robots + len(lay.fiducials) == 37 and len(lay.fiducials) > 0
@@ -50,14 +59,17 @@ def test_layout_preset_5000(tmp_path):
     assert load_layout(out).n_robots > 4500
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["layout", "hex", "--rings", "-3", "-o", "x.json"], "rings"),
-    (["layout", "hex", "--rings", "3", "--pitch", "2", "-o", "x.json"], "pitch"),
-    (["layout", "hex", "--rings", "x", "-o", "x.json"], "invalid int"),
-    (["layout", "info"], "required"),
-    (["layout", "info", "no-such-preset"], "no bundled layout"),
-    (["layout", "frobnicate"], "invalid choice"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["layout", "hex", "--rings", "-3", "-o", "x.json"], "rings"),
+        (["layout", "hex", "--rings", "3", "--pitch", "2", "-o", "x.json"], "pitch"),
+        (["layout", "hex", "--rings", "x", "-o", "x.json"], "invalid int"),
+        (["layout", "info"], "required"),
+        (["layout", "info", "no-such-preset"], "no bundled layout"),
+        (["layout", "frobnicate"], "invalid choice"),
+    ],
+)
 def test_cli_bad_input_exit_2(args, needle, tmp_path):
     proc = run_cli(*args, cwd=tmp_path)
     assert proc.returncode == 2

@@ -11,8 +11,17 @@ import pytest
 from astrobot_mnf.result_file import read_result
 from tests.conftest import run_cli
 
-KEYS = ("robots", "targets", "completeness", "reached", "deadlocked", "collisions", "steps",
-        "motion_time_s", "wall_s")
+KEYS = (
+    "robots",
+    "targets",
+    "completeness",
+    "reached",
+    "deadlocked",
+    "collisions",
+    "steps",
+    "motion_time_s",
+    "wall_s",
+)
 
 
 def test_run_json_out_plot(tmp_path):
@@ -60,14 +69,17 @@ def test_field_to_field(tmp_path):
     assert json.loads(proc.stdout)["collisions"] == 0
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["demo-19", "--targets", "missing.csv"], "no such file"),
-    (["no-such-layout.json"], "no such file"),
-    (["demo-19", "--association", "partial"], "association"),
-    (["demo-19", "--step", "-1"], "step_deg"),
-    (["demo-19", "--method", "astar"], "invalid choice"),
-    (["demo-19", "--seed", "-3"], "seed"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["demo-19", "--targets", "missing.csv"], "no such file"),
+        (["no-such-layout.json"], "no such file"),
+        (["demo-19", "--association", "partial"], "association"),
+        (["demo-19", "--step", "-1"], "step_deg"),
+        (["demo-19", "--method", "astar"], "invalid choice"),
+        (["demo-19", "--seed", "-3"], "seed"),
+    ],
+)
 def test_run_bad_input_exit_2(args, needle, tmp_path):
     proc = run_cli(*args, cwd=tmp_path)
     assert proc.returncode == 2, proc.stdout

@@ -20,12 +20,18 @@ def pair_layout(dx=22.4):
 def random_angles(model, rng):
     a = model.arrays
     u = rng.uniform(size=(model.n_robots, 2))
-    return np.stack([a.alpha_limits[:, 0] + u[:, 0] * np.diff(a.alpha_limits)[:, 0],
-                     a.beta_limits[:, 0] + u[:, 1] * np.diff(a.beta_limits)[:, 0]], axis=1)
+    return np.stack(
+        [
+            a.alpha_limits[:, 0] + u[:, 0] * np.diff(a.alpha_limits)[:, 0],
+            a.beta_limits[:, 0] + u[:, 1] * np.diff(a.beta_limits)[:, 0],
+        ],
+        axis=1,
+    )
 
 
-@pytest.mark.parametrize("name", ["demo-19", "sdss-v-like", "moons-like", "desi-petal-like",
-                                  "desi-5000"])
+@pytest.mark.parametrize(
+    "name", ["demo-19", "sdss-v-like", "moons-like", "desi-petal-like", "desi-5000"]
+)
 def test_folded_lattice_has_no_collision(name):
     layout = preset_layout(name)
     m = CollisionModel(layout)
@@ -85,6 +91,7 @@ def test_numpy_agrees_with_fcl(sdss, seed):
 
 def test_fcl_cylinder_fiducials_agree(sdss):
     from astrobot_mnf.collision.fcl_backend import FCLBackend
+
     ang = random_angles(sdss, np.random.default_rng(9))
     f = FCLBackend(sdss, fiducial_shape="cylinder").clearances(sdss.prepare(ang))
     c = sdss.clearances(ang)
@@ -107,10 +114,12 @@ def test_gradients_match_finite_differences():
             dp[r, k] += h
             dm[r, k] -= h
             cp, cm = m.clearances(dp, False), m.clearances(dm, False)
-            for field, pairs, gi, gj in (("rr", m.rr_pairs, c.rr_grad_i, c.rr_grad_j),
-                                         ("rf", m.rf_pairs, c.rf_grad, None)):
+            for field, pairs, gi, gj in (
+                ("rr", m.rr_pairs, c.rr_grad_i, c.rr_grad_j),
+                ("rf", m.rf_pairs, c.rf_grad, None),
+            ):
                 fd = (getattr(cp, field) - getattr(cm, field)) / (2 * h)
-                sel = (getattr(c, field) > 1e-3)
+                sel = getattr(c, field) > 1e-3
                 an = np.where(pairs[:, 0] == r, gi[:, k], 0.0)
                 if gj is not None:
                     an = an + np.where(pairs[:, 1] == r, gj[:, k], 0.0)
@@ -118,14 +127,16 @@ def test_gradients_match_finite_differences():
             if c.boundary is None:
                 continue
             fd = (cp.boundary - cm.boundary) / (2 * h)
-            np.testing.assert_allclose(c.boundary_grad[:, k] * (np.arange(m.n_robots) == r),
-                                       fd, atol=1e-5)
+            np.testing.assert_allclose(
+                c.boundary_grad[:, k] * (np.arange(m.n_robots) == r), fd, atol=1e-5
+            )
 
 
 def test_offline_robots_use_parked_angles_and_zero_gradients():
     g = GEOMETRIES["sdss-v"]
     r0 = g.to_robot(0, 0.0, 0.0)
     import dataclasses
+
     r1 = dataclasses.replace(g.to_robot(1, 22.4, 0.0), offline=True)
     m = CollisionModel(Layout(robots=(r0, r1)))
     a = np.array([[0.0, 1.0], [np.pi, 0.0]])

@@ -18,15 +18,17 @@ def _capsule(p0, p1, r=R):
     c, s = d / np.hypot(*d)
     rot = np.array([[-s, 0.0, c], [c, 0.0, s], [0.0, 1.0, 0.0]])
     mid = (np.asarray(p0, float) + np.asarray(p1, float)) / 2
-    return fcl.CollisionObject(fcl.Capsule(r, float(np.hypot(*d))),
-                               fcl.Transform(rot, np.array([mid[0], mid[1], 0.0])))
+    return fcl.CollisionObject(
+        fcl.Capsule(r, float(np.hypot(*d))), fcl.Transform(rot, np.array([mid[0], mid[1], 0.0]))
+    )
 
 
 def fcl_segment_distance(p0, p1, q0, q1):
     """Axis distance from FCL's (signed) capsule-capsule distance plus both radii."""
     res = fcl.DistanceResult()
-    d = fcl.distance(_capsule(p0, p1), _capsule(q0, q1),
-                     fcl.DistanceRequest(enable_nearest_points=True), res)
+    d = fcl.distance(
+        _capsule(p0, p1), _capsule(q0, q1), fcl.DistanceRequest(enable_nearest_points=True), res
+    )
     return d + 2 * R
 
 
@@ -50,8 +52,7 @@ def exact_distance(p0, p1, q0, q1):
         t = min(max(t, Fraction(0)), Fraction(1))
         return (x[0] - a[0] - t * d[0]) ** 2 + (x[1] - a[1] - t * d[1]) ** 2
 
-    best = min(pt_seg2(P0, Q0, Q1), pt_seg2(P1, Q0, Q1), pt_seg2(Q0, P0, P1),
-               pt_seg2(Q1, P0, P1))
+    best = min(pt_seg2(P0, Q0, Q1), pt_seg2(P1, Q0, Q1), pt_seg2(Q0, P0, P1), pt_seg2(Q1, P0, P1))
     return float(best) ** 0.5
 
 
@@ -118,8 +119,14 @@ def test_random_segments_agree_with_fcl(p0, p1, q0, q1):
 
 
 @settings(max_examples=60, deadline=None)
-@given(pt, st.floats(0, 2 * np.pi), st.floats(-1e-7, 1e-7), st.floats(-3, 3),
-       st.floats(0.1, 5), st.floats(-8, 8))
+@given(
+    pt,
+    st.floats(0, 2 * np.pi),
+    st.floats(-1e-7, 1e-7),
+    st.floats(-3, 3),
+    st.floats(0.1, 5),
+    st.floats(-8, 8),
+)
 def test_nearly_parallel_segments_agree_with_fcl(p0, theta, dtheta, offset, length, shift):
     u = np.array([np.cos(theta), np.sin(theta)])
     v = np.array([np.cos(theta + dtheta), np.sin(theta + dtheta)])

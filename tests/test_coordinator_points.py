@@ -16,8 +16,9 @@ def test_small_table1_scenario_kappa_below_one_and_collision_free():
     # (At lower densities kappa is often > 1; see docs/paper-reproduction.md.)
     setup = sc.TABLE1[0]
     scene, q0 = sc.make_scenario(setup, 1000)
-    rm = coordinate(scene, MNF(sc.mnf_params(setup), Association.total(20)),
-                    sc.coordinator_config("MNF"), q0)
+    rm = coordinate(
+        scene, MNF(sc.mnf_params(setup), Association.total(20)), sc.coordinator_config("MNF"), q0
+    )
     rd = coordinate(scene, DNF(sc.dnf_params()), sc.coordinator_config("DNF"), q0)
     assert rm.collisions == 0 and rd.collisions == 0
     assert rm.completeness() >= 0.8
@@ -42,8 +43,13 @@ def test_clip_keeps_direction():
 def test_guard_is_called_and_respected():
     setup = sc.Setup(4, 2, (10.0, 8.0), 12.0, 0.001)
     scene, q0 = sc.make_scenario(setup, 1)
-    res = coordinate(scene, DNF(), CoordinatorConfig(max_steps=50, deadlock_window=10),
-                     q0, guard=lambda old, new, moving: old)
+    res = coordinate(
+        scene,
+        DNF(),
+        CoordinatorConfig(max_steps=50, deadlock_window=10),
+        q0,
+        guard=lambda old, new, moving: old,
+    )
     assert np.all(res.paths == q0) and res.deadlocked.all()
 
 

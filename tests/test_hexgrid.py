@@ -25,8 +25,16 @@ def test_pitch_is_nearest_neighbour_distance():
 
 
 def test_fiducials_replace_sites_and_outer_ring():
-    lay = generate_hex(HexSpec(GEOMETRIES["sdss-v"], 22.4, rings=6, fiducial_every=3,
-                               outer_fiducials=2, fiducial_sites=((1, 0),)))
+    lay = generate_hex(
+        HexSpec(
+            GEOMETRIES["sdss-v"],
+            22.4,
+            rings=6,
+            fiducial_every=3,
+            outer_fiducials=2,
+            fiducial_sites=((1, 0),),
+        )
+    )
     n_sites = 3 * 6 * 7 + 1
     inner_fid = len(lay.fiducials) - 42 // 2
     assert lay.n_robots + inner_fid == n_sites
@@ -43,8 +51,10 @@ def test_diameter_and_clip_and_sector():
 
 
 def test_preset_sizes():
-    sizes = {n: preset_layout(n).n_robots for n in
-             ("demo-19", "sdss-v-like", "moons-like", "desi-petal-like", "desi-5000")}
+    sizes = {
+        n: preset_layout(n).n_robots
+        for n in ("demo-19", "sdss-v-like", "moons-like", "desi-petal-like", "desi-5000")
+    }
     assert sizes["demo-19"] == 19
     assert 450 <= sizes["sdss-v-like"] <= 550
     assert 950 <= sizes["moons-like"] <= 1100
@@ -59,14 +69,17 @@ def test_5000_grid_is_fast():
     assert time.perf_counter() - t0 < 10.0 and lay.n_robots > 4500
 
 
-@pytest.mark.parametrize("kwargs, field", [
-    ({"rings": -1}, "rings"),
-    ({"rings": 2, "diameter": 10.0}, "rings/diameter"),
-    ({}, "rings/diameter"),
-    ({"rings": 2, "pitch": 5.0}, "pitch"),
-    ({"rings": 2, "fiducial_every": -2}, "fiducial_every"),
-    ({"diameter": float("nan")}, "diameter"),
-])
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"rings": -1}, "rings"),
+        ({"rings": 2, "diameter": 10.0}, "rings/diameter"),
+        ({}, "rings/diameter"),
+        ({"rings": 2, "pitch": 5.0}, "pitch"),
+        ({"rings": 2, "fiducial_every": -2}, "fiducial_every"),
+        ({"diameter": float("nan")}, "diameter"),
+    ],
+)
 def test_bad_hex_spec(kwargs, field):
     kw = {"pitch": 22.4, **kwargs}
     with pytest.raises(InputError, match=field):

@@ -69,8 +69,12 @@ def test_unreachable_targets_flagged():
 
 
 @settings(max_examples=40, deadline=None)
-@given(a=angle, b=st.floats(-math.pi, math.pi), s=st.floats(0.0, 20.0),
-       arm=st.sampled_from([kin.ALPHA_ARM, kin.BETA_ARM]))
+@given(
+    a=angle,
+    b=st.floats(-math.pi, math.pi),
+    s=st.floats(0.0, 20.0),
+    arm=st.sampled_from([kin.ALPHA_ARM, kin.BETA_ARM]),
+)
 def test_point_jacobian_matches_finite_differences(a, b, s, arm):
     arr, ang = _one(LAYOUTS["demo-19"], a, b)
     jac = kin.point_jacobian(arr, ang, arm, s)
@@ -87,8 +91,9 @@ def test_point_jacobian_matches_finite_differences(a, b, s, arm):
 def test_jacobian_at_world_point_equals_point_jacobian(a, b, s):
     arr, ang = _one(LAYOUTS["moons-like"], a, b)
     pts = kin.arm_point(arr, ang, kin.BETA_ARM, s)
-    np.testing.assert_allclose(kin.jacobian_at(arr, ang, pts),
-                               kin.point_jacobian(arr, ang, kin.BETA_ARM, s), atol=1e-9)
+    np.testing.assert_allclose(
+        kin.jacobian_at(arr, ang, pts), kin.point_jacobian(arr, ang, kin.BETA_ARM, s), atol=1e-9
+    )
 
 
 def test_fold_geometry_sdss():
@@ -107,16 +112,18 @@ def test_limits_and_clip():
     assert not kin.within_limits(arr, ang).any()
     clipped = kin.clip_to_limits(arr, ang)
     assert kin.within_limits(arr, clipped).all()
-    np.testing.assert_allclose(kin.wrap_into_limits(arr, np.full(len(arr.ids), -0.5)),
-                               2 * math.pi - 0.5)
+    np.testing.assert_allclose(
+        kin.wrap_into_limits(arr, np.full(len(arr.ids), -0.5)), 2 * math.pi - 0.5
+    )
 
 
 def test_patrol_radii_with_limited_beta():
     geom = GEOMETRIES["sdss-v"]
     from dataclasses import replace
 
-    lay = generate_hex(HexSpec(replace(geom, beta_limits=(30.0, 150.0), fold=(0.0, 150.0)),
-                               22.4, rings=1))
+    lay = generate_hex(
+        HexSpec(replace(geom, beta_limits=(30.0, 150.0), fold=(0.0, 150.0)), 22.4, rings=1)
+    )
     rmin, rmax = kin.patrol_radii(lay.arrays)
     a, b = 7.4, 15.0
     exp_max = math.sqrt(a * a + b * b + 2 * a * b * math.cos(math.radians(30)))

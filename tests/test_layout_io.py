@@ -77,6 +77,7 @@ def _mutations(base):
             for key in path[:-1]:
                 obj = obj[key]
             obj[path[-1]] = value
+
         return fn
 
     def delete(path):
@@ -85,6 +86,7 @@ def _mutations(base):
             for key in path[:-1]:
                 obj = obj[key]
             del obj[path[-1]]
+
         return fn
 
     def dup(d):
@@ -101,21 +103,39 @@ def _mutations(base):
         "wrong type list": (m(set_(["robots"], {"a": 1})), "$.robots", "expected a list"),
         "NaN": (m(set_(["robots", 2, "x"], float("nan"))), "NaN", "non-finite"),
         "duplicate id": (m(dup), "duplicate robot id", "robots[2]"),
-        "unknown key": (m(set_(["robots", 0, "colour"], "red")), "$.robots[0].colour",
-                        "unknown key"),
+        "unknown key": (
+            m(set_(["robots", 0, "colour"], "red")),
+            "$.robots[0].colour",
+            "unknown key",
+        ),
         "unknown top key": (m(set_(["extra"], 1)), "$.extra", "unknown key"),
-        "negative arm": (m(set_(["robot_defaults", "alpha_len"], -7.4)),
-                         "$.robot_defaults.alpha_len", "-7.4"),
-        "negative override": (m(set_(["robots", 5, "beta_len"], -1)), "$.robots[5].beta_len",
-                              "> 0"),
-        "empty joint range": (m(set_(["robot_defaults", "beta_limits"], [90, 90])),
-                              "beta_limits", "empty joint range"),
-        "fold outside limits": (m(set_(["robot_defaults", "fold"], [0, 200])), "fold",
-                                "outside the joint limits"),
+        "negative arm": (
+            m(set_(["robot_defaults", "alpha_len"], -7.4)),
+            "$.robot_defaults.alpha_len",
+            "-7.4",
+        ),
+        "negative override": (
+            m(set_(["robots", 5, "beta_len"], -1)),
+            "$.robots[5].beta_len",
+            "> 0",
+        ),
+        "empty joint range": (
+            m(set_(["robot_defaults", "beta_limits"], [90, 90])),
+            "beta_limits",
+            "empty joint range",
+        ),
+        "fold outside limits": (
+            m(set_(["robot_defaults", "fold"], [0, 200])),
+            "fold",
+            "outside the joint limits",
+        ),
         "overlapping bases": (m(overlap), "robots[2]", "overlaps"),
         "empty robot list": (m(set_(["robots"], [])), "$.robots", "empty"),
-        "bad capsule": (m(set_(["robot_defaults", "beta_collision", "end"], -1.0)),
-                        "beta_collision.end", "must be > start"),
+        "bad capsule": (
+            m(set_(["robot_defaults", "beta_collision", "end"], -1.0)),
+            "beta_collision.end",
+            "must be > start",
+        ),
         "wrong format": (m(set_(["format"], "kaiju")), "$.format", "kaiju"),
         "wrong version": (m(set_(["version"], 7)), "$.version", "7"),
         "bool as number": (m(set_(["robots", 0, "x"], True)), "$.robots[0].x", "True"),
@@ -147,8 +167,18 @@ def test_missing_file(tmp_path):
         load_layout(tmp_path / "nope.json")
 
 
-@pytest.mark.parametrize("kind", ["missing field", "NaN", "duplicate id", "not JSON",
-                                  "empty file", "truncated file", "overlapping bases"])
+@pytest.mark.parametrize(
+    "kind",
+    [
+        "missing field",
+        "NaN",
+        "duplicate id",
+        "not JSON",
+        "empty file",
+        "truncated file",
+        "overlapping bases",
+    ],
+)
 def test_malformed_layout_cli_exit_2(kind, tmp_path):
     text, must1, _ = BAD[kind]
     path = tmp_path / "bad.json"

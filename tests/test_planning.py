@@ -44,8 +44,9 @@ def test_scene_gradients_match_finite_differences(model, field):
         # move every robot: pair gradient = grad_i . dq_i + grad_j . dq_j
         fd = (scene.distances(q + dq).pair - scene.distances(q - dq).pair) / (2 * h)
         ok = d.pair > 0.05
-        np.testing.assert_allclose(fd[ok], (d.pair_grad_i[:, k] + d.pair_grad_j[:, k])[ok],
-                                   atol=1e-5)
+        np.testing.assert_allclose(
+            fd[ok], (d.pair_grad_i[:, k] + d.pair_grad_j[:, k])[ok], atol=1e-5
+        )
 
 
 def test_scene_live_pairs_only(model, field):
@@ -124,8 +125,10 @@ def test_deterministic(model):
     np.testing.assert_array_equal(a.paths, b.paths)
 
 
-@pytest.mark.parametrize("kw", [{"direction": "forward"}, {"method": "dnf"},
-                                {"association": "none"}, {"association": "3"}])
+@pytest.mark.parametrize(
+    "kw",
+    [{"direction": "forward"}, {"method": "dnf"}, {"association": "none"}, {"association": "3"}],
+)
 def test_other_methods_are_collision_free(model, field, kw):
     res = plan_field(model, field, dataclasses.replace(RunConfig(), max_steps=600, **kw))
     assert res.collisions == 0
@@ -155,15 +158,21 @@ def test_offline_robot_is_an_obstacle():
     res = run_random_field(m, 4, RunConfig())
     assert res.collisions == 0
     assert not res.has_target[0]
-    np.testing.assert_allclose(res.paths[:, 0], np.broadcast_to(np.radians([30.0, 150.0]),
-                                                               res.paths[:, 0].shape))
+    np.testing.assert_allclose(
+        res.paths[:, 0], np.broadcast_to(np.radians([30.0, 150.0]), res.paths[:, 0].shape)
+    )
 
 
-@pytest.mark.parametrize("kw, name", [({"method": "rrt"}, "method"),
-                                      ({"step_deg": 0}, "step_deg"),
-                                      ({"max_steps": 0}, "max_steps"),
-                                      ({"association": "some"}, "association"),
-                                      ({"alpha": 0.5}, "alpha")])
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        ({"method": "rrt"}, "method"),
+        ({"step_deg": 0}, "step_deg"),
+        ({"max_steps": 0}, "max_steps"),
+        ({"association": "some"}, "association"),
+        ({"alpha": 0.5}, "alpha"),
+    ],
+)
 def test_bad_config(kw, name):
     with pytest.raises(InputError, match=name):
         RunConfig(**kw)
@@ -246,8 +255,7 @@ def test_guard_separates_a_pair_that_starts_almost_touching(model):
         # both push straight apart at full speed, which the motion bound forbids at first
         step[i] = np.sign(c.rr_grad_i[p]) * np.radians(1.0)
         step[j] = np.sign(c.rr_grad_j[p]) * np.radians(1.0)
-        q, _ = guard(q, q + step, moving, lambda rr, rf, b, c=c, bd=bd: (c.rr[rr], c.rf[rf],
-                                                                           bd[b]))
+        q, _ = guard(q, q + step, moving, lambda rr, rf, b, c=c, bd=bd: (c.rr[rr], c.rf[rf], bd[b]))
         traj.append(q.copy())
     assert model.clearances(q, gradients=False).rr[p] > 0.5
     assert verify(model, np.array(traj)).ok

@@ -25,8 +25,9 @@ def _own_fd(pot, scene, q, h=1e-6):
             qp, qm = q.copy(), q.copy()
             qp[i, k] += h
             qm[i, k] -= h
-            g[i, k] = (pot.value(qp, scene.distances(qp))[i]
-                       - pot.value(qm, scene.distances(qm))[i]) / (2 * h)
+            g[i, k] = (
+                pot.value(qp, scene.distances(qp))[i] - pot.value(qm, scene.distances(qm))[i]
+            ) / (2 * h)
     return g
 
 
@@ -60,8 +61,9 @@ def test_omega_gradient_matches_finite_differences(seed):
     pot = MNF(MNFParams(alpha=2.0), Association.none(4))
     pot.prepare(scene, q)
     pot.radius = np.full(4, 1e9)  # omega everywhere
-    np.testing.assert_allclose(pot.gradient(q, scene.distances(q)), _own_fd(pot, scene, q),
-                               rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(
+        pot.gradient(q, scene.distances(q)), _own_fd(pot, scene, q), rtol=1e-5, atol=1e-6
+    )
 
 
 @settings(max_examples=25, deadline=None)

@@ -64,18 +64,23 @@ def test_report_names_every_problem(model):
     arr = model.arrays
     fold = arr.fold
     good = kin.fiber(arr, np.array([[0.5, 2.8]] * 19))  # nearly folded: no contact
-    xy = np.array([
-        good[0],  # robot 0 fine
-        good[1],  # robot 1 fine
-        arr.base[2] + [40.0, 0.0],  # robot 2 unreachable
-        good[3],  # robot 3 duplicate below
-        good[3],
-        good[4],  # robot 999 unknown
-    ])
+    xy = np.array(
+        [
+            good[0],  # robot 0 fine
+            good[1],  # robot 1 fine
+            arr.base[2] + [40.0, 0.0],  # robot 2 unreachable
+            good[3],  # robot 3 duplicate below
+            good[3],
+            good[4],  # robot 999 unknown
+        ]
+    )
     ids = np.array([0, 1, 2, 3, 3, 999])
     t = Targets(robot_ids=ids, xy=xy, angles=np.full((6, 2), np.nan))
-    t2 = Targets(robot_ids=np.array([5]), xy=np.full((1, 2), np.nan),
-                 angles=np.array([[0.0, np.radians(200.0)]]))
+    t2 = Targets(
+        robot_ids=np.array([5]),
+        xy=np.full((1, 2), np.nan),
+        angles=np.array([[0.0, np.radians(200.0)]]),
+    )
     rep = assign_targets(model, t).report()
     reasons = {(p["robot"], p["reason"]) for p in rep["problems"]}
     assert {(2, "unreachable"), (3, "duplicate"), (999, "unknown_robot")} <= reasons
@@ -90,22 +95,24 @@ def test_colliding_targets_dropped_with_reason(model):
     i, j = model.rr_pairs[0]
     # point both robots' fibers at the midpoint between their bases
     mid = (arr.base[i] + arr.base[j]) / 2
-    t = Targets(robot_ids=arr.ids[[i, j]], xy=np.stack([mid, mid]),
-                angles=np.full((2, 2), np.nan))
+    t = Targets(robot_ids=arr.ids[[i, j]], xy=np.stack([mid, mid]), angles=np.full((2, 2), np.nan))
     asg = assign_targets(model, t)
     assert asg.n_targets == 1
     assert asg.problems[0].reason == "collides_robot"
     assert not model.robots_in_collision(asg.angles).any()
 
 
-@pytest.mark.parametrize("text, needle", [
-    ("robot,x\n1,2\n", "y: expected a number"),
-    ("robot,x,y,alpha\n1,2,3,4\n", "give either x and y"),
-    ("robot,x,y\n1,abc,2\n", "not a number"),
-    ("id,x,y\n1,2,3\n", "unknown column"),
-    ("robot,x,y\n1.5,2,3\n", "not a number"),
-    ("", "empty"),
-])
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        ("robot,x\n1,2\n", "y: expected a number"),
+        ("robot,x,y,alpha\n1,2,3,4\n", "give either x and y"),
+        ("robot,x,y\n1,abc,2\n", "not a number"),
+        ("id,x,y\n1,2,3\n", "unknown column"),
+        ("robot,x,y\n1.5,2,3\n", "not a number"),
+        ("", "empty"),
+    ],
+)
 def test_bad_csv(tmp_path, text, needle):
     p = tmp_path / "t.csv"
     p.write_text(text)
@@ -113,15 +120,32 @@ def test_bad_csv(tmp_path, text, needle):
         load_targets(p)
 
 
-@pytest.mark.parametrize("doc, needle", [
-    ({"format": "astrobot-mnf-targets", "version": 1, "targets": [{"robot": 1}]},
-     "give either"),
-    ({"format": "astrobot-mnf-targets", "version": 1, "targets": [{"robot": "a", "x": 1,
-                                                                    "y": 2}]}, "robot"),
-    ({"format": "nope", "version": 1, "targets": []}, "format"),
-    ({"format": "astrobot-mnf-targets", "version": 1, "targets": [{"robot": 1, "x": 1,
-                                                                    "y": 2, "z": 3}]}, "z"),
-])
+@pytest.mark.parametrize(
+    "doc, needle",
+    [
+        (
+            {"format": "astrobot-mnf-targets", "version": 1, "targets": [{"robot": 1}]},
+            "give either",
+        ),
+        (
+            {
+                "format": "astrobot-mnf-targets",
+                "version": 1,
+                "targets": [{"robot": "a", "x": 1, "y": 2}],
+            },
+            "robot",
+        ),
+        ({"format": "nope", "version": 1, "targets": []}, "format"),
+        (
+            {
+                "format": "astrobot-mnf-targets",
+                "version": 1,
+                "targets": [{"robot": 1, "x": 1, "y": 2, "z": 3}],
+            },
+            "z",
+        ),
+    ],
+)
 def test_bad_json(tmp_path, doc, needle):
     p = tmp_path / "t.json"
     p.write_text(json.dumps(doc))

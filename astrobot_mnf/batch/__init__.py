@@ -9,5 +9,16 @@ from astrobot_mnf.batch.jobs import BatchSpec, FieldJob, field_seed, parse_assig
 from astrobot_mnf.batch.runner import BatchOutcome, run_batch
 from astrobot_mnf.batch.store import FORMAT, FORMAT_VERSION, Batch, BatchWriter, load_batch
 
-__all__ = ["BatchSpec", "FieldJob", "field_seed", "parse_assignment", "run_batch",
-           "BatchOutcome", "Batch", "BatchWriter", "load_batch", "FORMAT", "FORMAT_VERSION"]
+__all__ = [
+    "BatchSpec",
+    "FieldJob",
+    "field_seed",
+    "parse_assignment",
+    "run_batch",
+    "BatchOutcome",
+    "Batch",
+    "BatchWriter",
+    "load_batch",
+    "FORMAT",
+    "FORMAT_VERSION",
+]

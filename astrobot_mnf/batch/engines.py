@@ -24,8 +24,15 @@ from astrobot_mnf.batch.jobs import FieldJob
 from astrobot_mnf.batch.store import FieldRecord
 from astrobot_mnf.errors import InputError
 
-ARRAYS = ("robot_ids", "has_target", "target_angles", "reached", "convergence_step",
-          "failure", "blocking")
+ARRAYS = (
+    "robot_ids",
+    "has_target",
+    "target_angles",
+    "reached",
+    "convergence_step",
+    "failure",
+    "blocking",
+)
 
 
 @dataclass(frozen=True)
@@ -51,6 +58,7 @@ def _model(key: str, layout: dict):
     if key not in _MODELS:
         from astrobot_mnf.collision import CollisionModel
         from astrobot_mnf.layout import layout_from_dict
+
         _MODELS.clear()  # one layout at a time is all a batch needs
         _MODELS[key] = CollisionModel(layout_from_dict(layout))
     return _MODELS[key]
@@ -70,20 +78,33 @@ def record_from_result(res, job: FieldJob, keep_paths: bool) -> FieldRecord:
         arrays["paths"] = np.degrees(np.asarray(res.paths))
     has = arrays["has_target"].astype(bool)
     summary = {
-        "job": job.job, "field": job.field, "combo": job.combo, "seed": job.seed,
-        "targets_file": job.targets or "", "robots": int(has.size),
+        "job": job.job,
+        "field": job.field,
+        "combo": job.combo,
+        "seed": job.seed,
+        "targets_file": job.targets or "",
+        "robots": int(has.size),
         "targets": int(has.sum()),
         "reached": int((arrays["reached"].astype(bool) & has).sum()),
         # every robot that missed its target, whatever the reason (as in `run --json`)
         "deadlocked": int((has & ~arrays["reached"].astype(bool)).sum()),
-        "completeness": float(res.completeness), "steps": int(res.steps),
-        "motion_time_s": float(res.motion_time_s), "wall_s": float(res.wall_s),
+        "completeness": float(res.completeness),
+        "steps": int(res.steps),
+        "motion_time_s": float(res.motion_time_s),
+        "wall_s": float(res.wall_s),
         "collisions": int(res.collisions),
     }
     summary.update({f"param_{k}": v for k, v in job.params.items()})
-    return FieldRecord(job=job.job, field=job.field, combo=job.combo, seed=job.seed,
-                       targets=job.targets or "", params=dict(job.params), arrays=arrays,
-                       summary=summary)
+    return FieldRecord(
+        job=job.job,
+        field=job.field,
+        combo=job.combo,
+        seed=job.seed,
+        targets=job.targets or "",
+        params=dict(job.params),
+        arrays=arrays,
+        summary=summary,
+    )
 
 
 def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:
@@ -109,8 +130,8 @@ def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:
     config = RunConfig.from_dict({**ctx.config, **job.params})
     if job.targets:
         from astrobot_mnf.targets import assign_targets, load_targets
-        res = solver.plan_field(model, assign_targets(model, load_targets(job.targets)),
-                                config)
+
+        res = solver.plan_field(model, assign_targets(model, load_targets(job.targets)), config)
     else:
         res = solver.run_random_field(model, job.seed, config)
     return record_from_result(res, job, ctx.keep_paths)
@@ -133,8 +154,9 @@ def run_inline(layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob]) -> Ite
         yield solve(layout, ctx, job)
 
 
-def run_pool(layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob],
-             workers: int) -> Iterator[FieldRecord]:
+def run_pool(
+    layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob], workers: int
+) -> Iterator[FieldRecord]:
     """Plan the fields on a local process pool, yielding each as it completes.
 
     At most ``2 * workers`` fields are in flight, so results (with paths, large)
@@ -143,9 +165,12 @@ def run_pool(layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob],
     jobs = list(jobs)
     # Not fork: forked workers would inherit the open batch file, and with it its
     # lock, which would then outlive a killed parent until the orphans exit.
-    ex = ProcessPoolExecutor(max_workers=workers, initializer=_pool_init,
-                             initargs=(layout,),
-                             mp_context=multiprocessing.get_context("forkserver"))
+    ex = ProcessPoolExecutor(
+        max_workers=workers,
+        initializer=_pool_init,
+        initargs=(layout,),
+        mp_context=multiprocessing.get_context("forkserver"),
+    )
     pending, nxt = set(), 0
     try:
         while nxt < len(jobs) or pending:
@@ -165,8 +190,9 @@ def run_pool(layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob],
             ex.shutdown(wait=False, cancel_futures=True)
 
 
-def run_dask(layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob], scheduler: str,
-             workers: int) -> Iterator[FieldRecord]:
+def run_dask(
+    layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob], scheduler: str, workers: int
+) -> Iterator[FieldRecord]:
     """Plan the fields on Dask distributed, yielding each as it completes.
 
     Parameters
@@ -178,13 +204,19 @@ def run_dask(layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob], schedule
     try:
         from distributed import Client, LocalCluster, as_completed
     except ImportError:
-        raise InputError("--scheduler needs dask[distributed] "
-                         "(pip install 'astrobot-mnf[dask]')") from None
+        raise InputError(
+            "--scheduler needs dask[distributed] (pip install 'astrobot-mnf[dask]')"
+        ) from None
     cluster = None
     try:
         if scheduler == "local":
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, host="127.0.0.1")
+            cluster = LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                host="127.0.0.1",
+            )
             client = Client(cluster)
         else:
             client = Client(scheduler, timeout="10s")
@@ -196,8 +228,10 @@ def run_dask(layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob], schedule
         # The layout travels to each worker once, not with every field.
         lay = client.scatter(layout, broadcast=True, hash=False)
         tag = os.urandom(4).hex()
-        futs = [client.submit(solve, lay, ctx, job, key=f"astrobot-field-{tag}-{job.job}",
-                              pure=False) for job in jobs]
+        futs = [
+            client.submit(solve, lay, ctx, job, key=f"astrobot-field-{tag}-{job.job}", pure=False)
+            for job in jobs
+        ]
         for fut in as_completed(futs):
             rec = fut.result()
             fut.release()

@@ -52,8 +52,7 @@ def _setting_kind(name: str) -> str:
     # RunConfig uses postponed annotations, so its field types are strings.
     types = {f.name: str(f.type) for f in dataclasses.fields(RunConfig)}
     if name not in types:
-        raise InputError(f"--sweep/--set: unknown setting {name!r} (known: "
-                         f"{', '.join(types)})")
+        raise InputError(f"--sweep/--set: unknown setting {name!r} (known: {', '.join(types)})")
     return types[name]
 
 
@@ -104,8 +103,7 @@ def parse_assignment(spec: str, many: bool) -> tuple[str, list]:
     name, sep, values = spec.partition("=")
     name = name.strip()
     if not sep or not name or not values.strip():
-        raise InputError(f"{opt}: expected NAME={'V1,V2,...' if many else 'VALUE'}, "
-                         f"got {spec!r}")
+        raise InputError(f"{opt}: expected NAME={'V1,V2,...' if many else 'VALUE'}, got {spec!r}")
     parts = [v for v in values.split(",")] if many else [values]
     if any(not p.strip() for p in parts):
         raise InputError(f"{opt}: empty value in {spec!r}")
@@ -182,8 +180,10 @@ class BatchSpec:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise InputError(f"--seed: must be an integer >= 0, got {self.seed!r}")
         if self.targets and self.fields > len(self.targets):
-            raise InputError(f"--fields: {self.fields} fields asked for but only "
-                             f"{len(self.targets)} target files given")
+            raise InputError(
+                f"--fields: {self.fields} fields asked for but only "
+                f"{len(self.targets)} target files given"
+            )
         RunConfig.from_dict(self.config)
         names = [n for n, _ in self.sweep]
         if len(set(names)) != len(names):
@@ -197,34 +197,49 @@ class BatchSpec:
     def combos(self) -> list[dict]:
         """Every parameter combination (cartesian product), first name slowest."""
         values = [vals for _, vals in self.sweep]
-        return [dict(zip(self.sweep_names, c, strict=True))
-                for c in itertools.product(*values)]
+        return [dict(zip(self.sweep_names, c, strict=True)) for c in itertools.product(*values)]
 
     def jobs(self) -> list[FieldJob]:
         """All field jobs of the batch, in job order."""
         out = []
         for c, params in enumerate(self.combos()):
             for i in range(self.fields):
-                out.append(FieldJob(job=c * self.fields + i, field=i, combo=c,
-                                    seed=field_seed(self.seed, i), params=params,
-                                    targets=self.targets[i] if self.targets else None))
+                out.append(
+                    FieldJob(
+                        job=c * self.fields + i,
+                        field=i,
+                        combo=c,
+                        seed=field_seed(self.seed, i),
+                        params=params,
+                        targets=self.targets[i] if self.targets else None,
+                    )
+                )
         return out
 
     def identity(self) -> dict:
         """JSON-ready dictionary of the settings a resumed run must match."""
-        return {"layout_sha256": hashlib.sha256(_canon(self.layout).encode()).hexdigest(),
-                "fields": self.fields, "seed": self.seed, "config": self.config,
-                "sweep": [[n, list(v)] for n, v in self.sweep],
-                "targets": [_file_digest(p) for p in self.targets],
-                "keep_paths": self.keep_paths}
+        return {
+            "layout_sha256": hashlib.sha256(_canon(self.layout).encode()).hexdigest(),
+            "fields": self.fields,
+            "seed": self.seed,
+            "config": self.config,
+            "sweep": [[n, list(v)] for n, v in self.sweep],
+            "targets": [_file_digest(p) for p in self.targets],
+            "keep_paths": self.keep_paths,
+        }
 
     def to_dict(self) -> dict:
         """JSON-ready dictionary of the whole specification (layout excluded)."""
-        return {"fields": self.fields, "seed": self.seed, "config": self.config,
-                "sweep": [[n, list(v)] for n, v in self.sweep],
-                "targets": list(self.targets), "keep_paths": self.keep_paths,
-                "solver": self.solver,
-                "seed_rule": "numpy.random.SeedSequence([seed, field]).generate_state(1)[0]"}
+        return {
+            "fields": self.fields,
+            "seed": self.seed,
+            "config": self.config,
+            "sweep": [[n, list(v)] for n, v in self.sweep],
+            "targets": list(self.targets),
+            "keep_paths": self.keep_paths,
+            "solver": self.solver,
+            "seed_rule": "numpy.random.SeedSequence([seed, field]).generate_state(1)[0]",
+        }
 
 
 def _canon(obj) -> str:
@@ -247,8 +262,9 @@ def target_files(directory: str | Path) -> list[str]:
     d = Path(directory)
     if not d.is_dir():
         raise InputError(f"--targets-dir: {directory}: not a directory")
-    files = sorted(str(p) for p in d.iterdir()
-                   if p.is_file() and p.suffix.lower() in TARGET_SUFFIXES)
+    files = sorted(
+        str(p) for p in d.iterdir() if p.is_file() and p.suffix.lower() in TARGET_SUFFIXES
+    )
     if not files:
         raise InputError(f"--targets-dir: {directory}: no .json or .csv target files")
     return files

@@ -30,5 +30,12 @@ def progress_bar(total: int, initial: int = 0, quiet: bool = False, stream=None)
     enabled = not quiet and hasattr(stream, "isatty") and stream.isatty()
     # tqdm's rate and ETA would count the resumed fields as instantaneous; starting
     # from `initial` keeps the bar right and the rate honest (tqdm rates updates only).
-    return tqdm(total=total, initial=initial, disable=not enabled, file=stream,
-                unit="field", dynamic_ncols=True, smoothing=0.1)
+    return tqdm(
+        total=total,
+        initial=initial,
+        disable=not enabled,
+        file=stream,
+        unit="field",
+        dynamic_ncols=True,
+        smoothing=0.1,
+    )

@@ -26,9 +26,16 @@ def _stats(x) -> dict:
     if x.size == 0:
         return {"n": 0}
     q = np.percentile(x, [0, 10, 50, 90, 100])
-    return {"n": int(x.size), "mean": float(x.mean()), "std": float(x.std()),
-            "min": float(q[0]), "p10": float(q[1]), "median": float(q[2]),
-            "p90": float(q[3]), "max": float(q[4])}
+    return {
+        "n": int(x.size),
+        "mean": float(x.mean()),
+        "std": float(x.std()),
+        "min": float(q[0]),
+        "p10": float(q[1]),
+        "median": float(q[2]),
+        "p90": float(q[3]),
+        "max": float(q[4]),
+    }
 
 
 def _robot_convergence_steps(path, jobs) -> np.ndarray:
@@ -77,8 +84,12 @@ def make_report(batch_path, outdir) -> dict:
     figures = []
 
     fig, ax = plt.subplots(figsize=(6, 4))
-    ax.hist(100 * s["completeness"], bins=min(40, max(5, len(s["job"]) // 4)),
-            color="tab:blue", edgecolor="white")
+    ax.hist(
+        100 * s["completeness"],
+        bins=min(40, max(5, len(s["job"]) // 4)),
+        color="tab:blue",
+        edgecolor="white",
+    )
     ax.set_xlabel("completeness (% of targets reached)")
     ax.set_ylabel("fields")
     ax.set_title(f"Completeness over {len(s['job'])} fields")
@@ -165,22 +176,30 @@ def _jsonable(x):
 def _fmt(st: dict, scale=1.0, unit="") -> str:
     if not st.get("n"):
         return "n/a"
-    return (f"mean {st['mean'] * scale:.2f}{unit}, median {st['median'] * scale:.2f}{unit}, "
-            f"10-90 % {st['p10'] * scale:.2f}-{st['p90'] * scale:.2f}{unit}")
+    return (
+        f"mean {st['mean'] * scale:.2f}{unit}, median {st['median'] * scale:.2f}{unit}, "
+        f"10-90 % {st['p10'] * scale:.2f}-{st['p90'] * scale:.2f}{unit}"
+    )
 
 
 def _markdown(r: dict) -> str:
-    lines = [f"# Batch report: {r['batch']}", "",
-             f"{r['fields_finished']} of {r['fields_total']} fields finished "
-             f"(astrobot-mnf {r['package_version']}).", "",
-             "| quantity | value |", "|---|---|",
-             f"| completeness | {_fmt(r['completeness'], 100, ' %')} |",
-             f"| fields fully complete | {r['fields_complete']} |",
-             f"| steps per field | {_fmt(r['steps'])} |",
-             f"| motion time per field | {_fmt(r['motion_time_s'], unit=' s')} |",
-             f"| robot convergence step | {_fmt(r['robot_convergence_step'])} |",
-             f"| wall time per field | {_fmt(r['wall_s_per_field'], unit=' s')} |",
-             f"| collisions (FCL-verified) | {r['collisions']} |", ""]
+    lines = [
+        f"# Batch report: {r['batch']}",
+        "",
+        f"{r['fields_finished']} of {r['fields_total']} fields finished "
+        f"(astrobot-mnf {r['package_version']}).",
+        "",
+        "| quantity | value |",
+        "|---|---|",
+        f"| completeness | {_fmt(r['completeness'], 100, ' %')} |",
+        f"| fields fully complete | {r['fields_complete']} |",
+        f"| steps per field | {_fmt(r['steps'])} |",
+        f"| motion time per field | {_fmt(r['motion_time_s'], unit=' s')} |",
+        f"| robot convergence step | {_fmt(r['robot_convergence_step'])} |",
+        f"| wall time per field | {_fmt(r['wall_s_per_field'], unit=' s')} |",
+        f"| collisions (FCL-verified) | {r['collisions']} |",
+        "",
+    ]
     lines += ["## Failure reasons", ""]
     if r["failures"]:
         lines += ["| reason | robots |", "|---|---|"]
@@ -189,11 +208,18 @@ def _markdown(r: dict) -> str:
         lines.append("None.")
     lines.append("")
     for name, rows in r["sweeps"].items():
-        lines += [f"## Completeness versus {name}", "",
-                  f"| {name} | fields | mean | median | 10 % | 90 % |", "|---|---|---|---|---|---|"]
-        lines += [f"| {row['value']} | {row['n']} | {100 * row['mean']:.2f} % | "
-                  f"{100 * row['median']:.2f} % | {100 * row['p10']:.2f} % | "
-                  f"{100 * row['p90']:.2f} % |" for row in rows]
+        lines += [
+            f"## Completeness versus {name}",
+            "",
+            f"| {name} | fields | mean | median | 10 % | 90 % |",
+            "|---|---|---|---|---|---|",
+        ]
+        lines += [
+            f"| {row['value']} | {row['n']} | {100 * row['mean']:.2f} % | "
+            f"{100 * row['median']:.2f} % | {100 * row['p10']:.2f} % | "
+            f"{100 * row['p90']:.2f} % |"
+            for row in rows
+        ]
         lines.append("")
     lines += ["## Figures", ""] + [f"![{f[:-4]}]({f})" for f in r["figures"]] + [""]
     return "\n".join(lines)

@@ -40,9 +40,15 @@ class BatchOutcome:
         return 60.0 * self.planned / self.wall_s if self.wall_s > 0 else float("nan")
 
 
-def run_batch(spec: BatchSpec, out, workers: int | None = None,
-              scheduler: str | None = None, quiet: bool = False,
-              command_line: str = "", on_field=None) -> BatchOutcome:
+def run_batch(
+    spec: BatchSpec,
+    out,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    quiet: bool = False,
+    command_line: str = "",
+    on_field=None,
+) -> BatchOutcome:
     """Plan the fields of ``spec`` not yet in ``out`` and append them to it.
 
     Parameters
@@ -76,14 +82,21 @@ def run_batch(spec: BatchSpec, out, workers: int | None = None,
     t0 = time.perf_counter()
     workers = workers or os.cpu_count() or 1
     jobs = spec.jobs()
-    attrs = {"command_line": command_line, "spec_json": json.dumps(spec.to_dict()),
-             "layout_json": json.dumps(spec.layout), "sweep_names": json.dumps(spec.sweep_names)}
+    attrs = {
+        "command_line": command_line,
+        "spec_json": json.dumps(spec.to_dict()),
+        "layout_json": json.dumps(spec.layout),
+        "sweep_names": json.dumps(spec.sweep_names),
+    }
     with BatchWriter(out, spec.identity(), attrs, spec.sweep, len(jobs)) as writer:
         todo = [j for j in jobs if j.job not in writer.finished]
         skipped = len(jobs) - len(todo)
-        ctx = engines.SolveContext(layout_key=engines.layout_key(spec.layout),
-                                   solver=spec.solver, config=spec.config,
-                                   keep_paths=spec.keep_paths)
+        ctx = engines.SolveContext(
+            layout_key=engines.layout_key(spec.layout),
+            solver=spec.solver,
+            config=spec.config,
+            keep_paths=spec.keep_paths,
+        )
         if not todo:
             stream = iter(())
         elif scheduler:
@@ -106,5 +119,6 @@ def run_batch(spec: BatchSpec, out, workers: int | None = None,
             close = getattr(stream, "close", None)
             if close is not None:
                 close()
-    return BatchOutcome(total=len(jobs), skipped=skipped, planned=planned,
-                        wall_s=time.perf_counter() - t0)
+    return BatchOutcome(
+        total=len(jobs), skipped=skipped, planned=planned, wall_s=time.perf_counter() - t0
+    )

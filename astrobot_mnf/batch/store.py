@@ -42,13 +42,28 @@ FORMAT = "astrobot-mnf-batch"
 FORMAT_VERSION = 1
 #: Fixed summary columns and their dtypes (swept settings add ``param_<name>``).
 SUMMARY_COLUMNS = (
-    ("job", "i8"), ("field", "i8"), ("combo", "i8"), ("seed", "i8"),
-    ("targets_file", "str"), ("robots", "i8"), ("targets", "i8"), ("reached", "i8"),
-    ("deadlocked", "i8"), ("completeness", "f8"), ("steps", "i8"),
-    ("motion_time_s", "f8"), ("wall_s", "f8"), ("collisions", "i8"),
+    ("job", "i8"),
+    ("field", "i8"),
+    ("combo", "i8"),
+    ("seed", "i8"),
+    ("targets_file", "str"),
+    ("robots", "i8"),
+    ("targets", "i8"),
+    ("reached", "i8"),
+    ("deadlocked", "i8"),
+    ("completeness", "f8"),
+    ("steps", "i8"),
+    ("motion_time_s", "f8"),
+    ("wall_s", "f8"),
+    ("collisions", "i8"),
 )
-UNITS = {"target_angles": "deg", "paths": "deg", "motion_time_s": "s", "wall_s": "s",
-         "convergence_step": "steps"}
+UNITS = {
+    "target_angles": "deg",
+    "paths": "deg",
+    "motion_time_s": "s",
+    "wall_s": "s",
+    "convergence_step": "steps",
+}
 _STR = h5py.string_dtype("utf-8")
 
 
@@ -111,8 +126,10 @@ def _open(path, mode):
     try:
         return h5py.File(path, mode)
     except OSError as exc:
-        raise InputError(f"{path}: cannot open the batch file ({exc}); it may be in use by "
-                         "another run, or not an HDF5 file") from None
+        raise InputError(
+            f"{path}: cannot open the batch file ({exc}); it may be in use by "
+            "another run, or not an HDF5 file"
+        ) from None
 
 
 class BatchWriter:
@@ -166,21 +183,25 @@ class BatchWriter:
         for k, v in attrs.items():
             a[k] = v
         self.f.create_group("fields")
-        self.f.create_dataset("summary", shape=(0,), maxshape=(None,), dtype=self._dtype,
-                              chunks=(256,))
+        self.f.create_dataset(
+            "summary", shape=(0,), maxshape=(None,), dtype=self._dtype, chunks=(256,)
+        )
         self.f.flush()
 
     def _check_resumable(self, identity):
         a = self.f.attrs
         if a.get("format") != FORMAT:
-            raise InputError(f"{self.path}: exists and is not an astrobot-mnf batch file; "
-                             "choose another --out")
+            raise InputError(
+                f"{self.path}: exists and is not an astrobot-mnf batch file; choose another --out"
+            )
         old = json.loads(a["identity_json"])
         if old != json.loads(self._identity):
             diff = sorted(k for k in set(old) | set(identity) if old.get(k) != identity.get(k))
-            raise InputError(f"{self.path}: made with a different configuration "
-                             f"(differs in: {', '.join(diff)}); refusing to resume — "
-                             "choose another --out or delete the file")
+            raise InputError(
+                f"{self.path}: made with a different configuration "
+                f"(differs in: {', '.join(diff)}); refusing to resume — "
+                "choose another --out or delete the file"
+            )
 
     def _repair(self):
         """Drop incomplete field groups; rebuild the summary if it disagrees."""
@@ -227,9 +248,14 @@ class BatchWriter:
         g = fields.create_group(name)
         for key, arr in rec.arrays.items():
             if key == "paths":
-                d = g.create_dataset(key, data=np.asarray(arr, dtype=np.float32),
-                                     compression="gzip", compression_opts=4, shuffle=True,
-                                     chunks=True)
+                d = g.create_dataset(
+                    key,
+                    data=np.asarray(arr, dtype=np.float32),
+                    compression="gzip",
+                    compression_opts=4,
+                    shuffle=True,
+                    chunks=True,
+                )
             elif key == "failure":
                 d = g.create_dataset(key, data=np.asarray(arr, dtype=object), dtype=_STR)
             else:
@@ -237,10 +263,17 @@ class BatchWriter:
             if key in UNITS:
                 d.attrs["units"] = UNITS[key]
         row = dict(rec.summary)
-        g.attrs.update({"job": rec.job, "field": rec.field, "combo": rec.combo,
-                        "seed": rec.seed, "targets": rec.targets,
-                        "params_json": json.dumps(rec.params),
-                        "summary_json": json.dumps(row)})
+        g.attrs.update(
+            {
+                "job": rec.job,
+                "field": rec.field,
+                "combo": rec.combo,
+                "seed": rec.seed,
+                "targets": rec.targets,
+                "params_json": json.dumps(rec.params),
+                "summary_json": json.dumps(row),
+            }
+        )
         table = self.f["summary"]
         n = table.shape[0]
         table.resize((n + 1,))
@@ -300,8 +333,7 @@ class Batch:
         with h5py.File(self.path, "r") as f:
             for job in self.summary["job"]:
                 fail = f["fields"][f"{int(job):06d}"]["failure"].asstr()[()]
-                for reason, n in zip(*np.unique(fail[fail != ""], return_counts=True),
-                                     strict=True):
+                for reason, n in zip(*np.unique(fail[fail != ""], return_counts=True), strict=True):
                     counts[str(reason)] = counts.get(str(reason), 0) + int(n)
         return dict(sorted(counts.items(), key=lambda kv: -kv[1]))
 
@@ -332,8 +364,7 @@ def load_batch(path) -> Batch:
         for key in ("spec_json", "layout_json", "identity_json", "units_json"):
             if key in a:
                 a[key[:-5]] = json.loads(a.pop(key))
-        done = {int(g.attrs["job"]) for g in f["fields"].values()
-                if g.attrs.get("finished", False)}
+        done = {int(g.attrs["job"]) for g in f["fields"].values() if g.attrs.get("finished", False)}
         table = f["summary"][:]
     keep, seen = [], set()
     for i, j in enumerate(table["job"] if len(table) else []):
@@ -345,7 +376,10 @@ def load_batch(path) -> Batch:
     summary = {}
     for name in table.dtype.names:
         col = table[name]
-        summary[name] = (np.array([x.decode() if isinstance(x, bytes) else x for x in col],
-                                  dtype=str) if col.dtype == object else np.asarray(col))
-    names = [n[len("param_"):] for n in table.dtype.names if n.startswith("param_")]
+        summary[name] = (
+            np.array([x.decode() if isinstance(x, bytes) else x for x in col], dtype=str)
+            if col.dtype == object
+            else np.asarray(col)
+        )
+    names = [n[len("param_") :] for n in table.dtype.names if n.startswith("param_")]
     return Batch(path=str(path), attrs=a, summary=summary, sweep_names=names)

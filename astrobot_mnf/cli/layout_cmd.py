@@ -24,53 +24,101 @@ from astrobot_mnf.workspace import coverage
 
 def register(sub) -> None:
     """Add the ``layout`` command group."""
-    p = sub.add_parser("layout", help="generate, inspect and export layouts",
-                       description="Generate, inspect and export focal-plane layouts.")
+    p = sub.add_parser(
+        "layout",
+        help="generate, inspect and export layouts",
+        description="Generate, inspect and export focal-plane layouts.",
+    )
     lsub = p.add_subparsers(dest="layout_command", metavar="ACTION", required=True)
 
-    h = lsub.add_parser("hex", help="generate a hexagonal grid layout",
-                        description="Generate a hexagonal grid of two-arm robots. Arm geometry "
-                                    "comes from --geometry and may be overridden piece by piece.")
+    h = lsub.add_parser(
+        "hex",
+        help="generate a hexagonal grid layout",
+        description="Generate a hexagonal grid of two-arm robots. Arm geometry "
+        "comes from --geometry and may be overridden piece by piece.",
+    )
     h.add_argument("-o", "--output", required=True, help="layout JSON file to write")
     size = h.add_mutually_exclusive_group(required=True)
     size.add_argument("--rings", type=int, help="rings of robots around the centre site")
     size.add_argument("--diameter", type=float, help="keep sites within diameter/2 (mm)")
-    h.add_argument("--geometry", choices=sorted(GEOMETRIES), default="sdss-v",
-                   help="arm geometry to start from (default: sdss-v)")
+    h.add_argument(
+        "--geometry",
+        choices=sorted(GEOMETRIES),
+        default="sdss-v",
+        help="arm geometry to start from (default: sdss-v)",
+    )
     h.add_argument("--pitch", type=float, help="lattice pitch, mm (default: the geometry's)")
     h.add_argument("--rotation", type=float, default=0.0, help="lattice rotation, deg")
     h.add_argument("--alpha-len", type=float, help="alpha arm length, mm")
     h.add_argument("--beta-len", type=float, help="elbow-to-fiber distance, mm")
-    h.add_argument("--beta-collision", type=float, nargs=3, metavar=("START", "END", "RADIUS"),
-                   help="beta capsule: start/end along the arm from the elbow and radius, mm")
-    h.add_argument("--alpha-collision", type=float, nargs=3, metavar=("START", "END", "RADIUS"),
-                   help="alpha capsule (default: none)")
-    h.add_argument("--fiducial-every", type=int, default=0,
-                   help="fiducial on a K-pitch sub-lattice (0: none)")
-    h.add_argument("--fiducial-site", type=int, nargs=2, action="append", default=[],
-                   metavar=("Q", "R"), help="fiducial at axial site (q, r); repeatable")
-    h.add_argument("--outer-fiducials", type=int, default=0,
-                   help="fiducial on every K-th site of the ring outside the grid (0: none)")
-    h.add_argument("--clip-radius", type=float, help="drop sites beyond this radius (mm); "
-                   "also the field radius")
-    h.add_argument("--sector", type=float, nargs=2, metavar=("START", "END"),
-                   help="keep sites with polar angle in [START, END) deg")
+    h.add_argument(
+        "--beta-collision",
+        type=float,
+        nargs=3,
+        metavar=("START", "END", "RADIUS"),
+        help="beta capsule: start/end along the arm from the elbow and radius, mm",
+    )
+    h.add_argument(
+        "--alpha-collision",
+        type=float,
+        nargs=3,
+        metavar=("START", "END", "RADIUS"),
+        help="alpha capsule (default: none)",
+    )
+    h.add_argument(
+        "--fiducial-every", type=int, default=0, help="fiducial on a K-pitch sub-lattice (0: none)"
+    )
+    h.add_argument(
+        "--fiducial-site",
+        type=int,
+        nargs=2,
+        action="append",
+        default=[],
+        metavar=("Q", "R"),
+        help="fiducial at axial site (q, r); repeatable",
+    )
+    h.add_argument(
+        "--outer-fiducials",
+        type=int,
+        default=0,
+        help="fiducial on every K-th site of the ring outside the grid (0: none)",
+    )
+    h.add_argument(
+        "--clip-radius",
+        type=float,
+        help="drop sites beyond this radius (mm); also the field radius",
+    )
+    h.add_argument(
+        "--sector",
+        type=float,
+        nargs=2,
+        metavar=("START", "END"),
+        help="keep sites with polar angle in [START, END) deg",
+    )
     h.add_argument("--name", default="", help="layout name stored in the file")
     h.set_defaults(func=_hex)
 
-    pr = lsub.add_parser("preset", help="write a bundled preset (e.g. desi-5000) to a file",
-                         description="Generate one of the preset layouts: "
-                                     + ", ".join(PRESETS))
+    pr = lsub.add_parser(
+        "preset",
+        help="write a bundled preset (e.g. desi-5000) to a file",
+        description="Generate one of the preset layouts: " + ", ".join(PRESETS),
+    )
     pr.add_argument("name", choices=sorted(PRESETS))
     pr.add_argument("-o", "--output", required=True, help="layout JSON file to write")
     pr.set_defaults(func=_preset)
 
-    i = lsub.add_parser("info", help="summarise a layout (counts, pitch, arms, coverage)",
-                        description="Validate a layout and print its summary.")
+    i = lsub.add_parser(
+        "info",
+        help="summarise a layout (counts, pitch, arms, coverage)",
+        description="Validate a layout and print its summary.",
+    )
     i.add_argument("layout", help="layout JSON file, or the name of a bundled layout")
     i.add_argument("--json", action="store_true", help="print one JSON object")
-    i.add_argument("--no-coverage", action="store_true",
-                   help="skip the coverage computation (faster on huge layouts)")
+    i.add_argument(
+        "--no-coverage",
+        action="store_true",
+        help="skip the coverage computation (faster on huge layouts)",
+    )
     i.set_defaults(func=_info)
 
 
@@ -80,17 +128,24 @@ def _hex(args: argparse.Namespace) -> int:
         alpha_len=args.alpha_len if args.alpha_len is not None else base.alpha_len,
         beta_len=args.beta_len if args.beta_len is not None else base.beta_len,
         beta_collision=tuple(args.beta_collision) if args.beta_collision else base.beta_collision,
-        alpha_collision=tuple(args.alpha_collision) if args.alpha_collision
+        alpha_collision=tuple(args.alpha_collision)
+        if args.alpha_collision
         else base.alpha_collision,
-        alpha_limits=base.alpha_limits, beta_limits=base.beta_limits, fold=base.fold,
+        alpha_limits=base.alpha_limits,
+        beta_limits=base.beta_limits,
+        fold=base.fold,
         fiducial_radius=base.fiducial_radius,
     )
     spec = HexSpec(
-        geometry=geom, pitch=args.pitch if args.pitch is not None else PITCHES[args.geometry],
-        rings=args.rings, diameter=args.diameter, rotation=args.rotation,
+        geometry=geom,
+        pitch=args.pitch if args.pitch is not None else PITCHES[args.geometry],
+        rings=args.rings,
+        diameter=args.diameter,
+        rotation=args.rotation,
         fiducial_every=args.fiducial_every,
         fiducial_sites=tuple(tuple(s) for s in args.fiducial_site),
-        outer_fiducials=args.outer_fiducials, clip_radius=args.clip_radius,
+        outer_fiducials=args.outer_fiducials,
+        clip_radius=args.clip_radius,
         sector=tuple(args.sector) if args.sector else None,
     )
     t0 = time.perf_counter()
@@ -111,8 +166,10 @@ def _write(layout: Layout, path: str, seconds: float) -> None:
         save_layout(layout, path)
     except OSError as exc:
         raise InputError(f"cannot write: {exc.strerror}", path) from None
-    print(f"wrote {path}: {layout.n_robots} robots, {len(layout.fiducials)} fiducials "
-          f"(generated in {seconds:.2f} s)")
+    print(
+        f"wrote {path}: {layout.n_robots} robots, {len(layout.fiducials)} fiducials "
+        f"(generated in {seconds:.2f} s)"
+    )
 
 
 def layout_summary(layout: Layout, with_coverage: bool = True) -> dict:

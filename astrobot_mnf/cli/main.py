@@ -34,7 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="astrobot-mnf",
         description="Coordinate robotic fiber positioners with meta navigation functions. "
-                    "'astrobot-mnf LAYOUT.json [options]' is short for 'astrobot-mnf run ...'.",
+        "'astrobot-mnf LAYOUT.json [options]' is short for 'astrobot-mnf run ...'.",
     )
     parser.add_argument("--version", action="version", version=f"astrobot-mnf {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -45,8 +45,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def available_commands() -> list[str]:
     """Subcommand modules present in this installation."""
-    return [name for name in COMMAND_MODULES
-            if importlib.util.find_spec(f"astrobot_mnf.cli.{name}_cmd") is not None]
+    return [
+        name
+        for name in COMMAND_MODULES
+        if importlib.util.find_spec(f"astrobot_mnf.cli.{name}_cmd") is not None
+    ]
 
 
 def _normalise(argv: list[str], commands: list[str]) -> list[str]:

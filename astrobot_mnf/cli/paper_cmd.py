@@ -18,10 +18,12 @@ def _table(which: int):
     def run(args) -> int:
         from astrobot_mnf.paper.tables import format_table, run_table
 
-        data = run_table(which, _positive_int("seeds", args.seeds),
-                         _positive_int("max-steps", args.max_steps))
+        data = run_table(
+            which, _positive_int("seeds", args.seeds), _positive_int("max-steps", args.max_steps)
+        )
         sys.stdout.write((json.dumps(data) if args.json else format_table(data)) + "\n")
         return 0
+
     return run
 
 

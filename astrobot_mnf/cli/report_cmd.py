@@ -10,13 +10,20 @@ from astrobot_mnf.errors import InputError
 
 def register(sub) -> None:
     """Add the ``report`` command."""
-    p = sub.add_parser("report", help="figures and summary of a batch file",
-                       description="Completeness and convergence distributions, completeness "
-                                   "versus each swept setting and failure reasons: PNG "
-                                   "figures plus report.md and report.json.")
+    p = sub.add_parser(
+        "report",
+        help="figures and summary of a batch file",
+        description="Completeness and convergence distributions, completeness "
+        "versus each swept setting and failure reasons: PNG "
+        "figures plus report.md and report.json.",
+    )
     p.add_argument("batch", help="batch HDF5 file written by 'astrobot-mnf batch'")
-    p.add_argument("-o", "--outdir", default=None,
-                   help="output directory (default: BATCH_report next to the file)")
+    p.add_argument(
+        "-o",
+        "--outdir",
+        default=None,
+        help="output directory (default: BATCH_report next to the file)",
+    )
     p.set_defaults(func=_report)
 
 
@@ -29,6 +36,8 @@ def _report(args: argparse.Namespace) -> int:
     outdir = Path(args.outdir) if args.outdir else path.with_name(path.stem + "_report")
     report = make_report(path, outdir)
     c = report["completeness"]
-    print(f"{outdir}: {len(report['figures'])} figures, report.md, report.json "
-          f"({report['fields_finished']} fields, mean completeness {100 * c['mean']:.2f} %)")
+    print(
+        f"{outdir}: {len(report['figures'])} figures, report.md, report.json "
+        f"({report['fields_finished']} fields, mean completeness {100 * c['mean']:.2f} %)"
+    )
     return 0

@@ -11,21 +11,34 @@ from astrobot_mnf.targets import assign_targets, load_targets, random_targets, s
 
 def register(sub) -> None:
     """Add the ``targets`` command group."""
-    p = sub.add_parser("targets", help="make random target fields, check target files",
-                       description="Make random target fields and check target files.")
+    p = sub.add_parser(
+        "targets",
+        help="make random target fields, check target files",
+        description="Make random target fields and check target files.",
+    )
     tsub = p.add_subparsers(dest="targets_command", metavar="ACTION", required=True)
-    r = tsub.add_parser("random", help="a random collision-free field",
-                        description="Fiber positions uniform over each robot's patrol area, "
-                                    "collision-free at the targets.")
+    r = tsub.add_parser(
+        "random",
+        help="a random collision-free field",
+        description="Fiber positions uniform over each robot's patrol area, "
+        "collision-free at the targets.",
+    )
     r.add_argument("layout", help="layout JSON file or bundled layout name")
     r.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    r.add_argument("--fraction", type=float, default=1.0,
-                   help="fraction of robots that get a target (default 1)")
+    r.add_argument(
+        "--fraction",
+        type=float,
+        default=1.0,
+        help="fraction of robots that get a target (default 1)",
+    )
     r.add_argument("-o", "--output", required=True, help="targets file (.json or .csv)")
     r.set_defaults(func=_random)
-    c = tsub.add_parser("check", help="validate a targets file against a layout",
-                        description="Report unknown robots, unreachable targets, targets "
-                                    "outside the joint limits and colliding targets.")
+    c = tsub.add_parser(
+        "check",
+        help="validate a targets file against a layout",
+        description="Report unknown robots, unreachable targets, targets "
+        "outside the joint limits and colliding targets.",
+    )
     c.add_argument("layout", help="layout JSON file or bundled layout name")
     c.add_argument("targets", help="targets file (.json or .csv)")
     c.add_argument("--json", action="store_true", help="print the report as one JSON object")
@@ -36,8 +49,10 @@ def _random(args: argparse.Namespace) -> int:
     model = CollisionModel(read_layout(args.layout))
     targets = random_targets(model, args.seed, fraction=args.fraction)
     save_targets(targets, args.output)
-    print(f"wrote {args.output}: {len(targets)} targets for {model.n_robots} robots "
-          f"(seed {args.seed})")
+    print(
+        f"wrote {args.output}: {len(targets)} targets for {model.n_robots} robots "
+        f"(seed {args.seed})"
+    )
     return 0
 
 
@@ -47,8 +62,9 @@ def _check(args: argparse.Namespace) -> int:
     if args.json:
         print_json(report)
         return 0
-    print(f"{report['given']} targets given, {report['usable']} usable, "
-          f"{report['rejected']} rejected")
+    print(
+        f"{report['given']} targets given, {report['usable']} usable, {report['rejected']} rejected"
+    )
     for prob in report["problems"]:
         extra = f" ({prob['detail']})" if prob["detail"] else ""
         print(f"  robot {prob['robot']}: {prob['reason']}{extra}")

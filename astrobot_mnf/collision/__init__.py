@@ -10,5 +10,4 @@ from astrobot_mnf.collision.clearance import Clearances
 from astrobot_mnf.collision.model import CollisionMasks, CollisionModel
 from astrobot_mnf.collision.verify import Collision, VerifyReport, verify
 
-__all__ = ["CollisionModel", "CollisionMasks", "Clearances", "verify", "VerifyReport",
-           "Collision"]
+__all__ = ["CollisionModel", "CollisionMasks", "Clearances", "verify", "VerifyReport", "Collision"]

@@ -47,8 +47,9 @@ class FCLBackend:
 
     def __init__(self, model: CollisionModel, fiducial_shape: str = "sphere"):
         if fiducial_shape not in ("sphere", "cylinder"):
-            raise ValueError(f"fiducial_shape: expected 'sphere' or 'cylinder', "
-                             f"got {fiducial_shape!r}")
+            raise ValueError(
+                f"fiducial_shape: expected 'sphere' or 'cylinder', got {fiducial_shape!r}"
+            )
         self.model = model
         self._request = fcl.DistanceRequest(enable_nearest_points=True)
         self._caps: dict[tuple[int, int], tuple[fcl.CollisionObject, fcl.CollisionObject]] = {}
@@ -58,15 +59,21 @@ class FCLBackend:
                     continue
                 length = float(np.diff(model.cap_span[r, slot])[0])
                 rad = float(model.radius[r, slot])
-                self._caps[r, slot] = (fcl.CollisionObject(fcl.Capsule(rad, length)),
-                                       fcl.CollisionObject(fcl.Capsule(CORE_RADIUS, length)))
+                self._caps[r, slot] = (
+                    fcl.CollisionObject(fcl.Capsule(rad, length)),
+                    fcl.CollisionObject(fcl.Capsule(CORE_RADIUS, length)),
+                )
         self._fids = []
         for (x, y), rad in zip(model.fiducial_xy, model.fiducial_radius, strict=True):
             tf = fcl.Transform(np.array([x, y, 0.0]))
-            shape = (fcl.Sphere(float(rad)) if fiducial_shape == "sphere"
-                     else fcl.Cylinder(float(rad), 10.0 * float(rad)))
-            self._fids.append((fcl.CollisionObject(shape, tf),
-                               fcl.CollisionObject(fcl.Sphere(CORE_RADIUS), tf)))
+            shape = (
+                fcl.Sphere(float(rad))
+                if fiducial_shape == "sphere"
+                else fcl.Cylinder(float(rad), 10.0 * float(rad))
+            )
+            self._fids.append(
+                (fcl.CollisionObject(shape, tf), fcl.CollisionObject(fcl.Sphere(CORE_RADIUS), tf))
+            )
         self.n_queries = 0
 
     def place(self, robots, ang: np.ndarray) -> None:
@@ -80,8 +87,10 @@ class FCLBackend:
                     continue
                 p0, p1 = g.seg[k, slot]
                 d = p1 - p0
-                tf = fcl.Transform(_rotation(d / np.hypot(*d)),
-                                   np.array([(p0[0] + p1[0]) / 2, (p0[1] + p1[1]) / 2, 0.0]))
+                tf = fcl.Transform(
+                    _rotation(d / np.hypot(*d)),
+                    np.array([(p0[0] + p1[0]) / 2, (p0[1] + p1[1]) / 2, 0.0]),
+                )
                 objs[0].setTransform(tf)
                 objs[1].setTransform(tf)
 

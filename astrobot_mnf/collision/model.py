@@ -119,7 +119,8 @@ class CollisionModel:
             rr = np.zeros((0, 2), dtype=int)
         if len(self.fiducial_radius):
             hits = cKDTree(base).query_ball_point(
-                self.fiducial_xy, rmax + float(self.fiducial_radius.max()))
+                self.fiducial_xy, rmax + float(self.fiducial_radius.max())
+            )
             rf = np.array([(i, k) for k, hs in enumerate(hits) for i in hs], dtype=int)
             rf = rf.reshape(-1, 2)
             d = np.linalg.norm(base[rf[:, 0]] - self.fiducial_xy[rf[:, 1]], axis=1)
@@ -140,8 +141,10 @@ class CollisionModel:
         """
         ang = np.asarray(angles, dtype=float)
         if ang.shape != (self.n_robots, 2):
-            raise ValueError(f"angles: expected shape ({self.n_robots}, 2) (alpha, beta in rad "
-                             f"per robot), got {ang.shape}")
+            raise ValueError(
+                f"angles: expected shape ({self.n_robots}, 2) (alpha, beta in rad "
+                f"per robot), got {ang.shape}"
+            )
         if not np.isfinite(ang).all():
             bad = int(np.argwhere(~np.isfinite(ang))[0, 0])
             raise ValueError(f"angles: non-finite value for robot index {bad}")
@@ -179,8 +182,9 @@ class CollisionModel:
         """
         i, j = self.rr_pairs[pairs, 0], self.rr_pairs[pairs, 1]
         si, sj = self._combos[:, 0], self._combos[:, 1]
-        d, wi, wj = segment_segment(gi.seg[:, si, 0], gi.seg[:, si, 1],
-                                    gj.seg[:, sj, 0], gj.seg[:, sj, 1])  # (M, K)
+        d, wi, wj = segment_segment(
+            gi.seg[:, si, 0], gi.seg[:, si, 1], gj.seg[:, sj, 0], gj.seg[:, sj, 1]
+        )  # (M, K)
         c = d - self.radius[i][:, si] - self.radius[j][:, sj]
         if len(self._combos) > 1:
             c = np.where(np.isnan(c), np.inf, c)  # absent alpha capsules
@@ -289,5 +293,6 @@ class CollisionModel:
         """The :class:`~astrobot_mnf.collision.fcl_backend.FCLBackend` (built on first use)."""
         if self._fcl is None:
             from astrobot_mnf.collision.fcl_backend import FCLBackend
+
             self._fcl = FCLBackend(self)
         return self._fcl

@@ -17,8 +17,9 @@ def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return u[..., 0] * v[..., 0] + u[..., 1] * v[..., 1]
 
 
-def point_segment(p: np.ndarray, a0: np.ndarray, a1: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def point_segment(
+    p: np.ndarray, a0: np.ndarray, a1: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Distance from points to segments.
 
     Parameters
@@ -46,8 +47,9 @@ def point_segment(p: np.ndarray, a0: np.ndarray, a1: np.ndarray
     return np.sqrt(_dot(diff, diff)), t, w
 
 
-def segment_segment(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def segment_segment(
+    p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Distance between segments ``[p0, p1]`` and ``[q0, q1]`` with witness points.
 
     Parameters
@@ -89,12 +91,14 @@ def segment_segment(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarr
     a_safe = np.where(a > 0, a, 1.0)
     e_safe = np.where(e > 0, e, 1.0)
     parallel = denom <= 0.0
-    s = np.where(parallel, 0.0,
-                 np.clip((b * f - c * e) / np.where(parallel, 1.0, denom), 0.0, 1.0))
+    s = np.where(parallel, 0.0, np.clip((b * f - c * e) / np.where(parallel, 1.0, denom), 0.0, 1.0))
     t = (b * s + f) / e_safe
     # t outside [0, 1]: clamp it and take the best s for the clamped t
-    s = np.where(t < 0.0, np.clip(-c / a_safe, 0.0, 1.0),
-                 np.where(t > 1.0, np.clip((b - c) / a_safe, 0.0, 1.0), s))
+    s = np.where(
+        t < 0.0,
+        np.clip(-c / a_safe, 0.0, 1.0),
+        np.where(t > 1.0, np.clip((b - c) / a_safe, 0.0, 1.0), s),
+    )
     t = np.clip(t, 0.0, 1.0)
     s = np.where(a > 0, s, 0.0)
     t = np.where(e > 0, t, 0.0)
@@ -117,8 +121,12 @@ def _refine(k, p0, p1, q0, q1, dist, wp, wq):
     """Exact distance for nearly parallel rows ``k`` (updates the arrays in place)."""
     P0, P1, Q0, Q1 = p0[k], p1[k], q0[k], q1[k]
     cands = []
-    for pt, s0, s1, on_p in ((P0, Q0, Q1, True), (P1, Q0, Q1, True),
-                             (Q0, P0, P1, False), (Q1, P0, P1, False)):
+    for pt, s0, s1, on_p in (
+        (P0, Q0, Q1, True),
+        (P1, Q0, Q1, True),
+        (Q0, P0, P1, False),
+        (Q1, P0, P1, False),
+    ):
         dd, _, w = point_segment(pt, s0, s1)
         cands.append((dd, (pt, w) if on_p else (w, pt)))
     best = np.argmin(np.stack([cd[0] for cd in cands]), axis=0)
@@ -130,8 +138,9 @@ def _refine(k, p0, p1, q0, q1, dist, wp, wq):
     def orient(o, u, v):
         return (u[:, 0] - o[:, 0]) * (v[:, 1] - o[:, 1]) - (u[:, 1] - o[:, 1]) * (v[:, 0] - o[:, 0])
 
-    cross = ((orient(P0, P1, Q0) * orient(P0, P1, Q1) < 0)
-             & (orient(Q0, Q1, P0) * orient(Q0, Q1, P1) < 0))
+    cross = (orient(P0, P1, Q0) * orient(P0, P1, Q1) < 0) & (
+        orient(Q0, Q1, P0) * orient(Q0, Q1, P1) < 0
+    )
     if cross.any():
         kk = k[cross]
         # intersection point from the signed areas (well defined for a proper crossing)

@@ -70,15 +70,23 @@ class VerifyReport:
 def _validate(model: CollisionModel, trajectory) -> np.ndarray:
     traj = np.asarray(trajectory, dtype=float)
     if traj.ndim != 3 or traj.shape[1:] != (model.n_robots, 2) or len(traj) == 0:
-        raise ValueError(f"trajectory: expected shape (T, {model.n_robots}, 2) with T >= 1 "
-                         f"(per-step alpha, beta in rad), got {traj.shape}")
+        raise ValueError(
+            f"trajectory: expected shape (T, {model.n_robots}, 2) with T >= 1 "
+            f"(per-step alpha, beta in rad), got {traj.shape}"
+        )
     if not np.isfinite(traj).all():
         raise ValueError("trajectory: contains non-finite angles")
     return np.where(model.online[None, :, None], traj, model.arrays.parked[None])
 
 
-def verify(model: CollisionModel, trajectory, *, min_bound: float = 1e-7,
-           boundary: bool = True, stride: int = 8) -> VerifyReport:
+def verify(
+    model: CollisionModel,
+    trajectory,
+    *,
+    min_bound: float = 1e-7,
+    boundary: bool = True,
+    stride: int = 8,
+) -> VerifyReport:
     """Check a trajectory with FCL at every sample and, provably, between samples.
 
     Parameters
@@ -113,8 +121,10 @@ def verify(model: CollisionModel, trajectory, *, min_bound: float = 1e-7,
     """
     traj = _validate(model, trajectory)
     T = len(traj)
-    kinds = [("robot-robot", model.rr_pairs[:, 0], model.rr_pairs[:, 1]),
-             ("robot-fiducial", model.rf_pairs[:, 0], None)]
+    kinds = [
+        ("robot-robot", model.rr_pairs[:, 0], model.rr_pairs[:, 1]),
+        ("robot-fiducial", model.rf_pairs[:, 0], None),
+    ]
     use_bd = boundary and model.field_radius is not None
     if use_bd:
         kinds.append(("boundary", np.arange(model.n_robots), None))
@@ -123,8 +133,10 @@ def verify(model: CollisionModel, trajectory, *, min_bound: float = 1e-7,
     clear = _screen(model, traj, kinds, bound, stride)
     checker = _Checker(model, traj)
     collisions: list[Collision] = []
-    min_c = min((float(v[np.isfinite(v)].min()) for v in clear.values()
-                 if np.isfinite(v).any()), default=float("inf"))
+    min_c = min(
+        (float(v[np.isfinite(v)].min()) for v in clear.values() if np.isfinite(v).any()),
+        default=float("inf"),
+    )
     for kind, ri, rj in kinds:
         cs = clear[kind]
         b = bound[:, ri] + (bound[:, rj] if rj is not None else 0.0)
@@ -144,13 +156,18 @@ def verify(model: CollisionModel, trajectory, *, min_bound: float = 1e-7,
                 collisions.append(Collision(t, kind, int(ids[ri[p]]), other, cval, time_))
     min_c = min(min_c, checker.min_seen)
     collisions.sort(key=lambda c: (c.time, c.kind, c.robot))
-    return VerifyReport(ok=not collisions, n_collisions=len(collisions), collisions=collisions,
-                        min_clearance=min_c, n_checks=checker.n_checks, n_steps=T,
-                        n_pairs=sum(len(k[1]) for k in kinds))
+    return VerifyReport(
+        ok=not collisions,
+        n_collisions=len(collisions),
+        collisions=collisions,
+        min_clearance=min_c,
+        n_checks=checker.n_checks,
+        n_steps=T,
+        n_pairs=sum(len(k[1]) for k in kinds),
+    )
 
 
-def _screen(model: CollisionModel, traj: np.ndarray, kinds, bound: np.ndarray,
-            stride: int) -> dict:
+def _screen(model: CollisionModel, traj: np.ndarray, kinds, bound: np.ndarray, stride: int) -> dict:
     """Numpy sample clearances ``(T, P)`` per kind; ``inf`` where certified unmeasured."""
     T = len(traj)
     if not (isinstance(stride, int) and stride >= 1):

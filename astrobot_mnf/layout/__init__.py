@@ -14,9 +14,23 @@ from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot, RobotArr
 from astrobot_mnf.layout.presets import DEFAULT_LAYOUT, bundled_layout_path, bundled_layouts
 
 __all__ = [
-    "Capsule", "Fiducial", "Layout", "Robot", "RobotArrays",
-    "HexSpec", "RobotGeometry", "GEOMETRIES", "PITCHES", "PRESETS",
-    "generate_hex", "preset_layout",
-    "load_layout", "save_layout", "layout_from_dict", "layout_to_dict",
-    "DEFAULT_LAYOUT", "bundled_layout_path", "bundled_layouts",
+    "Capsule",
+    "Fiducial",
+    "Layout",
+    "Robot",
+    "RobotArrays",
+    "HexSpec",
+    "RobotGeometry",
+    "GEOMETRIES",
+    "PITCHES",
+    "PRESETS",
+    "generate_hex",
+    "preset_layout",
+    "load_layout",
+    "save_layout",
+    "layout_from_dict",
+    "layout_to_dict",
+    "DEFAULT_LAYOUT",
+    "bundled_layout_path",
+    "bundled_layouts",
 ]

@@ -33,13 +33,19 @@ class RobotGeometry:
     fold: tuple[float, float] = (0.0, 180.0)
     fiducial_radius: float = 1.5
 
-    def to_robot(self, rid: int, x: float, y: float, orientation: float = 0.0,
-                 hole: str | None = None) -> Robot:
+    def to_robot(
+        self, rid: int, x: float, y: float, orientation: float = 0.0, hole: str | None = None
+    ) -> Robot:
         """A :class:`Robot` with this geometry at ``(x, y)``; ``orientation`` in rad."""
         rad = math.radians
         return Robot(
-            id=rid, x=x, y=y, hole=hole, orientation=orientation,
-            alpha_len=self.alpha_len, beta_len=self.beta_len,
+            id=rid,
+            x=x,
+            y=y,
+            hole=hole,
+            orientation=orientation,
+            alpha_len=self.alpha_len,
+            beta_len=self.beta_len,
             alpha_limits=(rad(self.alpha_limits[0]), rad(self.alpha_limits[1])),
             beta_limits=(rad(self.beta_limits[0]), rad(self.beta_limits[1])),
             fold=(rad(self.fold[0]), rad(self.fold[1])),
@@ -52,16 +58,24 @@ class RobotGeometry:
 GEOMETRIES: dict[str, RobotGeometry] = {
     # SDSS-V (Sayres et al. 2021): alpha 7.4 mm, fiber 15 mm from the beta axis,
     # beta collision segment 14.73 mm with a 2 mm buffer around it.
-    "sdss-v": RobotGeometry(alpha_len=7.4, beta_len=15.0, beta_collision=(0.0, 14.73, 2.0),
-                            fiducial_radius=1.5),
+    "sdss-v": RobotGeometry(
+        alpha_len=7.4, beta_len=15.0, beta_collision=(0.0, 14.73, 2.0), fiducial_radius=1.5
+    ),
     # MOONS: second arm about twice the first, 4 mm wide beta arm (radius 2 mm).
-    "moons": RobotGeometry(alpha_len=8.0, beta_len=17.0, beta_collision=(0.0, 17.0, 2.0),
-                           fiducial_radius=1.5),
+    "moons": RobotGeometry(
+        alpha_len=8.0, beta_len=17.0, beta_collision=(0.0, 17.0, 2.0), fiducial_radius=1.5
+    ),
     # DESI: theta (alpha) and phi (beta) arms of 3 mm each, 10.4 mm pitch; the
     # ferrule holder modelled as a 1 mm capsule along the phi arm.
-    "desi": RobotGeometry(alpha_len=3.0, beta_len=3.0, beta_collision=(0.0, 3.0, 1.0),
-                          alpha_limits=(0.0, 360.0), beta_limits=(0.0, 180.0),
-                          fold=(0.0, 180.0), fiducial_radius=1.0),
+    "desi": RobotGeometry(
+        alpha_len=3.0,
+        beta_len=3.0,
+        beta_collision=(0.0, 3.0, 1.0),
+        alpha_limits=(0.0, 360.0),
+        beta_limits=(0.0, 180.0),
+        fold=(0.0, 180.0),
+        fiducial_radius=1.0,
+    ),
 }
 
 #: Nominal lattice pitch (mm) of each geometry.
@@ -125,8 +139,10 @@ class HexSpec:
             if v is not None and not (math.isfinite(v) and v > 0):
                 raise InputError(f"{name}: must be a finite number > 0, got {v!r}")
         if self.pitch < 2 * self.geometry.alpha_len:
-            raise InputError(f"pitch: {self.pitch!r} mm is smaller than two alpha arms "
-                             f"({2 * self.geometry.alpha_len} mm); bases would overlap")
+            raise InputError(
+                f"pitch: {self.pitch!r} mm is smaller than two alpha arms "
+                f"({2 * self.geometry.alpha_len} mm); bases would overlap"
+            )
         for name in ("fiducial_every", "outer_fiducials"):
             v = getattr(self, name)
             if not isinstance(v, int) or v < 0:
@@ -205,8 +221,9 @@ def generate_hex(spec: HexSpec, name: str = "", description: str = "") -> Layout
             robots.append(geom.to_robot(len(robots), x, y, hole=f"q{q}r{r}"))
     if spec.outer_fiducials:
         outer = hex_sites(rings + 1)
-        ring = np.maximum(np.maximum(np.abs(outer[:, 0]), np.abs(outer[:, 1])),
-                          np.abs(outer.sum(1)))
+        ring = np.maximum(
+            np.maximum(np.abs(outer[:, 0]), np.abs(outer[:, 1])), np.abs(outer.sum(1))
+        )
         outer = outer[ring == rings + 1][:: spec.outer_fiducials]
         for x, y in axial_to_xy(outer, spec.pitch, spec.rotation).tolist():
             fiducials.append(Fiducial(id=len(fiducials), x=x, y=y, radius=geom.fiducial_radius))
@@ -215,9 +232,14 @@ def generate_hex(spec: HexSpec, name: str = "", description: str = "") -> Layout
     field_radius = None
     if spec.clip_radius is not None:
         field_radius = spec.clip_radius + geom.alpha_len + geom.beta_len
-    return Layout(robots=tuple(robots), fiducials=tuple(fiducials),
-                  field_radius=field_radius, name=name, description=description,
-                  pitch=spec.pitch)
+    return Layout(
+        robots=tuple(robots),
+        fiducials=tuple(fiducials),
+        field_radius=field_radius,
+        name=name,
+        description=description,
+        pitch=spec.pitch,
+    )
 
 
 #: The bundled presets: name -> (HexSpec, description). ``layouts/*.json`` are
@@ -228,8 +250,9 @@ PRESETS: dict[str, tuple[HexSpec, str]] = {
         "19 robots with SDSS-V geometry and 6 outer fiducials, for quick runs and tests",
     ),
     "sdss-v-like": (
-        HexSpec(GEOMETRIES["sdss-v"], PITCHES["sdss-v"], rings=13, fiducial_every=3,
-                outer_fiducials=2),
+        HexSpec(
+            GEOMETRIES["sdss-v"], PITCHES["sdss-v"], rings=13, fiducial_every=3, outer_fiducials=2
+        ),
         "SDSS-V-like focal plane: 22.4 mm pitch, fiducials on a 3-pitch sub-lattice "
         "and every second site of the outer ring",
     ),
@@ -255,4 +278,3 @@ def preset_layout(name: str) -> Layout:
     except KeyError:
         raise InputError(f"preset: unknown {name!r} (known: {', '.join(PRESETS)})") from None
     return generate_hex(spec, name=name, description=desc)
-

@@ -21,24 +21,53 @@ VERSION = 1
 UNITS = {"length": "mm", "angle": "deg"}
 
 _TOP_KEYS = {
-    "format", "version", "units", "name", "description", "pitch",
-    "field_radius", "robot_defaults", "robots", "fiducials",
+    "format",
+    "version",
+    "units",
+    "name",
+    "description",
+    "pitch",
+    "field_radius",
+    "robot_defaults",
+    "robots",
+    "fiducials",
 }
 _ROBOT_KEYS = {
-    "id", "hole", "x", "y", "orientation", "alpha_len", "beta_len",
-    "alpha_limits", "beta_limits", "fold", "beta_collision", "alpha_collision",
-    "offline", "offline_angles",
+    "id",
+    "hole",
+    "x",
+    "y",
+    "orientation",
+    "alpha_len",
+    "beta_len",
+    "alpha_limits",
+    "beta_limits",
+    "fold",
+    "beta_collision",
+    "alpha_collision",
+    "offline",
+    "offline_angles",
 }
 _DEFAULT_KEYS = _ROBOT_KEYS - {"id", "hole", "x", "y"}
 _REQUIRED_ROBOT = (
-    "id", "x", "y", "alpha_len", "beta_len", "alpha_limits", "beta_limits",
-    "fold", "beta_collision",
+    "id",
+    "x",
+    "y",
+    "alpha_len",
+    "beta_len",
+    "alpha_limits",
+    "beta_limits",
+    "fold",
+    "beta_collision",
 )
 _CAPSULE_KEYS = {"start", "end", "radius"}
 _FIDUCIAL_KEYS = {"id", "x", "y", "radius"}
 _OPTIONAL_DEFAULTS: dict[str, Any] = {
-    "orientation": 0.0, "alpha_collision": None, "hole": None,
-    "offline": False, "offline_angles": None,
+    "orientation": 0.0,
+    "alpha_collision": None,
+    "hole": None,
+    "offline": False,
+    "offline_angles": None,
 }
 
 
@@ -126,8 +155,12 @@ def layout_from_dict(doc: Any) -> Layout:
 
     try:
         return Layout(
-            robots=tuple(robots), fiducials=tuple(fiducials), field_radius=field_radius,
-            name=name or "", description=description or "", pitch=pitch,
+            robots=tuple(robots),
+            fiducials=tuple(fiducials),
+            field_radius=field_radius,
+            name=name or "",
+            description=description or "",
+            pitch=pitch,
         )
     except LayoutError as exc:
         raise LayoutError(f"$.{exc.detail}") from None
@@ -154,8 +187,9 @@ def _robot(entry: Any, defaults: dict, path: str) -> Robot:
     offline = merged["offline"]
     if not isinstance(offline, bool):
         raise LayoutError(f"{where('offline')}: expected true or false, got {offline!r}")
-    nums = {k: _num(merged[k], where(k)) for k in
-            ("x", "y", "orientation", "alpha_len", "beta_len")}
+    nums = {
+        k: _num(merged[k], where(k)) for k in ("x", "y", "orientation", "alpha_len", "beta_len")
+    }
     pairs = {k: _deg_pair(merged[k], where(k)) for k in ("alpha_limits", "beta_limits", "fold")}
     for key in ("alpha_limits", "beta_limits"):
         lo, hi = merged[key]
@@ -169,24 +203,36 @@ def _robot(entry: Any, defaults: dict, path: str) -> Robot:
             continue
         (a, b), lim_a, lim_b = merged[key], merged["alpha_limits"], merged["beta_limits"]
         if not (lim_a[0] <= a <= lim_a[1] and lim_b[0] <= b <= lim_b[1]):
-            raise LayoutError(f"{where(key)}: ({a!r}, {b!r}) deg is outside the joint limits "
-                              f"alpha {lim_a!r}, beta {lim_b!r}")
+            raise LayoutError(
+                f"{where(key)}: ({a!r}, {b!r}) deg is outside the joint limits "
+                f"alpha {lim_a!r}, beta {lim_b!r}"
+            )
     beta_cap = _capsule(merged["beta_collision"], where("beta_collision"))
     alpha_cap = merged["alpha_collision"]
     if alpha_cap is not None:
         alpha_cap = _capsule(alpha_cap, where("alpha_collision"))
     try:
         return Robot(
-            id=rid, x=nums["x"], y=nums["y"], alpha_len=nums["alpha_len"],
-            beta_len=nums["beta_len"], orientation=math.radians(nums["orientation"]),
-            alpha_limits=pairs["alpha_limits"], beta_limits=pairs["beta_limits"],
-            fold=pairs["fold"], beta_collision=beta_cap, alpha_collision=alpha_cap,
-            hole=hole, offline=offline, offline_angles=off_angles,
+            id=rid,
+            x=nums["x"],
+            y=nums["y"],
+            alpha_len=nums["alpha_len"],
+            beta_len=nums["beta_len"],
+            orientation=math.radians(nums["orientation"]),
+            alpha_limits=pairs["alpha_limits"],
+            beta_limits=pairs["beta_limits"],
+            fold=pairs["fold"],
+            beta_collision=beta_cap,
+            alpha_collision=alpha_cap,
+            hole=hole,
+            offline=offline,
+            offline_angles=off_angles,
         )
     except LayoutError as exc:
         key = exc.detail.split(":", 1)[0]
-        raise LayoutError(f"{where(key) if key in _ROBOT_KEYS else path}:"
-                          f"{exc.detail.split(':', 1)[1]}") from None
+        raise LayoutError(
+            f"{where(key) if key in _ROBOT_KEYS else path}:{exc.detail.split(':', 1)[1]}"
+        ) from None
 
 
 def _capsule(raw: Any, path: str) -> Capsule:
@@ -244,8 +290,11 @@ def layout_to_dict(layout: Layout) -> dict:
         doc["pitch"] = layout.pitch
     if layout.field_radius is not None:
         doc["field_radius"] = layout.field_radius
-    doc["robot_defaults"] = {k: v for k, v in defaults.items()
-                             if not (k in _OPTIONAL_DEFAULTS and v == _OPTIONAL_DEFAULTS[k])}
+    doc["robot_defaults"] = {
+        k: v
+        for k, v in defaults.items()
+        if not (k in _OPTIONAL_DEFAULTS and v == _OPTIONAL_DEFAULTS[k])
+    }
     doc["robots"] = entries
     doc["fiducials"] = [
         {"id": f.id, "x": _r(f.x), "y": _r(f.y), "radius": f.radius} for f in layout.fiducials
@@ -258,9 +307,14 @@ def _robot_dict(r: Robot) -> dict:
     if r.hole is not None:
         d["hole"] = r.hole
     d.update(
-        x=_r(r.x), y=_r(r.y), orientation=_deg(r.orientation), alpha_len=r.alpha_len,
-        beta_len=r.beta_len, alpha_limits=[_deg(v) for v in r.alpha_limits],
-        beta_limits=[_deg(v) for v in r.beta_limits], fold=[_deg(v) for v in r.fold],
+        x=_r(r.x),
+        y=_r(r.y),
+        orientation=_deg(r.orientation),
+        alpha_len=r.alpha_len,
+        beta_len=r.beta_len,
+        alpha_limits=[_deg(v) for v in r.alpha_limits],
+        beta_limits=[_deg(v) for v in r.beta_limits],
+        fold=[_deg(v) for v in r.fold],
         beta_collision=_cap_dict(r.beta_collision),
         alpha_collision=_cap_dict(r.alpha_collision) if r.alpha_collision else None,
         offline=r.offline,
@@ -291,8 +345,13 @@ def _deg(v: float) -> float:
 
 
 def _kind(v: Any) -> str:
-    return {dict: "an object", list: "a list", str: "a string", bool: "a boolean",
-            type(None): "null"}.get(type(v), type(v).__name__)
+    return {
+        dict: "an object",
+        list: "a list",
+        str: "a string",
+        bool: "a boolean",
+        type(None): "null",
+    }.get(type(v), type(v).__name__)
 
 
 def _unknown(d: dict, allowed: set, path: str) -> None:

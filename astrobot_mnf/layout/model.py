@@ -50,9 +50,7 @@ class Capsule:
         if self.radius <= 0:
             raise LayoutError(f"radius: must be > 0, got {self.radius!r}")
         if self.end <= self.start:
-            raise LayoutError(
-                f"end: must be > start ({self.start!r}), got {self.end!r}"
-            )
+            raise LayoutError(f"end: must be > start ({self.start!r}), got {self.end!r}")
 
     @property
     def length(self) -> float:

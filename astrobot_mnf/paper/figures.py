@@ -32,8 +32,10 @@ def make_figures(outdir: str | Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     scene, q0 = six_agent_scene()
     params = MNFParams(lambda1=0.4, lambda2=12.0, lambda3=0.001, beta=10.0)
-    cases = {"total": Association.total(6),
-             "partial": Association.coalitions(6, [[0, 2, 4], [1, 3, 5]])}
+    cases = {
+        "total": Association.total(6),
+        "partial": Association.coalitions(6, [[0, 2, 4], [1, 3, 5]]),
+    }
     written = []
     for name, assoc in cases.items():
         res = coordinate(scene, MNF(params, assoc), sc.coordinator_config("MNF"), q0)

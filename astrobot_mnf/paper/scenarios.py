@@ -58,8 +58,13 @@ BETA = 10.0
 LAMBDA1 = 0.4
 
 
-def sample_points(rng: np.random.Generator, count: int, area, existing: np.ndarray,
-                  min_sep: float = MIN_SEPARATION) -> np.ndarray:
+def sample_points(
+    rng: np.random.Generator,
+    count: int,
+    area,
+    existing: np.ndarray,
+    min_sep: float = MIN_SEPARATION,
+) -> np.ndarray:
     """``count`` points in the area at least ``min_sep`` from each other and ``existing``."""
     pts = list(existing)
     out = []
@@ -107,5 +112,12 @@ def coordinator_config(method: str, max_steps: int = 4000) -> CoordinatorConfig:
     steps saturate the speed limit away from the target.
     """
     gamma = 1.0 if method == "MNF" else 200.0
-    return CoordinatorConfig(gamma=gamma, max_step=0.05, dt=1.0, max_steps=max_steps,
-                             tolerance=0.05, deadlock_window=300, deadlock_threshold=1e-3)
+    return CoordinatorConfig(
+        gamma=gamma,
+        max_step=0.05,
+        dt=1.0,
+        max_steps=max_steps,
+        tolerance=0.05,
+        deadlock_window=300,
+        deadlock_threshold=1e-3,
+    )

@@ -11,5 +11,14 @@ from astrobot_mnf.planning.field import (
 from astrobot_mnf.planning.guard import MotionGuard
 from astrobot_mnf.planning.scene import AstrobotScene
 
-__all__ = ["AstrobotScene", "Descent", "FieldResult", "MotionGuard", "RunConfig",
-           "descend", "plan_field", "plan_transition", "run_random_field"]
+__all__ = [
+    "AstrobotScene",
+    "Descent",
+    "FieldResult",
+    "MotionGuard",
+    "RunConfig",
+    "descend",
+    "plan_field",
+    "plan_transition",
+    "run_random_field",
+]

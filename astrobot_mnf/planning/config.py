@@ -85,16 +85,27 @@ class RunConfig:
         if self.method not in METHODS:
             raise InputError(f"method: expected one of {', '.join(METHODS)}, got {self.method!r}")
         if self.direction not in DIRECTIONS:
-            raise InputError(f"direction: expected one of {', '.join(DIRECTIONS)}, "
-                             f"got {self.direction!r}")
-        for name in ("speed_deg_s", "step_deg", "lambda1", "lambda2", "kernel_beta",
-                     "length_scale_mm", "dnf_k", "dnf_sensing_mm", "beta_weight"):
+            raise InputError(
+                f"direction: expected one of {', '.join(DIRECTIONS)}, got {self.direction!r}"
+            )
+        for name in (
+            "speed_deg_s",
+            "step_deg",
+            "lambda1",
+            "lambda2",
+            "kernel_beta",
+            "length_scale_mm",
+            "dnf_k",
+            "dnf_sensing_mm",
+            "beta_weight",
+        ):
             positive(name, getattr(self, name))
         for name in ("lambda3", "buffer_mm"):
             positive(name, getattr(self, name), strict=False)
         if not isinstance(self.escape_single_joint, bool):
-            raise InputError(f"escape_single_joint: must be true or false, "
-                             f"got {self.escape_single_joint!r}")
+            raise InputError(
+                f"escape_single_joint: must be true or false, got {self.escape_single_joint!r}"
+            )
         if self.step_deg > 10:
             raise InputError(f"step_deg: at most 10 deg per step, got {self.step_deg!r}")
         if self.alpha is not None:
@@ -107,8 +118,9 @@ class RunConfig:
             integer(name, getattr(self, name), 0)
         a = self.association
         if not (a in ("total", "none") or (isinstance(a, str) and a.isdigit() and int(a) >= 1)):
-            raise InputError(f"association: expected 'total', 'none' or a coalition count, "
-                             f"got {a!r}")
+            raise InputError(
+                f"association: expected 'total', 'none' or a coalition count, got {a!r}"
+            )
 
     @property
     def dt(self) -> float:
@@ -137,4 +149,3 @@ class RunConfig:
     def field_names(cls) -> list[str]:
         """Names of all settings (what ``--sweep NAME=...`` accepts)."""
         return [f.name for f in fields(cls)]
-

@@ -53,18 +53,37 @@ class Descent:
 def make_potential(config: RunConfig, n: int):
     """The potential object of ``config.method`` for ``n`` robots."""
     if config.method == "dnf":
-        return DNF(DNFParams(k=config.dnf_k,
-                             sensing_radius=config.dnf_sensing_mm / config.length_scale_mm))
+        return DNF(
+            DNFParams(k=config.dnf_k, sensing_radius=config.dnf_sensing_mm / config.length_scale_mm)
+        )
     a = config.association
-    assoc = (Association.total(n) if a == "total" else Association.none(n) if a == "none"
-             else Association.uniform(n, min(int(a), n)))
-    return MNF(MNFParams(lambda1=config.lambda1, lambda2=config.lambda2,
-                         lambda3=config.lambda3, beta=config.kernel_beta,
-                         alpha=config.alpha), assoc)
+    assoc = (
+        Association.total(n)
+        if a == "total"
+        else Association.none(n)
+        if a == "none"
+        else Association.uniform(n, min(int(a), n))
+    )
+    return MNF(
+        MNFParams(
+            lambda1=config.lambda1,
+            lambda2=config.lambda2,
+            lambda3=config.lambda3,
+            beta=config.kernel_beta,
+            alpha=config.alpha,
+        ),
+        assoc,
+    )
 
 
-def descend(model: CollisionModel, q0: np.ndarray, goals: np.ndarray, active: np.ndarray,
-            config: RunConfig, rng: np.random.Generator) -> Descent:
+def descend(
+    model: CollisionModel,
+    q0: np.ndarray,
+    goals: np.ndarray,
+    active: np.ndarray,
+    config: RunConfig,
+    rng: np.random.Generator,
+) -> Descent:
     """Drive the ``active`` robots from ``q0`` to ``goals``; the others stand still.
 
     Parameters
@@ -167,5 +186,10 @@ def descend(model: CollisionModel, q0: np.ndarray, goals: np.ndarray, active: np
             since[start] = 0
         path.append(q.copy())
     dead |= ~reached
-    return Descent(path=np.array(path), reached=reached, deadlocked=dead & active,
-                   escapes=escapes, fallbacks=fallbacks)
+    return Descent(
+        path=np.array(path),
+        reached=reached,
+        deadlocked=dead & active,
+        escapes=escapes,
+        fallbacks=fallbacks,
+    )

@@ -94,9 +94,13 @@ class FieldResult:
             "completeness": self.completeness,
             "reached": int(self.reached.sum()),
             "deadlocked": [int(self.robot_ids[i]) for i in failed],
-            "failures": {str(int(self.robot_ids[i])): {
-                "reason": str(self.failure[i]),
-                "blocking": [int(b) for b in self.blocking[i] if b >= 0]} for i in failed},
+            "failures": {
+                str(int(self.robot_ids[i])): {
+                    "reason": str(self.failure[i]),
+                    "blocking": [int(b) for b in self.blocking[i] if b >= 0],
+                }
+                for i in failed
+            },
             "rejected_targets": self.rejected,
             "collisions": int(self.collisions),
             "steps": int(self.steps),
@@ -114,15 +118,21 @@ def _blocking(model: CollisionModel, q: np.ndarray, robots: np.ndarray) -> np.nd
     ids = model.arrays.ids
     for i in robots:  # failed robots only: a handful, once per field
         rows = np.flatnonzero((model.rr_pairs == i).any(axis=1))
-        other = np.where(model.rr_pairs[rows, 0] == i, model.rr_pairs[rows, 1],
-                         model.rr_pairs[rows, 0])
+        other = np.where(
+            model.rr_pairs[rows, 0] == i, model.rr_pairs[rows, 1], model.rr_pairs[rows, 0]
+        )
         order = np.argsort(c.rr[rows], kind="stable")[:N_BLOCKING]
-        out[i, :order.size] = ids[other[order]]
+        out[i, : order.size] = ids[other[order]]
     return out
 
 
-def _drop_displaced(model: CollisionModel, targets: np.ndarray, fold: np.ndarray,
-                    keep: np.ndarray, failure: np.ndarray) -> np.ndarray:
+def _drop_displaced(
+    model: CollisionModel,
+    targets: np.ndarray,
+    fold: np.ndarray,
+    keep: np.ndarray,
+    failure: np.ndarray,
+) -> np.ndarray:
     """Drop kept robots whose target overlaps the fold of a robot that waits folded.
 
     A robot whose target was given up waits at its fold for the whole move; a
@@ -147,8 +157,9 @@ def _convergence(path: np.ndarray, reached: np.ndarray) -> np.ndarray:
     return np.where(reached, last + 1, -1)
 
 
-def plan_field(model: CollisionModel, assignment: Assignment, config: RunConfig,
-               verify_result: bool = True) -> FieldResult:
+def plan_field(
+    model: CollisionModel, assignment: Assignment, config: RunConfig, verify_result: bool = True
+) -> FieldResult:
     """Plan collision-free moves from the fold to the targets of ``assignment``.
 
     Parameters
@@ -206,15 +217,26 @@ def plan_field(model: CollisionModel, assignment: Assignment, config: RunConfig,
     blocking = _blocking(model, q_block, failed)
     report = verify(model, path).to_dict() if verify_result else {}
     return FieldResult(
-        robot_ids=arr.ids.copy(), has_target=has, target_angles=targets.copy(),
-        reached=reached, convergence_step=_convergence(path, reached),
-        failure=np.array(failure, dtype=str), blocking=blocking, paths=path,
-        steps=len(path) - 1, motion_time_s=(len(path) - 1) * config.dt,
+        robot_ids=arr.ids.copy(),
+        has_target=has,
+        target_angles=targets.copy(),
+        reached=reached,
+        convergence_step=_convergence(path, reached),
+        failure=np.array(failure, dtype=str),
+        blocking=blocking,
+        paths=path,
+        steps=len(path) - 1,
+        motion_time_s=(len(path) - 1) * config.dt,
         wall_s=time.perf_counter() - t0,
-        collisions=int(report.get("n_collisions", 0)), verification=report,
-        strategy={"direction": config.direction, "method": config.method,
-                  "rounds": rounds, "escapes": escapes,
-                  "guard_levels": [int(v) for v in fallbacks]},
+        collisions=int(report.get("n_collisions", 0)),
+        verification=report,
+        strategy={
+            "direction": config.direction,
+            "method": config.method,
+            "rounds": rounds,
+            "escapes": escapes,
+            "guard_levels": [int(v) for v in fallbacks],
+        },
         rejected=[p.to_dict() for p in assignment.problems],
     )
 
@@ -225,10 +247,9 @@ def run_random_field(model: CollisionModel, seed: int, config: RunConfig) -> Fie
     return plan_field(model, assignment, config)
 
 
-
-
-def plan_transition(model: CollisionModel, start: Assignment, goal: Assignment,
-                    config: RunConfig) -> FieldResult:
+def plan_transition(
+    model: CollisionModel, start: Assignment, goal: Assignment, config: RunConfig
+) -> FieldResult:
     """Field to field: from the targets of ``start`` through the fold to those of ``goal``.
 
     Both legs are planned as fields from the fold (so in reverse by default); the
@@ -243,13 +264,25 @@ def plan_transition(model: CollisionModel, start: Assignment, goal: Assignment,
     report = verify(model, path).to_dict()
     offset = len(leg_a.paths) - 1
     conv = np.where(leg_b.reached, leg_b.convergence_step + offset, -1)
-    strategy = {"legs": [leg_a.strategy, leg_b.strategy],
-                "start_reached": int(leg_a.reached.sum()), "start_targets":
-                int(leg_a.has_target.sum())}
+    strategy = {
+        "legs": [leg_a.strategy, leg_b.strategy],
+        "start_reached": int(leg_a.reached.sum()),
+        "start_targets": int(leg_a.has_target.sum()),
+    }
     return FieldResult(
-        robot_ids=leg_b.robot_ids, has_target=leg_b.has_target,
-        target_angles=leg_b.target_angles, reached=leg_b.reached, convergence_step=conv,
-        failure=leg_b.failure, blocking=leg_b.blocking, paths=path, steps=len(path) - 1,
-        motion_time_s=(len(path) - 1) * config.dt, wall_s=time.perf_counter() - t0,
-        collisions=int(report["n_collisions"]), verification=report, strategy=strategy,
-        rejected=leg_b.rejected)
+        robot_ids=leg_b.robot_ids,
+        has_target=leg_b.has_target,
+        target_angles=leg_b.target_angles,
+        reached=leg_b.reached,
+        convergence_step=conv,
+        failure=leg_b.failure,
+        blocking=leg_b.blocking,
+        paths=path,
+        steps=len(path) - 1,
+        motion_time_s=(len(path) - 1) * config.dt,
+        wall_s=time.perf_counter() - t0,
+        collisions=int(report["n_collisions"]),
+        verification=report,
+        strategy=strategy,
+        rejected=leg_b.rejected,
+    )

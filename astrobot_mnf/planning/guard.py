@@ -13,8 +13,10 @@ Moves that fail fall back, robot by robot, through :data:`FALLBACKS`: the same
 move at half and a quarter of the length (the motion bound shrinks with the step
 while the clearances stay, so short steps pass where the bound is loose), a
 beta-only and an alpha-only move, short single-joint moves, moves of 2^-6 down to
-2^-20 of the step, and finally standing still. Both robots of a conflicting pair fall back together. Only pairs whose
-robots changed their candidate move are evaluated again.
+2^-20 of the step, and finally standing still. Both robots of a conflicting pair fall
+back together; if both end up standing still, the lower index tries again alone. A
+pair closer than the margin keeps a quarter of its own clearance as margin. Only pairs
+whose robots changed their candidate move are evaluated again.
 """
 
 from __future__ import annotations
@@ -27,13 +29,24 @@ from astrobot_mnf.planning.pairs import pair_clearances
 #: Clearance (mm) the guard keeps at and between samples.
 MARGIN = 1e-3
 #: Fallback moves as fractions of the proposed (alpha, beta) step; the last is "stay".
-FALLBACKS = np.array([(1.0, 1.0), (0.5, 0.5), (0.25, 0.25), (0.0, 1.0), (1.0, 0.0),
-                      (0.0, 0.25), (0.25, 0.0), (1 / 16, 1 / 16), (0.0, 1 / 16),
-                      (1 / 16, 0.0)]
-                     # then ever shorter moves, down to 2^-20 of a step: a pair that
-                     # starts c0 apart needs steps of about c0 / B to pass the bound
-                     + [(2.0 ** -k, 2.0 ** -k) for k in range(6, 21, 2)]
-                     + [(0.0, 0.0)])
+FALLBACKS = np.array(
+    [
+        (1.0, 1.0),
+        (0.5, 0.5),
+        (0.25, 0.25),
+        (0.0, 1.0),
+        (1.0, 0.0),
+        (0.0, 0.25),
+        (0.25, 0.0),
+        (1 / 16, 1 / 16),
+        (0.0, 1 / 16),
+        (1 / 16, 0.0),
+    ]
+    # then ever shorter moves, down to 2^-20 of a step: a pair that
+    # starts c0 apart needs steps of about c0 / B to pass the bound
+    + [(2.0**-k, 2.0**-k) for k in range(6, 21, 2)]
+    + [(0.0, 0.0)]
+)
 STAY = len(FALLBACKS) - 1
 
 
@@ -54,8 +67,9 @@ class MotionGuard:
         self.reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)
         self.has_bd = model.field_radius is not None
 
-    def __call__(self, q_old: np.ndarray, q_prop: np.ndarray, moving: np.ndarray,
-                 c_old) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(
+        self, q_old: np.ndarray, q_prop: np.ndarray, moving: np.ndarray, c_old
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Return the accepted configuration and the fallback level of each robot.
 
         Parameters

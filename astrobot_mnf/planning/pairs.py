@@ -30,9 +30,14 @@ def _take(g: Geometry, idx: np.ndarray) -> Geometry:
     return Geometry(g.seg[idx], g.base[idx], g.elbow[idx])
 
 
-def pair_clearances(model: CollisionModel, ang: np.ndarray, rr_idx: np.ndarray,
-                    rf_idx: np.ndarray, bd_idx: np.ndarray,
-                    gradients: bool = False) -> PairClearances:
+def pair_clearances(
+    model: CollisionModel,
+    ang: np.ndarray,
+    rr_idx: np.ndarray,
+    rf_idx: np.ndarray,
+    bd_idx: np.ndarray,
+    gradients: bool = False,
+) -> PairClearances:
     """Clearances of robot-robot rows ``rr_idx``, robot-fiducial rows ``rf_idx`` and
     boundary robots ``bd_idx`` at angles ``ang`` (N, 2), already ``model.prepare``-d."""
     i, j = model.rr_pairs[rr_idx, 0], model.rr_pairs[rr_idx, 1]

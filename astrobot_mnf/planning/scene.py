@@ -55,8 +55,7 @@ class AstrobotScene(Scene):
         n = model.n_robots
         bd = np.stack([np.arange(n), len(model.rf_pairs) + np.arange(n)], axis=1)
         self._has_bd = model.field_radius is not None
-        self.obstacle_pairs = (np.vstack([model.rf_pairs, bd]) if self._has_bd
-                               else model.rf_pairs)
+        self.obstacle_pairs = np.vstack([model.rf_pairs, bd]) if self._has_bd else model.rf_pairs
         self.scale = float(length_scale)
         self.set_live(np.ones(n, dtype=bool))
         self.last: PairClearances | None = None
@@ -72,8 +71,7 @@ class AstrobotScene(Scene):
     def raw(self, q: np.ndarray, gradients: bool = True) -> PairClearances:
         """Clearances (mm) of the live pairs at ``q``, as a :class:`PairClearances`."""
         ang = self.model.prepare(q)
-        return pair_clearances(self.model, ang, self.rr_idx, self.rf_idx, self.bd_idx,
-                               gradients)
+        return pair_clearances(self.model, ang, self.rr_idx, self.rf_idx, self.bd_idx, gradients)
 
     def distances(self, q: np.ndarray) -> SceneDistances:
         """Scaled clearances and gradients of every pair (non-live pairs read as far)."""

@@ -18,8 +18,9 @@ from astrobot_mnf.potentials.sums import per_agent_sums
 from astrobot_mnf.scene import SceneDistances
 
 
-def repulsion_sums(n: int, pairs: np.ndarray, obstacle_pairs: np.ndarray,
-                   dist: SceneDistances, d_floor: float) -> tuple[np.ndarray, np.ndarray]:
+def repulsion_sums(
+    n: int, pairs: np.ndarray, obstacle_pairs: np.ndarray, dist: SceneDistances, d_floor: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Per-agent sum of 1/d^2 over its objects and the gradient of that sum.
 
     Parameters
@@ -42,12 +43,14 @@ def repulsion_sums(n: int, pairs: np.ndarray, obstacle_pairs: np.ndarray,
     """
     dp = np.maximum(dist.pair, d_floor)
     do = np.maximum(dist.obstacle, d_floor)
-    return per_agent_sums(n, pairs, obstacle_pairs, dist, dp ** -2, do ** -2,
-                          -2.0 * dp ** -3, -2.0 * do ** -3)
+    return per_agent_sums(
+        n, pairs, obstacle_pairs, dist, dp**-2, do**-2, -2.0 * dp**-3, -2.0 * do**-3
+    )
 
 
-def psi_value(e: np.ndarray, rsum: np.ndarray, peer: np.ndarray, alpha: np.ndarray,
-              p: MNFParams) -> np.ndarray:
+def psi_value(
+    e: np.ndarray, rsum: np.ndarray, peer: np.ndarray, alpha: np.ndarray, p: MNFParams
+) -> np.ndarray:
     """Confined function from its ingredients; any leading shape ``(..., 2)``.
 
     Parameters
@@ -65,12 +68,19 @@ def psi_value(e: np.ndarray, rsum: np.ndarray, peer: np.ndarray, alpha: np.ndarr
     """
     en2 = np.einsum("...k,...k->...", e, e)
     en = np.sqrt(en2)
-    return (p.lambda1 * en2 + (p.lambda2 / alpha) * en ** (1.0 / alpha) * rsum
-            + p.lambda3 * en2 * peer)
+    return (
+        p.lambda1 * en2 + (p.lambda2 / alpha) * en ** (1.0 / alpha) * rsum + p.lambda3 * en2 * peer
+    )
 
 
-def psi_gradient(e: np.ndarray, rsum: np.ndarray, rgrad: np.ndarray, peer: np.ndarray,
-                 alpha: np.ndarray, p: MNFParams) -> np.ndarray:
+def psi_gradient(
+    e: np.ndarray,
+    rsum: np.ndarray,
+    rgrad: np.ndarray,
+    peer: np.ndarray,
+    alpha: np.ndarray,
+    p: MNFParams,
+) -> np.ndarray:
     """Gradient of :func:`psi_value` w.r.t. the agent's own configuration, shape (..., 2).
 
     ``rgrad`` (..., 2) is the gradient of ``rsum``. At e = 0 the term
@@ -84,6 +94,5 @@ def psi_gradient(e: np.ndarray, rsum: np.ndarray, rgrad: np.ndarray, peer: np.nd
         radial = np.where(en > 0, ia * en ** (ia - 2.0), 0.0)
     rep = (p.lambda2 * ia)[..., None] if np.ndim(ia) else p.lambda2 * ia
     gradient = (2.0 * (p.lambda1 + p.lambda3 * peer))[..., None] * e
-    gradient = gradient + rep * ((radial * rsum)[..., None] * e
-                                 + (en ** ia)[..., None] * rgrad)
+    gradient = gradient + rep * ((radial * rsum)[..., None] * e + (en**ia)[..., None] * rgrad)
     return gradient

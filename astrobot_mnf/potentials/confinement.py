@@ -66,8 +66,8 @@ class AgentField:
         """Error, repulsion sum and its gradient, and a free-space mask at (K, 2) points."""
         d, g = self.scene.probe(self.agent, qi, self.env)
         dd = np.maximum(d, self.params.d_floor)
-        rsum = np.sum(dd ** -2, axis=1)
-        rgrad = np.einsum("kn,knc->kc", -2.0 * dd ** -3, g)
+        rsum = np.sum(dd**-2, axis=1)
+        rgrad = np.einsum("kn,knc->kc", -2.0 * dd**-3, g)
         free = np.all(d > 0, axis=1)
         return qi - self.scene.targets[self.agent], rsum, rgrad, free
 
@@ -80,8 +80,9 @@ class AgentField:
         return float(v), gr
 
 
-def agent_field(scene: Scene, i: int, q0: np.ndarray, peer: float, params: MNFParams,
-                margin: float = 2.0) -> AgentField:
+def agent_field(
+    scene: Scene, i: int, q0: np.ndarray, peer: float, params: MNFParams, margin: float = 2.0
+) -> AgentField:
     """The field of agent ``i`` with a window covering its start and its target.
 
     The window is a square centred on the target with half-width
@@ -121,7 +122,7 @@ class CriticalPointFinder:
         for dx in (-1, 0, 1):
             for dy in (-1, 0, 1):
                 if dx or dy:
-                    nb = v[1 + dx: v.shape[0] - 1 + dx, 1 + dy: v.shape[1] - 1 + dy]
+                    nb = v[1 + dx : v.shape[0] - 1 + dx, 1 + dy : v.shape[1] - 1 + dy]
                     is_min &= core < nb
         ij = np.argwhere(is_min) + 1
         starts = self.points.reshape(*self.shape, 2)[ij[:, 0], ij[:, 1]]
@@ -129,8 +130,9 @@ class CriticalPointFinder:
         starts = starts[np.linalg.norm(starts - t, axis=1) > 2.0 * self.spacing]
         return self._refine(starts, alpha) if refine else starts
 
-    def _refine(self, starts: np.ndarray, alpha: float, levels: int = 3,
-                sub: int = 9) -> np.ndarray:
+    def _refine(
+        self, starts: np.ndarray, alpha: float, levels: int = 3, sub: int = 9
+    ) -> np.ndarray:
         """Zoom in on each discrete minimum with nested sub-grids, all candidates at once.
 
         Each level evaluates a ``sub x sub`` grid spanning two cells around the
@@ -182,8 +184,13 @@ class AlphaDagger:
     verified: bool
 
 
-def solve_alpha_dagger(finder: CriticalPointFinder, radius: float, xtol: float = 1e-2,
-                       alpha_min: float = ALPHA_MIN, alpha_max: float = ALPHA_MAX) -> AlphaDagger:
+def solve_alpha_dagger(
+    finder: CriticalPointFinder,
+    radius: float,
+    xtol: float = 1e-2,
+    alpha_min: float = ALPHA_MIN,
+    alpha_max: float = ALPHA_MAX,
+) -> AlphaDagger:
     """Smallest alpha at which every non-target CP of psi_i lies within ``radius``.
 
     Parameters

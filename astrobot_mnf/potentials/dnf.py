@@ -31,7 +31,7 @@ def sigma(d: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
     """Sensing bump and its derivative d(sigma)/dd."""
     x = np.clip(d / radius, 0.0, 1.0)
     s = x * x * (2.0 - x * x)
-    ds = np.where(d < radius, (4.0 * x - 4.0 * x ** 3) / radius, 0.0)
+    ds = np.where(d < radius, (4.0 * x - 4.0 * x**3) / radius, 0.0)
     return s, ds
 
 
@@ -63,20 +63,21 @@ class DNF:
         pairs, opairs = self.scene.pairs, self.scene.obstacle_pairs
         sp, dsp = sigma(np.maximum(dist.pair, p.d_floor), p.sensing_radius)
         so, dso = sigma(np.maximum(dist.obstacle, p.d_floor), p.sensing_radius)
-        logg, dlog = per_agent_sums(n, pairs, opairs, dist, np.log(sp), np.log(so),
-                                    dsp / sp, dso / so)
+        logg, dlog = per_agent_sums(
+            n, pairs, opairs, dist, np.log(sp), np.log(so), dsp / sp, dso / so
+        )
         return e, gamma, np.exp(logg), dlog
 
     def value(self, q: np.ndarray, dist: SceneDistances) -> np.ndarray:
         """phi_i for every agent, shape (N,), in [0, 1]."""
         _, gamma, g, _ = self._parts(q, dist)
         k = self.params.k
-        return gamma / (gamma ** k + g) ** (1.0 / k)
+        return gamma / (gamma**k + g) ** (1.0 / k)
 
     def gradient(self, q: np.ndarray, dist: SceneDistances) -> np.ndarray:
         """Gradient of phi_i w.r.t. q_i, shape (N, 2)."""
         e, gamma, g, dlog = self._parts(q, dist)
         k = self.params.k
-        factor = g * (gamma ** k + g) ** (-1.0 / k - 1.0)
+        factor = g * (gamma**k + g) ** (-1.0 / k - 1.0)
         grad_gamma = 2.0 * e / self.scale
         return factor[:, None] * (grad_gamma - (gamma / k)[:, None] * dlog)

@@ -42,8 +42,7 @@ class MNF:
 
     name = "MNF"
 
-    def __init__(self, params: MNFParams, association: Association | None = None,
-                 grid: int = 41):
+    def __init__(self, params: MNFParams, association: Association | None = None, grid: int = 41):
         self.params = params
         self.association = association
         self.grid = grid
@@ -63,13 +62,15 @@ class MNF:
         if self.association is None:
             self.association = Association.total(n)
         if self.association.labels.shape != (n,):
-            raise InputError(f"association: {self.association.labels.shape[0]} labels for "
-                             f"{n} agents")
+            raise InputError(
+                f"association: {self.association.labels.shape[0]} labels for {n} agents"
+            )
         r = np.asarray(scene.confinement_radius(), dtype=float)
         if np.any(r <= 0):
             bad = int(np.flatnonzero(r <= 0)[0])
-            raise InputError(f"targets: agent {bad}'s target touches an object "
-                             f"(confinement radius {r[bad]:.3g})")
+            raise InputError(
+                f"targets: agent {bad}'s target touches an object (confinement radius {r[bad]:.3g})"
+            )
         self.radius = r
         if self.params.alpha is not None:
             self.alpha = np.full(n, float(self.params.alpha))
@@ -80,16 +81,18 @@ class MNF:
         peer = self.association.peer_sum(np.einsum("ij,ij->i", e0, e0))
         self.solves = []
         for i in range(n):  # once per run, not in the per-step path
-            finder = CriticalPointFinder(agent_field(scene, i, q0, peer[i], self.params),
-                                         grid=self.grid)
+            finder = CriticalPointFinder(
+                agent_field(scene, i, q0, peer[i], self.params), grid=self.grid
+            )
             self.solves.append(solve_alpha_dagger(finder, float(r[i])))
         self.alpha = np.array([s.alpha for s in self.solves])
 
     def _parts(self, q: np.ndarray, dist: SceneDistances):
         e = np.asarray(q, dtype=float) - self.targets
         en2 = np.einsum("ij,ij->i", e, e)
-        rsum, rgrad = repulsion_sums(len(e), self.scene.pairs, self.scene.obstacle_pairs,
-                                     dist, self.params.d_floor)
+        rsum, rgrad = repulsion_sums(
+            len(e), self.scene.pairs, self.scene.obstacle_pairs, dist, self.params.d_floor
+        )
         peer = self.association.peer_sum(en2)
         inside = np.sqrt(en2) < self.radius
         return e, rsum, rgrad, peer, inside

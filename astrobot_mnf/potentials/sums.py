@@ -7,9 +7,16 @@ import numpy as np
 from astrobot_mnf.scene import SceneDistances
 
 
-def per_agent_sums(n: int, pairs: np.ndarray, obstacle_pairs: np.ndarray,
-                   dist: SceneDistances, value_p: np.ndarray, value_o: np.ndarray,
-                   slope_p: np.ndarray, slope_o: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def per_agent_sums(
+    n: int,
+    pairs: np.ndarray,
+    obstacle_pairs: np.ndarray,
+    dist: SceneDistances,
+    value_p: np.ndarray,
+    value_o: np.ndarray,
+    slope_p: np.ndarray,
+    slope_o: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     """Sum ``f(d)`` over each agent's pairs and obstacles, and the gradient of that sum.
 
     Parameters
@@ -38,6 +45,11 @@ def per_agent_sums(n: int, pairs: np.ndarray, obstacle_pairs: np.ndarray,
     gj = slope_p[:, None] * dist.pair_grad_j
     ga = slope_o[:, None] * dist.obstacle_grad
     # bincount per column: the sums of np.add.at, several times faster
-    grad = np.stack([np.bincount(i, gi[:, k], n) + np.bincount(j, gj[:, k], n)
-                     + np.bincount(a, ga[:, k], n) for k in range(2)], axis=1)
+    grad = np.stack(
+        [
+            np.bincount(i, gi[:, k], n) + np.bincount(j, gj[:, k], n) + np.bincount(a, ga[:, k], n)
+            for k in range(2)
+        ],
+        axis=1,
+    )
     return total, grad

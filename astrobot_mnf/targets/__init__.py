@@ -4,5 +4,15 @@ from astrobot_mnf.targets.assign import REASONS, Assignment, TargetProblem, assi
 from astrobot_mnf.targets.io import Targets, load_targets, parse_csv, parse_json, save_targets
 from astrobot_mnf.targets.random import random_targets
 
-__all__ = ["Targets", "load_targets", "save_targets", "parse_csv", "parse_json",
-           "Assignment", "TargetProblem", "assign_targets", "REASONS", "random_targets"]
+__all__ = [
+    "Targets",
+    "load_targets",
+    "save_targets",
+    "parse_csv",
+    "parse_json",
+    "Assignment",
+    "TargetProblem",
+    "assign_targets",
+    "REASONS",
+    "random_targets",
+]

@@ -72,9 +72,13 @@ class Assignment:
         counts: dict[str, int] = {}
         for p in self.problems:
             counts[p.reason] = counts.get(p.reason, 0) + 1
-        return {"given": self.n_given, "usable": self.n_targets,
-                "rejected": len(self.problems), "by_reason": counts,
-                "problems": [p.to_dict() for p in self.problems]}
+        return {
+            "given": self.n_given,
+            "usable": self.n_targets,
+            "rejected": len(self.problems),
+            "by_reason": counts,
+            "problems": [p.to_dict() for p in self.problems],
+        }
 
 
 def assign_targets(model: CollisionModel, targets: Targets) -> Assignment:
@@ -121,8 +125,7 @@ def assign_targets(model: CollisionModel, targets: Targets) -> Assignment:
     if len(rows):
         _resolve(arr, targets, rows, slots, angles, has, problems, layout)
     _drop_colliding(model, angles, has, problems)
-    return Assignment(angles=angles, has_target=has, problems=tuple(problems),
-                      n_given=len(targets))
+    return Assignment(angles=angles, has_target=has, problems=tuple(problems), n_given=len(targets))
 
 
 def _resolve(arr, targets, rows, slots, angles, has, problems, layout):
@@ -133,8 +136,9 @@ def _resolve(arr, targets, rows, slots, angles, has, problems, layout):
     ik, ok = kin.inverse(arr, full_xy)
     d = np.linalg.norm(full_xy - arr.base, axis=1)
     rmin, rmax = kin.patrol_radii(arr)
-    geometric = (d <= arr.alpha_len + arr.beta_len + 1e-9) & (d >= np.abs(
-        arr.alpha_len - arr.beta_len) - 1e-9)
+    geometric = (d <= arr.alpha_len + arr.beta_len + 1e-9) & (
+        d >= np.abs(arr.alpha_len - arr.beta_len) - 1e-9
+    )
     given = np.full_like(angles, np.nan)
     given[slots] = targets.angles[rows]
     in_lim = kin.within_limits(arr, given)
@@ -143,15 +147,21 @@ def _resolve(arr, targets, rows, slots, angles, has, problems, layout):
         if targets.given_as_angles[k]:
             if not in_lim[i]:
                 a, b = np.degrees(targets.angles[k])
-                problems.append(TargetProblem(rid, "outside_limits",
-                                              f"alpha {a:.6g}, beta {b:.6g} deg"))
+                problems.append(
+                    TargetProblem(rid, "outside_limits", f"alpha {a:.6g}, beta {b:.6g} deg")
+                )
                 continue
             angles[i] = targets.angles[k]
         else:
             if not geometric[i]:
-                problems.append(TargetProblem(
-                    rid, "unreachable", f"{d[i]:.4g} mm from the base; patrol annulus "
-                    f"{rmin[i]:.4g}-{rmax[i]:.4g} mm"))
+                problems.append(
+                    TargetProblem(
+                        rid,
+                        "unreachable",
+                        f"{d[i]:.4g} mm from the base; patrol annulus "
+                        f"{rmin[i]:.4g}-{rmax[i]:.4g} mm",
+                    )
+                )
                 continue
             if not ok[i]:
                 problems.append(TargetProblem(rid, "outside_limits", "no branch within limits"))
@@ -173,8 +183,9 @@ def _drop_colliding(model: CollisionModel, angles, has, problems) -> None:
                 if has[i]:
                     has[i] = False
                     angles[i] = model.arrays.parked[i]
-                    problems.append(TargetProblem(int(ids[i]), "collides_fiducial",
-                                                  f"fiducial {fid_ids[f]}"))
+                    problems.append(
+                        TargetProblem(int(ids[i]), "collides_fiducial", f"fiducial {fid_ids[f]}")
+                    )
             continue
         if c.boundary is not None and np.any((c.boundary < 0) & has):
             for i in np.flatnonzero((c.boundary < 0) & has):
@@ -196,8 +207,9 @@ def _drop_colliding(model: CollisionModel, angles, has, problems) -> None:
             if has[drop]:
                 has[drop] = False
                 angles[drop] = model.arrays.parked[drop]
-                problems.append(TargetProblem(int(ids[drop]), "collides_robot",
-                                              f"robot {int(ids[other])}"))
+                problems.append(
+                    TargetProblem(int(ids[drop]), "collides_robot", f"robot {int(ids[other])}")
+                )
                 dropped = True
                 break  # re-evaluate: dropping one may clear other pairs
         if not dropped:

@@ -99,8 +99,9 @@ def parse_json(text: str, source: str = "targets") -> Targets:
     try:
         doc = json.loads(text, parse_constant=_reject)
     except json.JSONDecodeError as exc:
-        raise TargetsError(f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})",
-                           source) from None
+        raise TargetsError(
+            f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})", source
+        ) from None
     except ValueError as exc:
         raise TargetsError(str(exc), source) from None
     try:
@@ -165,8 +166,9 @@ def parse_csv(text: str, source: str = "targets") -> Targets:
             try:
                 raw[key] = int(cell) if key == "robot" else float(cell)
             except ValueError:
-                raise TargetsError(f"line {k}, column {key}: not a number: {cell!r}",
-                                   source) from None
+                raise TargetsError(
+                    f"line {k}, column {key}: not a number: {cell!r}", source
+                ) from None
         try:
             entries.append(_entry(raw, f"line {k}"))
         except TargetsError as exc:
@@ -198,18 +200,29 @@ def save_targets(targets: Targets, path: str | Path) -> None:
         if np.isnan(ang[0]):
             rows.append({"robot": rid, "x": round(float(xy[0]), 9), "y": round(float(xy[1]), 9)})
         else:
-            rows.append({"robot": rid, "alpha": round(math.degrees(ang[0]), 9),
-                         "beta": round(math.degrees(ang[1]), 9)})
+            rows.append(
+                {
+                    "robot": rid,
+                    "alpha": round(math.degrees(ang[0]), 9),
+                    "beta": round(math.degrees(ang[1]), 9),
+                }
+            )
     if path.suffix.lower() == ".csv":
         buf = io.StringIO()
-        writer = csv.DictWriter(buf, fieldnames=["robot", "x", "y", "alpha", "beta"],
-                                lineterminator="\n")
+        writer = csv.DictWriter(
+            buf, fieldnames=["robot", "x", "y", "alpha", "beta"], lineterminator="\n"
+        )
         writer.writeheader()
         writer.writerows(rows)
         text = buf.getvalue()
     else:
-        doc = {"format": FORMAT, "version": VERSION, "units": {"length": "mm", "angle": "deg"},
-               "layout": targets.layout_name, "targets": rows}
+        doc = {
+            "format": FORMAT,
+            "version": VERSION,
+            "units": {"length": "mm", "angle": "deg"},
+            "layout": targets.layout_name,
+            "targets": rows,
+        }
         if targets.seed is not None:
             doc["seed"] = targets.seed
         text = json.dumps(doc, indent=1) + "\n"

@@ -10,8 +10,9 @@ from astrobot_mnf.errors import InputError
 from astrobot_mnf.targets.io import Targets
 
 
-def random_targets(model: CollisionModel, seed: int, fraction: float = 1.0,
-                   max_rounds: int = 200) -> Targets:
+def random_targets(
+    model: CollisionModel, seed: int, fraction: float = 1.0, max_rounds: int = 200
+) -> Targets:
     """A random, collision-free field.
 
     Each online robot (a ``fraction`` of them, chosen at random) gets a fiber
@@ -71,6 +72,10 @@ def random_targets(model: CollisionModel, seed: int, fraction: float = 1.0,
     has = chosen & ~redraw
     idx = np.flatnonzero(has)
     xy = kin.fiber(arr, angles)[idx]
-    return Targets(robot_ids=arr.ids[idx].copy(), xy=xy,
-                   angles=np.full((idx.size, 2), np.nan),
-                   layout_name=model.layout.name, seed=int(seed))
+    return Targets(
+        robot_ids=arr.ids[idx].copy(),
+        xy=xy,
+        angles=np.full((idx.size, 2), np.nan),
+        layout_name=model.layout.name,
+        seed=int(seed),
+    )
