@@ -53,6 +53,9 @@ class RunConfig:
     escape_single_joint : bool
         The first two escapes move beta, then alpha, straight towards the goal;
         the others (and all when False) take a random joint direction.
+    retries : int
+        When robots deadlock, the descent is tried again with up to this many other
+        settings (``planning.field.RETRY_VARIANTS``) and the best outcome is kept.
     buffer_mm : float
         Extra collision buffer added to every robot capsule (mm).
     seed : int
@@ -78,6 +81,7 @@ class RunConfig:
     perturb_steps: int = 12
     max_escapes: int = 6
     escape_single_joint: bool = True
+    retries: int = 3
     buffer_mm: float = 0.0
     seed: int = 0
 
@@ -114,7 +118,7 @@ class RunConfig:
                 raise InputError(f"alpha: must be > 1, got {self.alpha!r}")
         for name in ("max_steps", "deadlock_window", "perturb_steps"):
             integer(name, getattr(self, name), 1)
-        for name in ("max_escapes", "seed"):
+        for name in ("max_escapes", "retries", "seed"):
             integer(name, getattr(self, name), 0)
         a = self.association
         if not (a in ("total", "none") or (isinstance(a, str) and a.isdigit() and int(a) >= 1)):

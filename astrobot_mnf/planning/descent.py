@@ -159,7 +159,9 @@ def descend(
         fallbacks += np.bincount(level[moving], minlength=len(FALLBACKS))
         err = np.linalg.norm(q - goals, axis=1)
         reached |= moving & np.all(q == goals, axis=1)
-        better = err < best - 1e-9
+        # progress means gaining 1 % of a step on the best so far: robots creeping
+        # by the guard's shortest moves are stuck, not converging
+        better = err < best - 0.01 * step_max
         best = np.minimum(best, err)
         since = np.where(better, 0, since + 1)
         esc_left = np.maximum(esc_left - 1, 0)

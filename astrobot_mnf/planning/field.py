@@ -14,6 +14,7 @@ Whatever the direction, the trajectory is verified with the collision engine
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -126,6 +127,30 @@ def _blocking(model: CollisionModel, q: np.ndarray, robots: np.ndarray) -> np.nd
     return out
 
 
+#: Other settings a descent is tried again with when robots deadlock, in this order
+#: (measured on the 9 incomplete fields of a 200-field sdss-v-like batch, see
+#: docs/method-astrobots.md): beta folds first; weaker repulsion; more escapes.
+RETRY_VARIANTS = ({"beta_weight": 3.0}, {"lambda2": 3.0}, {"max_escapes": 12})
+
+
+def _descend_with_retries(model, q0, goals, active, config: RunConfig, rng):
+    """``descend``, tried again with :data:`RETRY_VARIANTS` while robots deadlock.
+
+    Returns the descent with the fewest deadlocked robots (the first on ties) and
+    the number of extra descents run.
+    """
+    best = descend(model, q0, goals, active, config, rng)
+    tries = 0
+    for variant in RETRY_VARIANTS[: config.retries]:
+        if not best.deadlocked.any():
+            break
+        tries += 1
+        alt = descend(model, q0, goals, active, dataclasses.replace(config, **variant), rng)
+        if alt.deadlocked.sum() < best.deadlocked.sum():
+            best = alt
+    return best, tries
+
+
 def _drop_displaced(
     model: CollisionModel,
     targets: np.ndarray,
@@ -183,7 +208,7 @@ def plan_field(
     has = assignment.has_target.copy()
     targets = assignment.angles
     failure = np.full(model.n_robots, "", dtype=object)
-    escapes = 0
+    escapes = retries = 0
     rounds = 0
     if config.direction == "reverse":
         keep = has.copy()
@@ -192,7 +217,8 @@ def plan_field(
             rounds += 1
             keep = _drop_displaced(model, targets, fold, keep, failure)
             q0 = np.where(keep[:, None], targets, fold)
-            res = descend(model, q0, fold, keep, config, rng)
+            res, tries = _descend_with_retries(model, q0, fold, keep, config, rng)
+            retries += tries
             escapes += int(res.escapes.sum())
             if not res.deadlocked.any():
                 break
@@ -203,7 +229,7 @@ def plan_field(
         reached = keep & res.reached
         fallbacks = res.fallbacks
     else:
-        res = descend(model, fold, targets, has, config, rng)
+        res, retries = _descend_with_retries(model, fold, targets, has, config, rng)
         path, reached, fallbacks = res.path, has & res.reached, res.fallbacks
         escapes, rounds = int(res.escapes.sum()), 1
         failure[has & ~reached] = "deadlock"
@@ -234,6 +260,7 @@ def plan_field(
             "direction": config.direction,
             "method": config.method,
             "rounds": rounds,
+            "retries": retries,
             "escapes": escapes,
             "guard_levels": [int(v) for v in fallbacks],
         },
