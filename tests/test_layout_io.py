@@ -195,3 +195,12 @@ def test_missing_file_cli_exit_2(tmp_path):
     proc = run_cli("layout", "info", tmp_path / "missing.json")
     assert proc.returncode == 2
     assert "no such file" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_binary_file(tmp_path):
+    path = tmp_path / "layout.h5"
+    path.write_bytes(b"\x89HDF\r\n\x1a\n\x00\x00\xff\xfe")
+    with pytest.raises(LayoutError, match="not a UTF-8 text file"):
+        load_layout(path)
+    proc = run_cli("layout", "info", path)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
