@@ -140,6 +140,14 @@ def clip_to_limits(arr: RobotArrays, angles: np.ndarray) -> np.ndarray:
     )
 
 
+def random_angles(arr: RobotArrays, rng: np.random.Generator) -> np.ndarray:
+    """Joint angles ``(N, 2)`` drawn uniformly within each robot's joint limits."""
+    u = rng.uniform(size=(len(arr.ids), 2))
+    lo = np.stack([arr.alpha_limits[:, 0], arr.beta_limits[:, 0]], axis=1)
+    hi = np.stack([arr.alpha_limits[:, 1], arr.beta_limits[:, 1]], axis=1)
+    return lo + u * (hi - lo)
+
+
 def inverse(
     arr: RobotArrays, xy: np.ndarray, branch: int | None = None, tol: float = 1e-9
 ) -> tuple[np.ndarray, np.ndarray]:

@@ -6,6 +6,7 @@ whose message names the field and the bad value.
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -48,3 +49,22 @@ def read_text(path: str | Path, error: type[InputError] = InputError) -> str:
     if not text.strip():
         raise error("empty file", src)
     return text
+
+
+def _reject_constant(name: str):
+    raise ValueError(f"non-finite number {name} is not allowed")
+
+
+def parse_json(text: str, source: str, error: type[InputError] = InputError):
+    """Parse JSON text strictly: ``NaN`` and ``Infinity`` literals are rejected.
+
+    Raises ``error`` naming ``source`` and, for syntax errors, the line and column.
+    """
+    try:
+        return json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise error(
+            f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})", source
+        ) from None
+    except ValueError as exc:  # NaN / Infinity literals
+        raise error(str(exc), source) from None

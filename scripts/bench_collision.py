@@ -13,19 +13,8 @@ import time
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel
+from astrobot_mnf.kinematics import random_angles
 from astrobot_mnf.layout import preset_layout
-
-
-def _random_angles(model: CollisionModel, rng: np.random.Generator) -> np.ndarray:
-    a = model.arrays
-    u = rng.uniform(size=(model.n_robots, 2))
-    return np.stack(
-        [
-            a.alpha_limits[:, 0] + u[:, 0] * np.diff(a.alpha_limits)[:, 0],
-            a.beta_limits[:, 0] + u[:, 1] * np.diff(a.beta_limits)[:, 0],
-        ],
-        axis=1,
-    )
 
 
 def _time(fn, repeat: int) -> float:
@@ -51,7 +40,7 @@ def main(argv=None) -> int:
     for name in args.layouts:
         layout = preset_layout(name)
         m = CollisionModel(layout)
-        ang = _random_angles(m, rng)
+        ang = random_angles(m.arrays, rng)
         t_np = _time(lambda m=m, ang=ang: m.clearances(ang), args.repeat)
         t_fcl = _time(lambda m=m, ang=ang: m.fcl_clearances(ang), args.fcl_repeat)
         rows.append(

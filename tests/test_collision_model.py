@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from astrobot_mnf.collision import CollisionModel, verify
+from astrobot_mnf.kinematics import random_angles
 from astrobot_mnf.layout import GEOMETRIES, Layout, preset_layout
 
 
@@ -15,18 +16,6 @@ def sdss():
 def pair_layout(dx=22.4):
     g = GEOMETRIES["sdss-v"]
     return Layout(robots=(g.to_robot(0, 0.0, 0.0), g.to_robot(1, dx, 0.0)))
-
-
-def random_angles(model, rng):
-    a = model.arrays
-    u = rng.uniform(size=(model.n_robots, 2))
-    return np.stack(
-        [
-            a.alpha_limits[:, 0] + u[:, 0] * np.diff(a.alpha_limits)[:, 0],
-            a.beta_limits[:, 0] + u[:, 1] * np.diff(a.beta_limits)[:, 0],
-        ],
-        axis=1,
-    )
 
 
 @pytest.mark.parametrize(
@@ -77,7 +66,7 @@ def test_buffer_reduces_clearance_and_grows_pairs():
 
 @pytest.mark.parametrize("seed", range(3))
 def test_numpy_agrees_with_fcl(sdss, seed):
-    ang = random_angles(sdss, np.random.default_rng(seed))
+    ang = random_angles(sdss.arrays, np.random.default_rng(seed))
     c, f = sdss.clearances(ang), sdss.fcl_clearances(ang)
     np.testing.assert_allclose(c.rr, f.rr, atol=1e-9, rtol=0)
     np.testing.assert_allclose(c.rf, f.rf, atol=1e-9, rtol=0)
@@ -92,7 +81,7 @@ def test_numpy_agrees_with_fcl(sdss, seed):
 def test_fcl_cylinder_fiducials_agree(sdss):
     from astrobot_mnf.collision.fcl_backend import FCLBackend
 
-    ang = random_angles(sdss, np.random.default_rng(9))
+    ang = random_angles(sdss.arrays, np.random.default_rng(9))
     f = FCLBackend(sdss, fiducial_shape="cylinder").clearances(sdss.prepare(ang))
     c = sdss.clearances(ang)
     pos = c.rf > 0

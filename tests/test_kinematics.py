@@ -135,3 +135,10 @@ def test_bad_branch():
     arr = LAYOUTS["demo-19"].arrays
     with pytest.raises(ValueError, match="branch"):
         kin.inverse(arr, arr.base, branch=2)
+
+
+def test_random_angles_within_limits():
+    arr = LAYOUTS["demo-19"].arrays
+    ang = kin.random_angles(arr, np.random.default_rng(0))
+    assert ang.shape == (len(arr.ids), 2) and kin.within_limits(arr, ang).all()
+    np.testing.assert_array_equal(ang, kin.random_angles(arr, np.random.default_rng(0)))

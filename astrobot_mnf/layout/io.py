@@ -14,7 +14,7 @@ from typing import Any
 
 from astrobot_mnf.errors import InputError, LayoutError
 from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot
-from astrobot_mnf.validation import read_text
+from astrobot_mnf.validation import parse_json, read_text
 
 FORMAT = "astrobot-mnf-layout"
 VERSION = 1
@@ -91,22 +91,11 @@ def load_layout(path: str | Path) -> Layout:
     """
     src = str(path)
     text = read_text(path, LayoutError)
-    try:
-        doc = json.loads(text, parse_constant=_reject_constant)
-    except json.JSONDecodeError as exc:
-        raise LayoutError(
-            f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})", src
-        ) from None
-    except ValueError as exc:  # NaN / Infinity literals
-        raise LayoutError(str(exc), src) from None
+    doc = parse_json(text, src, LayoutError)
     try:
         return layout_from_dict(doc)
     except InputError as exc:
         raise LayoutError(exc.detail, src) from None
-
-
-def _reject_constant(name: str):
-    raise ValueError(f"non-finite number {name} is not allowed in a layout")
 
 
 def layout_from_dict(doc: Any) -> Layout:

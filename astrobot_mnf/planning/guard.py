@@ -107,9 +107,8 @@ class MotionGuard:
         rf_all = rf_all[c0_rf - b_max[m.rf_pairs[rf_all, 0]] <= self.margin]
         bd_near = (c0_bd - b_max <= self.margin) if self.has_bd else np.zeros(n, bool)
         ctx = (q_old, cands, rr_all, rf_all, bd_near, c_old)
-        dirty = moving.copy()
+        level = self._settle(level, moving, *ctx)
         for _ in range(2):
-            level = self._settle(level, dirty, *ctx)
             starved = moving & (level == STAY)
             if not starved.any():
                 break
@@ -120,10 +119,7 @@ class MotionGuard:
             both = starved[pr].all(axis=1)
             chosen = starved.copy()
             chosen[pr[both].max(axis=1)] = False
-            level = np.where(chosen, 0, level)
-            dirty = chosen
-        else:
-            level = self._settle(level, dirty, *ctx)
+            level = self._settle(np.where(chosen, 0, level), chosen, *ctx)
         return cands[level, np.arange(n)], level
 
     def _settle(self, level, dirty, q_old, cands, rr_all, rf_all, bd_near, c_old):

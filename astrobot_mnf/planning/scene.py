@@ -20,10 +20,6 @@ from astrobot_mnf.scene import Scene, SceneDistances
 FAR = np.inf
 
 
-def _expand(mask: np.ndarray, like: np.ndarray) -> np.ndarray:
-    return mask.reshape(mask.shape + (1,) * (like.ndim - 1))
-
-
 class AstrobotScene(Scene):
     """Robots of a layout in joint space, with goals and a set of live robots.
 
@@ -104,20 +100,17 @@ class AstrobotScene(Scene):
         q = m.prepare(q)
         pi = np.flatnonzero((m.rr_pairs[:, 0] == i) | (m.rr_pairs[:, 1] == i))
         oi = np.flatnonzero(m.rf_pairs[:, 0] == i)
-        first = m.rr_pairs[pi, 0] == i
-        other = np.where(first, m.rr_pairs[pi, 1], m.rr_pairs[pi, 0])
-        # robot i at every trial, once per pair: (K * n_pairs) rows
-        rows_i = np.repeat(qi, pi.size, axis=0)
-        gi = m.geometry(np.full(k * pi.size, i), rows_i)
-        go = m.geometry(np.tile(other, k), q[np.tile(other, k)])
+        # every (trial, pair) row: each side of the pair is robot i at the trial
+        # angles or its neighbour at q, in the order rr_eval expects
         pair_rows = np.tile(pi, k)
-        a, b = (gi, go), (go, gi)
-        flip = np.tile(~first, k)
-        # rr_eval expects (geometry of pair[0], geometry of pair[1])
-        g0 = type(gi)(*(np.where(_expand(flip, x), y, x) for x, y in zip(*a, strict=True)))
-        g1 = type(gi)(*(np.where(_expand(flip, x), y, x) for x, y in zip(*b, strict=True)))
-        c, _, _, d0, d1 = m.rr_eval(pair_rows, g0, g1, gradients=True)
-        grr = np.where(flip[:, None], d1, d0)
+        trial = np.repeat(qi, pi.size, axis=0)
+        sides = []
+        for col in (0, 1):
+            robot = m.rr_pairs[pair_rows, col]
+            is_i = (robot == i)[:, None]
+            sides.append(m.geometry(robot, np.where(is_i, trial, q[robot])))
+        c, _, _, d0, d1 = m.rr_eval(pair_rows, *sides, gradients=True)
+        grr = np.where((m.rr_pairs[pair_rows, 0] == i)[:, None], d0, d1)
         gf = m.geometry(np.full(k * oi.size, i), np.repeat(qi, oi.size, axis=0))
         cf, _, gff = m.rf_eval(np.tile(oi, k), gf, gradients=True)
         parts_d = [c.reshape(k, pi.size), cf.reshape(k, oi.size)]

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from astrobot_mnf.errors import TargetsError
+from astrobot_mnf.validation import parse_json as strict_json
 from astrobot_mnf.validation import read_text
 
 FORMAT = "astrobot-mnf-targets"
@@ -96,14 +97,7 @@ def _build(entries, layout_name="", seed=None) -> Targets:
 
 def parse_json(text: str, source: str = "targets") -> Targets:
     """Parse a targets JSON document (see ``docs/formats.md``)."""
-    try:
-        doc = json.loads(text, parse_constant=_reject)
-    except json.JSONDecodeError as exc:
-        raise TargetsError(
-            f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})", source
-        ) from None
-    except ValueError as exc:
-        raise TargetsError(str(exc), source) from None
+    doc = strict_json(text, source, TargetsError)
     try:
         if isinstance(doc, list):  # a bare list of entries is accepted too
             doc = {"format": FORMAT, "version": VERSION, "targets": doc}
@@ -132,10 +126,6 @@ def parse_json(text: str, source: str = "targets") -> Targets:
     except TargetsError as exc:
         raise TargetsError(exc.detail, source) from None
     return _build(entries, name, seed)
-
-
-def _reject(name):
-    raise ValueError(f"non-finite number {name} is not allowed")
 
 
 def parse_csv(text: str, source: str = "targets") -> Targets:
