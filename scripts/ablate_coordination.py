@@ -20,8 +20,8 @@ import sys
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel
+from astrobot_mnf.coordination import RunConfig, run_random_field
 from astrobot_mnf.layout import preset_layout
-from astrobot_mnf.planning import RunConfig, run_random_field
 
 
 def main(argv=None) -> int:

@@ -32,8 +32,8 @@ DEFAULT_SETS = [
 
 def _worker(layout_name: str, method: str, fields: int, overrides: dict, queue) -> None:
     from astrobot_mnf.collision import CollisionModel
+    from astrobot_mnf.coordination import RunConfig, run_random_field
     from astrobot_mnf.layout import preset_layout
-    from astrobot_mnf.planning import RunConfig, run_random_field
 
     t0 = time.perf_counter()
     model = CollisionModel(preset_layout(layout_name))

@@ -1,6 +1,6 @@
 """A fast stand-in field solver for the batch tests (no tests in this module).
 
-It has the ``run_random_field``/``plan_field`` signatures of ``astrobot_mnf.planning``
+It has the ``run_random_field``/``plan_field`` signatures of ``astrobot_mnf.coordination``
 and returns FieldResult-like objects built from a seeded generator, so store, engine
 and resume tests run in milliseconds per field. ``FAKE_SOLVER_SLEEP`` (seconds) slows
 each field down so a test can kill a run halfway.
@@ -45,11 +45,11 @@ def fake_result(n_robots: int, seed: int, max_steps: int = 100, keep=True):
 
 
 def run_random_field(model, seed, config):
-    """Stand-in for ``astrobot_mnf.planning.run_random_field``."""
+    """Stand-in for ``astrobot_mnf.coordination.run_random_field``."""
     time.sleep(float(os.environ.get("FAKE_SOLVER_SLEEP", "0")))
     return fake_result(model.n_robots, seed, config.max_steps)
 
 
 def plan_field(model, assignment, config):
-    """Stand-in for ``astrobot_mnf.planning.plan_field``."""
+    """Stand-in for ``astrobot_mnf.coordination.plan_field``."""
     return fake_result(model.n_robots, int(assignment.n_targets), config.max_steps)

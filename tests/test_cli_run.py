@@ -8,7 +8,7 @@ import h5py
 import numpy as np
 import pytest
 
-from astrobot_mnf.result_file import read_result
+from astrobot_mnf.store.result_file import read_result
 from tests.conftest import run_cli
 
 KEYS = (

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from astrobot_mnf.coordinator import CoordinatorConfig, clip_steps, coordinate
+from astrobot_mnf.coordination.gradient import CoordinatorConfig, clip_steps, coordinate
 from astrobot_mnf.errors import InputError
-from astrobot_mnf.metrics import kappa
 from astrobot_mnf.paper import scenarios as sc
+from astrobot_mnf.paper.metrics import kappa
 from astrobot_mnf.paper.tables import run_scenario
 from astrobot_mnf.potentials import DNF, MNF, Association
 

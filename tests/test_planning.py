@@ -8,9 +8,7 @@ import numpy as np
 import pytest
 
 from astrobot_mnf.collision import CollisionModel, verify
-from astrobot_mnf.errors import InputError
-from astrobot_mnf.layout import preset_layout
-from astrobot_mnf.planning import (
+from astrobot_mnf.coordination import (
     AstrobotScene,
     MotionGuard,
     RunConfig,
@@ -18,7 +16,9 @@ from astrobot_mnf.planning import (
     plan_transition,
     run_random_field,
 )
-from astrobot_mnf.planning.guard import STAY
+from astrobot_mnf.coordination.guard import STAY
+from astrobot_mnf.errors import InputError
+from astrobot_mnf.layout import preset_layout
 from astrobot_mnf.potentials import MNF, MNFParams
 from astrobot_mnf.targets import assign_targets, random_targets
 
@@ -186,7 +186,7 @@ def test_config_dict_round_trip():
 
 
 def test_targets_overlapping_a_waiting_fold_are_dropped(model):
-    from astrobot_mnf.planning.field import _drop_displaced
+    from astrobot_mnf.coordination.field import _drop_displaced
 
     arr = model.arrays
     i, j = model.rr_pairs[0]
@@ -211,7 +211,7 @@ def test_regression_dropped_fold_collision():
 
 
 def test_probe_matches_generic_probe(model, field):
-    from astrobot_mnf.scene import Scene
+    from astrobot_mnf.scenes.base import Scene
 
     scene = AstrobotScene(model, model.arrays.fold, length_scale=1.5)
     rng = np.random.default_rng(2)

@@ -4,8 +4,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from astrobot_mnf.point_scene import PointScene
 from astrobot_mnf.potentials import DNF, MNF, Association, DNFParams, MNFParams
+from astrobot_mnf.scenes.points import PointScene
 
 
 def _scene(seed):

@@ -9,7 +9,7 @@ import pytest
 import shapely
 
 from astrobot_mnf.layout import GEOMETRIES, HexSpec, generate_hex, preset_layout
-from astrobot_mnf.workspace import coverage, patrol_zones
+from astrobot_mnf.layout.workspace import coverage, patrol_zones
 
 
 def test_annulus_area():

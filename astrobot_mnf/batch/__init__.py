@@ -7,7 +7,7 @@ reads it back; ``make_report(path, outdir)`` draws the figures. See ``docs/batch
 
 from astrobot_mnf.batch.jobs import BatchSpec, FieldJob, field_seed, parse_assignment
 from astrobot_mnf.batch.runner import BatchOutcome, run_batch
-from astrobot_mnf.batch.store import FORMAT, FORMAT_VERSION, Batch, BatchWriter, load_batch
+from astrobot_mnf.store.batch_file import FORMAT, FORMAT_VERSION, Batch, BatchWriter, load_batch
 
 __all__ = [
     "BatchSpec",

@@ -1,7 +1,7 @@
 """Where fields are planned: in-process, a local process pool, or Dask distributed.
 
 Every engine runs the same worker function, :func:`solve`, and yields
-:class:`~astrobot_mnf.batch.store.FieldRecord` objects as fields complete; the caller
+:class:`~astrobot_mnf.store.batch_file.FieldRecord` objects as fields complete; the caller
 (one process) writes them. Workers build the :class:`CollisionModel` once per layout
 and keep it, because building neighbour lists costs more than a small field.
 """
@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from astrobot_mnf.batch.jobs import FieldJob
-from astrobot_mnf.batch.store import FieldRecord
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.store.batch_file import FieldRecord
 
 ARRAYS = (
     "robot_ids",
@@ -123,7 +123,7 @@ def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:
     -------
     FieldRecord
     """
-    from astrobot_mnf.planning.config import RunConfig
+    from astrobot_mnf.coordination.config import RunConfig
 
     model = _model(ctx.layout_key, layout)
     solver = importlib.import_module(ctx.solver)

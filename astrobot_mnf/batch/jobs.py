@@ -20,13 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
+from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.errors import InputError
-from astrobot_mnf.planning.config import RunConfig
 
 #: Target files a ``--targets-dir`` contributes, in sorted name order.
 TARGET_SUFFIXES = (".json", ".csv")
 #: Where the field solver lives; tests substitute a fast stand-in.
-DEFAULT_SOLVER = "astrobot_mnf.planning"
+DEFAULT_SOLVER = "astrobot_mnf.coordination"
 
 
 def field_seed(batch_seed: int, field_index: int) -> int:
@@ -62,7 +62,7 @@ def parse_value(name: str, text: str):
     Parameters
     ----------
     name : str
-        A :class:`~astrobot_mnf.planning.RunConfig` field name.
+        A :class:`~astrobot_mnf.coordination.RunConfig` field name.
     text : str
         The value as typed on the command line.
 

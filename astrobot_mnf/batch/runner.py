@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from astrobot_mnf.batch import engines
 from astrobot_mnf.batch.jobs import BatchSpec
 from astrobot_mnf.batch.progress import progress_bar
-from astrobot_mnf.batch.store import BatchWriter
+from astrobot_mnf.store.batch_file import BatchWriter
 
 
 @dataclass(frozen=True)
@@ -68,7 +68,7 @@ def run_batch(
     command_line : str
         Stored in the file's attributes.
     on_field : callable, optional
-        Called with each written :class:`~astrobot_mnf.batch.store.FieldRecord`.
+        Called with each written :class:`~astrobot_mnf.store.batch_file.FieldRecord`.
 
     Returns
     -------

@@ -9,9 +9,9 @@ import sys
 from astrobot_mnf.batch import BatchSpec, parse_assignment, run_batch
 from astrobot_mnf.batch.jobs import target_files
 from astrobot_mnf.cli.common import resolve_layout_path
+from astrobot_mnf.coordination.config import METHODS, RunConfig
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import layout_to_dict, load_layout
-from astrobot_mnf.planning.config import METHODS, RunConfig
 
 
 def register(sub) -> None:

@@ -19,7 +19,7 @@ from astrobot_mnf.layout import (
     preset_layout,
     save_layout,
 )
-from astrobot_mnf.workspace import coverage
+from astrobot_mnf.layout.workspace import coverage
 
 
 def register(sub) -> None:

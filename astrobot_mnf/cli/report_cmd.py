@@ -28,7 +28,7 @@ def register(sub) -> None:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from astrobot_mnf.batch.report import make_report  # matplotlib only when needed
+    from astrobot_mnf.viz.report import make_report  # matplotlib only when needed
 
     path = Path(args.batch)
     if not path.is_file():

@@ -8,7 +8,7 @@ import sys
 
 from astrobot_mnf.cli.common import print_json, read_layout
 from astrobot_mnf.collision import CollisionModel
-from astrobot_mnf.planning import RunConfig, plan_field, plan_transition
+from astrobot_mnf.coordination import RunConfig, plan_field, plan_transition
 from astrobot_mnf.targets import assign_targets, load_targets, random_targets
 
 
@@ -78,11 +78,11 @@ def _run(args: argparse.Namespace) -> int:
     else:
         result = plan_field(model, assignment, config)
     if args.out:
-        from astrobot_mnf.result_file import write_result
+        from astrobot_mnf.store.result_file import write_result
 
         write_result(args.out, layout, config, result, shlex.join(["astrobot-mnf", *sys.argv[1:]]))
     if args.plot:
-        from astrobot_mnf.plot import field_figure
+        from astrobot_mnf.viz.field import field_figure
 
         field_figure(layout, result, args.plot)
     summary = result.to_summary()

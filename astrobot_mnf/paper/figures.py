@@ -10,10 +10,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from astrobot_mnf.coordinator import coordinate  # noqa: E402
+from astrobot_mnf.coordination.gradient import coordinate  # noqa: E402
 from astrobot_mnf.paper import scenarios as sc  # noqa: E402
-from astrobot_mnf.point_scene import PointScene  # noqa: E402
 from astrobot_mnf.potentials import MNF, Association, MNFParams  # noqa: E402
+from astrobot_mnf.scenes.points import PointScene  # noqa: E402
 
 #: A fixed 6-agent, 4-obstacle scene in a 12 x 8 area (the paper gives no coordinates).
 STARTS = np.array([[1.0, 1.0], [1.0, 4.0], [1.0, 7.0], [11.0, 7.0], [11.0, 4.0], [11.0, 1.0]])

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from astrobot_mnf.coordinator import CoordinatorConfig
-from astrobot_mnf.point_scene import PointScene
+from astrobot_mnf.coordination.gradient import CoordinatorConfig
 from astrobot_mnf.potentials import DNFParams, MNFParams
+from astrobot_mnf.scenes.points import PointScene
 
 AGENT_RADIUS = 0.2
 OBSTACLE_RADIUS = 0.4

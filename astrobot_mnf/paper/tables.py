@@ -6,9 +6,9 @@ import time
 
 import numpy as np
 
-from astrobot_mnf.coordinator import coordinate
-from astrobot_mnf.metrics import kappa
+from astrobot_mnf.coordination.gradient import coordinate
 from astrobot_mnf.paper import scenarios as sc
+from astrobot_mnf.paper.metrics import kappa
 from astrobot_mnf.potentials import DNF, MNF, Association
 
 

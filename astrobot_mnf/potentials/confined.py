@@ -15,7 +15,7 @@ import numpy as np
 
 from astrobot_mnf.potentials.params import MNFParams
 from astrobot_mnf.potentials.sums import per_agent_sums
-from astrobot_mnf.scene import SceneDistances
+from astrobot_mnf.scenes.base import SceneDistances
 
 
 def repulsion_sums(

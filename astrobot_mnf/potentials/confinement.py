@@ -31,7 +31,7 @@ from scipy.optimize import brentq
 
 from astrobot_mnf.potentials.confined import psi_gradient, psi_value
 from astrobot_mnf.potentials.params import MNFParams
-from astrobot_mnf.scene import Scene
+from astrobot_mnf.scenes.base import Scene
 
 ALPHA_MIN = 1.0 + 1e-6
 ALPHA_MAX = 64.0

@@ -24,7 +24,7 @@ import numpy as np
 
 from astrobot_mnf.potentials.params import DNFParams
 from astrobot_mnf.potentials.sums import per_agent_sums
-from astrobot_mnf.scene import Scene, SceneDistances
+from astrobot_mnf.scenes.base import Scene, SceneDistances
 
 
 def sigma(d: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:

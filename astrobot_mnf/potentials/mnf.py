@@ -15,7 +15,7 @@ from astrobot_mnf.potentials.confinement import (
 )
 from astrobot_mnf.potentials.kernel import omega_gradient, omega_value
 from astrobot_mnf.potentials.params import MNFParams
-from astrobot_mnf.scene import Scene, SceneDistances
+from astrobot_mnf.scenes.base import Scene, SceneDistances
 
 
 class MNF:

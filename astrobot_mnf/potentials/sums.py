@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from astrobot_mnf.scene import SceneDistances
+from astrobot_mnf.scenes.base import SceneDistances
 
 
 def per_agent_sums(

@@ -9,7 +9,7 @@ import numpy as np
 
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.result import Result
-from astrobot_mnf.scene import Scene
+from astrobot_mnf.scenes.base import Scene
 
 Guard = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 

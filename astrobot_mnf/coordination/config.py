@@ -14,7 +14,7 @@ DIRECTIONS = ("reverse", "forward")
 
 @dataclass(frozen=True)
 class RunConfig:
-    """Settings of :func:`astrobot_mnf.planning.plan_field`.
+    """Settings of :func:`astrobot_mnf.coordination.plan_field`.
 
     Attributes
     ----------

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel
-from astrobot_mnf.planning.pairs import pair_clearances
+from astrobot_mnf.collision.pairs import pair_clearances
 
 #: Clearance (mm) the guard keeps at and between samples.
 MARGIN = 1e-3

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel
-from astrobot_mnf.planning.config import RunConfig
-from astrobot_mnf.planning.guard import FALLBACKS, MotionGuard
-from astrobot_mnf.planning.scene import AstrobotScene
+from astrobot_mnf.coordination.config import RunConfig
+from astrobot_mnf.coordination.guard import FALLBACKS, MotionGuard
 from astrobot_mnf.potentials import DNF, MNF, Association, DNFParams, MNFParams
+from astrobot_mnf.scenes.astrobots import AstrobotScene
 
 
 @dataclass

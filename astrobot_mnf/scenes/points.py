@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf.errors import InputError
-from astrobot_mnf.scene import Scene, SceneDistances
+from astrobot_mnf.scenes.base import Scene, SceneDistances
 
 
 def _as_points(name: str, value, allow_empty: bool = False) -> np.ndarray:

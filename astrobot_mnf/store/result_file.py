@@ -26,7 +26,7 @@ VERSION = 1
 
 
 def write_result(path: str | Path, layout: Layout, config, result, command: str = "") -> None:
-    """Write a :class:`~astrobot_mnf.planning.FieldResult` to HDF5.
+    """Write a :class:`~astrobot_mnf.coordination.FieldResult` to HDF5.
 
     Parameters
     ----------

@@ -17,8 +17,8 @@ matplotlib.use("Agg")  # files only; never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from astrobot_mnf.batch.store import load_batch  # noqa: E402
 from astrobot_mnf.errors import InputError  # noqa: E402
+from astrobot_mnf.store.batch_file import load_batch  # noqa: E402
 
 
 def _stats(x) -> dict:

@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel
-from astrobot_mnf.planning.pairs import PairClearances, pair_clearances
-from astrobot_mnf.scene import Scene, SceneDistances
+from astrobot_mnf.collision.pairs import PairClearances, pair_clearances
+from astrobot_mnf.scenes.base import Scene, SceneDistances
 
 #: Clearance reported for pairs that are not evaluated (no live robot in them).
 FAR = np.inf

@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel, verify
-from astrobot_mnf.planning.config import RunConfig
-from astrobot_mnf.planning.descent import descend
+from astrobot_mnf.coordination.config import RunConfig
+from astrobot_mnf.coordination.guarded import descend
 from astrobot_mnf.targets import Assignment, assign_targets, random_targets
 
 #: How many nearest neighbours are logged as blocking a failed robot.
