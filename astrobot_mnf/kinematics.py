@@ -10,6 +10,8 @@ beta arm along ``theta_b = theta_a + beta``.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from astrobot_mnf.layout.model import RobotArrays
@@ -220,3 +222,89 @@ def patrol_radii(arr: RobotArrays) -> tuple[np.ndarray, np.ndarray]:
     kpi = np.ceil((lo - np.pi) / (2 * np.pi)) * 2 * np.pi + np.pi
     rmin = np.where(kpi <= hi, np.abs(a - b), rmin)
     return rmin, rmax
+
+
+# -- fibers off the beta arm axis ---------------------------------------------
+def fiber_xy(arr: RobotArrays, angles: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """Positions ``(N, 2)`` of fibers given by their beta-arm-frame offsets.
+
+    Parameters
+    ----------
+    arr : RobotArrays
+        Robot parameters.
+    angles : ndarray, shape (N, 2)
+        ``[alpha, beta]`` (rad).
+    offset : ndarray, shape (N, 2) or (2,)
+        Fiber offset ``(x, y)`` (mm) in the beta-arm frame: ``x`` along the beta
+        arm axis from the beta (elbow) axis, ``y`` 90 deg counter-clockwise from it.
+        ``(beta_len, 0)`` is the fiber of :func:`fiber`.
+
+    Returns
+    -------
+    ndarray, shape (N, 2)
+    """
+    ta, tb = arm_angles(arr, angles)
+    off = np.broadcast_to(np.asarray(offset, float), ta.shape + (2,))
+    return (
+        arr.base
+        + arr.alpha_len[:, None] * _unit(ta)
+        + off[:, 0:1] * _unit(tb)
+        + off[:, 1:2] * _perp(tb)
+    )
+
+
+def inverse_fiber(
+    arr: RobotArrays, xy: np.ndarray, offset: np.ndarray, branch: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles that put an offset fiber on ``xy`` (the inverse of :func:`fiber_xy`).
+
+    A fiber at ``(bx, by)`` in the beta-arm frame is a fiber on a virtual beta arm
+    of length ``hypot(bx, by)`` turned by ``atan2(by, bx)``: solve :func:`inverse`
+    with that length, then subtract the angle from beta.
+
+    Parameters
+    ----------
+    arr : RobotArrays
+        Robot parameters.
+    xy : ndarray, shape (N, 2)
+        Fiber targets (mm).
+    offset : ndarray, shape (N, 2) or (2,)
+        Fiber offsets in the beta-arm frame (mm); must not be ``(0, 0)``.
+    branch : {+1, -1, None}
+        ``+1``: virtual beta in ``[0, pi]``; ``-1``: in ``[-pi, 0]``; ``None``: the
+        first of ``+1``, ``-1`` whose angles lie inside the joint limits.
+
+    Returns
+    -------
+    angles : ndarray, shape (N, 2)
+        ``[alpha, beta]`` (rad), alpha and beta shifted by whole turns into their
+        limits where that is possible; ``nan`` rows where ``ok`` is False.
+    ok : ndarray of bool, shape (N,)
+        Reachable (and, for ``branch=None``, by a branch inside the joint limits).
+    """
+    n = len(arr.ids)
+    off = np.broadcast_to(np.asarray(offset, float), (n, 2))
+    length = np.hypot(off[:, 0], off[:, 1])
+    if not np.all(length > 0):
+        raise ValueError("offset: a fiber offset of (0, 0) lies on the beta rotation axis")
+    shift = np.arctan2(off[:, 1], off[:, 0])
+    virtual = dataclasses.replace(arr, beta_len=length)
+
+    def solve(sign):
+        ang, ok = inverse(virtual, xy, branch=sign)
+        beta = ang[:, 1] - shift
+        lo = arr.beta_limits[:, 0]
+        beta = lo + np.mod(beta - lo, 2 * np.pi)  # the same pose, a whole turn apart
+        return np.stack([ang[:, 0], beta], axis=1), ok
+
+    if branch in (1, -1):
+        ang, ok = solve(branch)
+    elif branch is None:
+        (pos, ok_pos), (neg, ok_neg) = solve(1), solve(-1)
+        ok_pos &= within_limits(arr, pos)
+        ok_neg &= within_limits(arr, neg)
+        ang = np.where(ok_pos[:, None], pos, neg)
+        ok = ok_pos | ok_neg
+    else:
+        raise ValueError(f"branch: expected +1, -1 or None, got {branch!r}")
+    return np.where(ok[:, None], ang, np.nan), ok

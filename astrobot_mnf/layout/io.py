@@ -47,6 +47,7 @@ _ROBOT_KEYS = {
     "alpha_collision",
     "offline",
     "offline_angles",
+    "fibers",
 }
 _DEFAULT_KEYS = _ROBOT_KEYS - {"id", "hole", "x", "y"}
 _REQUIRED_ROBOT = (
@@ -68,6 +69,7 @@ _OPTIONAL_DEFAULTS: dict[str, Any] = {
     "hole": None,
     "offline": False,
     "offline_angles": None,
+    "fibers": None,
 }
 
 
@@ -200,6 +202,7 @@ def _robot(entry: Any, defaults: dict, path: str) -> Robot:
     alpha_cap = merged["alpha_collision"]
     if alpha_cap is not None:
         alpha_cap = _capsule(alpha_cap, where("alpha_collision"))
+    fibers = _fibers(merged["fibers"], where("fibers"))
     try:
         return Robot(
             id=rid,
@@ -216,12 +219,32 @@ def _robot(entry: Any, defaults: dict, path: str) -> Robot:
             hole=hole,
             offline=offline,
             offline_angles=off_angles,
+            fibers=fibers,
         )
     except LayoutError as exc:
         key = exc.detail.split(":", 1)[0]
         raise LayoutError(
             f"{where(key) if key in _ROBOT_KEYS else path}:{exc.detail.split(':', 1)[1]}"
         ) from None
+
+
+def _fibers(raw: Any, path: str) -> tuple:
+    """``{"name": [x, y], ...}`` (mm, beta-arm frame) -> ``((name, x, y), ...)``."""
+    if raw is None:
+        return ()
+    if not isinstance(raw, dict):
+        raise LayoutError(f"{path}: expected an object of name: [x, y], got {_kind(raw)}")
+    out = []
+    for name, xy in raw.items():
+        if not name.strip():
+            raise LayoutError(f"{path}: a fiber name must not be empty")
+        if not isinstance(xy, list) or len(xy) != 2:
+            raise LayoutError(f"{path}.{name}: expected [x, y] in mm, got {xy!r}")
+        fx, fy = (_num(v, f"{path}.{name}[{k}]") for k, v in enumerate(xy))
+        if math.hypot(fx, fy) <= 0:
+            raise LayoutError(f"{path}.{name}: offset [0, 0] lies on the beta rotation axis")
+        out.append((name, fx, fy))
+    return tuple(out)
 
 
 def _capsule(raw: Any, path: str) -> Capsule:
@@ -308,6 +331,7 @@ def _robot_dict(r: Robot) -> dict:
         alpha_collision=_cap_dict(r.alpha_collision) if r.alpha_collision else None,
         offline=r.offline,
         offline_angles=[_deg(v) for v in r.offline_angles] if r.offline_angles else None,
+        fibers={name: [fx, fy] for name, fx, fy in r.fibers} if r.fibers else None,
     )
     return d
 

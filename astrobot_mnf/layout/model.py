@@ -11,6 +11,13 @@ world angle ``orientation + alpha``; the beta arm points along
 ``orientation + alpha + beta``. The fiber sits on the beta-arm axis at distance
 ``beta_len`` from the elbow. Collision capsules are segments along an arm axis,
 given by their start and end distance from that arm's joint, plus a radius.
+
+A robot may also name the fibers it carries (``Robot.fibers``): each is an
+``(x, y)`` offset in the *beta-arm frame* (origin on the beta axis, x along the
+beta arm axis, y 90 deg counter-clockwise from it), like the ``metX/metY``,
+``apX/apY``, ``bossX/bossY`` columns of the SDSS-V positioner table. A fiber at
+``(x, y)`` lies at distance ``hypot(x, y)`` from the elbow, at the angle
+``atan2(y, x)`` from the beta arm axis.
 """
 
 from __future__ import annotations
@@ -87,6 +94,11 @@ class Robot:
         An offline robot never moves; it is a fixed obstacle at ``offline_angles``.
     offline_angles : tuple of float or None
         ``(alpha, beta)`` (rad) of an offline robot; ``None`` means ``fold``.
+    fibers : tuple of (str, float, float)
+        The fibers this robot carries, ``(name, x, y)`` with ``(x, y)`` the offset
+        (mm) in the beta-arm frame (see the module docstring); names unique. Empty
+        when the layout does not say (the fiber is then the point ``beta_len``
+        along the beta axis).
     """
 
     id: int
@@ -103,6 +115,7 @@ class Robot:
     hole: str | None = None
     offline: bool = False
     offline_angles: tuple[float, float] | None = None
+    fibers: tuple[tuple[str, float, float], ...] = ()
 
     def __post_init__(self):
         if isinstance(self.id, bool) or not isinstance(self.id, int | np.integer):
@@ -125,6 +138,14 @@ class Robot:
             a, b = _pair(value, name)
             if not self.within_limits(a, b):
                 raise LayoutError(f"{name}: ({a!r}, {b!r}) is outside the joint limits")
+        object.__setattr__(self, "fibers", _check_fibers(self.fibers))
+
+    def fiber_offset(self, name: str) -> tuple[float, float] | None:
+        """Beta-arm-frame offset ``(x, y)`` (mm) of fiber ``name``, or ``None``."""
+        for fname, fx, fy in self.fibers:
+            if fname == name:
+                return fx, fy
+        return None
 
     def within_limits(self, alpha: float, beta: float, tol: float = 1e-9) -> bool:
         """Whether ``(alpha, beta)`` (rad) lies inside the joint limits."""
@@ -340,6 +361,23 @@ class Layout:
         rad = np.array([f.radius for f in self.fiducials], dtype=float)
         return xy, rad
 
+    @cached_property
+    def fiber_names(self) -> tuple[str, ...]:
+        """Names of the fibers any robot carries, sorted."""
+        return tuple(sorted({f[0] for r in self.robots for f in r.fibers}))
+
+    def fiber_offsets(self, name: str) -> np.ndarray:
+        """Offsets ``(N, 2)`` (mm, beta-arm frame) of fiber ``name`` on every robot.
+
+        Rows of robots that do not carry that fiber are ``nan``.
+        """
+        out = np.full((self.n_robots, 2), np.nan)
+        for k, r in enumerate(self.robots):
+            off = r.fiber_offset(name)
+            if off is not None:
+                out[k] = off
+        return out
+
     def estimated_pitch(self) -> float:
         """The nominal pitch, or the median nearest-neighbour base distance (mm)."""
         if self.pitch is not None:
@@ -355,6 +393,30 @@ def _finite(value, name):
         raise LayoutError(f"{name}: must be a number, got {value!r}")
     if not math.isfinite(value):
         raise LayoutError(f"{name}: must be finite, got {value!r}")
+
+
+def _check_fibers(value) -> tuple[tuple[str, float, float], ...]:
+    """Validate ``Robot.fibers`` and return it as a tuple of ``(name, x, y)``."""
+    if not isinstance(value, tuple | list):
+        raise LayoutError(f"fibers: must be a sequence of (name, x, y), got {value!r}")
+    out, seen = [], set()
+    for entry in value:
+        if not isinstance(entry, tuple | list) or len(entry) != 3:
+            raise LayoutError(f"fibers: each fiber must be (name, x, y), got {entry!r}")
+        fname, fx, fy = entry
+        if not isinstance(fname, str) or not fname.strip():
+            raise LayoutError(f"fibers: a fiber name must be a non-empty string, got {fname!r}")
+        if fname in seen:
+            raise LayoutError(f"fibers: duplicate fiber name {fname!r}")
+        seen.add(fname)
+        _finite(fx, "fibers")
+        _finite(fy, "fibers")
+        if math.hypot(fx, fy) <= 0:
+            raise LayoutError(
+                f"fibers: fiber {fname!r} lies on the beta rotation axis (offset 0, 0)"
+            )
+        out.append((fname, float(fx), float(fy)))
+    return tuple(out)
 
 
 def _pair(value, name):
