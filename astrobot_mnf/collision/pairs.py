@@ -2,10 +2,16 @@
 
 The guard and the scene evaluate only the pairs that involve a moving robot;
 robots that have stopped cost nothing.
+
+:func:`pair_clearances` runs the compiled kernel
+(:mod:`astrobot_mnf.collision.compiled`) when numba is importable and the
+environment variable ``ASTROBOT_MNF_KERNEL`` is not ``numpy``;
+:func:`numpy_pair_clearances` is the reference implementation it is tested against.
 """
 
 from __future__ import annotations
 
+import os
 from typing import NamedTuple
 
 import numpy as np
@@ -30,6 +36,23 @@ def _take(g: Geometry, idx: np.ndarray) -> Geometry:
     return Geometry(g.seg[idx], g.base[idx], g.elbow[idx])
 
 
+#: Environment variable that selects the kernel: ``numpy`` forces the reference.
+KERNEL_ENV = "ASTROBOT_MNF_KERNEL"
+_compiled = None  # the compiled function once imported, False if numba is missing
+
+
+def _compiled_kernel():
+    global _compiled
+    if _compiled is None:
+        try:  # imported on first use: numba costs a few tenths of a second to import
+            from astrobot_mnf.collision.compiled import compiled_pair_clearances
+        except ImportError:
+            _compiled = False
+        else:
+            _compiled = compiled_pair_clearances
+    return _compiled
+
+
 def pair_clearances(
     model: CollisionModel,
     ang: np.ndarray,
@@ -39,7 +62,28 @@ def pair_clearances(
     gradients: bool = False,
 ) -> PairClearances:
     """Clearances of robot-robot rows ``rr_idx``, robot-fiducial rows ``rf_idx`` and
-    boundary robots ``bd_idx`` at angles ``ang`` (N, 2), already ``model.prepare``-d."""
+    boundary robots ``bd_idx`` at angles ``ang`` (N, 2), already ``model.prepare``-d.
+
+    Gradients are w.r.t. each robot's own ``(alpha, beta)`` and are not zeroed for
+    offline robots. Dispatches to the compiled kernel unless ``ASTROBOT_MNF_KERNEL``
+    is ``numpy`` or numba is not installed.
+    """
+    if os.environ.get(KERNEL_ENV, "").lower() != "numpy":
+        fn = _compiled_kernel()
+        if fn:
+            return fn(model, ang, rr_idx, rf_idx, bd_idx, gradients)
+    return numpy_pair_clearances(model, ang, rr_idx, rf_idx, bd_idx, gradients)
+
+
+def numpy_pair_clearances(
+    model: CollisionModel,
+    ang: np.ndarray,
+    rr_idx: np.ndarray,
+    rf_idx: np.ndarray,
+    bd_idx: np.ndarray,
+    gradients: bool = False,
+) -> PairClearances:
+    """The numpy reference of :func:`pair_clearances` (same arguments and result)."""
     i, j = model.rr_pairs[rr_idx, 0], model.rr_pairs[rr_idx, 1]
     f = model.rf_pairs[rf_idx, 0]
     # geometry of the robots these pairs involve only
@@ -55,3 +99,4 @@ def pair_clearances(
     if model.field_radius is not None:
         bd, gb = model.boundary_eval(bd_idx, _take(g, pos[bd_idx]), gradients)
     return PairClearances(rr, gi, gj, rf, gf, bd, gb)
+

@@ -1,0 +1,209 @@
+"""The compiled pair kernel returns what the numpy reference returns (to 1e-9 mm)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+pytest.importorskip("numba")
+
+from astrobot_mnf.collision import CollisionModel  # noqa: E402
+from astrobot_mnf.collision import compiled as C  # noqa: E402
+from astrobot_mnf.collision import pairs as P  # noqa: E402
+from astrobot_mnf.collision.segments import point_segment, segment_segment  # noqa: E402
+from astrobot_mnf.kinematics import random_angles  # noqa: E402
+from astrobot_mnf.layout import preset_layout  # noqa: E402
+from astrobot_mnf.layout.hexgrid import GEOMETRIES, HexSpec, generate_hex  # noqa: E402
+from astrobot_mnf.layout.model import Layout  # noqa: E402
+
+TOL = 1e-9
+
+
+def _alpha_layout(mixed: bool = False, offline: bool = False) -> Layout:
+    """SDSS-V-like hex with an alpha capsule, fiducials and a field boundary."""
+    geo = dataclasses.replace(GEOMETRIES["sdss-v"], alpha_collision=(0.0, 7.4, 1.5))
+    spec = HexSpec(geometry=geo, pitch=22.4, rings=4, fiducial_every=2, clip_radius=80.0)
+    lay = generate_hex(spec, name="alpha-test")
+    robots = list(lay.robots)
+    if mixed:  # every other robot without an alpha capsule (nan spans in the model)
+        robots = [dataclasses.replace(r, alpha_collision=None) if k % 2 else r
+                  for k, r in enumerate(robots)]  # fmt: skip
+    if offline:
+        robots[3] = dataclasses.replace(robots[3], offline=True, offline_angles=(1.0, 0.5))
+    return dataclasses.replace(lay, robots=tuple(robots))
+
+
+@pytest.fixture(scope="module")
+def models():
+    return {
+        "demo-19": CollisionModel(preset_layout("demo-19")),
+        "sdss-v-like": CollisionModel(preset_layout("sdss-v-like")),
+        "alpha": CollisionModel(_alpha_layout()),
+        "alpha-mixed": CollisionModel(_alpha_layout(mixed=True, offline=True), buffer=0.3),
+        "desi-petal-like": CollisionModel(preset_layout("desi-petal-like")),
+    }
+
+
+def _assert_same(ref: P.PairClearances, got: P.PairClearances):
+    for name in ref._fields:
+        a, b = getattr(ref, name), getattr(got, name)
+        if a is None:
+            assert b is None, name
+            continue
+        assert b is not None and a.shape == b.shape, name
+        np.testing.assert_allclose(b, a, rtol=0, atol=TOL, err_msg=name)
+
+
+def _all(m: CollisionModel):
+    return np.arange(len(m.rr_pairs)), np.arange(len(m.rf_pairs)), np.arange(m.n_robots)
+
+
+def test_fixture_layouts_cover_the_cases(models):
+    assert models["alpha"].has_alpha.all() and models["alpha"].field_radius is not None
+    assert len(models["alpha"].rf_pairs) > 0
+    mixed = models["alpha-mixed"]
+    assert mixed.has_alpha.any() and not mixed.has_alpha.all() and not mixed.online.all()
+
+
+@pytest.mark.parametrize(
+    "name", ["demo-19", "sdss-v-like", "alpha", "alpha-mixed", "desi-petal-like"]
+)
+@pytest.mark.parametrize("gradients", [False, True])
+@pytest.mark.parametrize("seed", range(3))
+def test_all_pairs_match_numpy(models, name, gradients, seed):
+    m = models[name]
+    ang = m.prepare(random_angles(m.arrays, np.random.default_rng(seed)))
+    ref = P.numpy_pair_clearances(m, ang, *_all(m), gradients=gradients)
+    _assert_same(ref, C.compiled_pair_clearances(m, ang, *_all(m), gradients=gradients))
+
+
+@pytest.mark.parametrize("name", ["sdss-v-like", "alpha-mixed"])
+def test_subsets_match_numpy(models, name):
+    m = models[name]
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        ang = m.prepare(random_angles(m.arrays, rng))
+        rr = np.sort(rng.choice(len(m.rr_pairs), size=rng.integers(0, 30), replace=False))
+        rf = rng.choice(len(m.rf_pairs), size=rng.integers(0, len(m.rf_pairs) + 1))
+        bd = rng.choice(m.n_robots, size=rng.integers(0, 10))  # repeats allowed
+        ref = P.numpy_pair_clearances(m, ang, rr, rf, bd, gradients=True)
+        _assert_same(ref, C.compiled_pair_clearances(m, ang, rr, rf, bd, gradients=True))
+
+
+def test_folded_and_near_contact_configurations(models):
+    # the fold is a lattice of parallel beta arms (near-parallel refinement path)
+    m = models["alpha"]
+    fold = m.prepare(m.arrays.fold)
+    _assert_same(
+        P.numpy_pair_clearances(m, fold, *_all(m), gradients=True),
+        C.compiled_pair_clearances(m, fold, *_all(m), gradients=True),
+    )
+    # every robot pointed the same way: many parallel segments at all distances
+    m = models["sdss-v-like"]
+    same = m.prepare(np.tile([[1.0, 0.0]], (m.n_robots, 1)))
+    _assert_same(
+        P.numpy_pair_clearances(m, same, *_all(m), gradients=True),
+        C.compiled_pair_clearances(m, same, *_all(m), gradients=True),
+    )
+
+
+def test_dispatch_and_numpy_override(models, monkeypatch):
+    m = models["demo-19"]
+    ang = m.prepare(random_angles(m.arrays, np.random.default_rng(0)))
+    calls = []
+    monkeypatch.setattr(P, "numpy_pair_clearances", lambda *a, **k: calls.append("np"))
+    monkeypatch.setenv(P.KERNEL_ENV, "numpy")
+    P.pair_clearances(m, ang, *_all(m))
+    assert calls == ["np"]
+    monkeypatch.setenv(P.KERNEL_ENV, "compiled")
+    assert P.pair_clearances(m, ang, *_all(m)) is not None and calls == ["np"]
+
+
+def test_model_cache_follows_the_model(models):
+    a, b = models["demo-19"], models["sdss-v-like"]
+    assert C.kernel_arrays(a) is C.kernel_arrays(a)
+    assert C.kernel_arrays(a).orientation.shape == (a.n_robots,)
+    assert C.kernel_arrays(b).rr_pairs.shape == b.rr_pairs.shape
+
+
+def test_empty_selection(models):
+    m = models["alpha"]
+    ang = m.prepare(m.arrays.fold)
+    e = np.zeros(0, dtype=int)
+    got = C.compiled_pair_clearances(m, ang, e, e, e, gradients=True)
+    assert got.rr.shape == (0,) and got.rf_grad.shape == (0, 2) and got.bd.shape == (0,)
+
+
+# -- segment level: degenerate cases -------------------------------------------
+def _seg(p0, p1, q0, q1):
+    ref_d, ref_p, ref_q = segment_segment(*(np.array(v, float) for v in (p0, p1, q0, q1)))
+    d, wpx, wpy, wqx, wqy = C._segment_segment(*p0, *p1, *q0, *q1)
+    return (float(ref_d), ref_p, ref_q), (d, np.array([wpx, wpy]), np.array([wqx, wqy]))
+
+
+CASES = {
+    "parallel": ((0, 0), (1, 0), (0.2, 1), (1.2, 1), 1.0),
+    "collinear-overlap": ((0, 0), (2, 0), (1, 0), (3, 0), 0.0),
+    "collinear-apart": ((0, 0), (1, 0), (3, 0), (4, 0), 2.0),
+    "antiparallel": ((0, 0), (1, 0), (1.5, 0.5), (0.5, 0.5), 0.5),
+    "touching-ends": ((0, 0), (1, 0), (1, 0), (1, 1), 0.0),
+    "t-junction": ((0, 0), (2, 0), (1, 0), (1, 1), 0.0),
+    "crossing": ((0, 0), (2, 2), (0, 2), (2, 0), 0.0),
+    "near-parallel-crossing": ((0, 0), (10, 1e-4), (0, 1e-4), (10, 0), 0.0),
+    "point-point": ((1, 1), (1, 1), (4, 5), (4, 5), 5.0),
+    "point-segment": ((0, 3), (0, 3), (-1, 0), (1, 0), 3.0),
+    "skew": ((0, 0), (1, 0), (2, 1), (3, 3), np.sqrt(2.0)),
+}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_degenerate_segments_match_reference(case):
+    p0, p1, q0, q1, expect = CASES[case]
+    ref, got = _seg(p0, p1, q0, q1)
+    assert got[0] == pytest.approx(expect, abs=1e-12)
+    assert got[0] == pytest.approx(ref[0], abs=1e-12)
+    np.testing.assert_allclose(got[1], ref[1], atol=1e-12)
+    np.testing.assert_allclose(got[2], ref[2], atol=1e-12)
+    # witnesses lie at the reported distance
+    assert np.hypot(*(got[2] - got[1])) == pytest.approx(got[0], abs=1e-12)
+
+
+def test_point_segment_matches_reference():
+    for p, a, b in [((0, 1), (-1, 0), (1, 0)), ((5, 0), (0, 0), (1, 0)), ((2, 2), (1, 1), (1, 1))]:
+        d, _, w = point_segment(*(np.array(v, float) for v in (p, a, b)))
+        dc, wx, wy = C._point_segment(*p, *a, *b)
+        assert dc == pytest.approx(float(d), abs=1e-15)
+        np.testing.assert_allclose([wx, wy], w, atol=1e-15)
+
+
+coord = st.floats(-20, 20, allow_nan=False)
+point = st.tuples(coord, coord)
+
+
+@settings(max_examples=300, deadline=None)
+@given(point, point, point, point)
+def test_random_segments_match_reference(p0, p1, q0, q1):
+    ref, got = _seg(p0, p1, q0, q1)
+    assert got[0] == pytest.approx(ref[0], abs=TOL)
+    np.testing.assert_allclose(got[1], ref[1], atol=1e-7)  # witnesses: ties may differ
+    np.testing.assert_allclose(got[2], ref[2], atol=1e-7)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    scale=st.sampled_from([1e-3, 0.1, 1.0]),
+    gradients=st.booleans(),
+)
+def test_random_configurations_match_numpy(models, seed, scale, gradients):
+    # angles near the fold (scale small) exercise near-parallel and near-contact pairs
+    m = models["alpha-mixed"]
+    rng = np.random.default_rng(seed)
+    ang = m.arrays.fold + scale * (random_angles(m.arrays, rng) - m.arrays.fold)
+    ang = m.prepare(ang)
+    ref = P.numpy_pair_clearances(m, ang, *_all(m), gradients=gradients)
+    _assert_same(ref, C.compiled_pair_clearances(m, ang, *_all(m), gradients=gradients))
