@@ -25,6 +25,8 @@ from astrobot_mnf.validation import read_text
 FORMAT = "astrobot-mnf-targets"
 VERSION = 1
 _ENTRY_KEYS = {"robot", "x", "y", "alpha", "beta"}
+#: Accepted and ignored: ``catalog_id`` is written by ``astrobot-mnf assign`` for the user.
+_IGNORED_KEYS = {"catalog_id"}
 _TOP_KEYS = {"format", "version", "units", "layout", "seed", "targets"}
 
 
@@ -63,7 +65,7 @@ class Targets:
 def _entry(raw, path: str) -> tuple[int, tuple, tuple]:
     if not isinstance(raw, dict):
         raise TargetsError(f"{path}: expected an object, got {type(raw).__name__}")
-    extra = sorted(set(raw) - _ENTRY_KEYS)
+    extra = sorted(set(raw) - _ENTRY_KEYS - _IGNORED_KEYS)
     if extra:
         raise TargetsError(f"{path}.{extra[0]}: unknown key (allowed: robot, x, y, alpha, beta)")
     rid = raw.get("robot")
@@ -140,7 +142,7 @@ def parse_csv(text: str, source: str = "targets") -> Targets:
     reader = csv.DictReader(io.StringIO("\n".join(lines)))
     header = [h.strip() for h in (reader.fieldnames or [])]
     reader.fieldnames = header
-    unknown = sorted(set(header) - _ENTRY_KEYS)
+    unknown = sorted(set(header) - _ENTRY_KEYS - _IGNORED_KEYS)
     if "robot" not in header or unknown:
         what = f"unknown column {unknown[0]!r}" if unknown else "missing robot"
         raise TargetsError(f"header: {what} (columns: robot, x, y, alpha, beta)", source)
@@ -151,7 +153,7 @@ def parse_csv(text: str, source: str = "targets") -> Targets:
         raw: dict = {}
         for key, cell in row.items():
             cell = (cell or "").strip()
-            if not cell:
+            if not cell or key in _IGNORED_KEYS:
                 continue
             try:
                 raw[key] = int(cell) if key == "robot" else float(cell)
