@@ -1,0 +1,61 @@
+"""Target assignment: from a catalog of one pointing to a planned robot assignment.
+
+>>> import astrobot_mnf.assignment as asn
+>>> from astrobot_mnf.collision import CollisionModel
+>>> from astrobot_mnf.layout import preset_layout
+>>> model = CollisionModel(preset_layout("demo-19"))
+>>> catalog = asn.random_catalog(model.layout, 60, seed=1)
+>>> result = asn.assign_catalog(model, catalog, asn.AssignConfig(plan=False))
+>>> s = result.summary()
+>>> s["assigned"] <= s["robots"] and s["weight"] <= s["weight_upper_bound"] + 1e-9
+True
+"""
+
+from astrobot_mnf.assignment.assign import (
+    IDLE_REASONS,
+    AssignConfig,
+    AssignResult,
+    assign_catalog,
+    idle_reasons,
+)
+from astrobot_mnf.assignment.candidates import Candidates, find_candidates
+from astrobot_mnf.assignment.catalog import (
+    Catalog,
+    CatalogError,
+    load_catalog,
+    parse_catalog_csv,
+    parse_catalog_json,
+    random_catalog,
+    save_catalog,
+)
+from astrobot_mnf.assignment.greedy import fill_choice, solve_greedy
+from astrobot_mnf.assignment.ilp import Solution, solve_ilp
+from astrobot_mnf.assignment.output import target_rows, to_targets, write_targets
+from astrobot_mnf.assignment.problem import Problem, build_problem, violations
+
+__all__ = [
+    "IDLE_REASONS",
+    "AssignConfig",
+    "AssignResult",
+    "Candidates",
+    "Catalog",
+    "CatalogError",
+    "Problem",
+    "Solution",
+    "assign_catalog",
+    "build_problem",
+    "fill_choice",
+    "find_candidates",
+    "idle_reasons",
+    "load_catalog",
+    "parse_catalog_csv",
+    "parse_catalog_json",
+    "random_catalog",
+    "save_catalog",
+    "solve_greedy",
+    "solve_ilp",
+    "target_rows",
+    "to_targets",
+    "violations",
+    "write_targets",
+]

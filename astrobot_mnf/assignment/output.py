@@ -1,0 +1,105 @@
+"""A chosen assignment as ordinary targets: in memory and as a targets file.
+
+The file is the ordinary targets format (``docs/formats.md``) with one extra
+``catalog_id`` column (CSV) or key (JSON) per row, which the targets reader
+accepts and ignores, so ``astrobot-mnf LAYOUT --targets FILE`` plans it. A row
+gives the fiber position ``x, y`` when the default fiber is used on the elbow
+branch that the targets reader would pick itself; otherwise it gives the joint
+angles ``alpha, beta`` (deg), so that exactly the chosen configuration is planned.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from astrobot_mnf import kinematics as kin
+from astrobot_mnf.assignment.fibers import DEFAULT_FIBER
+from astrobot_mnf.assignment.problem import Problem
+from astrobot_mnf.errors import InputError
+from astrobot_mnf.targets.io import FORMAT, VERSION, Targets
+
+#: Angles closer than this (rad) count as the configuration the reader would pick.
+SAME_ANGLES_RAD = 1e-9
+
+
+def to_targets(problem: Problem, choice: np.ndarray) -> Targets:
+    """The chosen candidates as :class:`~astrobot_mnf.targets.Targets` given as angles."""
+    c = problem.cands
+    choice = np.sort(np.asarray(choice, dtype=np.intp))
+    choice = choice[np.argsort(c.robot[choice], kind="stable")]
+    arr = problem.model.arrays
+    return Targets(
+        robot_ids=arr.ids[c.robot[choice]].copy(),
+        xy=np.full((len(choice), 2), np.nan),
+        angles=c.angles[choice].copy(),
+        layout_name=problem.model.layout.name,
+    )
+
+
+def _as_xy(problem: Problem, choice: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fiber positions of the chosen rows and whether each may be written as x/y."""
+    c = problem.cands
+    arr = problem.model.arrays
+    xy = problem.catalog.xy[c.target[choice]]
+    full = arr.base.copy()
+    full[c.robot[choice]] = xy
+    ik, ok = kin.inverse(arr, full)
+    rows = c.robot[choice]
+    default = np.array([c.fibers.names[f] == DEFAULT_FIBER for f in c.fiber[choice]], bool)
+    same = ok[rows] & np.all(np.abs(ik[rows] - c.angles[choice]) < SAME_ANGLES_RAD, axis=1)
+    return xy, default & same
+
+
+def target_rows(problem: Problem, choice: np.ndarray) -> list[dict]:
+    """One dict per chosen candidate, sorted by robot id: the rows of the targets file."""
+    c = problem.cands
+    choice = np.asarray(choice, dtype=np.intp)
+    ids = problem.model.arrays.ids
+    choice = choice[np.argsort(ids[c.robot[choice]], kind="stable")]
+    xy, use_xy = _as_xy(problem, choice)
+    rows = []
+    for k, a in enumerate(choice.tolist()):
+        row = {"robot": int(ids[c.robot[a]])}
+        if use_xy[k]:
+            row["x"], row["y"] = round(float(xy[k, 0]), 9), round(float(xy[k, 1]), 9)
+        else:
+            row["alpha"] = round(math.degrees(c.angles[a, 0]), 9)
+            row["beta"] = round(math.degrees(c.angles[a, 1]), 9)
+        row["catalog_id"] = str(problem.catalog.ids[c.target[a]])
+        rows.append(row)
+    return rows
+
+
+def write_targets(problem: Problem, choice: np.ndarray, path: str | Path) -> int:
+    """Write the assignment as a targets file (CSV for ``.csv``, else JSON); returns rows."""
+    path = Path(path)
+    rows = target_rows(problem, choice)
+    if path.suffix.lower() == ".csv":
+        buf = io.StringIO()
+        cols = ["robot", "x", "y", "alpha", "beta", "catalog_id"]
+        w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+        text = buf.getvalue()
+    else:
+        doc = {
+            "format": FORMAT,
+            "version": VERSION,
+            "units": {"length": "mm", "angle": "deg"},
+            "layout": problem.model.layout.name,
+            "targets": rows,
+        }
+        text = json.dumps(doc, indent=1) + "\n"
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        tmp.replace(path)
+    except OSError as exc:
+        raise InputError(f"cannot write: {exc.strerror}", str(path)) from None
+    return len(rows)
