@@ -17,7 +17,7 @@ from astrobot_mnf import __version__
 from astrobot_mnf.errors import InputError
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMAND_MODULES = ("run", "layout", "targets", "batch", "report", "paper")
+COMMAND_MODULES = ("run", "layout", "targets", "assign", "batch", "report", "paper")
 EXIT_BAD_INPUT = 2
 
 

@@ -1,0 +1,81 @@
+"""``astrobot-mnf assign``: choose which robot observes which catalog target, and plan it."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub) -> None:
+    """Add the ``assign`` command."""
+    p = sub.add_parser(
+        "assign",
+        help="assign catalog targets to robots (ILP or greedy) and plan the assignment",
+        description="Choose, for the targets of one pointing, which robot observes which "
+        "target: maximal total weight, one target per robot and robot per target, no "
+        "collision at the targets. The choice is then planned; robots that fail are "
+        "re-assigned until the plan is complete. Writes an ordinary targets file with "
+        "a catalog_id column.",
+    )
+    p.add_argument("layout", help="layout JSON file or bundled layout name")
+    p.add_argument("catalog", help="catalog CSV (id,x,y[,weight][,fiber]) or JSON")
+    p.add_argument("-o", "--output", required=True, help="targets file to write (.csv or .json)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--plot", metavar="PNG", help="draw the assignment to this PNG")
+    p.add_argument("--method", choices=("ilp", "greedy"), default="ilp")
+    p.add_argument(
+        "--time-limit", type=float, default=10.0, help="ILP time limit per solve, s (default 10)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="planner seed (default 0)")
+    p.add_argument(
+        "--max-rounds", type=int, default=4, help="plans before giving up what failed (default 4)"
+    )
+    p.add_argument("--no-plan", action="store_true", help="assign only: skip the plannability loop")
+    p.set_defaults(func=_assign)
+
+
+def _assign(args: argparse.Namespace) -> int:
+    from astrobot_mnf.assignment import AssignConfig, assign_catalog, load_catalog, write_targets
+    from astrobot_mnf.cli.common import print_json, read_layout
+    from astrobot_mnf.collision import CollisionModel
+    from astrobot_mnf.coordination import RunConfig
+
+    config = AssignConfig(
+        method=args.method,
+        time_limit_s=args.time_limit,
+        max_rounds=args.max_rounds,
+        plan=not args.no_plan,
+    )
+    run_config = RunConfig(seed=args.seed)
+    layout = read_layout(args.layout)
+    catalog = load_catalog(args.catalog)
+    model = CollisionModel(layout)
+    result = assign_catalog(model, catalog, config, run_config)
+    write_targets(result.problem, result.choice, args.output)
+    if args.plot:
+        from astrobot_mnf.assignment.plot import assignment_figure
+
+        assignment_figure(result, args.plot)
+    s = result.summary()
+    s["output"] = args.output
+    if args.json:
+        print_json(s)
+        return 0
+    comp = s["planned_completeness"]
+    print(f"layout      {layout.name or '?'}: {s['robots']} robots")
+    print(f"catalog     {s['catalog']} targets, {s['reachable']} reachable")
+    print(
+        f"assigned    {s['assigned']} (weight {s['weight']:g}, upper bound "
+        f"{s['weight_upper_bound']:.6g}, gap {s['gap']:.2%}, {s['method']}: {s['status']})"
+    )
+    if comp is not None:
+        print(
+            f"planned     {comp:.2%} in {s['rounds']} round(s), {s['collisions']} collisions, "
+            f"{len(s['given_up'])} target(s) given up"
+        )
+    idle = ", ".join(f"{k} {v}" for k, v in s["idle"].items()) or "none"
+    print(f"idle        {len(s['idle_robots'])} robots ({idle})")
+    print(f"wall time   {s['wall_s']:.2f} s")
+    print(f"targets     {args.output}")
+    if args.plot:
+        print(f"plot        {args.plot}")
+    return 0
