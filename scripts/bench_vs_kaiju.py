@@ -277,6 +277,23 @@ def parse_args(argv):
     return args
 
 
+def tree_state() -> str:
+    """``git describe --always --dirty`` of the checkout measured (the tree is shared)."""
+    import subprocess
+
+    try:
+        out = subprocess.run(
+            ["git", "describe", "--always", "--dirty"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return out.stdout.strip() or "unknown"
+
+
 def write_json(path: str, doc: dict) -> None:
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -295,7 +312,7 @@ def main(argv=None) -> int:
                 write_json(args.json, {"argv": sys.argv, "skipped": where})
             return 0
         settings, config = kf.KaijuSettings(), RunConfig()
-        print(f"kaiju from {where}")
+        print(f"kaiju from {where}; this tree: {tree_state()}")
         print(settings_text(settings, config, args.verify_kaiju))
         print(NOTE)
         print(HEAD)
@@ -312,6 +329,7 @@ def main(argv=None) -> int:
             {
                 "argv": sys.argv,
                 "kaiju": where,
+                "tree": tree_state(),
                 "settings": {"kaiju": dataclasses.asdict(settings), "ours": config.to_dict()},
                 "note": NOTE,
                 "results": results,
