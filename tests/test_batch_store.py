@@ -68,7 +68,7 @@ def test_bad_sweeps_are_input_errors(text):
 
 
 def test_sweep_values_take_the_setting_type():
-    assert parse_assignment("alpha=1.5,none", True) == ("alpha", [1.5, None])
+    assert parse_assignment("confinement=1.5,none", True) == ("confinement", [1.5, None])
     assert parse_assignment("method=mnf,dnf", True) == ("method", ["mnf", "dnf"])
     assert parse_assignment("max_steps=10", False) == ("max_steps", [10])
 
@@ -89,13 +89,13 @@ def test_write_then_load(spec, tmp_path):
     assert list(b.summary["job"]) == list(range(6))
     assert b.sweep_names == ["max_steps"]
     assert list(b.summary["param_max_steps"]) == [50] * 3 + [100] * 3
-    assert b.attrs["format_version"] == 1 and b.attrs["spec"]["fields"] == 3
+    assert b.attrs["format_version"] == 2 and b.attrs["spec"]["fields"] == 3
     f0 = b.field(4)
     ref = fake_result(19, spec.jobs()[4].seed, 100)
     np.testing.assert_array_equal(f0["reached"], ref.reached)
     np.testing.assert_array_equal(f0["failure"], ref.failure)
     assert f0["paths"].dtype == np.float32 and f0["params"] == {"max_steps": 100}
-    assert set(b.failures()) <= {"deadlock", "dropped"}
+    assert set(b.failures()) == {"deadlock", "displaced"}
     with h5py.File(path, "r") as f:  # plain h5py is enough
         assert f["summary"].shape == (6,)
         assert f["fields/000004/target_angles"].attrs["units"] == "deg"

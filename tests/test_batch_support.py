@@ -1,7 +1,7 @@
 """A fast stand-in field solver for the batch tests (no tests in this module).
 
 It has the ``run_random_field``/``plan_field`` signatures of ``astrobot_mnf.coordination``
-and returns FieldResult-like objects built from a seeded generator, so store, engine
+and returns real FieldOutcome objects built from a seeded generator, so store, engine
 and resume tests run in milliseconds per field. ``FAKE_SOLVER_SLEEP`` (seconds) slows
 each field down so a test can kill a run halfway.
 """
@@ -10,24 +10,23 @@ from __future__ import annotations
 
 import os
 import time
-from types import SimpleNamespace
-
 import numpy as np
+
+from astrobot_mnf.coordination.outcome import FieldOutcome
 
 SOLVER = "tests.test_batch_support"
 
 
 def fake_result(n_robots: int, seed: int, max_steps: int = 100, keep=True):
-    """A FieldResult-shaped object with deterministic contents."""
+    """A FieldOutcome with deterministic, random contents."""
     rng = np.random.default_rng(seed)
     has = rng.random(n_robots) < 0.9
     reached = has & (rng.random(n_robots) < min(1.0, max_steps / 120))
     steps = int(rng.integers(20, 40))
-    failure = np.where(has & ~reached, rng.choice(["deadlock", "dropped"], n_robots), "")
+    failure = np.where(has & ~reached, rng.choice(["deadlock", "displaced"], n_robots), "")
     blocking = np.where((has & ~reached)[:, None], rng.integers(0, n_robots, (n_robots, 2)), -1)
     conv = np.where(reached, rng.integers(1, steps, n_robots), -1)
-    n_t = int(has.sum())
-    return SimpleNamespace(
+    return FieldOutcome(
         robot_ids=np.arange(n_robots) + 100,
         has_target=has,
         target_angles=rng.uniform(-1, 1, (n_robots, 2)),
@@ -36,11 +35,8 @@ def fake_result(n_robots: int, seed: int, max_steps: int = 100, keep=True):
         failure=failure,
         blocking=blocking,
         paths=rng.uniform(-1, 1, (steps + 1, n_robots, 2)),
-        steps=steps,
-        motion_time_s=steps / 30.0,
+        dt=1 / 30.0,
         wall_s=float(rng.random()),
-        collisions=0,
-        completeness=float(reached.sum()) / n_t if n_t else 1.0,
     )
 
 

@@ -35,18 +35,95 @@ def test_run_json_out_plot(tmp_path):
     assert png.stat().st_size > 10_000
     r = read_result(out)
     assert r["format"] == "astrobot-mnf-result" and r["paths"].shape[1:] == (19, 2)
-    assert r["steps"] == s["steps"] and r["paths"].shape[0] == s["steps"] + 1
+    assert r["summary"]["steps"] == s["steps"] and r["paths"].shape[0] == s["steps"] + 1
     with h5py.File(out) as f:
         assert f["paths"].attrs["units"] == "deg"
-        assert json.loads(f.attrs["config"])["seed"] == 4
+        assert json.loads(f.attrs["config_json"])["seed"] == 4
+        assert json.loads(f.attrs["summary_json"]) == s
     np.testing.assert_array_equal(r["reached"], r["has_target"])
 
 
-def test_run_human_summary():
-    proc = run_cli("run", "demo-19", "--method", "dnf", "--max-steps", "300")
+def test_run_human_summary_states_the_json_numbers():
+    args = ("run", "demo-19", "--method", "dnf", "--max-steps", "300")
+    proc, js = run_cli(*args), run_cli(*args, "--json")
+    assert proc.returncode == 0 and js.returncode == 0, proc.stderr
+    s = json.loads(js.stdout)
+    lines = {ln.split()[0]: ln for ln in proc.stdout.splitlines() if ln.strip()}
+    assert f"({s['reached']}/{s['targets']} reached)" in lines["complete"]
+    assert lines["steps"].split()[1] == str(s["steps"])
+    assert lines["collisions"].split()[1] == "0"
+
+
+def test_run_seed_reproduces_the_batch_field_of_that_seed(tmp_path):
+    from astrobot_mnf.batch import field_seed
+    from astrobot_mnf.store.batch_file import load_batch
+
+    out = tmp_path / "b.h5"
+    proc = run_cli(
+        "batch",
+        "demo-19",
+        "--fields",
+        "2",
+        "--seed",
+        "5",
+        "--workers",
+        "1",
+        "--out",
+        out,
+        "--set",
+        "max_steps=400",
+    )
     assert proc.returncode == 0, proc.stderr
-    for word in ("complete", "collisions", "wall time", "steps"):
-        assert word in proc.stdout
+    b = load_batch(out)
+    seed = field_seed(5, 1)
+    assert int(b.summary["seed"][1]) == seed
+    one = run_cli(
+        "demo-19",
+        "--seed",
+        str(seed),
+        "--set",
+        "max_steps=400",
+        "--json",
+        "--out",
+        tmp_path / "r.h5",
+    )
+    s = json.loads(one.stdout)
+    field = b.field(1)
+    r = read_result(tmp_path / "r.h5")
+    assert s["steps"] == b.summary["steps"][1] and s["reached"] == b.summary["reached"][1]
+    for name in (
+        "robot_ids",
+        "has_target",
+        "target_angles",
+        "reached",
+        "convergence_step",
+        "failure",
+        "blocking",
+    ):
+        np.testing.assert_array_equal(r[name], field[name])
+
+
+def test_run_set_reaches_every_setting_and_rejects_bad_ones(tmp_path):
+    proc = run_cli(
+        "demo-19",
+        "--set",
+        "retries=0",
+        "--set",
+        "max_rounds=1",
+        "--json",
+        "--out",
+        tmp_path / "r.h5",
+    )
+    assert proc.returncode == 0, proc.stderr
+    cfg = json.loads(h5py.File(tmp_path / "r.h5").attrs["config_json"])
+    assert cfg["retries"] == 0 and cfg["max_rounds"] == 1
+    for bad, needle in (
+        (["--set", "nosuch=1"], "unknown setting"),
+        (["--set", "retries=-1"], "retries"),
+        (["--set", "seed=3"], "--seed"),
+    ):
+        p = run_cli("demo-19", *bad)
+        assert p.returncode == 2 and needle in p.stderr and "Traceback" not in p.stderr
 
 
 def test_run_with_targets_file_and_bad_targets(tmp_path):
@@ -76,7 +153,7 @@ def test_field_to_field(tmp_path):
         (["no-such-layout.json"], "no such file"),
         (["demo-19", "--association", "partial"], "association"),
         (["demo-19", "--step", "-1"], "step_deg"),
-        (["demo-19", "--method", "astar"], "invalid choice"),
+        (["demo-19", "--method", "astar"], "method: expected one of mnf, dnf"),
         (["demo-19", "--seed", "-3"], "seed"),
     ],
 )

@@ -21,7 +21,7 @@ def test_small_table1_scenario_kappa_below_one_and_collision_free():
     )
     rd = coordinate(scene, DNF(sc.dnf_params()), sc.coordinator_config("DNF"), q0)
     assert rm.collisions == 0 and rd.collisions == 0
-    assert rm.completeness() >= 0.8
+    assert rm.completeness >= 0.8
     assert kappa(rm, rd) < 1.0
     assert rm.paths.shape == (rm.steps + 1, 20, 2) and rm.potentials.shape == (rm.steps + 1, 20)
     np.testing.assert_allclose(rm.paths[-1][rm.reached], scene.targets[rm.reached])
@@ -48,9 +48,9 @@ def test_guard_is_called_and_respected():
         DNF(),
         CoordinatorConfig(max_steps=50, deadlock_window=10),
         q0,
-        guard=lambda old, new, moving: old,
+        guard=lambda old, new, moving: (old, np.full(len(old), 1)),
     )
-    assert np.all(res.paths == q0) and res.deadlocked.all()
+    assert np.all(res.paths == q0) and np.all(res.failure == "deadlock")
 
 
 def test_bad_config_names_field():

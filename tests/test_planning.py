@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from astrobot_mnf.collision import CollisionModel, verify
+from astrobot_mnf.collision.pairs import ClearanceCache
 from astrobot_mnf.coordination import (
-    AstrobotScene,
     MotionGuard,
     RunConfig,
     plan_field,
@@ -17,6 +17,7 @@ from astrobot_mnf.coordination import (
     run_random_field,
 )
 from astrobot_mnf.coordination.guard import STAY
+from astrobot_mnf.scenes.astrobots import AstrobotScene
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import preset_layout
 from astrobot_mnf.potentials import MNF, MNFParams
@@ -83,7 +84,8 @@ def test_mnf_runs_unchanged_on_astrobot_scene(model, field):
 
 
 def test_guard_never_accepts_a_colliding_step(model):
-    guard = MotionGuard(model)
+    cache = ClearanceCache(model)
+    guard = MotionGuard(model, cache)
     arr = model.arrays
     rng = np.random.default_rng(1)
     i, j = model.rr_pairs[0]
@@ -97,13 +99,8 @@ def test_guard_never_accepts_a_colliding_step(model):
     for _ in range(30):
         prop = q0 + rng.uniform(-0.2, 0.2, q0.shape)
         moving = np.ones(model.n_robots, bool)
-        c = model.clearances(q0, gradients=False)
-        bd = c.boundary if c.boundary is not None else np.zeros(model.n_robots)
-
-        def c_old(rr, rf, b, c=c, bd=bd):
-            return c.rr[rr], c.rf[rf], bd[b]
-
-        q1, level = guard(q0, prop, moving, c_old)
+        cache.refresh(q0)
+        q1, level = guard(q0, prop, moving)
         assert verify(model, np.stack([q0, q1])).ok
         assert np.all((level == STAY) == np.all(q1 == q0, axis=1))
 
@@ -170,7 +167,7 @@ def test_offline_robot_is_an_obstacle():
         ({"step_deg": 0}, "step_deg"),
         ({"max_steps": 0}, "max_steps"),
         ({"association": "some"}, "association"),
-        ({"alpha": 0.5}, "alpha"),
+        ({"confinement": 0.5}, "confinement"),
     ],
 )
 def test_bad_config(kw, name):
@@ -224,7 +221,7 @@ def test_probe_matches_generic_probe(model, field):
 
 
 def test_alpha_dagger_on_astrobots(model, field):
-    res = plan_field(model, field, RunConfig(alpha=None, max_steps=500))
+    res = plan_field(model, field, RunConfig(confinement=None, max_steps=500))
     assert res.collisions == 0 and res.completeness > 0.9
 
 
@@ -244,18 +241,19 @@ def test_guard_separates_a_pair_that_starts_almost_touching(model):
         return model.clearances(qq, gradients=False).rr[p] - 2e-4
 
     q[i] = [heading, brentq(gap, 0.0, np.pi)]  # 0.2 micrometre from robot j
-    guard = MotionGuard(model)
+    cache = ClearanceCache(model)
+    guard = MotionGuard(model, cache)
     moving = np.zeros(model.n_robots, bool)
     moving[[i, j]] = True
     traj = [q.copy()]
     for _ in range(40):
         c = model.clearances(q)
-        bd = c.boundary if c.boundary is not None else np.zeros(model.n_robots)
+        cache.refresh(q)
         step = np.zeros_like(q)
         # both push straight apart at full speed, which the motion bound forbids at first
         step[i] = np.sign(c.rr_grad_i[p]) * np.radians(1.0)
         step[j] = np.sign(c.rr_grad_j[p]) * np.radians(1.0)
-        q, _ = guard(q, q + step, moving, lambda rr, rf, b, c=c, bd=bd: (c.rr[rr], c.rf[rf], bd[b]))
+        q, _ = guard(q, q + step, moving)
         traj.append(q.copy())
     assert model.clearances(q, gradients=False).rr[p] > 0.5
     assert verify(model, np.array(traj)).ok

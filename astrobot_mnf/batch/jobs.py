@@ -51,8 +51,14 @@ def field_seed(batch_seed: int, field_index: int) -> int:
 def _setting_kind(name: str) -> str:
     # RunConfig uses postponed annotations, so its field types are strings.
     types = {f.name: str(f.type) for f in dataclasses.fields(RunConfig)}
+    if name == "seed":
+        raise InputError(
+            "--sweep/--set: 'seed' is not a setting here; use --seed (each field's seed "
+            "draws its targets and seeds its planner)"
+        )
     if name not in types:
-        raise InputError(f"--sweep/--set: unknown setting {name!r} (known: {', '.join(types)})")
+        known = ", ".join(n for n in types if n != "seed")
+        raise InputError(f"--sweep/--set: unknown setting {name!r} (known: {known})")
     return types[name]
 
 

@@ -4,22 +4,9 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
-from astrobot_mnf.layout import DEFAULT_LAYOUT, Layout, bundled_layout_path, load_layout
-
-
-def resolve_layout_path(spec: str | None) -> Path:
-    """A layout argument as a path: a file, or the name of a bundled layout.
-
-    ``None`` gives the bundled default layout.
-    """
-    if spec is None:
-        return bundled_layout_path(DEFAULT_LAYOUT)
-    path = Path(spec)
-    if path.suffix.lower() != ".json" and not path.exists() and "/" not in spec:
-        return bundled_layout_path(spec)
-    return path
+from astrobot_mnf.layout import Layout, load_layout
+from astrobot_mnf.layout.presets import resolve_layout_path
 
 
 def read_layout(spec: str | None) -> Layout:

@@ -33,19 +33,35 @@ def register(sub) -> None:
         metavar="FILE",
         help="field-to-field: start from the targets of FILE (A -> fold -> B)",
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--method", choices=("mnf", "dnf"), default="mnf")
-    p.add_argument("--direction", choices=("reverse", "forward"), default="reverse")
+    d = RunConfig()
     p.add_argument(
-        "--association",
-        default="total",
-        help="MNF association: total, none or a coalition count K (default total)",
+        "--seed",
+        type=int,
+        default=0,
+        help="field seed: draws the random targets and seeds the planner's escapes, so "
+        "'run --seed S' plans exactly the batch field whose seed is S (default 0)",
     )
-    p.add_argument("--speed", type=float, default=30.0, help="joint speed limit, deg/s")
-    p.add_argument("--step", type=float, default=1.0, help="largest joint move per step, deg")
-    p.add_argument("--max-steps", type=int, default=1500, help="step limit of one descent")
+    # the named options are shortcuts for the RunConfig settings of the same meaning;
+    # their defaults are None so that RunConfig alone holds the defaults
+    shortcuts = (
+        ("--method", "method", str, "potential: mnf or dnf"),
+        ("--direction", "direction", str, "reverse (targets -> fold, played back) or forward"),
+        ("--association", "association", str, "MNF association: total, none or a count K"),
+        ("--speed", "speed_deg_s", float, "joint speed limit, deg/s"),
+        ("--step", "step_deg", float, "largest joint move per step, deg"),
+        ("--max-steps", "max_steps", int, "step limit of one descent"),
+        ("--buffer", "buffer_mm", float, "extra collision buffer on every arm capsule, mm"),
+    )
+    for flag, name, kind, text in shortcuts:
+        p.add_argument(
+            flag, dest=name, type=kind, default=None, help=f"{text} (default {getattr(d, name)})"
+        )
     p.add_argument(
-        "--buffer", type=float, default=0.0, help="extra collision buffer on every arm capsule, mm"
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="any other RunConfig setting (repeatable; see docs/run.md for the list)",
     )
     p.add_argument("--out", help="write the result (paths, per-robot status) to this HDF5 file")
     p.add_argument("--plot", help="draw layout, targets, paths and failed robots to this PNG")
@@ -53,17 +69,20 @@ def register(sub) -> None:
     p.set_defaults(func=_run)
 
 
+SHORTCUTS = ("method", "direction", "association", "speed_deg_s", "step_deg", "max_steps")
+
+
 def _config(args) -> RunConfig:
-    return RunConfig(
-        method=args.method,
-        direction=args.direction,
-        speed_deg_s=args.speed,
-        step_deg=args.step,
-        max_steps=args.max_steps,
-        association=args.association,
-        buffer_mm=args.buffer,
-        seed=args.seed,
-    )
+    from astrobot_mnf.batch.jobs import parse_assignment
+
+    values = {}
+    for spec in args.set:
+        name, (value,) = parse_assignment(spec, many=False)
+        values[name] = value
+    for name in (*SHORTCUTS, "buffer_mm"):
+        if getattr(args, name) is not None:
+            values[name] = getattr(args, name)
+    return RunConfig.from_dict({**values, "seed": args.seed})
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -85,7 +104,7 @@ def _run(args: argparse.Namespace) -> int:
         from astrobot_mnf.viz.field import field_figure
 
         field_figure(layout, result, args.plot)
-    summary = result.to_summary()
+    summary = result.summary()
     if args.json:
         print_json(summary)
         return 0
@@ -108,9 +127,10 @@ def _print_summary(layout, s: dict, targets_src: str, out, plot) -> None:
     )
     for p in rej[:20]:
         print(f"            robot {p['robot']}: {p['reason']} {p['detail']}".rstrip())
-    print(f"complete    {s['completeness']:.2%} ({s['reached']}/{s['targets']} reached)")
-    if s["deadlocked"]:
-        print(f"failed      {len(s['deadlocked'])} robots:")
+    done = f"{s['completeness']:.2%}" if s["completeness"] is not None else "n/a"
+    print(f"complete    {done} ({s['reached']}/{s['targets']} reached)")
+    if s["failed"]:
+        print(f"failed      {len(s['failed'])} robots:")
         for rid, info in list(s["failures"].items())[:50]:
             print(
                 f"            robot {rid}: {info['reason']}, nearest neighbours "

@@ -100,3 +100,61 @@ def numpy_pair_clearances(
         bd, gb = model.boundary_eval(bd_idx, _take(g, pos[bd_idx]), gradients)
     return PairClearances(rr, gi, gj, rf, gf, bd, gb)
 
+
+class PairSet(NamedTuple):
+    """Rows of the pairs evaluated at one step: robot-robot, robot-fiducial, boundary."""
+
+    rr: np.ndarray
+    rf: np.ndarray
+    bd: np.ndarray
+
+
+def live_pairs(model: CollisionModel, live: np.ndarray) -> PairSet:
+    """The pairs that involve at least one robot of boolean mask ``live`` (N,)."""
+    live = np.asarray(live, dtype=bool)
+    return PairSet(
+        np.flatnonzero(live[model.rr_pairs].any(axis=1)),
+        np.flatnonzero(live[model.rf_pairs[:, 0]]),
+        np.flatnonzero(live) if model.field_radius is not None else np.zeros(0, np.intp),
+    )
+
+
+class Measurement(NamedTuple):
+    """Clearances (mm) of a :class:`PairSet` at one configuration."""
+
+    pairs: PairSet
+    values: PairClearances
+
+
+class ClearanceCache:
+    """The latest measured clearance (mm) of every pair, as the guard reads them.
+
+    The planner measures the live pairs each step (it needs their gradients for the
+    potentials) and stores them here; the guard then knows the clearances at the
+    current configuration without measuring again.
+    """
+
+    def __init__(self, model: CollisionModel):
+        self.model = model
+        self.rr = np.full(len(model.rr_pairs), np.inf)
+        self.rf = np.full(len(model.rf_pairs), np.inf)
+        self.bd = np.full(model.n_robots, np.inf)
+
+    def update(self, m: Measurement) -> None:
+        """Store the values of measurement ``m``."""
+        self.rr[m.pairs.rr] = m.values.rr
+        self.rf[m.pairs.rf] = m.values.rf
+        if m.values.bd is not None:
+            self.bd[m.pairs.bd] = m.values.bd
+
+    def refresh(self, q: np.ndarray, live: np.ndarray | None = None) -> Measurement:
+        """Measure the pairs of the ``live`` robots (default: all) at ``q`` and store them."""
+        m = self.model
+        pairs = live_pairs(m, np.ones(m.n_robots, bool) if live is None else live)
+        meas = Measurement(pairs, pair_clearances(m, m.prepare(q), *pairs))
+        self.update(meas)
+        return meas
+
+    def __call__(self, rr: np.ndarray, rf: np.ndarray, bd: np.ndarray):
+        """Clearances ``(rr, rf, bd)`` of the given pair rows and boundary robots."""
+        return self.rr[rr], self.rf[rf], self.bd[bd]

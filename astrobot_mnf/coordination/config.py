@@ -32,8 +32,9 @@ class RunConfig:
     lambda1, lambda2, lambda3, kernel_beta : float
         MNF attractive, repulsive, associative and kernel factors (joint-space errors
         in rad, clearances in units of ``length_scale_mm``).
-    alpha : float or None
-        Confinement factor (> 1); ``None`` solves alpha-dagger per robot (slow).
+    confinement : float or None
+        MNF confinement factor (the paper's alpha, > 1; not the joint angle);
+        ``None`` solves alpha-dagger per robot (slow).
     association : str
         ``"total"``, ``"none"`` or ``"K"`` (an integer string): K uniform coalitions.
     length_scale_mm : float
@@ -53,13 +54,19 @@ class RunConfig:
     escape_single_joint : bool
         The first two escapes move beta, then alpha, straight towards the goal;
         the others (and all when False) take a random joint direction.
+    max_rounds : int
+        Most re-planning rounds in the reverse direction (each failed round drops
+        the robots that could not fold); when the last round still fails, every
+        robot still in play waits folded and is reported as ``round-limit``.
     retries : int
         When robots deadlock, the descent is tried again with up to this many other
         settings (``planning.field.RETRY_VARIANTS``) and the best outcome is kept.
     buffer_mm : float
         Extra collision buffer added to every robot capsule (mm).
     seed : int
-        Seed of the escape manoeuvres (and of the random field when none is given).
+        Planner seed: seeds the escape manoeuvres. When a random field is planned
+        (``run_random_field``, ``astrobot-mnf run --seed S``, a batch field), the
+        field seed is used here too, so one number reproduces the whole field.
     """
 
     method: str = "mnf"
@@ -71,7 +78,7 @@ class RunConfig:
     lambda2: float = 1.0
     lambda3: float = 0.001
     kernel_beta: float = 10.0
-    alpha: float | None = 2.0
+    confinement: float | None = 2.0
     association: str = "total"
     length_scale_mm: float = 1.0
     dnf_k: float = 2.0
@@ -82,6 +89,7 @@ class RunConfig:
     max_escapes: int = 6
     escape_single_joint: bool = True
     retries: int = 3
+    max_rounds: int = 25
     buffer_mm: float = 0.0
     seed: int = 0
 
@@ -112,11 +120,11 @@ class RunConfig:
             )
         if self.step_deg > 10:
             raise InputError(f"step_deg: at most 10 deg per step, got {self.step_deg!r}")
-        if self.alpha is not None:
-            positive("alpha", self.alpha)
-            if self.alpha <= 1:
-                raise InputError(f"alpha: must be > 1, got {self.alpha!r}")
-        for name in ("max_steps", "deadlock_window", "perturb_steps"):
+        if self.confinement is not None:
+            positive("confinement", self.confinement)
+            if self.confinement <= 1:
+                raise InputError(f"confinement: must be > 1, got {self.confinement!r}")
+        for name in ("max_steps", "deadlock_window", "perturb_steps", "max_rounds"):
             integer(name, getattr(self, name), 1)
         for name in ("max_escapes", "retries", "seed"):
             integer(name, getattr(self, name), 0)

@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import time
 from dataclasses import dataclass
 
 import numpy as np
 
+from astrobot_mnf.coordination.guard import Guard, Unguarded
+from astrobot_mnf.coordination.outcome import FieldOutcome
 from astrobot_mnf.errors import InputError
-from astrobot_mnf.result import Result
 from astrobot_mnf.scenes.base import Scene
-
-Guard = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -73,7 +72,7 @@ def clip_steps(step: np.ndarray, max_step: np.ndarray) -> np.ndarray:
 
 def coordinate(
     scene: Scene, potential, config: CoordinatorConfig, q0: np.ndarray, guard: Guard | None = None
-) -> Result:
+) -> FieldOutcome:
     """Drive every agent down its own potential until all reach, deadlock, or time runs out.
 
     Parameters
@@ -86,14 +85,20 @@ def coordinate(
     config : CoordinatorConfig
     q0 : array_like, shape (N, 2)
         Start configuration.
-    guard : callable, optional
-        ``guard(q_old, q_proposed, moving_mask) -> q_accepted``, e.g. to revert
-        moves that would collide.
+    guard : Guard, optional
+        ``guard(q_old, q_proposed, moving) -> (q_accepted, level)``, e.g. to revert
+        moves that would collide; default :class:`~astrobot_mnf.coordination.guard.Unguarded`.
 
     Returns
     -------
-    Result
+    FieldOutcome
+        Agent indices as ids; ``failure`` is ``"deadlock"`` for agents stopped by the
+        deadlock detector and ``"step-limit"`` for agents still moving at the step
+        limit; ``collisions`` counts contacts summed over the recorded steps;
+        ``potentials`` holds every agent's potential at every step.
     """
+    t0 = time.perf_counter()
+    guard = guard if guard is not None else Unguarded()
     q = np.array(q0, dtype=float)
     n = scene.n_agents
     if q.shape != (n, 2) or not np.all(np.isfinite(q)):
@@ -119,7 +124,7 @@ def coordinate(
         step = clip_steps(-config.gamma * potential.gradient(q, dist), max_step)
         proposed = np.where(moving[:, None], q + step, q)
         proposed = np.clip(proposed, scene.lower, scene.upper)
-        q = guard(q, proposed, moving) if guard is not None else proposed
+        q, _ = guard(q, proposed, moving)
         err = np.linalg.norm(q - targets, axis=1)
         arrive = moving & (err <= config.tolerance)
         q[arrive] = targets[arrive]
@@ -135,14 +140,19 @@ def coordinate(
         pots.append(potential.value(q, dist))
         errs.append(err)
         collisions += scene.collisions(q)
-    return Result(
-        paths=np.array(paths),
+    failure = np.where(reached, "", np.where(dead, "deadlock", "step-limit"))
+    return FieldOutcome(
+        robot_ids=np.arange(n),
+        has_target=np.ones(n, dtype=bool),
+        target_angles=targets,
         reached=reached,
         convergence_step=conv,
-        deadlocked=dead,
-        potentials=np.array(pots),
-        steps=step_no,
+        failure=failure,
+        blocking=np.full((n, 0), -1, dtype=np.int64),
+        paths=np.array(paths),
+        dt=config.dt,
+        wall_s=time.perf_counter() - t0,
         collisions=int(collisions),
         method=getattr(potential, "name", "potential"),
-        dt=config.dt,
+        potentials=np.array(pots),
     )

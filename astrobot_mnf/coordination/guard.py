@@ -21,6 +21,8 @@ whose robots changed their candidate move are evaluated again.
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel
@@ -50,6 +52,27 @@ FALLBACKS = np.array(
 STAY = len(FALLBACKS) - 1
 
 
+class Guard(Protocol):
+    """What every planner asks before it executes a step (cf. OMPL's MotionValidator).
+
+    ``guard(q_old, q_prop, moving)`` returns the configuration actually reached and,
+    per agent, the index of the move it made (0: the proposed move; larger: a
+    degraded one; the meaning of the levels is the guard's own).
+    """
+
+    def __call__(
+        self, q_old: np.ndarray, q_prop: np.ndarray, moving: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+class Unguarded:
+    """The guard of the paper's point scenes: every proposed move is accepted (level 0)."""
+
+    def __call__(self, q_old, q_prop, moving):
+        """Accept ``q_prop`` as it is."""
+        return q_prop, np.zeros(len(q_prop), dtype=int)
+
+
 class MotionGuard:
     """Accept, degrade or refuse the proposed moves of one step.
 
@@ -57,18 +80,23 @@ class MotionGuard:
     ----------
     model : CollisionModel
         Collision model of the layout.
+    clearances : callable
+        ``clearances(rr_idx, rf_idx, bd_idx)`` -> clearances (mm) at the current
+        configuration of those pairs, as a tuple ``(rr, rf, bd)``; the planner keeps
+        it up to date (a :class:`~astrobot_mnf.collision.pairs.ClearanceCache`).
     margin : float
         Clearance (mm) kept at and between samples.
     """
 
-    def __init__(self, model: CollisionModel, margin: float = MARGIN):
+    def __init__(self, model: CollisionModel, clearances, margin: float = MARGIN):
         self.model = model
+        self.clearances = clearances
         self.margin = float(margin)
         self.reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)
         self.has_bd = model.field_radius is not None
 
     def __call__(
-        self, q_old: np.ndarray, q_prop: np.ndarray, moving: np.ndarray, c_old
+        self, q_old: np.ndarray, q_prop: np.ndarray, moving: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Return the accepted configuration and the fallback level of each robot.
 
@@ -79,10 +107,8 @@ class MotionGuard:
         q_prop : ndarray, shape (N, 2)
             Proposed configuration (rows of non-moving robots equal ``q_old``).
         moving : ndarray of bool, shape (N,)
-            Robots that propose a move.
-        c_old : callable
-            ``c_old(rr_idx, rf_idx, bd_idx)`` -> clearances at ``q_old`` of those pairs
-            (mm), as a tuple ``(rr, rf, bd)``.
+            Robots that propose a move. ``self.clearances`` must hold the
+            clearances at ``q_old`` of every pair that involves one.
 
         Returns
         -------
@@ -92,6 +118,7 @@ class MotionGuard:
         """
         m = self.model
         n = m.n_robots
+        c_old = self.clearances
         step = q_prop - q_old
         cands = q_old[None] + FALLBACKS[:, None, :] * step[None]  # (L, N, 2)
         level = np.where(moving, 0, STAY)

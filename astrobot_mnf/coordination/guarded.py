@@ -9,45 +9,15 @@ and pairs; only pairs with a moving robot are evaluated.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel
+from astrobot_mnf.collision.pairs import ClearanceCache
 from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.coordination.guard import FALLBACKS, MotionGuard
+from astrobot_mnf.coordination.outcome import FieldOutcome
 from astrobot_mnf.potentials import DNF, MNF, Association, DNFParams, MNFParams
 from astrobot_mnf.scenes.astrobots import AstrobotScene
-
-
-@dataclass
-class Descent:
-    """Outcome of one guarded descent.
-
-    Attributes
-    ----------
-    path : ndarray, shape (T+1, N, 2)
-        Joint angles (rad) of every robot at every step.
-    reached : ndarray of bool, shape (N,)
-        The robot is exactly at its goal at the end.
-    deadlocked : ndarray of bool, shape (N,)
-        The robot gave up after ``max_escapes`` escape manoeuvres.
-    escapes : ndarray of int, shape (N,)
-        Escape manoeuvres started by each robot.
-    fallbacks : ndarray of int, shape (len(FALLBACKS),)
-        Robot-steps per guard outcome (index into ``guard.FALLBACKS``).
-    """
-
-    path: np.ndarray
-    reached: np.ndarray
-    deadlocked: np.ndarray
-    escapes: np.ndarray
-    fallbacks: np.ndarray
-
-    @property
-    def steps(self) -> int:
-        """Number of steps taken."""
-        return len(self.path) - 1
 
 
 def make_potential(config: RunConfig, n: int):
@@ -70,7 +40,7 @@ def make_potential(config: RunConfig, n: int):
             lambda2=config.lambda2,
             lambda3=config.lambda3,
             beta=config.kernel_beta,
-            alpha=config.alpha,
+            alpha=config.confinement,
         ),
         assoc,
     )
@@ -83,7 +53,7 @@ def descend(
     active: np.ndarray,
     config: RunConfig,
     rng: np.random.Generator,
-) -> Descent:
+) -> FieldOutcome:
     """Drive the ``active`` robots from ``q0`` to ``goals``; the others stand still.
 
     Parameters
@@ -103,7 +73,10 @@ def descend(
 
     Returns
     -------
-    Descent
+    FieldOutcome
+        ``target_angles`` are the goals, ``has_target`` the active robots, ``failure``
+        is ``"deadlock"`` for the robots that gave up; ``strategy`` holds the total
+        ``escapes`` and the robot-steps per guard level (``guard_levels``).
     """
     n = model.n_robots
     active = np.asarray(active, bool) & model.online
@@ -112,50 +85,38 @@ def descend(
     scene.set_live(active)
     potential = make_potential(config, n)
     potential.prepare(scene, q0)
-    guard = MotionGuard(model)
+    cache = ClearanceCache(model)
+    guard = MotionGuard(model, cache)
     step_max = config.max_step_rad
     precond = np.array([1.0, config.beta_weight])
-    P, F = len(model.rr_pairs), len(model.rf_pairs)
-    c_rr, c_rf, c_bd = np.full(P, np.inf), np.full(F, np.inf), np.full(n, np.inf)
-
-    def c_old(rr, rf, bd):
-        return c_rr[rr], c_rf[rf], c_bd[bd]
-
     q = np.array(q0, dtype=float)
     reached = ~active | np.all(q == goals, axis=1)
-    dead = np.zeros(n, bool)
-    err = np.linalg.norm(q - goals, axis=1)
-    best, since = err.copy(), np.zeros(n, int)
-    escapes, esc_left = np.zeros(n, int), np.zeros(n, int)
-    esc_dir = np.zeros((n, 2))
+    esc = _Escapes(n, config, step_max, rng)
+    best = np.linalg.norm(q - goals, axis=1)
     fallbacks = np.zeros(len(FALLBACKS), int)
     path = [q.copy()]
     for _ in range(config.max_steps):
-        moving = ~(reached | dead)
+        moving = ~(reached | esc.dead)
         if not moving.any():
             break
         scene.set_live(moving)
-        dist = scene.distances(q)
-        raw = scene.last
-        c_rr[scene.rr_idx], c_rf[scene.rf_idx] = raw.rr, raw.rf
-        if raw.bd is not None:
-            c_bd[scene.bd_idx] = raw.bd
+        measured = scene.measure(q)
+        cache.update(measured)
         # preconditioned descent: beta_weight > 1 makes beta fold first (a metric
         # on joint space; still a descent direction of the same potential)
-        d = -potential.gradient(q, dist) * precond
+        d = -potential.gradient(q, scene.to_distances(measured)) * precond
         # a joint at its limit cannot follow a push beyond it: drop that component
         # before normalising, so the free joint moves at full speed
         d[((q <= scene.lower) & (d < 0)) | ((q >= scene.upper) & (d > 0))] = 0.0
         size = np.abs(d).max(axis=1)
         # full joint speed along the descent direction (the speed limit is the clip)
         d *= (step_max / np.where(size > 0, size, np.inf))[:, None]
-        esc = moving & (esc_left > 0)
-        d[esc] = esc_dir[esc]
+        esc.override(d, moving)
         rem = goals - q
         near = moving & (np.abs(rem).max(axis=1) <= step_max)
         d[near] = rem[near]
         prop = np.where(moving[:, None], np.clip(q + d, scene.lower, scene.upper), q)
-        q, level = guard(q, prop, moving, c_old)
+        q, level = guard(q, prop, moving)
         fallbacks += np.bincount(level[moving], minlength=len(FALLBACKS))
         err = np.linalg.norm(q - goals, axis=1)
         reached |= moving & np.all(q == goals, axis=1)
@@ -163,35 +124,77 @@ def descend(
         # by the guard's shortest moves are stuck, not converging
         better = err < best - 0.01 * step_max
         best = np.minimum(best, err)
-        since = np.where(better, 0, since + 1)
-        esc_left = np.maximum(esc_left - 1, 0)
-        stuck = moving & ~reached & (since >= config.deadlock_window) & (esc_left == 0)
-        give_up = stuck & (escapes >= config.max_escapes)
-        dead |= give_up
-        start = np.flatnonzero(stuck & ~give_up)
-        if start.size:
-            theta = rng.uniform(0.0, 2 * np.pi, start.size)
-            u = np.stack([np.cos(theta), np.sin(theta)], axis=1)
-            if config.escape_single_joint:
-                # the first two escapes move one joint straight to its goal: beta, then
-                # alpha (a robot whose descent mixes both often slides into a
-                # neighbour that a single-joint move would avoid); then random
-                rem = np.sign(goals[start] - q[start])
-                first, second = escapes[start] == 0, escapes[start] == 1
-                u[first] = np.stack([np.zeros(first.sum()), rem[first, 1]], axis=1)
-                u[second] = np.stack([rem[second, 0], np.zeros(second.sum())], axis=1)
-                dead_end = ~np.any(u != 0, axis=1)  # that joint is already there
-                u[dead_end] = np.stack([np.cos(theta[dead_end]), np.sin(theta[dead_end])], 1)
-            esc_dir[start] = u * (step_max / np.abs(u).max(axis=1))[:, None]
-            esc_left[start] = config.perturb_steps
-            escapes[start] += 1
-            since[start] = 0
+        esc.tick(moving & ~reached, better, q, goals)
         path.append(q.copy())
-    dead |= ~reached
-    return Descent(
-        path=np.array(path),
-        reached=reached,
-        deadlocked=dead & active,
-        escapes=escapes,
-        fallbacks=fallbacks,
+    dead = (esc.dead | ~reached) & active
+    paths = np.array(path)
+    return FieldOutcome(
+        robot_ids=model.arrays.ids.copy(),
+        has_target=active,
+        target_angles=goals,
+        reached=reached & active,
+        convergence_step=last_move_step(paths, reached & active),
+        failure=np.where(dead, "deadlock", ""),
+        blocking=np.full((n, 0), -1, dtype=np.int64),
+        paths=paths,
+        dt=config.dt,
+        method=config.method,
+        strategy={"escapes": int(esc.count.sum()), "guard_levels": [int(v) for v in fallbacks]},
     )
+
+
+def last_move_step(path: np.ndarray, reached: np.ndarray) -> np.ndarray:
+    """Per robot, the step after which it no longer moves (reached robots; -1 otherwise)."""
+    moved = np.any(path != path[-1], axis=2)  # (T+1, N): not yet at the final angles
+    last = np.where(moved.any(axis=0), moved.shape[0] - 1 - np.argmax(moved[::-1], axis=0), -1)
+    return np.where(reached, last + 1, -1)
+
+
+class _Escapes:
+    """Deadlock detection and the escape manoeuvres of stuck robots.
+
+    A robot that has not set a new best distance to its goal for
+    ``deadlock_window`` steps starts an escape of ``perturb_steps`` steps; after
+    ``max_escapes`` escapes it gives up (``dead``).
+    """
+
+    def __init__(self, n: int, config: RunConfig, step_max: float, rng: np.random.Generator):
+        self.config, self.step_max, self.rng = config, step_max, rng
+        self.since = np.zeros(n, int)
+        self.count = np.zeros(n, int)
+        self.left = np.zeros(n, int)
+        self.dir = np.zeros((n, 2))
+        self.dead = np.zeros(n, bool)
+
+    def override(self, d: np.ndarray, moving: np.ndarray) -> None:
+        """Replace the descent direction of robots in an escape by their escape move."""
+        on = moving & (self.left > 0)
+        d[on] = self.dir[on]
+
+    def tick(self, trying, better, q, goals) -> None:
+        """Advance one step: count stalls, start escapes, give up."""
+        cfg = self.config
+        self.since = np.where(better, 0, self.since + 1)
+        self.left = np.maximum(self.left - 1, 0)
+        stuck = trying & (self.since >= cfg.deadlock_window) & (self.left == 0)
+        give_up = stuck & (self.count >= cfg.max_escapes)
+        self.dead |= give_up
+        start = np.flatnonzero(stuck & ~give_up)
+        if not start.size:
+            return
+        theta = self.rng.uniform(0.0, 2 * np.pi, start.size)
+        u = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+        if cfg.escape_single_joint:
+            # the first two escapes move one joint straight to its goal: beta, then
+            # alpha (a robot whose descent mixes both often slides into a
+            # neighbour that a single-joint move would avoid); then random
+            rem = np.sign(goals[start] - q[start])
+            first, second = self.count[start] == 0, self.count[start] == 1
+            u[first] = np.stack([np.zeros(first.sum()), rem[first, 1]], axis=1)
+            u[second] = np.stack([rem[second, 0], np.zeros(second.sum())], axis=1)
+            dead_end = ~np.any(u != 0, axis=1)  # that joint is already there
+            u[dead_end] = np.stack([np.cos(theta[dead_end]), np.sin(theta[dead_end])], 1)
+        self.dir[start] = u * (self.step_max / np.abs(u).max(axis=1))[:, None]
+        self.left[start] = cfg.perturb_steps
+        self.count[start] += 1
+        self.since[start] = 0

@@ -34,3 +34,17 @@ def bundled_layout_path(name: str = DEFAULT_LAYOUT) -> Path:
         have = ", ".join(bundled_layouts())
         raise InputError(f"layout: no bundled layout {name!r} (have: {have})")
     return path
+
+
+def resolve_layout_path(spec: str | None) -> Path:
+    """A layout argument as a path: a file, or the name of a bundled layout.
+
+    ``None`` gives the bundled default layout. A name without ``.json`` and without
+    a ``/`` that is not an existing file is looked up among the bundled layouts.
+    """
+    if spec is None:
+        return bundled_layout_path(DEFAULT_LAYOUT)
+    path = Path(spec)
+    if path.suffix.lower() != ".json" and not path.exists() and "/" not in spec:
+        return bundled_layout_path(spec)
+    return path

@@ -4,16 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from astrobot_mnf.coordination.gradient import coordinate  # noqa: E402
-from astrobot_mnf.paper import scenarios as sc  # noqa: E402
-from astrobot_mnf.potentials import MNF, Association, MNFParams  # noqa: E402
-from astrobot_mnf.scenes.points import PointScene  # noqa: E402
+from astrobot_mnf.coordination.gradient import coordinate
+from astrobot_mnf.paper import scenarios as sc
+from astrobot_mnf.potentials import MNF, Association, MNFParams
+from astrobot_mnf.scenes.points import PointScene
 
 #: A fixed 6-agent, 4-obstacle scene in a 12 x 8 area (the paper gives no coordinates).
 STARTS = np.array([[1.0, 1.0], [1.0, 4.0], [1.0, 7.0], [11.0, 7.0], [11.0, 4.0], [11.0, 1.0]])
@@ -39,9 +37,10 @@ def make_figures(outdir: str | Path) -> list[Path]:
     written = []
     for name, assoc in cases.items():
         res = coordinate(scene, MNF(params, assoc), sc.coordinator_config("MNF"), q0)
-        fig, ax = plt.subplots(figsize=(7, 5))
+        fig = Figure(figsize=(7, 5))
+        ax = fig.subplots()
         for o in OBSTACLES:
-            ax.add_patch(plt.Circle(o, sc.OBSTACLE_RADIUS, color="0.4"))
+            ax.add_patch(Circle(o, sc.OBSTACLE_RADIUS, color="0.4"))
         for i in range(6):
             ax.plot(res.paths[:, i, 0], res.paths[:, i, 1], label=f"agent {i + 1}")
             ax.plot(*q0[i], "o", color=ax.lines[-1].get_color())
@@ -53,9 +52,9 @@ def make_figures(outdir: str | Path) -> list[Path]:
         ax.legend(fontsize=7, loc="upper center", ncol=3)
         p = out / f"trajectories_{name}.png"
         fig.savefig(p, dpi=120)
-        plt.close(fig)
         written.append(p)
-        fig, ax = plt.subplots(figsize=(7, 4))
+        fig = Figure(figsize=(7, 4))
+        ax = fig.subplots()
         for i in range(6):
             ax.plot(np.arange(res.steps + 1) * res.dt, res.potentials[:, i], label=f"agent {i + 1}")
         ax.set_yscale("symlog")
@@ -65,6 +64,5 @@ def make_figures(outdir: str | Path) -> list[Path]:
         ax.legend(fontsize=7)
         p = out / f"potentials_{name}.png"
         fig.savefig(p, dpi=120)
-        plt.close(fig)
         written.append(p)
     return written

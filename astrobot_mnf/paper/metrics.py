@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from astrobot_mnf.result import Result
+from astrobot_mnf.coordination.outcome import FieldOutcome as Result
 
 
 def kappa(result_mnf: Result, result_dnf: Result) -> float:
@@ -24,7 +24,7 @@ def kappa(result_mnf: Result, result_dnf: Result) -> float:
 
 def completeness(result: Result) -> float:
     """Fraction of agents that reached their target."""
-    return result.completeness()
+    return result.completeness
 
 
 def collisions(result: Result) -> int:

@@ -31,8 +31,8 @@ def run_scenario(setup: sc.Setup, seed: int, max_steps: int = 4000) -> dict:
         "alpha_dagger_mean": float(np.mean(mnf.alpha)),
         "alpha_dagger_median": float(np.median(mnf.alpha)),
         "alpha_dagger_verified": float(np.mean([s.verified for s in mnf.solves])),
-        "mnf": rm.to_summary(),
-        "dnf": rd.to_summary(),
+        "mnf": rm.summary(),
+        "dnf": rd.summary(),
         "wall_s": time.perf_counter() - t0,
     }
 

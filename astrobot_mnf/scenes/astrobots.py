@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel
-from astrobot_mnf.collision.pairs import PairClearances, pair_clearances
+from astrobot_mnf.collision.pairs import Measurement, live_pairs, pair_clearances
 from astrobot_mnf.scenes.base import Scene, SceneDistances
 
 #: Clearance reported for pairs that are not evaluated (no live robot in them).
@@ -54,39 +54,44 @@ class AstrobotScene(Scene):
         self.obstacle_pairs = np.vstack([model.rf_pairs, bd]) if self._has_bd else model.rf_pairs
         self.scale = float(length_scale)
         self.set_live(np.ones(n, dtype=bool))
-        self.last: PairClearances | None = None
 
     def set_live(self, live: np.ndarray) -> None:
         """Evaluate only the pairs that involve a robot of boolean mask ``live`` (N,)."""
-        live = np.asarray(live, dtype=bool)
-        self.live = live
-        self.rr_idx = np.flatnonzero(live[self.model.rr_pairs].any(axis=1))
-        self.rf_idx = np.flatnonzero(live[self.model.rf_pairs[:, 0]])
-        self.bd_idx = np.flatnonzero(live)
+        self.live = np.asarray(live, dtype=bool)
+        self.live_pairs = live_pairs(self.model, self.live)
 
-    def raw(self, q: np.ndarray, gradients: bool = True) -> PairClearances:
-        """Clearances (mm) of the live pairs at ``q``, as a :class:`PairClearances`."""
+    def measure(self, q: np.ndarray, gradients: bool = True) -> Measurement:
+        """Clearances (mm) of the live pairs at ``q``, with the rows they belong to."""
         ang = self.model.prepare(q)
-        return pair_clearances(self.model, ang, self.rr_idx, self.rf_idx, self.bd_idx, gradients)
+        p = self.live_pairs
+        return Measurement(p, pair_clearances(self.model, ang, p.rr, p.rf, p.bd, gradients))
 
-    def distances(self, q: np.ndarray) -> SceneDistances:
-        """Scaled clearances and gradients of every pair (non-live pairs read as far)."""
-        c = self.last = self.raw(q, gradients=True)
-        s = self.scale
+    def to_distances(self, m: Measurement) -> SceneDistances:
+        """Scaled clearances and gradients of every pair from a measurement.
+
+        Pairs that were not measured (no live robot in them) read as far, which
+        removes them from every repulsion sum.
+        """
+        c, p, s = m.values, m.pairs, self.scale
         P, F, n = len(self.model.rr_pairs), len(self.model.rf_pairs), self.n_agents
         pair = np.full(P, FAR)
         gi, gj = np.zeros((P, 2)), np.zeros((P, 2))
-        pair[self.rr_idx] = c.rr / s
-        gi[self.rr_idx], gj[self.rr_idx] = c.rr_grad_i / s, c.rr_grad_j / s
+        pair[p.rr] = c.rr / s
+        gi[p.rr], gj[p.rr] = c.rr_grad_i / s, c.rr_grad_j / s
         M = F + (n if self._has_bd else 0)
         obs, og = np.full(M, FAR), np.zeros((M, 2))
-        obs[self.rf_idx] = c.rf / s
-        og[self.rf_idx] = c.rf_grad / s
+        obs[p.rf] = c.rf / s
+        og[p.rf] = c.rf_grad / s
         if self._has_bd:
-            obs[F + self.bd_idx] = c.bd / s
-            og[F + self.bd_idx] = c.bd_grad / s
-        # offline robots have zero gradients from the model already
+            obs[F + p.bd] = c.bd / s
+            og[F + p.bd] = c.bd_grad / s
+        # offline robots never move: they are never live, so their own gradient rows
+        # are never read; their neighbours see them through the shared pairs
         return SceneDistances(pair, gi, gj, obs, og)
+
+    def distances(self, q: np.ndarray) -> SceneDistances:
+        """Scaled clearances and gradients of every pair (non-live pairs read as far)."""
+        return self.to_distances(self.measure(q))
 
     def probe(self, i: int, qi: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Clearances of robot ``i`` at K trial configurations, all others frozen at ``q``.

@@ -1,6 +1,6 @@
 """The HDF5 batch file: schema, the single writer, validation on open, ``load_batch``.
 
-Layout of a batch file (format ``astrobot-mnf-batch``, version 1; see
+Layout of a batch file (format ``astrobot-mnf-batch``, version 2; see
 ``docs/formats.md``)::
 
     /                 attrs: format, format_version, package_version, created,
@@ -9,6 +9,7 @@ Layout of a batch file (format ``astrobot-mnf-batch``, version 1; see
     /fields/000042    one group per finished field (name = job number, 6 digits)
         attrs: job, field, combo, seed, targets, params_json, summary_json,
                finished (written last)
+        the datasets of store/hdf5.py, the same names as a result file:
         robot_ids (N,) int64, has_target (N,) bool, target_angles (N, 2) float64 deg,
         reached (N,) bool, convergence_step (N,) int64 (-1: never),
         failure (N,) str, blocking (N, K) int64 (-1 padded),
@@ -37,10 +38,13 @@ import numpy as np
 
 from astrobot_mnf import __version__
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.store.hdf5 import STR, read_field, write_field
+from astrobot_mnf.store.hdf5 import UNITS as FIELD_UNITS
 
 FORMAT = "astrobot-mnf-batch"
-FORMAT_VERSION = 1
-#: Fixed summary columns and their dtypes (swept settings add ``param_<name>``).
+FORMAT_VERSION = 2
+#: Fixed summary columns and their dtypes (swept settings add ``param_<name>``); the
+#: scalar columns are ``FieldOutcome.summary()`` keys (``outcome.SCALARS``).
 SUMMARY_COLUMNS = (
     ("job", "i8"),
     ("field", "i8"),
@@ -50,21 +54,18 @@ SUMMARY_COLUMNS = (
     ("robots", "i8"),
     ("targets", "i8"),
     ("reached", "i8"),
-    ("deadlocked", "i8"),
+    ("n_failed", "i8"),
+    ("n_deadlock", "i8"),
+    ("n_displaced", "i8"),
     ("completeness", "f8"),
     ("steps", "i8"),
     ("motion_time_s", "f8"),
     ("wall_s", "f8"),
     ("collisions", "i8"),
+    ("min_clearance", "f8"),
 )
-UNITS = {
-    "target_angles": "deg",
-    "paths": "deg",
-    "motion_time_s": "s",
-    "wall_s": "s",
-    "convergence_step": "steps",
-}
-_STR = h5py.string_dtype("utf-8")
+UNITS = {**FIELD_UNITS, "motion_time_s": "s", "wall_s": "s", "min_clearance": "mm"}
+_STR = STR
 
 
 def _np_dtype(kind):
@@ -246,22 +247,7 @@ class BatchWriter:
         if name in fields:  # an unfinished leftover of this same job
             del fields[name]
         g = fields.create_group(name)
-        for key, arr in rec.arrays.items():
-            if key == "paths":
-                d = g.create_dataset(
-                    key,
-                    data=np.asarray(arr, dtype=np.float32),
-                    compression="gzip",
-                    compression_opts=4,
-                    shuffle=True,
-                    chunks=True,
-                )
-            elif key == "failure":
-                d = g.create_dataset(key, data=np.asarray(arr, dtype=object), dtype=_STR)
-            else:
-                d = g.create_dataset(key, data=np.asarray(arr))
-            if key in UNITS:
-                d.attrs["units"] = UNITS[key]
+        write_field(g, rec.arrays)
         row = dict(rec.summary)
         g.attrs.update(
             {
@@ -321,11 +307,7 @@ class Batch:
     def field(self, job: int) -> dict:
         """Arrays and attributes of one field (``paths`` when stored)."""
         with h5py.File(self.path, "r") as f:
-            g = f["fields"][f"{job:06d}"]
-            out = {k: g[k].asstr()[()] if k == "failure" else g[k][()] for k in g}
-            out.update({k: v for k, v in g.attrs.items()})
-            out["params"] = json.loads(out.pop("params_json"))
-            return out
+            return read_field(f["fields"][f"{job:06d}"])
 
     def failures(self) -> dict:
         """Count of each failure reason over all finished fields (robots with a target)."""

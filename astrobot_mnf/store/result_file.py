@@ -20,13 +20,14 @@ from astrobot_mnf import __version__
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import Layout, layout_to_dict
+from astrobot_mnf.store.hdf5 import read_field, write_field
 
 FORMAT = "astrobot-mnf-result"
-VERSION = 1
+VERSION = 2
 
 
 def write_result(path: str | Path, layout: Layout, config, result, command: str = "") -> None:
-    """Write a :class:`~astrobot_mnf.coordination.FieldResult` to HDF5.
+    """Write a :class:`~astrobot_mnf.coordination.FieldOutcome` to HDF5.
 
     Parameters
     ----------
@@ -36,76 +37,47 @@ def write_result(path: str | Path, layout: Layout, config, result, command: str 
         The layout planned on.
     config : RunConfig
         The run's configuration.
-    result : FieldResult
+    result : FieldOutcome
         The planned field.
     command : str
         The command line, for provenance.
     """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    summary = result.summary()
     try:
         with h5py.File(tmp, "w") as f:
             a = f.attrs
             a["format"], a["format_version"], a["package_version"] = FORMAT, VERSION, __version__
             a["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
             a["command"] = command
-            a["units"] = json.dumps({"angle": "deg", "length": "mm", "time": "s"})
-            a["config"] = json.dumps(config.to_dict())
-            a["layout"] = json.dumps(layout_to_dict(layout))
-            summary = result.to_summary()
-            for key in (
-                "robots",
-                "targets",
-                "completeness",
-                "reached",
-                "collisions",
-                "steps",
-                "motion_time_s",
-                "wall_s",
-            ):
-                a[key] = summary[key]
-            a["dt_s"] = config.dt
-            a["verification"] = json.dumps(result.verification)
-            a["strategy"] = json.dumps(result.strategy)
-            a["rejected_targets"] = json.dumps(result.rejected)
-            g = f.create_group("robots")
-            g["id"] = result.robot_ids
-            g["has_target"] = result.has_target
-            g["reached"] = result.reached
-            g["convergence_step"] = result.convergence_step
-            g["failure"] = np.array(result.failure, dtype=h5py.string_dtype())
-            g["blocking"] = result.blocking
-            g["target_angles"] = np.degrees(result.target_angles)
-            g["target_angles"].attrs["units"] = "deg"
+            a["units_json"] = json.dumps({"angle": "deg", "length": "mm", "time": "s"})
+            a["config_json"] = json.dumps(config.to_dict())
+            a["layout_json"] = json.dumps(layout_to_dict(layout))
+            a["summary_json"] = json.dumps(summary)
+            a["verification_json"] = json.dumps(result.verification)
+            a["dt_s"] = result.dt
+            arrays = result.arrays()
             xy = kin.fiber(layout.arrays, result.target_angles)
-            g["target_xy"] = np.where(result.has_target[:, None], xy, np.nan)
-            g["target_xy"].attrs["units"] = "mm"
-            d = f.create_dataset(
-                "paths",
-                data=np.degrees(result.paths),
-                compression="gzip",
-                compression_opts=4,
-                shuffle=True,
-                chunks=(min(len(result.paths), 256), result.paths.shape[1], 2),
-            )
-            d.attrs["units"] = "deg"
-            d.attrs["axes"] = "step, robot, (alpha, beta)"
+            arrays["target_xy"] = np.where(result.has_target[:, None], xy, np.nan)
+            arrays["paths"] = np.degrees(result.paths)
+            write_field(f, arrays)
         tmp.replace(path)
     except OSError as exc:
-        tmp.unlink(missing_ok=True)
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:
+            pass  # the directory itself is not writable: nothing was left behind
         raise InputError(f"cannot write: {exc}", str(path)) from None
 
 
 def read_result(path: str | Path) -> dict:
-    """Read a result file back into a dictionary of numpy arrays and attributes."""
-    with h5py.File(path, "r") as f:
+    """Read a result file back into a dictionary of numpy arrays and decoded attributes."""
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise InputError(f"cannot open as HDF5 ({exc})", str(path)) from None
+    with f:
         if f.attrs.get("format") != FORMAT:
             raise InputError(f"not an {FORMAT} file", str(path))
-        out = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
-        for k, v in f["robots"].items():
-            out[k] = v[()]
-        out["failure"] = np.array(
-            [s.decode() if isinstance(s, bytes) else s for s in out["failure"]]
-        )
-        out["paths"] = f["paths"][()]
-    return out
+        return read_field(f)

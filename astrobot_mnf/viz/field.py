@@ -1,18 +1,14 @@
-"""Figures of layouts and planned fields (matplotlib, Agg backend)."""
+"""Figures of layouts and planned fields (matplotlib Figure objects; no global pyplot state)."""
 
 from __future__ import annotations
 
-import matplotlib
+import numpy as np
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import LineCollection  # noqa: E402
-from matplotlib.patches import Circle  # noqa: E402
-
-from astrobot_mnf import kinematics as kin  # noqa: E402
-from astrobot_mnf.layout.model import Layout  # noqa: E402
+from astrobot_mnf import kinematics as kin
+from astrobot_mnf.layout.model import Layout
 
 
 def draw_arms(ax, layout: Layout, angles: np.ndarray, color="0.3", lw=None, robots=None):
@@ -45,7 +41,8 @@ def field_figure(layout: Layout, result, path_png: str, title: str = "") -> None
     """
     arr = layout.arrays
     big = layout.n_robots > 600
-    fig, ax = plt.subplots(figsize=(10, 10) if not big else (14, 14), dpi=110)
+    fig = Figure(figsize=(10, 10) if not big else (14, 14), dpi=110)
+    ax = fig.subplots()
     rmin, rmax = kin.patrol_radii(arr)
     for (x, y), r in zip(arr.base, rmax, strict=True):
         ax.add_patch(Circle((x, y), r, fill=False, lw=0.2, color="0.85"))
@@ -90,4 +87,3 @@ def field_figure(layout: Layout, result, path_png: str, title: str = "") -> None
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
     fig.savefig(path_png)
-    plt.close(fig)

@@ -11,14 +11,11 @@ import json
 from pathlib import Path
 
 import h5py
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")  # files only; never needs a display
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from astrobot_mnf.errors import InputError  # noqa: E402
-from astrobot_mnf.store.batch_file import load_batch  # noqa: E402
+from astrobot_mnf.errors import InputError
+from astrobot_mnf.store.batch_file import load_batch
 
 
 def _stats(x) -> dict:
@@ -50,7 +47,6 @@ def _robot_convergence_steps(path, jobs) -> np.ndarray:
 def _save(fig, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def make_report(batch_path, outdir) -> dict:
@@ -83,7 +79,8 @@ def make_report(batch_path, outdir) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     figures = []
 
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
     ax.hist(
         100 * s["completeness"],
         bins=min(40, max(5, len(s["job"]) // 4)),
@@ -97,7 +94,8 @@ def make_report(batch_path, outdir) -> dict:
     figures.append("completeness.png")
 
     robot_steps = _robot_convergence_steps(batch_path, s["job"])
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    fig = Figure(figsize=(10, 4))
+    a1, a2 = fig.subplots(1, 2)
     a1.hist(s["motion_time_s"], bins=30, color="tab:green", edgecolor="white")
     a1.set_xlabel("field motion time (s)")
     a1.set_ylabel("fields")
@@ -126,7 +124,8 @@ def make_report(batch_path, outdir) -> dict:
         mean = np.array([r["mean"] for r in rows]) * 100
         lo = np.array([r["p10"] for r in rows]) * 100
         hi = np.array([r["p90"] for r in rows]) * 100
-        fig, ax = plt.subplots(figsize=(6, 4))
+        fig = Figure(figsize=(6, 4))
+        ax = fig.subplots()
         ax.errorbar(x, mean, yerr=[mean - lo, hi - mean], fmt="o-", capsize=4)
         ax.set_xticks(x, [str(v) for v in values])
         ax.set_xlabel(name)
@@ -136,7 +135,8 @@ def make_report(batch_path, outdir) -> dict:
         figures.append(f"completeness_vs_{name}.png")
 
     failures = batch.failures()
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
     if failures:
         ax.barh(list(failures)[::-1], list(failures.values())[::-1], color="tab:red")
     else:

@@ -1,0 +1,228 @@
+"""``FieldOutcome``: the one result type of every planner, and its summary.
+
+Both planners (the paper's Algorithm 1 in ``gradient.py`` and the guarded astrobot
+descent in ``field.py``) return a :class:`FieldOutcome`. Its :meth:`~FieldOutcome.summary`
+is the single source of the CLI's ``--json`` output, the result file's attributes and
+the batch summary row; :meth:`~FieldOutcome.arrays` gives the per-robot datasets that
+the result file and the batch file store under the same names.
+
+Failure vocabulary (:data:`FAILURES`), used in every file and report:
+
+``deadlock``
+    The robot stalled and gave up after its escape manoeuvres (or, in the paper's
+    coordinator, made no progress over the deadlock window).
+``displaced``
+    Its target overlaps the fold of a robot that had to give up its own target and
+    waits folded for the whole move.
+``round-limit``
+    Re-planning stopped at ``RunConfig.max_rounds`` before every kept robot folded;
+    the robots still in play wait folded.
+``step-limit``
+    The step limit ran out before the agent reached its target (paper coordinator).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Every reason a robot with a target can miss it (see the module docstring).
+FAILURES = ("deadlock", "displaced", "round-limit", "step-limit")
+#: Per-robot arrays stored in result and batch files, in this order.
+ARRAY_NAMES = (
+    "robot_ids",
+    "has_target",
+    "target_angles",
+    "reached",
+    "convergence_step",
+    "failure",
+    "blocking",
+)
+#: Scalar summary keys: the batch summary table's columns come from these.
+SCALARS = (
+    "robots",
+    "targets",
+    "reached",
+    "n_failed",
+    "n_deadlock",
+    "n_displaced",
+    "completeness",
+    "steps",
+    "motion_time_s",
+    "wall_s",
+    "collisions",
+    "min_clearance",
+)
+
+
+@dataclass
+class FieldOutcome:
+    """Trajectories and per-robot (per-agent) status of one planned field.
+
+    Attributes
+    ----------
+    robot_ids : ndarray of int, shape (N,)
+        Robot ids (agent indices for point scenes).
+    has_target : ndarray of bool, shape (N,)
+        The robot had a usable target.
+    target_angles : ndarray, shape (N, 2)
+        Targets in the scene's configuration space (joint angles in rad for
+        astrobots; fold rows for robots without a target).
+    reached : ndarray of bool, shape (N,)
+        The robot ends exactly on its target.
+    convergence_step : ndarray of int, shape (N,)
+        Step after which the robot no longer moves (reached robots); -1 otherwise.
+    failure : ndarray of str, shape (N,)
+        ``""`` (reached or no target) or one of :data:`FAILURES`.
+    blocking : ndarray of int, shape (N, K)
+        Ids of the nearest neighbours of each failed robot where it stalled, -1 padded.
+    paths : ndarray, shape (T+1, N, 2)
+        Configuration of every robot at every step, starting at the start.
+    dt : float
+        Seconds (or time units) per step.
+    wall_s : float
+        Planning plus verification wall time.
+    collisions : int
+        Collisions found by verification (must be 0).
+    method : str
+        The potential that steered the robots (``"mnf"``, ``"dnf"``).
+    verification : dict
+        ``VerifyReport.to_dict()`` (empty when not verified).
+    strategy : dict
+        What the planner did: rounds, retries, escapes, guard levels.
+    rejected : list of dict
+        Target validation problems.
+    potentials : ndarray or None, shape (T+1, N)
+        Each agent's potential at every step (the paper's coordinator records it).
+    layout : Layout or None
+        The layout planned on (astrobot fields), used by :meth:`save` and :meth:`plot`.
+    config : RunConfig or None
+        The configuration planned with.
+    """
+
+    robot_ids: np.ndarray
+    has_target: np.ndarray
+    target_angles: np.ndarray
+    reached: np.ndarray
+    convergence_step: np.ndarray
+    failure: np.ndarray
+    blocking: np.ndarray
+    paths: np.ndarray
+    dt: float
+    wall_s: float = 0.0
+    collisions: int = 0
+    method: str = ""
+    verification: dict = field(default_factory=dict)
+    strategy: dict = field(default_factory=dict)
+    rejected: list = field(default_factory=list)
+    potentials: np.ndarray | None = None
+    layout: object = field(default=None, repr=False, compare=False)
+    config: object = field(default=None, repr=False, compare=False)
+
+    @property
+    def steps(self) -> int:
+        """Number of steps T."""
+        return len(self.paths) - 1
+
+    @property
+    def motion_time_s(self) -> float:
+        """Duration of the motion: steps times dt."""
+        return self.steps * self.dt
+
+    @property
+    def failed(self) -> np.ndarray:
+        """Indices of robots that had a target and missed it."""
+        return np.flatnonzero(self.has_target & ~self.reached)
+
+    @property
+    def completeness(self) -> float:
+        """Fraction of robots with a usable target that reach it.
+
+        A field without any usable target has no completeness: NaN, never 100 %.
+        """
+        n = int(self.has_target.sum())
+        return float((self.reached & self.has_target).sum()) / n if n else float("nan")
+
+    def convergence_time(self) -> np.ndarray:
+        """Per-robot convergence time (steps times dt), NaN for robots that never reached."""
+        return np.where(self.reached, self.convergence_step * self.dt, np.nan)
+
+    def summary(self) -> dict:
+        """JSON-ready summary: the CLI's ``--json``, the result file's and batch row's source."""
+        failed = self.failed
+        ids = self.robot_ids
+        reasons = self.failure[failed]
+        min_c = self.verification.get("min_clearance")
+        return {
+            "method": self.method,
+            "robots": int(len(ids)),
+            "targets": int(self.has_target.sum()),
+            "reached": int((self.reached & self.has_target).sum()),
+            "completeness": _finite_or_none(self.completeness),
+            "failed": [int(ids[i]) for i in failed],
+            "deadlocked": [int(ids[i]) for i in failed[reasons == "deadlock"]],
+            "n_failed": int(failed.size),
+            "n_deadlock": int(np.count_nonzero(reasons == "deadlock")),
+            "n_displaced": int(np.count_nonzero(reasons == "displaced")),
+            "failures": {
+                str(int(ids[i])): {
+                    "reason": str(self.failure[i]),
+                    "blocking": [int(b) for b in self.blocking[i] if b >= 0],
+                }
+                for i in failed
+            },
+            "rejected_targets": self.rejected,
+            "collisions": int(self.collisions),
+            "min_clearance": _finite_or_none(min_c),
+            "steps": int(self.steps),
+            "motion_time_s": float(self.motion_time_s),
+            "max_convergence_time": _finite_or_none(
+                float(np.nanmax(self.convergence_time())) if self.reached.any() else None
+            ),
+            "wall_s": float(self.wall_s),
+            "strategy": self.strategy,
+        }
+
+    def arrays(self, degrees: bool = True) -> dict:
+        """Per-robot arrays under their file names (:data:`ARRAY_NAMES`).
+
+        Angles are converted to degrees when ``degrees`` (files carry degrees).
+        """
+        out = {k: np.asarray(getattr(self, k)) for k in ARRAY_NAMES}
+        out["failure"] = np.asarray([str(x) for x in out["failure"]], dtype=object)
+        if degrees:
+            out["target_angles"] = np.degrees(out["target_angles"])
+        return out
+
+    def save(self, path, command: str = "") -> None:
+        """Write the outcome to an HDF5 result file (see ``docs/formats.md``).
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file, replaced atomically.
+        command : str
+            The command line, for provenance.
+        """
+        from astrobot_mnf.coordination.config import RunConfig
+        from astrobot_mnf.store.result_file import write_result
+
+        write_result(path, self._layout(), self.config or RunConfig(), self, command)
+
+    def plot(self, path, title: str = "") -> None:
+        """Draw layout, targets, fiber paths and failed robots to an image file (PNG, SVG, PDF)."""
+        from astrobot_mnf.viz.field import field_figure
+
+        field_figure(self._layout(), self, path, title)
+
+    def _layout(self):
+        if self.layout is None:
+            from astrobot_mnf.errors import InputError
+
+            raise InputError("this outcome has no layout (it was not planned on one)")
+        return self.layout
+
+
+def _finite_or_none(x):
+    return float(x) if x is not None and np.isfinite(x) else None

@@ -1,0 +1,68 @@
+"""The one HDF5 helper: how a field's per-robot arrays and paths are written and read.
+
+A single-run result file and every field group of a batch file hold the same
+datasets under the same names (``FieldOutcome.arrays()`` plus ``paths``), written
+and read by the functions here. See ``docs/formats.md``.
+"""
+
+from __future__ import annotations
+
+import json
+
+import h5py
+import numpy as np
+
+STR = h5py.string_dtype("utf-8")
+#: Units attribute of the datasets that carry one.
+UNITS = {
+    "target_angles": "deg",
+    "target_xy": "mm",
+    "paths": "deg",
+    "convergence_step": "steps",
+}
+
+
+def write_field(group: h5py.Group, arrays: dict) -> None:
+    """Write a field's per-robot arrays (and ``paths``, when present) into ``group``.
+
+    Parameters
+    ----------
+    group : h5py.Group
+        The file root (result file) or a field group (batch file).
+    arrays : dict of str to ndarray
+        ``FieldOutcome.arrays()``, optionally with ``paths`` (T+1, N, 2) in degrees
+        (stored as float32, gzip-compressed) and ``target_xy``.
+    """
+    for key, arr in arrays.items():
+        if key == "paths":
+            arr = np.asarray(arr, dtype=np.float32)
+            d = group.create_dataset(
+                key,
+                data=arr,
+                compression="gzip",
+                compression_opts=4,
+                shuffle=True,
+                chunks=(min(len(arr), 256), arr.shape[1], 2) if arr.size else None,
+            )
+            d.attrs["axes"] = "step, robot, (alpha, beta)"
+        elif key == "failure":
+            d = group.create_dataset(key, data=np.asarray(arr, dtype=object), dtype=STR)
+        else:
+            d = group.create_dataset(key, data=np.asarray(arr))
+        if key in UNITS:
+            d.attrs["units"] = UNITS[key]
+
+
+def read_field(group: h5py.Group) -> dict:
+    """Every dataset of a field group (strings decoded) and its attributes (JSON decoded)."""
+    out = {}
+    for k, d in group.items():
+        if isinstance(d, h5py.Dataset):
+            out[k] = d.asstr()[()] if d.dtype.kind == "O" else d[()]
+    for k, v in group.attrs.items():
+        v = v.decode() if isinstance(v, bytes) else v
+        if k.endswith("_json"):
+            out[k[: -len("_json")]] = json.loads(v)
+        else:
+            out[k] = v
+    return out
