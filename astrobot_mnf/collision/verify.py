@@ -16,6 +16,11 @@ bisected: FCL measures the midpoint, each half has half the bound, and the
 recursion stops at a collision (clearance < 0), at a certificate, or when the
 bound ``B`` of a piece falls below ``min_bound`` mm, in which case the pair is
 reported as a contact (conservative: not certified means collision).
+
+Screening streams over coarse intervals of ``stride`` samples: it keeps the
+clearances of every pair at the two ends of one interval and, for the pairs the
+interval does not certify, at the samples inside it; nothing of size
+``(T, pairs)`` or ``(T, N)`` is ever allocated, and the trajectory is not copied.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ from typing import NamedTuple
 import numpy as np
 
 from astrobot_mnf.collision.model import CollisionModel
+from astrobot_mnf.collision.pairs import pair_clearances
 
 #: Numpy clearances within this margin (mm) of a decision are re-measured with FCL.
 #: The numpy kernel agrees with FCL to 1e-9 mm (tests), far inside this margin.
@@ -68,15 +74,43 @@ class VerifyReport:
 
 
 def _validate(model: CollisionModel, trajectory) -> np.ndarray:
-    traj = np.asarray(trajectory, dtype=float)
+    """The trajectory as an array (no copy of a float array), shape and finiteness checked."""
+    traj = np.asarray(trajectory)
+    if not np.issubdtype(traj.dtype, np.floating):
+        traj = traj.astype(float)
     if traj.ndim != 3 or traj.shape[1:] != (model.n_robots, 2) or len(traj) == 0:
         raise ValueError(
             f"trajectory: expected shape (T, {model.n_robots}, 2) with T >= 1 "
             f"(per-step alpha, beta in rad), got {traj.shape}"
         )
-    if not np.isfinite(traj).all():
-        raise ValueError("trajectory: contains non-finite angles")
-    return np.where(model.online[None, :, None], traj, model.arrays.parked[None])
+    chunk = max(1, 2**20 // max(traj[0].size, 1))  # bounded temporaries
+    for t in range(0, len(traj), chunk):
+        if not np.isfinite(traj[t : t + chunk]).all():
+            raise ValueError("trajectory: contains non-finite angles")
+    return traj
+
+
+class _Kind:
+    """One kind of pair: name, robot columns, and which pairs already collided."""
+
+    def __init__(self, name: str, ri: np.ndarray, rj: np.ndarray | None):
+        self.name, self.ri, self.rj = name, ri, rj
+        self.done = np.zeros(len(ri), dtype=bool)
+
+    def bound(self, rb: np.ndarray, cols=slice(None)) -> np.ndarray:
+        """Pair motion bounds from per-robot bounds ``rb`` (..., N), pair rows ``cols``."""
+        b = rb[..., self.ri[cols]]
+        return b + rb[..., self.rj[cols]] if self.rj is not None else b
+
+
+def _kinds(model: CollisionModel, use_bd: bool) -> list[_Kind]:
+    kinds = [
+        _Kind("robot-robot", model.rr_pairs[:, 0], model.rr_pairs[:, 1]),
+        _Kind("robot-fiducial", model.rf_pairs[:, 0], None),
+    ]
+    if use_bd:
+        kinds.append(_Kind("boundary", np.arange(model.n_robots), None))
+    return kinds
 
 
 def verify(
@@ -95,7 +129,8 @@ def verify(
         Collision model of the layout.
     trajectory : array_like, shape (T, N, 2)
         Angles ``(alpha, beta)`` (rad) of every robot at every step; offline robots
-        are taken at their parked angles.
+        are taken at their parked angles. A float array (float32 included) is read
+        in place, never copied.
     min_bound : float
         Bisection stops when an interval piece's motion bound ``B`` (mm) is below
         this; an uncertified piece is then reported as a contact.
@@ -118,43 +153,40 @@ def verify(
     every sample clearance below ``SCREEN_TOL`` and every interval whose screened
     bound ``(c0 + c1 - B) / 2`` is not above ``SCREEN_TOL``, so the decisions rest
     on FCL. The between-sample guarantee is the bound in the module docstring.
+    Screening uses :func:`~astrobot_mnf.collision.pairs.pair_clearances` (the
+    compiled kernel where available) one interval at a time.
     """
     traj = _validate(model, trajectory)
+    if not (isinstance(stride, int) and stride >= 1):
+        raise ValueError(f"stride: must be an integer >= 1, got {stride!r}")
     T = len(traj)
-    kinds = [
-        ("robot-robot", model.rr_pairs[:, 0], model.rr_pairs[:, 1]),
-        ("robot-fiducial", model.rf_pairs[:, 0], None),
-    ]
-    use_bd = boundary and model.field_radius is not None
-    if use_bd:
-        kinds.append(("boundary", np.arange(model.n_robots), None))
-    step = np.abs(np.diff(traj, axis=0))  # (T-1, N, 2)
-    bound = step[..., 0] * model.reach_alpha + step[..., 1] * model.reach_beta
-    clear = _screen(model, traj, kinds, bound, stride)
+    kinds = _kinds(model, boundary and model.field_radius is not None)
+    scr = _Screen(model, traj, kinds)
     checker = _Checker(model, traj)
     collisions: list[Collision] = []
-    min_c = min(
-        (float(v[np.isfinite(v)].min()) for v in clear.values() if np.isfinite(v).any()),
-        default=float("inf"),
-    )
-    for kind, ri, rj in kinds:
-        cs = clear[kind]
-        b = bound[:, ri] + (bound[:, rj] if rj is not None else 0.0)
-        flag_s = cs < SCREEN_TOL
-        flag_i = (cs[:-1] + cs[1:] - b) / 2 <= SCREEN_TOL
-        for p in np.flatnonzero(flag_s.any(0) | flag_i.any(0)):
-            hit = checker.pair(kind, int(p), flag_s[:, p], flag_i[:, p], b[:, p], min_bound)
-            if hit is not None:
-                t, time_, cval = hit
-                ids = model.arrays.ids
-                if kind == "robot-robot":
-                    other = int(ids[rj[p]])
-                elif kind == "robot-fiducial":
-                    other = int(model.layout.fiducials[model.rf_pairs[p, 1]].id)
-                else:
-                    other = None
-                collisions.append(Collision(t, kind, int(ids[ri[p]]), other, cval, time_))
+    coarse = np.unique(np.r_[np.arange(0, T, stride), T - 1])
+    c0 = scr.sample(scr.prepared(0, 0)[0])
+    min_c = _min(c0)
+    for t0, t1 in zip(coarse[:-1].tolist(), coarse[1:].tolist(), strict=True):
+        block = scr.prepared(t0, t1)  # (t1 - t0 + 1, N, 2): one coarse interval
+        rb = scr.robot_bounds(block)  # (t1 - t0, N) per-step motion bound of each robot
+        c1 = scr.sample(block[-1])
+        need = [
+            np.flatnonzero((a + b - k.bound(rb.sum(0))) / 2 <= SCREEN_TOL)
+            for k, a, b in zip(kinds, c0, c1, strict=True)
+        ]
+        fine = scr.fine(block, need, c0, c1)  # per kind (t1 - t0 + 1, len(need))
+        min_c = min(min_c, _min(c1), _min(fine))
+        for k, ck, nk, fk in zip(kinds, c0, need, fine, strict=True):
+            _check_interval(checker, k, t0, ck, nk, fk, k.bound(rb, nk), min_bound, collisions)
+        c0 = c1
+    for k, ck in zip(kinds, c0, strict=True):  # the last sample
+        for p in np.flatnonzero((ck < SCREEN_TOL) & ~k.done).tolist():
+            _record(
+                checker.pair(k.name, p, T - 1, [True], [False], [0.0], min_bound), k, p, collisions
+            )
     min_c = min(min_c, checker.min_seen)
+    collisions = [_collision(model, k, p, hit) for k, p, hit in collisions]
     collisions.sort(key=lambda c: (c.time, c.kind, c.robot))
     return VerifyReport(
         ok=not collisions,
@@ -163,61 +195,97 @@ def verify(
         min_clearance=min_c,
         n_checks=checker.n_checks,
         n_steps=T,
-        n_pairs=sum(len(k[1]) for k in kinds),
+        n_pairs=sum(len(k.ri) for k in kinds),
     )
 
 
-def _screen(model: CollisionModel, traj: np.ndarray, kinds, bound: np.ndarray, stride: int) -> dict:
-    """Numpy sample clearances ``(T, P)`` per kind; ``inf`` where certified unmeasured."""
-    T = len(traj)
-    if not (isinstance(stride, int) and stride >= 1):
-        raise ValueError(f"stride: must be an integer >= 1, got {stride!r}")
-    coarse = np.unique(np.r_[np.arange(0, T, stride), T - 1])
-    cum = np.vstack([np.zeros((1, model.n_robots)), np.cumsum(bound, axis=0)])
-    sampled = [model.clearances(traj[t], gradients=False) for t in coarse]
-    out = {}
-    for kind, ri, rj in kinds:
-        P = len(ri)
-        cs = np.full((T, P), np.inf)
-        if kind == "robot-robot":
-            cc = np.array([c.rr for c in sampled]).reshape(len(coarse), P)
-        elif kind == "robot-fiducial":
-            cc = np.array([c.rf for c in sampled]).reshape(len(coarse), P)
+def _min(arrays) -> float:
+    return min((float(a.min()) for a in arrays if a.size), default=float("inf"))
+
+
+def _check_interval(checker, kind, t0, c0, need, fine, b, min_bound, out) -> None:
+    """FCL-check the flagged cells of one kind in one coarse interval, pairs in order.
+
+    Flags as in the module docstring: sample ``t`` when its clearance is below
+    ``SCREEN_TOL``; step ``t -> t+1`` when its bound is not above it. Unmeasured
+    samples (inside a certified interval) flag nothing.
+    """
+    flag_s = fine[:-1] < SCREEN_TOL  # (n, len(need)) samples t0 .. t1-1
+    flag_i = (fine[:-1] + fine[1:] - b) / 2 <= SCREEN_TOL
+    n = len(fine) - 1
+    col = {int(p): c for c, p in enumerate(need.tolist())}
+    todo = set(np.flatnonzero(c0 < SCREEN_TOL).tolist())
+    todo.update(need[(flag_s | flag_i).any(axis=0)].tolist())
+    no_s, no_i = np.zeros(n, bool), np.zeros(n, bool)
+    no_s[0] = True  # only the coarse sample t0 is measured for a certified pair
+    for p in sorted(todo):
+        if kind.done[p]:
+            continue
+        c = col.get(p)
+        if c is None:
+            hit = checker.pair(kind.name, p, t0, no_s, no_i, no_i, min_bound)
         else:
-            cc = np.array([c.boundary for c in sampled]).reshape(len(coarse), P)
-        cs[coarse] = cc
-        if len(coarse) > 1 and P:
-            span = cum[coarse[1:]] - cum[coarse[:-1]]  # (I, N) motion bound per interval
-            b = span[:, ri] + (span[:, rj] if rj is not None else 0.0)
-            need_i, need_p = np.nonzero((cc[:-1] + cc[1:] - b) / 2 <= SCREEN_TOL)
-            if need_i.size:
-                lo, hi = coarse[need_i] + 1, coarse[need_i + 1]
-                count = hi - lo
-                t_idx = np.repeat(lo, count) + _ramp(count)
-                p_idx = np.repeat(need_p, count)
-                cs[t_idx, p_idx] = _pair_values(model, traj, kind, ri, rj, t_idx, p_idx)
-        out[kind] = cs
-    return out
+            hit = checker.pair(kind.name, p, t0, flag_s[:, c], flag_i[:, c], b[:, c], min_bound)
+        _record(hit, kind, p, out)
 
 
-def _ramp(count: np.ndarray) -> np.ndarray:
-    """``0..count[k]-1`` for each k, concatenated."""
-    if not count.size:
-        return np.zeros(0, dtype=int)
-    starts = np.repeat(np.cumsum(count) - count, count)
-    return np.arange(int(count.sum())) - starts
+def _record(hit, kind: _Kind, p: int, out: list) -> None:
+    if hit is not None:
+        kind.done[p] = True
+        out.append((kind, p, hit))
 
 
-def _pair_values(model, traj, kind, ri, rj, t_idx, p_idx) -> np.ndarray:
-    """Numpy clearances of pair rows ``p_idx`` of ``kind`` at samples ``t_idx``."""
-    i = ri[p_idx]
-    gi = model.geometry(i, traj[t_idx, i])
-    if kind == "robot-robot":
-        j = rj[p_idx]
-        return model.rr_eval(p_idx, gi, model.geometry(j, traj[t_idx, j]), False)[0]
-    if kind == "robot-fiducial":
-        return model.rf_eval(p_idx, gi, False)[0]
-    return model.boundary_eval(i, gi, False)[0]
+def _collision(model: CollisionModel, kind: _Kind, p: int, hit) -> Collision:
+    t, time_, cval = hit
+    ids = model.arrays.ids
+    if kind.name == "robot-robot":
+        other = int(ids[kind.rj[p]])
+    elif kind.name == "robot-fiducial":
+        other = int(model.layout.fiducials[model.rf_pairs[p, 1]].id)
+    else:
+        other = None
+    return Collision(t, kind.name, int(ids[kind.ri[p]]), other, cval, time_)
+
+
+class _Screen:
+    """Numpy/compiled sample clearances of one coarse interval at a time."""
+
+    def __init__(self, model: CollisionModel, traj: np.ndarray, kinds: list[_Kind]):
+        self.model, self.traj = model, traj
+        self.reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)
+        self.online = model.online
+        self.parked = model.arrays.parked
+        self.rows = [np.arange(len(k.ri)) for k in kinds]
+        self.n_kinds = len(kinds)
+        self.empty = np.zeros(0, dtype=np.intp)
+
+    def prepared(self, t0: int, t1: int) -> np.ndarray:
+        """Samples ``t0 .. t1`` as float64 with offline robots at their parked angles."""
+        return np.where(self.online[None, :, None], self.traj[t0 : t1 + 1], self.parked[None])
+
+    def robot_bounds(self, block: np.ndarray) -> np.ndarray:
+        """Motion bound (mm) of every robot over each step of ``block`` (S, N, 2)."""
+        return (np.abs(np.diff(block, axis=0)) * self.reach).sum(axis=-1)
+
+    def _eval(self, ang: np.ndarray, rows) -> list[np.ndarray]:
+        rows = list(rows) + [self.empty] * (3 - len(rows))
+        c = pair_clearances(self.model, ang, *rows, gradients=False)
+        return [c.rr, c.rf, c.bd][: self.n_kinds]
+
+    def sample(self, ang: np.ndarray) -> list[np.ndarray]:
+        """Clearances of every pair of every kind at one prepared sample."""
+        return self._eval(ang, self.rows)
+
+    def fine(self, block, need, c0, c1) -> list[np.ndarray]:
+        """Clearances of the ``need`` pairs at every sample of ``block`` (ends included)."""
+        out = [np.empty((len(block), len(nk))) for nk in need]
+        for o, a, b, nk in zip(out, c0, c1, need, strict=True):
+            o[0], o[-1] = a[nk], b[nk]
+        if len(block) > 2 and any(len(nk) for nk in need):
+            for s in range(1, len(block) - 1):
+                for o, v in zip(out, self._eval(block[s], need), strict=True):
+                    o[s] = v
+        return out
 
 
 class _Checker:
@@ -225,54 +293,71 @@ class _Checker:
 
     def __init__(self, model: CollisionModel, traj: np.ndarray):
         self.model, self.traj = model, traj
-        self.fcl = model.fcl if (len(model.rr_pairs) or len(model.rf_pairs)) else None
         self.n_checks = 0
         self.min_seen = float("inf")
+        # latest integer-time measurement per pair: a sample shared by the intervals
+        # on both sides of it is measured once
+        self.last: dict[tuple[str, int], tuple[int, float]] = {}
 
-    def _angles(self, time: float) -> np.ndarray:
+    @property
+    def fcl(self):
+        """The model's FCL backend, built on the first measurement only."""
+        return self.model.fcl
+
+    def _angles(self, time: float, rows: np.ndarray) -> np.ndarray:
+        """Angles of robots ``rows`` at fractional step ``time``, offline ones parked."""
         t = min(int(np.floor(time)), len(self.traj) - 1)
         s = time - t
-        if s == 0.0:
-            return self.traj[t]
-        return self.traj[t] + s * (self.traj[t + 1] - self.traj[t])
+        a = self.traj[t, rows].astype(float)
+        if s != 0.0:
+            a = a + s * (self.traj[t + 1, rows] - a)
+        m = self.model
+        return np.where(m.online[rows, None], a, m.arrays.parked[rows])
 
     def measure(self, kind: str, p: int, time: float) -> float:
         """Clearance of pair ``p`` of ``kind`` at fractional step ``time`` (FCL)."""
-        m, ang = self.model, self._angles(time)
+        m = self.model
         self.n_checks += 1
         if kind == "robot-robot":
             ij = m.rr_pairs[p]
-            self.fcl.place(ij, ang[ij])
+            self.fcl.place(ij, self._angles(time, ij))
             c = self.fcl.rr_pair(p)[0]
         elif kind == "robot-fiducial":
             i = m.rf_pairs[p, :1]
-            self.fcl.place(i, ang[i])
+            self.fcl.place(i, self._angles(time, i))
             c = self.fcl.rf_pair(p)[0]
         else:  # no FCL shape for a disc's complement: analytic, as in the kernel
             idx = np.array([p])
-            c = m.boundary_eval(idx, m.geometry(idx, ang[idx]), False)[0][0]
+            c = m.boundary_eval(idx, m.geometry(idx, self._angles(time, idx)), False)[0][0]
         c = float(c)
         self.min_seen = min(self.min_seen, c)
         return c
 
-    def pair(self, kind, p, flag_s, flag_i, b, min_bound):
-        """First collision ``(step, time, clearance)`` of one pair, or None."""
-        T = len(flag_s)
-        cache: dict[int, float] = {}
+    def pair(self, kind, p, t0, flag_s, flag_i, b, min_bound):
+        """First collision ``(step, time, clearance)`` of one pair in steps ``t0 ..``, or None.
+
+        ``flag_s[r]``, ``flag_i[r]`` and ``b[r]`` refer to sample / step ``t0 + r``.
+        """
 
         def at(t):
-            if t not in cache:
-                cache[t] = self.measure(kind, p, float(t))
-            return cache[t]
+            hit = self.last.get((kind, p))
+            if hit is not None and hit[0] == t:
+                return hit[1]
+            c = self.measure(kind, p, float(t))
+            self.last[(kind, p)] = (t, c)
+            return c
 
-        for t in range(T):
-            if flag_s[t] and at(t) < 0:
-                return t, float(t), cache[t]
-            if t < T - 1 and flag_i[t]:
+        for r in range(len(flag_s)):
+            t = t0 + r
+            if flag_s[r]:
+                c = at(t)
+                if c < 0:
+                    return t, float(t), c
+            if flag_i[r]:
                 c0, c1 = at(t), at(t + 1)
                 if c0 < 0:
                     return t, float(t), c0
-                hit = self._bisect(kind, p, t, 0.0, 1.0, c0, c1, b[t], min_bound)
+                hit = self._bisect(kind, p, t, 0.0, 1.0, c0, c1, b[r], min_bound)
                 if hit is not None:
                     return t, hit[0], hit[1]
         return None
