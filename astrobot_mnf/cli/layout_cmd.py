@@ -121,6 +121,8 @@ def register(sub) -> None:
     )
     i.set_defaults(func=_info)
 
+    _register_import(lsub)
+
 
 def _hex(args: argparse.Namespace) -> int:
     base = GEOMETRIES[args.geometry]
@@ -214,3 +216,108 @@ def _info(args: argparse.Namespace) -> int:
             value = f"{value:.4g}"
         print(f"  {key:26s} {value}")
     return 0
+
+
+# -- layout import ------------------------------------------------------------
+def _register_import(lsub) -> None:
+    """``layout import sdss-v|csv``: build a layout from an instrument's own tables."""
+    imp = lsub.add_parser(
+        "import",
+        help="build a layout from an instrument's tables (sdss-v, csv)",
+        description="Build a layout from an instrument's own tables; see docs/instruments.md.",
+    )
+    isub = imp.add_subparsers(dest="import_kind", metavar="KIND", required=True)
+    sv = isub.add_parser(
+        "sdss-v",
+        help="the SDSS-V wok from sdss-kaiju's positionerTable/wokCoords/fiducialCoords",
+        description="Import the SDSS-V focal plane from the tables in sdss-kaiju's "
+        "python/kaiju/etc/ (BSD 3-Clause). Robot ids are positioner ids; angles are the "
+        "instrument's own (alpha = 0 along each hole's i axis).",
+    )
+    sv.add_argument("--positioners", required=True, help="positionerTable.csv")
+    sv.add_argument("--wok", required=True, help="wokCoords.csv")
+    sv.add_argument("--fiducials", help="fiducialCoords.csv (default: no fiducials)")
+    sv.add_argument("--site", help="wok to take when the tables hold several (site or wokID)")
+    sv.add_argument(
+        "--beta-limits",
+        type=float,
+        nargs=2,
+        default=(0.0, 180.0),
+        metavar=("MIN", "MAX"),
+        help="beta range, deg (default: 0 180, kaiju's right-handed branch)",
+    )
+    sv.add_argument(
+        "--collision-buffer", type=float, default=2.0, help="beta capsule radius, mm (default 2)"
+    )
+    sv.add_argument(
+        "--fiducial-radius", type=float, default=3.0, help="fiducial radius, mm (default 3)"
+    )
+    sv.add_argument("--no-gfa", action="store_true", help="leave out kaiju's six GFA obstacles")
+    sv.add_argument("--name", default="sdss-v-wok", help="layout name (default: sdss-v-wok)")
+    sv.add_argument("-o", "--output", required=True, help="layout JSON file to write")
+    sv.set_defaults(func=_import_sdss_v)
+
+    cv = isub.add_parser(
+        "csv",
+        help="any two-arm instrument: one CSV row per robot, fiducials in a second CSV",
+        description="Import robots from a CSV (id, x, y, alpha_len, beta_len and optional "
+        "orientation, limits, fold, capsules, offline, fiber_NAME_x/y columns; see "
+        "docs/instruments.md) and fiducials from a second CSV (id, x, y, radius).",
+    )
+    cv.add_argument("robots", help="robots CSV")
+    cv.add_argument("--fiducials", help="fiducials CSV")
+    cv.add_argument(
+        "--beta-collision",
+        type=float,
+        nargs=3,
+        metavar=("START", "END", "RADIUS"),
+        help="beta capsule for rows without beta_collision_* cells, mm",
+    )
+    cv.add_argument("--fiducial-radius", type=float, help="radius for fiducial rows without one")
+    cv.add_argument("--field-radius", type=float, help="circular field boundary, mm")
+    cv.add_argument("--name", default="", help="layout name")
+    cv.add_argument("--description", default="", help="layout description")
+    cv.add_argument("-o", "--output", required=True, help="layout JSON file to write")
+    cv.set_defaults(func=_import_csv)
+
+
+def _import_sdss_v(args: argparse.Namespace) -> int:
+    from astrobot_mnf.layout.importers import import_sdss_v
+
+    t0 = time.perf_counter()
+    layout = import_sdss_v(
+        args.positioners,
+        args.wok,
+        args.fiducials,
+        site=args.site,
+        beta_limits=tuple(args.beta_limits),
+        collision_buffer=_positive("--collision-buffer", args.collision_buffer),
+        fiducial_radius=_positive("--fiducial-radius", args.fiducial_radius),
+        gfa=not args.no_gfa,
+        name=args.name,
+    )
+    _write(layout, args.output, time.perf_counter() - t0)
+    return 0
+
+
+def _import_csv(args: argparse.Namespace) -> int:
+    from astrobot_mnf.layout.importers import import_csv
+
+    t0 = time.perf_counter()
+    layout = import_csv(
+        args.robots,
+        args.fiducials,
+        beta_collision=tuple(args.beta_collision) if args.beta_collision else None,
+        fiducial_radius=args.fiducial_radius,
+        field_radius=args.field_radius,
+        name=args.name,
+        description=args.description,
+    )
+    _write(layout, args.output, time.perf_counter() - t0)
+    return 0
+
+
+def _positive(option: str, value: float) -> float:
+    if not value > 0 or value == float("inf"):
+        raise InputError(f"{option}: must be a finite number > 0, got {value!r}")
+    return value

@@ -1,0 +1,309 @@
+"""Import the SDSS-V focal plane ("wok") from its published tables.
+
+The tables are those of sdss-kaiju (``python/kaiju/etc/`` of the sdss-kaiju 1.4.1
+sdist; BSD 3-Clause, copyright (c) 2017 SDSS): ``positionerTable.csv`` (one row per
+robot: positioner id, hole, alpha arm length, fiber offsets, calibration offsets),
+``wokCoords.csv`` (one row per hole: type, position and the hole's ``i, j, k``
+frame) and ``fiducialCoords.csv`` (fixed fiducials). The conventions below are read
+from kaiju's sources (``robotGrid.py`` ``_load_from_tables`` and ``addRobot``,
+``src/conv.cpp`` ``positionerToTangent`` / ``tangentToWok``) and coordio's defaults.
+
+Frames
+------
+kaiju puts a fiber at beta-arm-frame offset ``(bx, by)`` at the hole's tangent-plane
+position ``t = a (cos A, sin A) + r (cos B, sin B)`` with ``A = alpha + alphaOffset``,
+``B = alpha + beta + atan2(by, bx) + betaOffset + alphaOffset`` and ``r = hypot(bx, by)``;
+the wok position is ``hole + (t_x + dx) i + (t_y + dy) j + H k`` (``H`` = 143.1 mm,
+the fiber height above the wok). So in the wok's x, y plane each robot is one of our
+robots with
+
+- base = ``(xWok, yWok) + dx i_xy + dy j_xy + H k_xy``,
+- orientation = ``atan2(iy, ix) + alphaOffset``: alpha = 0 along the hole's ``i`` axis,
+  alpha and beta in the instrument's own degrees,
+- fibers = the offsets ``metX/metY`` (metrology), ``apX/apY`` (APOGEE, only where the
+  hole type contains "Apogee", as kaiju's ``hasApogee``), ``bossX/bossY`` (BOSS),
+- ``beta_len`` = ``hypot(metX, metY)`` (the metrology fiber; on the beta axis in the
+  shipped table), ``alpha_len`` = ``alphaArmLen``.
+
+This is exact for a flat wok (``k`` = +z, as in the shipped ``flatNominal`` wok). On
+a curved wok the x, y projection of a tilted hole frame is not a rotation; the error
+is at most ``reach * (1 - cos(tilt))`` (0.09 mm for 5 deg) and the largest tilt is
+noted in the layout description.
+
+Collision geometry (kaiju's defaults)
+-------------------------------------
+Beta capsule from the beta axis to ``BETA_LEN - (sqrt(b^2 + (0.6/2)^2) - 0.55)``
+(``BETA_LEN`` = 16.2 mm, coordio; ``b`` = collision buffer 2 mm, the capsule radius;
+0.6 mm flat tip, 0.55 mm "corner protection"): 14.7276 mm. Fiducials: 3 mm (the
+buffer ``_load_from_tables`` gives them). The six GFA cameras (segments hard-coded
+in ``_load_from_tables``, buffer 3 mm) become chains of fiducial discs that cover
+their capsules (see :func:`gfa_discs`). The alpha arm is not a collision shape.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from astrobot_mnf.errors import LayoutError
+from astrobot_mnf.layout.importers.table import Row, Table, read_table
+from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot
+
+#: coordio.defaults.BETA_LEN: beta axis to the flat top edge of the beta arm (mm).
+BETA_LEN = 16.2
+#: coordio.defaults.POSITIONER_HEIGHT: fiber height above the wok surface (mm).
+POSITIONER_HEIGHT = 143.1
+#: kaiju ``_load_from_tables``: robot collision buffer (capsule radius, mm).
+ROBOT_BUFFER = 2.0
+#: kaiju ``_load_from_tables``: fiducial collision buffer (mm).
+FIDUCIAL_BUFFER = 3.0
+#: kaiju ``_load_from_tables``: GFA collision buffer (mm).
+GFA_BUFFER = 3.0
+#: kaiju ``addRobot``: flat length of the beta arm tip and the corner protection (mm).
+TIP_FLAT, CORNER_PROTECTION = 0.6, 0.55
+#: GFA collision segments (wok x, y in mm), hard-coded in kaiju ``_load_from_tables``.
+GFA_SEGMENTS = (
+    ((-267.49, 89.15), (-210.95, 187.08)),
+    ((-56.54, 276.23), (56.54, 276.23)),
+    ((210.95, 187.07), (267.49, 89.15)),
+    ((267.49, -89.15), (210.95, -187.08)),
+    ((56.54, -276.23), (-56.54, -276.23)),
+    ((-210.95, -187.07), (-267.49, -89.15)),
+)
+#: Hole types that hold no robot.
+NOT_ROBOTS = ("Fiducial", "GFA")
+#: Fiber name -> the positionerTable columns of its beta-arm-frame offset.
+FIBER_COLUMNS = {
+    "metrology": ("metX", "metY"),
+    "apogee": ("apX", "apY"),
+    "boss": ("bossX", "bossY"),
+}
+_POS_COLUMNS = ("positionerID", "holeID", "alphaArmLen", "metX", "metY", "bossX", "bossY")
+_WOK_COLUMNS = ("holeID", "holeType", "xWok", "yWok", "ix", "iy", "iz", "jx", "jy", "jz")
+_WOK_COLUMNS += ("kx", "ky", "kz")
+_GFA_ID_BASE = 1000
+
+
+def collision_end(buffer: float = ROBOT_BUFFER) -> float:
+    """kaiju's default beta collision segment end (mm from the beta axis) for ``buffer``."""
+    return BETA_LEN - (math.hypot(buffer, TIP_FLAT / 2) - CORNER_PROTECTION)
+
+
+def gfa_discs(radius: float = GFA_BUFFER, spacing: float = 1.0) -> list[Fiducial]:
+    """The GFA capsules as chains of discs (our obstacles are discs).
+
+    Disc centres lie on each segment at most ``spacing`` apart, with radius
+    ``sqrt(radius^2 + (spacing/2)^2)``: the union covers the capsule and exceeds it
+    by at most that minus ``radius`` (0.041 mm for 3 mm and 1 mm). GFA ``g``'s
+    disc ``k`` has id ``1000 (g + 1) + k``.
+    """
+    r = math.hypot(radius, spacing / 2)
+    out = []
+    for g, (p0, p1) in enumerate(GFA_SEGMENTS):
+        p0, p1 = np.asarray(p0), np.asarray(p1)
+        n = int(math.ceil(float(np.hypot(*(p1 - p0))) / spacing)) + 1
+        for k, t in enumerate(np.linspace(0.0, 1.0, n)):
+            x, y = p0 + t * (p1 - p0)
+            out.append(Fiducial(id=_GFA_ID_BASE * (g + 1) + k, x=float(x), y=float(y), radius=r))
+    return out
+
+
+def import_sdss_v(
+    positioners: str | Path,
+    wok: str | Path,
+    fiducials: str | Path | None = None,
+    *,
+    site: str | None = None,
+    beta_limits: tuple[float, float] = (0.0, 180.0),
+    collision_buffer: float = ROBOT_BUFFER,
+    fiducial_radius: float = FIDUCIAL_BUFFER,
+    gfa: bool = True,
+    name: str = "sdss-v-wok",
+) -> Layout:
+    """Build a layout from the SDSS-V positioner, wok and fiducial tables.
+
+    Parameters
+    ----------
+    positioners, wok : str or Path
+        ``positionerTable.csv`` and ``wokCoords.csv``.
+    fiducials : str or Path or None
+        ``fiducialCoords.csv``; ``None`` for no fiducials.
+    site : str or None
+        Which wok to take when the tables hold several: rows are kept whose
+        ``site`` column (or, without one, ``wokID`` column) equals ``site``.
+        ``None`` is fine when the tables hold one wok (the kaiju 1.4.1 tables hold
+        only ``flatNominal``); with several it is an error naming them.
+    beta_limits : tuple of float
+        Beta range (deg). kaiju's inverse kinematics (right-handed) gives beta in
+        [0, 180] and its path generator clips both joints to [0, 360]; the default
+        keeps targets on kaiju's branch. Alpha is [0, 360] and the fold (0, 180),
+        as in kaiju.
+    collision_buffer : float
+        Beta capsule radius (mm); the capsule end follows kaiju's formula.
+    fiducial_radius : float
+        Fiducial collision radius (mm).
+    gfa : bool
+        Add kaiju's six GFA segments as chains of discs (:func:`gfa_discs`).
+    name : str
+        Layout name.
+
+    Returns
+    -------
+    Layout
+        Robot ids are the positioner ids, ``hole`` the hole ids.
+
+    Raises
+    ------
+    LayoutError
+        A missing column, a bad cell, a positioner whose hole is unknown or holds
+        no robot, a non-zero ``betaOffset``, a left-handed hole frame, or tables
+        with several woks and no ``site``.
+    """
+    pos = read_table(positioners)
+    holes = read_table(wok)
+    pos.require(*_POS_COLUMNS)
+    holes.require(*_WOK_COLUMNS)
+    pos_rows, chosen = _select_site(pos, site)
+    hole_rows, _ = _select_site(holes, site if site is not None else chosen)
+    by_hole = _index_holes(hole_rows, holes.source)
+    fold = (0.0, math.pi)
+    limits = (math.radians(beta_limits[0]), math.radians(beta_limits[1]))
+    capsule = Capsule(0.0, collision_end(collision_buffer), collision_buffer)
+    robots, tilts = [], []
+    for row in pos_rows:
+        robot, tilt = _robot(row, by_hole, capsule, limits, fold)
+        robots.append(robot)
+        tilts.append(tilt)
+    if not robots:
+        raise LayoutError("no positioner rows", pos.source)
+    fids: list[Fiducial] = []
+    if fiducials is not None:
+        fids = _fiducials(
+            read_table(fiducials), site if site is not None else chosen, fiducial_radius
+        )
+    n_fid = len(fids)
+    if gfa:
+        fids += gfa_discs()
+    description = (
+        f"SDSS-V focal plane, wok {chosen or 'of the tables'}, imported from the sdss-kaiju "
+        f"1.4.1 tables (BSD 3-Clause, (c) 2017 SDSS): {len(robots)} robots, {n_fid} fiducials"
+        f"{', 6 GFAs as chains of discs' if gfa else ''}; kaiju collision defaults "
+        f"(beta capsule 0-{capsule.end:.4f} mm, radius {collision_buffer:g} mm; fiducials "
+        f"{fiducial_radius:g} mm); largest hole tilt {max(tilts):.3g} deg"
+    )
+    try:
+        return Layout(
+            robots=tuple(robots), fiducials=tuple(fids), name=name, description=description
+        )
+    except LayoutError as exc:
+        raise LayoutError(f"imported layout is invalid: {exc.detail}", pos.source) from None
+
+
+def _select_site(table: Table, site: str | None) -> tuple[list[Row], str | None]:
+    """Rows of one wok: filter on ``site`` (or ``wokID``) where the table has it."""
+    col = "site" if "site" in table.columns else ("wokID" if "wokID" in table.columns else None)
+    if col is None:
+        return list(table.rows), site
+    values = sorted({r.cells.get(col, "").strip() for r in table.rows})
+    if site is None:
+        if len(values) > 1:
+            raise LayoutError(
+                f"column {col}: the table holds several woks ({', '.join(values)}); choose "
+                "one with --site",
+                table.source,
+            )
+        return list(table.rows), values[0] if values else None
+    rows = [r for r in table.rows if r.cells.get(col, "").strip() == site]
+    if not rows:
+        raise LayoutError(
+            f"column {col}: no rows for site {site!r} (have: {', '.join(values)})", table.source
+        )
+    return rows, site
+
+
+def _index_holes(rows: list[Row], source: str) -> dict[str, Row]:
+    out: dict[str, Row] = {}
+    for row in rows:
+        hole = row.text("holeID")
+        if hole in out:
+            raise LayoutError(f"line {row.line}, column holeID: duplicate hole {hole!r}", source)
+        out[hole] = row
+    return out
+
+
+def _frame(h: Row) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    i, j, k = (np.array([h.num(f"{a}{c}") for c in "xyz"]) for a in "ijk")
+    frame = np.stack([i, j, k])
+    if not np.allclose(frame @ frame.T, np.eye(3), atol=1e-6):
+        raise LayoutError(
+            f"line {h.line}: hole {h.text('holeID')}: i, j, k are not orthonormal", h.source
+        )
+    if np.dot(np.cross(i, j), k) <= 0 or k[2] <= 0:
+        raise LayoutError(
+            f"line {h.line}: hole {h.text('holeID')}: left-handed or downward hole frame "
+            "(alpha would turn clockwise in the wok x, y plane; not supported)",
+            h.source,
+        )
+    return i, j, k
+
+
+def _robot(row: Row, by_hole: dict, capsule: Capsule, beta_limits, fold) -> tuple[Robot, float]:
+    hole_id = row.text("holeID")
+    where = f"line {row.line}: positioner {row.text('positionerID')}"
+    if hole_id not in by_hole:
+        raise LayoutError(f"{where}: hole {hole_id!r} is not in the wok table", row.source)
+    h = by_hole[hole_id]
+    kind = h.text("holeType")
+    if kind in NOT_ROBOTS:
+        raise LayoutError(f"{where}: hole {hole_id} is a {kind} hole, not a robot", row.source)
+    if row.num("betaOffset", 0.0) != 0.0:
+        raise LayoutError(
+            f"{where}: betaOffset {row.num('betaOffset')} is not supported (the beta "
+            "collision segment must lie on the beta arm axis of the model)",
+            row.source,
+        )
+    i, j, k = _frame(h)
+    dx, dy = row.num("dx", 0.0), row.num("dy", 0.0)
+    base = np.array([h.num("xWok"), h.num("yWok")]) + dx * i[:2] + dy * j[:2]
+    base = base + POSITIONER_HEIGHT * k[:2]
+    orientation = math.atan2(i[1], i[0]) + math.radians(row.num("alphaOffset", 0.0))
+    carried = ["metrology", "boss"] + (["apogee"] if "Apogee" in kind else [])
+    fibers = tuple(
+        (f, row.num(FIBER_COLUMNS[f][0]), row.num(FIBER_COLUMNS[f][1])) for f in sorted(carried)
+    )
+    try:
+        robot = Robot(
+            id=row.integer("positionerID"),
+            x=float(base[0]),
+            y=float(base[1]),
+            hole=hole_id,
+            orientation=math.remainder(orientation, 2 * math.pi),
+            alpha_len=row.num("alphaArmLen"),
+            beta_len=math.hypot(row.num("metX"), row.num("metY")),
+            alpha_limits=(0.0, 2 * math.pi),
+            beta_limits=beta_limits,
+            fold=fold,
+            beta_collision=capsule,
+            fibers=fibers,
+        )
+    except LayoutError as exc:
+        raise LayoutError(f"{where}: {exc.detail}", row.source) from None
+    return robot, math.degrees(math.acos(min(1.0, k[2])))
+
+
+def _fiducials(table: Table, site: str | None, radius: float) -> list[Fiducial]:
+    table.require("id", "xWok", "yWok")
+    rows, _ = _select_site(table, site) if site is not None else (list(table.rows), None)
+    out = []
+    for row in rows:
+        raw = row.text("id")
+        try:
+            fid = int(raw.lstrip("F"))
+        except ValueError:
+            raise LayoutError(
+                f"line {row.line}, column id: expected F<number>, got {raw!r}", table.source
+            ) from None
+        out.append(Fiducial(id=fid, x=row.num("xWok"), y=row.num("yWok"), radius=radius))
+    return out
