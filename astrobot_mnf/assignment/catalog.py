@@ -63,7 +63,9 @@ class Catalog:
         return len(self.ids)
 
     @classmethod
-    def from_arrays(cls, ids, xy, weight=None, fiber=None, name: str = "") -> Catalog:
+    def from_arrays(
+        cls, ids, xy, weight=None, fiber=None, name: str = "", row_name=lambda k: f"row {k}"
+    ) -> Catalog:
         """Build and validate a catalog from arrays (ids are turned into strings).
 
         Raises
@@ -84,7 +86,7 @@ class Catalog:
             if len(arr) != k:
                 raise CatalogError(f"{field}: {len(arr)} values for {k} targets")
         cat = cls(ids=ids, xy=xy, weight=weight, fiber=fiber, name=name)
-        cat.validate()
+        cat.validate(row_name)
         return cat
 
     def validate(self, row_name=lambda k: f"row {k}") -> None:
@@ -159,8 +161,9 @@ def parse_catalog_csv(text: str, source: str = "catalog") -> Catalog:
         else None
     )
     try:
-        cat = Catalog.from_arrays(cols["id"], xy.reshape(-1, 2), weight, cols.get("fiber"))
-        cat.validate(line)
+        cat = Catalog.from_arrays(
+            cols["id"], xy.reshape(-1, 2), weight, cols.get("fiber"), row_name=line
+        )
     except CatalogError as exc:
         raise CatalogError(exc.detail, source) from None
     return cat
@@ -204,8 +207,8 @@ def parse_catalog_json(text: str, source: str = "catalog") -> Catalog:
         if not isinstance(name, str):
             raise CatalogError(f"$.name: expected a string, got {name!r}")
         ids, x, y, w, f = (list(c) for c in zip(*entries, strict=True)) if entries else [[]] * 5
-        cat = Catalog.from_arrays(ids, np.stack([x, y], axis=-1) if entries else [], w, f, name)
-        cat.validate(lambda k: f"$.targets[{k}]")
+        xy = np.stack([x, y], axis=-1) if entries else []
+        cat = Catalog.from_arrays(ids, xy, w, f, name, row_name=lambda k: f"$.targets[{k}]")
     except CatalogError as exc:
         raise CatalogError(exc.detail, source) from None
     return cat
