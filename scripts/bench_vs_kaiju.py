@@ -3,8 +3,10 @@
 
 For each layout and field seed, kaiju's own generator draws the targets
 (``setXYUniform`` + ``decollideGrid``, seeded); the same targets go, converted, to
-kaiju greedy (``pathGenGreedy``), kaiju MDP (``pathGenMDP``) and ``plan_field``. The
-three runs of a field are interleaved and their order alternates from field to field.
+kaiju greedy (``pathGenGreedy()``, kaiju's default: a deadlocked field runs to the step
+limit), kaiju greedy stopping at a deadlock (``pathGenGreedy(stopIfDeadlock=True)``),
+kaiju MDP (``pathGenMDP``) and ``plan_field``. The four runs of a field are
+interleaved and their order is reversed from one field to the next.
 kaiju plans its usual way, targets -> fold; ``plan_field`` plans its default way
 (reverse: targets -> fold, re-planned without robots that cannot fold, played
 backwards) and verifies the result; its ``wall_s`` includes the verification.
@@ -16,7 +18,7 @@ Example (the table in docs/performance.md)::
 
     bash /work/shared/peers/build_kaiju.sh .venv/bin/python /work/peers/kaiju
     python scripts/bench_vs_kaiju.py --kaiju-path /work/peers/kaiju --fields 10 \\
-        --json bench-results/vs-kaiju.json
+        --verify-kaiju --json bench-results/vs-kaiju.json
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ import kaiju_fields as kf  # noqa: E402
 
 from astrobot_mnf.errors import InputError  # noqa: E402
 
-PLANNERS = ("greedy", "mdp", "ours")
+PLANNERS = (*kf.MODES, "ours")
 NOTE = (
     "wall times from a shared 2-core machine: only the ratios, measured interleaved, mean anything"
 )
@@ -166,6 +168,7 @@ def run_layout(ck, name, args, settings, config) -> dict:
                     ck, layout, model, start, planner, seed, settings, config.dt, args.verify_kaiju
                 )
         row["ratio_ours_greedy"] = row["ours"]["wall_s"] / row["greedy"]["wall_s"]
+        row["ratio_ours_greedy_stop"] = row["ours"]["wall_s"] / row["greedy-stop"]["wall_s"]
         row["order"] = list(order)
         print_field(name, row, flush=True)
         fields.append(row)
@@ -180,7 +183,10 @@ def run_layout(ck, name, args, settings, config) -> dict:
 
 def summarize(fields: list[dict]) -> dict:
     """Medians of wall and ratio, completeness, complete fields, motion / bound."""
-    out = {"ratio_ours_greedy_median": float(np.median([f["ratio_ours_greedy"] for f in fields]))}
+    out = {
+        key + "_median": float(np.median([f[key] for f in fields]))
+        for key in ("ratio_ours_greedy", "ratio_ours_greedy_stop")
+    }
     for p in PLANNERS:
         rows = [f[p] for f in fields]
         comp = np.array([r["completeness"] for r in rows])
@@ -201,9 +207,9 @@ def summarize(fields: list[dict]) -> dict:
 
 
 HEAD = (
-    f"{'layout':12s} {'seed':>4s} | {'wall G':>6s} {'wall M':>6s} {'ours':>6s} "
-    f"{'ours/G':>6s} | {'compl G':>7s} {'compl M':>7s} {'ours':>7s} | "
-    f"{'mot/LB G':>8s} {'M':>5s} {'ours':>5s} | coll G/M/ours"
+    f"{'layout':12s} {'seed':>4s} | {'wall G':>6s} {'Gs':>5s} {'M':>5s} {'ours':>5s} | "
+    f"{'ours/G':>6s} {'/Gs':>5s} | {'compl G':>7s} {'Gs':>7s} {'M':>7s} {'ours':>7s} | "
+    f"{'mot/LB G':>8s} {'M':>5s} {'ours':>5s} | coll G/Gs/M/ours"
 )
 
 
@@ -212,14 +218,16 @@ def _pct(x: float) -> str:
 
 
 def print_field(name: str, row: dict, flush: bool = False) -> None:
-    """One table line per field."""
-    g, m, o = row["greedy"], row["mdp"], row["ours"]
-    coll_k = [str(r.get("verified_collisions", r["collisions_end"])) for r in (g, m)]
+    """One table line per field (G greedy, Gs greedy-stop, M MDP)."""
+    g, gs, m, o = (row[p] for p in PLANNERS)
+    coll = [str(r.get("verified_collisions", r["collisions_end"])) for r in (g, gs, m)]
     print(
-        f"{name:12s} {row['seed']:4d} | {g['wall_s']:6.2f} {m['wall_s']:6.2f} "
-        f"{o['wall_s']:6.2f} {row['ratio_ours_greedy']:6.2f} | {_pct(g['completeness'])} "
-        f"{_pct(m['completeness'])} {_pct(o['completeness'])} | {g['ratio']:8.2f} "
-        f"{m['ratio']:5.2f} {o['ratio']:5.2f} | {'/'.join(coll_k)}/{o['collisions']}",
+        f"{name:12s} {row['seed']:4d} | {g['wall_s']:6.2f} {gs['wall_s']:5.2f} "
+        f"{m['wall_s']:5.2f} {o['wall_s']:5.2f} | {row['ratio_ours_greedy']:6.2f} "
+        f"{row['ratio_ours_greedy_stop']:5.2f} | {_pct(g['completeness'])} "
+        f"{_pct(gs['completeness'])} {_pct(m['completeness'])} {_pct(o['completeness'])} | "
+        f"{g['ratio']:8.2f} {m['ratio']:5.2f} {o['ratio']:5.2f} | "
+        f"{'/'.join(coll)}/{o['collisions']}",
         flush=flush,
     )
 
@@ -230,12 +238,13 @@ def print_summary(res: dict) -> None:
     n = len(res["fields"])
     print(
         f"{res['layout']}: {res['robots']} robots, {res['fiducials']} fiducials, {n} fields; "
-        f"median ours/greedy wall {s['ratio_ours_greedy_median']:.2f}"
+        f"median ours/greedy wall {s['ratio_ours_greedy_median']:.2f}, "
+        f"ours/greedy-stop {s['ratio_ours_greedy_stop_median']:.2f}"
     )
     for p in PLANNERS:
         q = s[p]
         print(
-            f"  {p:6s} median wall {q['wall_s_median']:.2f} s | completeness mean "
+            f"  {p:11s} median wall {q['wall_s_median']:.2f} s | completeness mean "
             f"{_pct(q['completeness_mean'])} min {_pct(q['completeness_min'])} | complete "
             f"{q['fields_complete']}/{n} | robots failed {q['robots_failed']} | "
             f"motion/LB median (complete fields) {q['motion_ratio_median_complete']:.2f} | "
@@ -247,8 +256,9 @@ def settings_text(settings, config, verify_kaiju: bool) -> str:
     """The settings line printed above the table."""
     return (
         f"kaiju: RobotGrid(angStep={settings.ang_step}), collision buffer = capsule radius, "
-        f"fiducial buffer = fiducial radius, pathGenGreedy(stopIfDeadlock="
-        f"{settings.stop_if_deadlock}), pathGenMDP(greed={settings.greed}, "
+        f"fiducial buffer = fiducial radius, greedy = pathGenGreedy() (kaiju's default "
+        f"stopIfDeadlock=False), greedy-stop = pathGenGreedy(stopIfDeadlock=True), "
+        f"mdp = pathGenMDP(greed={settings.greed}, "
         f"phobia={settings.phobia}), targets -> fold; ours: RunConfig defaults "
         f"(speed {config.speed_deg_s} deg/s, step {config.step_deg} deg, {config.method}, "
         f"{config.direction}), seed = field seed. Motion of all three at "

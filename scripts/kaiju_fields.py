@@ -154,16 +154,19 @@ class KaijuSettings:
         unused here: the rough paths are compared, no smoothing is run).
     greed, phobia : float
         ``pathGenMDP`` parameters (the values of kaiju's own tests).
-    stop_if_deadlock : bool
-        ``pathGenGreedy(stopIfDeadlock=...)``; kaiju's default False runs a
-        deadlocked field to its step limit (1000 deg / ``ang_step``).
     """
 
     ang_step: float = 1.0
     epsilon: float = 2.2
     greed: float = 0.8
     phobia: float = 0.2
-    stop_if_deadlock: bool = False
+
+
+#: kaiju planners: ``greedy`` is ``pathGenGreedy()`` as kaiju defaults it (a deadlocked
+#: field runs to the step limit, 1000 deg / ``ang_step``); ``greedy-stop`` is
+#: ``pathGenGreedy(stopIfDeadlock=True)`` (stops once no robot's score fell 1 % in
+#: 10 steps); ``mdp`` is ``pathGenMDP(greed, phobia)``.
+MODES = ("greedy", "greedy-stop", "mdp")
 
 
 def c_seed(seed: int) -> int:
@@ -240,7 +243,7 @@ def fold_kaiju(layout) -> np.ndarray:
 
 
 def plan_kaiju(ck, layout, start_deg, mode: str, seed: int, settings: KaijuSettings) -> dict:
-    """Plan kaiju's way: from the targets ``start_deg`` to the fold, greedy or MDP.
+    """Plan kaiju's way: from the targets ``start_deg`` to the fold (``mode`` in :data:`MODES`).
 
     Returns
     -------
@@ -256,16 +259,16 @@ def plan_kaiju(ck, layout, start_deg, mode: str, seed: int, settings: KaijuSetti
     for k, rid in enumerate(ids):
         robots[rid].setAlphaBeta(float(start_deg[k, 0]), float(start_deg[k, 1]))
         robots[rid].setDestinationAlphaBeta(float(fold[k, 0]), float(fold[k, 1]))
-    if mode == "greedy":
+    if mode in ("greedy", "greedy-stop"):
         t0 = time.perf_counter()
-        grid.pathGenGreedy(settings.stop_if_deadlock)
+        grid.pathGenGreedy(mode == "greedy-stop")
         wall = time.perf_counter() - t0
     elif mode == "mdp":
         t0 = time.perf_counter()
         grid.pathGenMDP(settings.greed, settings.phobia)
         wall = time.perf_counter() - t0
     else:
-        raise InputError(f"mode: expected greedy or mdp, got {mode!r}")
+        raise InputError(f"mode: expected one of {', '.join(MODES)}, got {mode!r}")
     # read after the timed call; pybind converts each robot's path to a list
     alpha = np.array([[p[1] for p in robots[rid].alphaPath] for rid in ids])  # (N, T)
     beta = np.array([[p[1] for p in robots[rid].betaPath] for rid in ids])
