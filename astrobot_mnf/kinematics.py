@@ -14,6 +14,7 @@ import dataclasses
 
 import numpy as np
 
+from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout.model import RobotArrays
 
 ALPHA_ARM, BETA_ARM = 0, 1
@@ -25,6 +26,33 @@ def _unit(theta: np.ndarray) -> np.ndarray:
 
 def _perp(theta: np.ndarray) -> np.ndarray:
     return np.stack([-np.sin(theta), np.cos(theta)], axis=-1)
+
+
+def arm_frame(
+    orientation: np.ndarray, base: np.ndarray, alpha_len: np.ndarray, angles: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Forward kinematics of any set of rows: both arms' unit vectors and the elbow.
+
+    The one place the joint angles become geometry: the functions below, the
+    collision model's capsules and the workspace's patrol zones all use it.
+
+    Parameters
+    ----------
+    orientation, alpha_len : ndarray, shape (...)
+        Per-row alpha zero direction (rad) and alpha arm length (mm).
+    base : ndarray, shape (..., 2)
+        Per-row base position (mm).
+    angles : ndarray, shape (..., 2)
+        ``[alpha, beta]`` (rad).
+
+    Returns
+    -------
+    u_alpha, u_beta, elbow : ndarray, each shape (..., 2)
+    """
+    angles = np.asarray(angles, dtype=float)
+    ta = orientation + angles[..., 0]
+    ua, ub = _unit(ta), _unit(ta + angles[..., 1])
+    return ua, ub, base + np.asarray(alpha_len)[..., None] * ua
 
 
 def arm_angles(arr: RobotArrays, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -66,14 +94,6 @@ def beta_segment(arr: RobotArrays, angles: np.ndarray) -> tuple[np.ndarray, np.n
     )
 
 
-def alpha_segment(arr: RobotArrays, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """End points of the alpha collision segments (nan rows where a robot has none)."""
-    return (
-        arm_point(arr, angles, ALPHA_ARM, arr.alpha_capsule[:, 0]),
-        arm_point(arr, angles, ALPHA_ARM, arr.alpha_capsule[:, 1]),
-    )
-
-
 def point_jacobian(arr: RobotArrays, angles: np.ndarray, arm: int, s: np.ndarray) -> np.ndarray:
     """Jacobian ``d p / d (alpha, beta)`` of the point at distance ``s`` on an arm.
 
@@ -95,23 +115,6 @@ def point_jacobian(arr: RobotArrays, angles: np.ndarray, arm: int, s: np.ndarray
     return jac
 
 
-def jacobian_at(arr: RobotArrays, angles: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Jacobian ``(N, 2, 2)`` of world points rigidly attached to the beta arm.
-
-    ``points`` ``(N, 2)`` are positions in the focal plane (for example FCL
-    witness points on the beta capsule); the result is the velocity of each such
-    point per unit alpha and beta rate. Points on the alpha arm have a zero beta
-    column: use :func:`point_jacobian` with :data:`ALPHA_ARM` for them.
-    """
-    el = elbow(arr, angles)
-    rb = points - el  # elbow to point
-    ra = points - arr.base  # base to point
-    jac = np.empty(points.shape[:-1] + (2, 2))
-    jac[..., 0, 0], jac[..., 1, 0] = -ra[..., 1], ra[..., 0]
-    jac[..., 0, 1], jac[..., 1, 1] = -rb[..., 1], rb[..., 0]
-    return jac
-
-
 def wrap_into_limits(arr: RobotArrays, alpha: np.ndarray) -> np.ndarray:
     """Shift alpha by multiples of 2*pi to fall in ``[alpha_min, alpha_min + 2*pi)``."""
     lo = arr.alpha_limits[:, 0]
@@ -127,18 +130,6 @@ def within_limits(arr: RobotArrays, angles: np.ndarray, tol: float = 1e-9) -> np
         & (a <= arr.alpha_limits[:, 1] + tol)
         & (b >= arr.beta_limits[:, 0] - tol)
         & (b <= arr.beta_limits[:, 1] + tol)
-    )
-
-
-def clip_to_limits(arr: RobotArrays, angles: np.ndarray) -> np.ndarray:
-    """Angles clipped into the joint limits, ``(N, 2)``."""
-    angles = np.asarray(angles, float)
-    return np.stack(
-        [
-            np.clip(angles[..., 0], arr.alpha_limits[:, 0], arr.alpha_limits[:, 1]),
-            np.clip(angles[..., 1], arr.beta_limits[:, 0], arr.beta_limits[:, 1]),
-        ],
-        axis=-1,
     )
 
 
@@ -200,7 +191,7 @@ def inverse(
         ang = np.where(ok_pos[:, None], pos, neg)
         ok = reach & (ok_pos | ok_neg)
     else:
-        raise ValueError(f"branch: expected +1, -1 or None, got {branch!r}")
+        raise InputError(f"branch: expected +1, -1 or None, got {branch!r}")
     ang = np.where(ok[:, None], ang, np.nan)
     return ang, ok
 
@@ -286,7 +277,7 @@ def inverse_fiber(
     off = np.broadcast_to(np.asarray(offset, float), (n, 2))
     length = np.hypot(off[:, 0], off[:, 1])
     if not np.all(length > 0):
-        raise ValueError("offset: a fiber offset of (0, 0) lies on the beta rotation axis")
+        raise InputError("offset: a fiber offset of (0, 0) lies on the beta rotation axis")
     shift = np.arctan2(off[:, 1], off[:, 0])
     virtual = dataclasses.replace(arr, beta_len=length)
 
@@ -306,5 +297,5 @@ def inverse_fiber(
         ang = np.where(ok_pos[:, None], pos, neg)
         ok = ok_pos | ok_neg
     else:
-        raise ValueError(f"branch: expected +1, -1 or None, got {branch!r}")
+        raise InputError(f"branch: expected +1, -1 or None, got {branch!r}")
     return np.where(ok[:, None], ang, np.nan), ok

@@ -87,13 +87,17 @@ def test_point_jacobian_matches_finite_differences(a, b, s, arm):
 
 
 @settings(max_examples=40, deadline=None)
-@given(a=angle, b=st.floats(-math.pi, math.pi), s=st.floats(0.0, 15.0))
-def test_jacobian_at_world_point_equals_point_jacobian(a, b, s):
-    arr, ang = _one(LAYOUTS["moons-like"], a, b)
-    pts = kin.arm_point(arr, ang, kin.BETA_ARM, s)
-    np.testing.assert_allclose(
-        kin.jacobian_at(arr, ang, pts), kin.point_jacobian(arr, ang, kin.BETA_ARM, s), atol=1e-9
-    )
+@given(a=angle, b=st.floats(-math.pi, math.pi), name=st.sampled_from(sorted(LAYOUTS)))
+def test_collision_capsules_sit_where_kinematics_puts_the_arms(a, b, name):
+    from astrobot_mnf.collision import CollisionModel
+
+    layout = LAYOUTS[name]
+    arr, ang = _one(layout, a, b)
+    g = CollisionModel(layout).geometry(np.arange(layout.n_robots), ang)
+    p0, p1 = kin.beta_segment(arr, ang)
+    np.testing.assert_allclose(g.seg[:, 1, 0], p0, atol=1e-12)
+    np.testing.assert_allclose(g.seg[:, 1, 1], p1, atol=1e-12)
+    np.testing.assert_allclose(g.elbow, kin.elbow(arr, ang), atol=1e-12)
 
 
 def test_fold_geometry_sdss():
@@ -106,12 +110,11 @@ def test_fold_geometry_sdss():
     np.testing.assert_allclose(np.hypot(*(p1 - p0).T), 14.73)
 
 
-def test_limits_and_clip():
+def test_limits_and_wrap():
     arr = LAYOUTS["demo-19"].arrays
     ang = np.tile([7.0, 3.5], (len(arr.ids), 1))
     assert not kin.within_limits(arr, ang).any()
-    clipped = kin.clip_to_limits(arr, ang)
-    assert kin.within_limits(arr, clipped).all()
+    assert kin.within_limits(arr, arr.fold).all()
     np.testing.assert_allclose(
         kin.wrap_into_limits(arr, np.full(len(arr.ids), -0.5)), 2 * math.pi - 0.5
     )

@@ -23,6 +23,7 @@ import numpy as np
 
 from astrobot_mnf.collision.clearance import Clearances
 from astrobot_mnf.collision.model import ALPHA_SLOT, BETA_SLOT, NORMAL_EPS, CollisionModel
+from astrobot_mnf.errors import InputError
 
 #: Radius (mm) of the thin "axis" shapes used to resolve penetrating pairs.
 CORE_RADIUS = 1e-12
@@ -47,7 +48,7 @@ class FCLBackend:
 
     def __init__(self, model: CollisionModel, fiducial_shape: str = "sphere"):
         if fiducial_shape not in ("sphere", "cylinder"):
-            raise ValueError(
+            raise InputError(
                 f"fiducial_shape: expected 'sphere' or 'cylinder', got {fiducial_shape!r}"
             )
         self.model = model
@@ -120,7 +121,7 @@ class FCLBackend:
         m = self.model
         i, j = m.rr_pairs[p]
         best = None
-        for si, sj in m._combos.tolist():
+        for si, sj in m.combos.tolist():
             a, b = self._caps.get((i, si)), self._caps.get((j, sj))
             if a is None or b is None:
                 continue
@@ -134,7 +135,7 @@ class FCLBackend:
         m = self.model
         i, f = m.rf_pairs[p]
         best = None
-        for s in m._slots:
+        for s in m.slots:
             a = self._caps.get((i, s))
             if a is None:
                 continue

@@ -22,8 +22,10 @@ from typing import NamedTuple
 import numpy as np
 from scipy.spatial import cKDTree
 
+from astrobot_mnf import kinematics as kin
 from astrobot_mnf.collision.clearance import Clearances
 from astrobot_mnf.collision.segments import point_segment, segment_segment
+from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout.model import Layout
 
 ALPHA_SLOT, BETA_SLOT = 0, 1
@@ -76,14 +78,19 @@ class CollisionModel:
         lever arm of the alpha joint.
     reach_beta : ndarray, shape (N,)
         Largest distance of any beta-capsule surface point from the elbow (mm).
+    slots : list of int
+        Capsule slots some robot has (``BETA_SLOT``, plus ``ALPHA_SLOT`` when any
+        robot has an alpha capsule).
+    combos : ndarray of int, shape (K, 2)
+        Every (slot of i, slot of j) combination a robot-robot pair is measured over.
     """
 
     def __init__(self, layout: Layout, buffer: float = 0.0):
         if not isinstance(layout, Layout):
-            raise TypeError(f"layout: expected a Layout, got {type(layout).__name__}")
+            raise InputError(f"layout: expected a Layout, got {type(layout).__name__}")
         buffer = float(buffer)
         if not math.isfinite(buffer) or buffer < 0:
-            raise ValueError(f"buffer: must be a finite number >= 0 mm, got {buffer!r}")
+            raise InputError(f"buffer: must be a finite number >= 0 mm, got {buffer!r}")
         self.layout = layout
         self.buffer = buffer
         arr = self.arrays = layout.arrays
@@ -100,8 +107,8 @@ class CollisionModel:
         alpha_reach = np.abs(arr.alpha_capsule[:, :2]).max(1) + self.radius[:, ALPHA_SLOT]
         self.reach_alpha = np.where(self.has_alpha, np.fmax(reach, alpha_reach), reach)
         # only slots some robot has take part, so alpha-less layouts pay for one combo
-        self._slots = [ALPHA_SLOT, BETA_SLOT] if self.has_alpha.any() else [BETA_SLOT]
-        self._combos = np.array(list(product(self._slots, self._slots)), dtype=int)
+        self.slots = [ALPHA_SLOT, BETA_SLOT] if self.has_alpha.any() else [BETA_SLOT]
+        self.combos = np.array(list(product(self.slots, self.slots)), dtype=int)
         self.rr_pairs, self.rf_pairs = self._neighbours()
         self._fcl = None
 
@@ -141,25 +148,21 @@ class CollisionModel:
         """
         ang = np.asarray(angles, dtype=float)
         if ang.shape != (self.n_robots, 2):
-            raise ValueError(
+            raise InputError(
                 f"angles: expected shape ({self.n_robots}, 2) (alpha, beta in rad "
                 f"per robot), got {ang.shape}"
             )
         if not np.isfinite(ang).all():
             bad = int(np.argwhere(~np.isfinite(ang))[0, 0])
-            raise ValueError(f"angles: non-finite value for robot index {bad}")
+            raise InputError(f"angles: non-finite value for robot index {bad}")
         return np.where(self.online[:, None], ang, self.arrays.parked)
 
     # -- geometry ------------------------------------------------------------
     def geometry(self, idx: np.ndarray, ang: np.ndarray) -> Geometry:
         """Capsule axes of robots ``idx`` (M,) at angle rows ``ang`` (M, 2)."""
         arr = self.arrays
-        ta = arr.orientation[idx] + ang[:, 0]
-        tb = ta + ang[:, 1]
-        ua = np.stack([np.cos(ta), np.sin(ta)], axis=-1)
-        ub = np.stack([np.cos(tb), np.sin(tb)], axis=-1)
         base = arr.base[idx]
-        elbow = base + arr.alpha_len[idx, None] * ua
+        ua, ub, elbow = kin.arm_frame(arr.orientation[idx], base, arr.alpha_len[idx], ang)
         span = self.cap_span[idx]  # (M, 2, 2)
         seg = np.empty((len(idx), 2, 2, 2))
         seg[:, ALPHA_SLOT] = base[:, None] + span[:, ALPHA_SLOT, :, None] * ua[:, None]
@@ -181,12 +184,12 @@ class CollisionModel:
         when ``gradients`` is False. Offline robots are not zeroed here.
         """
         i, j = self.rr_pairs[pairs, 0], self.rr_pairs[pairs, 1]
-        si, sj = self._combos[:, 0], self._combos[:, 1]
+        si, sj = self.combos[:, 0], self.combos[:, 1]
         d, wi, wj = segment_segment(
             gi.seg[:, si, 0], gi.seg[:, si, 1], gj.seg[:, sj, 0], gj.seg[:, sj, 1]
         )  # (M, K)
         c = d - self.radius[i][:, si] - self.radius[j][:, sj]
-        if len(self._combos) > 1:
+        if len(self.combos) > 1:
             c = np.where(np.isnan(c), np.inf, c)  # absent alpha capsules
             k = np.argmin(c, axis=1)
         else:
@@ -201,7 +204,7 @@ class CollisionModel:
     def rf_eval(self, pairs: np.ndarray, gi: Geometry, gradients: bool = True):
         """Robot-fiducial clearance of rows ``pairs`` (M,): ``(clearance, witness, grad)``."""
         i, f = self.rf_pairs[pairs, 0], self.rf_pairs[pairs, 1]
-        slots = np.array(self._slots)
+        slots = np.array(self.slots)
         fxy = self.fiducial_xy[f][:, None]
         d, _, w = point_segment(fxy, gi.seg[:, slots, 0], gi.seg[:, slots, 1])
         c = d - self.radius[i][:, slots] - self.fiducial_radius[f][:, None]

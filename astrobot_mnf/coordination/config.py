@@ -156,8 +156,3 @@ class RunConfig:
         if extra:
             raise InputError(f"config: unknown setting {extra[0]!r}")
         return cls(**d)
-
-    @classmethod
-    def field_names(cls) -> list[str]:
-        """Names of all settings (what ``--sweep NAME=...`` accepts)."""
-        return [f.name for f in fields(cls)]

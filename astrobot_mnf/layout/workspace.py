@@ -46,9 +46,11 @@ def _partial_zone(arr, i: int, n_alpha: int = 90, n_beta: int = 30):
     a = np.linspace(*arr.alpha_limits[i], n_alpha + 1)
     b = np.linspace(*arr.beta_limits[i], n_beta + 1)
     aa, bb = np.meshgrid(a, b, indexing="ij")
-    th_a = arr.orientation[i] + aa
-    x = arr.base[i, 0] + arr.alpha_len[i] * np.cos(th_a) + arr.beta_len[i] * np.cos(th_a + bb)
-    y = arr.base[i, 1] + arr.alpha_len[i] * np.sin(th_a) + arr.beta_len[i] * np.sin(th_a + bb)
+    _, ub, el = kin.arm_frame(
+        arr.orientation[i], arr.base[i], arr.alpha_len[i], np.stack([aa, bb], axis=-1)
+    )
+    fib = el + arr.beta_len[i] * ub
+    x, y = fib[..., 0], fib[..., 1]
     corners = [
         (x[:-1, :-1], y[:-1, :-1]),
         (x[1:, :-1], y[1:, :-1]),
