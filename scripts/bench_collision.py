@@ -68,11 +68,9 @@ def bench_kernels(layouts, repeat: int, fcl: bool) -> list[dict]:
         row = dict(
             layout=spec, robots=m.n_robots, rr_pairs=len(m.rr_pairs), rf_pairs=len(m.rf_pairs)
         )
+        kernels = (("numpy", numpy_pair_clearances), ("compiled", compiled_pair_clearances))
         for grad in (True, False):
-            for name, fn in (
-                ("numpy", numpy_pair_clearances),
-                ("compiled", compiled_pair_clearances),
-            ):
+            for name, fn in kernels:
 
                 def call(fn=fn, g=grad, m=m, ang=ang, idx=idx):
                     return fn(m, ang, *idx, gradients=g)
@@ -80,6 +78,15 @@ def bench_kernels(layouts, repeat: int, fcl: bool) -> list[dict]:
                 med, best = _times(call, repeat)
                 key = f"{name}_{'grad' if grad else 'nograd'}"
                 row[key + "_ms"], row[key + "_best_ms"] = 1e3 * med, 1e3 * best
+        # the guard's typical call: a few rows, no gradients
+        sub = (np.arange(min(20, len(m.rr_pairs))), np.arange(0), np.arange(min(5, m.n_robots)))
+        for name, fn in kernels:
+
+            def call_sub(fn=fn, m=m, ang=ang, sub=sub):
+                return fn(m, ang, *sub, gradients=False)
+
+            med, best = _times(call_sub, 10 * repeat)
+            row[f"{name}_subset_us"], row[f"{name}_subset_best_us"] = 1e6 * med, 1e6 * best
         if fcl:
             row["fcl_ms"] = 1e3 * _times(lambda m=m, ang=ang: m.fcl_clearances(ang), 3)[0]
         rows.append(row)
@@ -88,11 +95,18 @@ def bench_kernels(layouts, repeat: int, fcl: bool) -> list[dict]:
 
 _CHILD_FIRST_CALL = """
 import time, json
+from pathlib import Path
+def hwm():
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
 t0 = time.perf_counter()
 import numpy as np
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.layout import preset_layout
 m = CollisionModel(preset_layout("demo-19"))
+rss0 = hwm()
 t1 = time.perf_counter()
 import numba
 t2 = time.perf_counter()
@@ -102,7 +116,8 @@ idx = (np.arange(len(m.rr_pairs)), np.arange(len(m.rf_pairs)), np.arange(m.n_rob
 t3 = time.perf_counter()
 compiled_pair_clearances(m, ang, *idx, gradients=True)
 t4 = time.perf_counter()
-print(json.dumps(dict(numba_import_s=t2 - t1, module_import_s=t3 - t2, first_call_s=t4 - t3)))
+print(json.dumps(dict(numba_import_s=t2 - t1, module_import_s=t3 - t2, first_call_s=t4 - t3,
+                      rss_before_numba_mb=rss0, rss_after_first_call_mb=hwm())))
 """
 
 
@@ -154,18 +169,34 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def _verify_child(spec: str, path_file: str) -> dict:
-    """Run in a fresh process: time verify on the saved path, peak RSS before/after."""
+def _verify_child(spec: str, path_file: str, module_file: str = "") -> dict:
+    """Run in a fresh process: time verify on the saved path, peak RSS before/after.
+
+    ``module_file``: a verify module to use instead of the installed one (the
+    reference run of ``--reference COMMIT``).
+    """
     from astrobot_mnf.collision import CollisionModel, verify
+
+    if module_file:
+        import importlib.util
+
+        spec_ = importlib.util.spec_from_file_location("verify_reference", module_file)
+        mod = sys.modules["verify_reference"] = importlib.util.module_from_spec(spec_)
+        spec_.loader.exec_module(mod)
+        verify = mod.verify
 
     m = CollisionModel(_load_layout(spec))
     path = np.load(path_file)
     rss0 = _peak_rss_mb()
     t0 = time.perf_counter()
     rep = verify(m, path)
-    wall = time.perf_counter() - t0
+    first = time.perf_counter() - t0  # includes loading compiled code in a fresh process
     rss1 = _peak_rss_mb()
+    t0 = time.perf_counter()
+    verify(m, path)
+    wall = time.perf_counter() - t0
     return dict(
+        verify_first_s=first,
         verify_s=wall,
         peak_rss_before_mb=rss0,
         peak_rss_after_mb=rss1,
@@ -178,22 +209,34 @@ def _verify_child(spec: str, path_file: str) -> dict:
     )
 
 
-def bench_verify(spec: str, seed: int, kernels, cache: str | None = None) -> dict:
-    """Plan one field, then verify its path in fresh processes (one per kernel)."""
+def bench_verify(spec: str, seed: int, kernels, cache=None, reference=None) -> dict:
+    """Plan one field, then verify its path in fresh processes (one per kernel).
+
+    With ``reference`` (a git commit), also run that commit's ``collision/verify.py``.
+    """
     with tempfile.TemporaryDirectory() as tmp:
         dest = Path(cache) if cache else Path(tmp) / "path.npy"
         out = _plan_path(spec, seed, dest)
         out.update(layout=spec, seed=seed)
-        for kernel in kernels:
+        runs = [(k, k, "") for k in kernels]
+        if reference:
+            ref = Path(tmp) / "verify_reference.py"
+            src = subprocess.run(
+                ["git", "show", f"{reference}:astrobot_mnf/collision/verify.py"],
+                capture_output=True, text=True, check=True, cwd=HERE.parent.parent,
+            ).stdout  # fmt: skip
+            ref.write_text(src)
+            runs.append((f"reference {reference}", "numpy", str(ref)))
+        for label, kernel, module in runs:
             env = dict(os.environ, ASTROBOT_MNF_KERNEL=kernel)
             res = subprocess.run(
-                [sys.executable, str(HERE), "--_verify-child", spec, str(dest)],
+                [sys.executable, str(HERE), "--_verify-child", spec, str(dest), module],
                 capture_output=True,
                 text=True,
                 check=True,
                 env=env,
             )
-            out[kernel] = json.loads(res.stdout.strip().splitlines()[-1])
+            out[label] = json.loads(res.stdout.strip().splitlines()[-1])
     return out
 
 
@@ -208,6 +251,12 @@ def _print_kernels(rows) -> None:
                 f"{r[f'numpy_{g}_best_ms']:.3f}   compiled {c:7.3f} / "
                 f"{r[f'compiled_{g}_best_ms']:.3f}   x{n / c:.1f}"
             )
+        n, c = r["numpy_subset_us"], r["compiled_subset_us"]
+        print(
+            f"{r['layout']:<14}{'':>15}  20 rr + 5 bd rows, us: numpy {n:.1f} / "
+            f"{r['numpy_subset_best_us']:.1f}   compiled {c:.1f} / "
+            f"{r['compiled_subset_best_us']:.1f}"
+        )
         if "fcl_ms" in r:
             print(f"{'':<29}FCL {r['fcl_ms']:.1f}")
 
@@ -224,7 +273,8 @@ def main(argv=None) -> int:
     ap.add_argument("--kernels", nargs="+", default=["numpy", "compiled"])
     ap.add_argument("--path-cache", metavar="NPY", help="keep/reuse the planned path here")
     ap.add_argument("--json", metavar="OUT", help="write the results to this JSON file")
-    ap.add_argument("--_verify-child", nargs=2, help=argparse.SUPPRESS)
+    ap.add_argument("--reference", metavar="COMMIT", help="also verify with COMMIT's verify.py")
+    ap.add_argument("--_verify-child", nargs=3, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args._verify_child:
         print(json.dumps(_verify_child(*args._verify_child)))
@@ -236,21 +286,25 @@ def main(argv=None) -> int:
             v = cold[k]
             print(
                 f"numba {k:<5}: import numba {v['numba_import_s']:.2f} s, compiled module "
-                f"{v['module_import_s']:.2f} s, first call {v['first_call_s']:.2f} s"
+                f"{v['module_import_s']:.2f} s, first call {v['first_call_s']:.2f} s, "
+                f"peak RSS {v['rss_before_numba_mb']:.0f} -> {v['rss_after_first_call_mb']:.0f} MB"
             )
     if args.layouts:
         result["kernels"] = rows = bench_kernels(args.layouts, args.repeat, args.fcl)
         _print_kernels(rows)
     if args.verify:
-        result["verify"] = v = bench_verify(args.verify, args.seed, args.kernels, args.path_cache)
+        result["verify"] = v = bench_verify(
+            args.verify, args.seed, args.kernels, args.path_cache, args.reference
+        )
         print(
             f"verify {v['layout']} seed {v['seed']}: {v['steps']} steps, "
             f"plan {v['plan_wall_s']:.1f} s"
         )
-        for k in args.kernels:
+        for k in [k for k in v if isinstance(v[k], dict)]:
             r = v[k]
             print(
-                f"  {k:<9} verify {r['verify_s']:.2f} s  peak RSS {r['peak_rss_before_mb']:.0f} -> "
+                f"  {k:<18} verify {r['verify_first_s']:.2f} s first, {r['verify_s']:.2f} s again;"
+                f" RSS {r['peak_rss_before_mb']:.0f} -> "
                 f"{r['peak_rss_after_mb']:.0f} MB (+{r['verify_peak_extra_mb']:.0f})  ok={r['ok']} "
                 f"min={r['min_clearance']:.6f} checks={r['n_checks']}"
             )

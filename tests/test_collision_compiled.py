@@ -207,3 +207,20 @@ def test_random_configurations_match_numpy(models, seed, scale, gradients):
     ang = m.prepare(ang)
     ref = P.numpy_pair_clearances(m, ang, *_all(m), gradients=gradients)
     _assert_same(ref, C.compiled_pair_clearances(m, ang, *_all(m), gradients=gradients))
+
+
+def test_read_only_and_strided_inputs(models):
+    m = models["sdss-v-like"]
+    ang = m.prepare(random_angles(m.arrays, np.random.default_rng(3)))
+    rr, rf, bd = _all(m)
+    ref = P.numpy_pair_clearances(m, ang, rr, rf, bd, gradients=True)
+    wide = np.zeros((m.n_robots, 4))
+    wide[:, ::2] = ang  # a strided view
+    ro = ang.copy()
+    ro.flags.writeable = False
+    rr_ro = rr.copy()
+    rr_ro.flags.writeable = False
+    for a, r in ((wide[:, ::2], rr), (ro, rr_ro), (ang.astype(np.float32).astype(float), rr)):
+        got = C.compiled_pair_clearances(m, a, r, rf.astype(np.int32), bd, gradients=True)
+        np.testing.assert_allclose(got.rr, ref.rr, atol=1e-5)
+    _assert_same(ref, C.compiled_pair_clearances(m, ro, rr_ro, rf, bd, gradients=True))

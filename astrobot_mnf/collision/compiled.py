@@ -62,7 +62,9 @@ def kernel_arrays(model: CollisionModel) -> KernelArrays:
     arr = model.arrays
 
     def flat(a, dtype=np.float64):
-        return np.ascontiguousarray(a, dtype=dtype)
+        # always a fresh writeable C array: numba compiles (and caches) one
+        # specialisation per layout / read-only flag, so keep a single one
+        return np.array(a, dtype=dtype, order="C", copy=True)
 
     ka = KernelArrays(
         orientation=flat(arr.orientation),
@@ -81,6 +83,13 @@ def kernel_arrays(model: CollisionModel) -> KernelArrays:
         _CACHE.clear()
     _CACHE[id(model)] = (model, ka)
     return ka
+
+
+def _c_array(a, dtype) -> np.ndarray:
+    # a C-contiguous, writeable array: numba compiles one specialisation per array
+    # layout and read-only flag, so every call must present the same types
+    a = np.ascontiguousarray(a, dtype=dtype)
+    return a if a.flags.writeable else a.copy()
 
 
 def compiled_pair_clearances(
@@ -114,10 +123,8 @@ def compiled_pair_clearances(
 
     ka = kernel_arrays(model)
     gradients = bool(gradients)  # one compiled signature: np.bool_ would compile again
-    ang = np.ascontiguousarray(ang, dtype=np.float64)
-    rr_idx = np.ascontiguousarray(rr_idx, dtype=np.intp).reshape(-1)
-    rf_idx = np.ascontiguousarray(rf_idx, dtype=np.intp).reshape(-1)
-    bd_idx = np.ascontiguousarray(bd_idx, dtype=np.intp).reshape(-1)
+    ang = _c_array(ang, np.float64)
+    rr_idx, rf_idx, bd_idx = (_c_array(v, np.intp).reshape(-1) for v in (rr_idx, rf_idx, bd_idx))
     has_bd = not math.isnan(ka.field_radius)
     nb = len(bd_idx) if has_bd else 0
 
