@@ -224,3 +224,7 @@ def test_read_only_and_strided_inputs(models):
         got = C.compiled_pair_clearances(m, a, r, rf.astype(np.int32), bd, gradients=True)
         np.testing.assert_allclose(got.rr, ref.rr, atol=1e-5)
     _assert_same(ref, C.compiled_pair_clearances(m, ro, rr_ro, rf, bd, gradients=True))
+
+
+def test_warm_up_returns_its_time():
+    assert 0.0 <= C.warm_up() < 600.0

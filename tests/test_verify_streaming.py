@@ -108,6 +108,16 @@ def test_streaming_matches_reference(models, name, shape, seed, amp, steps, stri
     _same(verify(m, traj, stride=stride), reference_verify(m, traj, stride=stride))
 
 
+@pytest.mark.parametrize("case", [CASES[0], CASES[6]])
+def test_numpy_kernel_gives_the_same_report(models, case, monkeypatch):
+    name, shape, seed, amp, steps = case
+    m = models[name]
+    traj = _traj(m, shape, seed, amp, steps)
+    compiled = verify(m, traj)
+    monkeypatch.setenv("ASTROBOT_MNF_KERNEL", "numpy")
+    _same(verify(m, traj), compiled)
+
+
 def test_cases_cover_collisions_and_clean_paths(models):
     verdicts = set()
     kinds = set()
