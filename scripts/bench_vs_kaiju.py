@@ -28,6 +28,7 @@ import dataclasses
 import json
 import os
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -134,9 +135,12 @@ def run_ours(model, layout, start_deg, seed, config) -> dict:
     from astrobot_mnf.targets import assign_targets
 
     assignment = assign_targets(model, targets_from_kaiju(layout, start_deg, seed))
+    c0 = time.process_time()
     res = plan_field(model, assignment, dataclasses.replace(config, seed=int(seed)))
+    cpu = time.process_time() - c0
     return {
         "wall_s": res.wall_s,
+        "cpu_s": cpu,
         "completeness": res.completeness,
         "failed": int(res.failed.size),
         "rejected": len(assignment.problems),
@@ -169,6 +173,8 @@ def run_layout(ck, name, args, settings, config) -> dict:
                 )
         row["ratio_ours_greedy"] = row["ours"]["wall_s"] / row["greedy"]["wall_s"]
         row["ratio_ours_greedy_stop"] = row["ours"]["wall_s"] / row["greedy-stop"]["wall_s"]
+        row["cpu_ratio_ours_greedy"] = row["ours"]["cpu_s"] / row["greedy"]["cpu_s"]
+        row["cpu_ratio_ours_greedy_stop"] = row["ours"]["cpu_s"] / row["greedy-stop"]["cpu_s"]
         row["order"] = list(order)
         print_field(name, row, flush=True)
         fields.append(row)
@@ -185,7 +191,12 @@ def summarize(fields: list[dict]) -> dict:
     """Medians of wall and ratio, completeness, complete fields, motion / bound."""
     out = {
         key + "_median": float(np.median([f[key] for f in fields]))
-        for key in ("ratio_ours_greedy", "ratio_ours_greedy_stop")
+        for key in (
+            "ratio_ours_greedy",
+            "ratio_ours_greedy_stop",
+            "cpu_ratio_ours_greedy",
+            "cpu_ratio_ours_greedy_stop",
+        )
     }
     for p in PLANNERS:
         rows = [f[p] for f in fields]
@@ -194,6 +205,7 @@ def summarize(fields: list[dict]) -> dict:
         coll = [r.get("collisions", r.get("collisions_end", 0)) for r in rows]
         out[p] = {
             "wall_s_median": float(np.median([r["wall_s"] for r in rows])),
+            "cpu_s_median": float(np.median([r["cpu_s"] for r in rows])),
             "completeness_mean": float(comp.mean()),
             "completeness_min": float(comp.min()),
             "fields_complete": int(np.sum(comp == 1.0)),
@@ -208,7 +220,8 @@ def summarize(fields: list[dict]) -> dict:
 
 HEAD = (
     f"{'layout':12s} {'seed':>4s} | {'wall G':>6s} {'Gs':>5s} {'M':>5s} {'ours':>5s} | "
-    f"{'ours/G':>6s} {'/Gs':>5s} | {'compl G':>7s} {'Gs':>7s} {'M':>7s} {'ours':>7s} | "
+    f"{'ours/G':>6s} {'/Gs':>5s} | {'cpu o/G':>7s} {'/Gs':>5s} | "
+    f"{'compl G':>7s} {'Gs':>7s} {'M':>7s} {'ours':>7s} | "
     f"{'mot/LB G':>8s} {'M':>5s} {'ours':>5s} | coll G/Gs/M/ours"
 )
 
@@ -224,7 +237,8 @@ def print_field(name: str, row: dict, flush: bool = False) -> None:
     print(
         f"{name:12s} {row['seed']:4d} | {g['wall_s']:6.2f} {gs['wall_s']:5.2f} "
         f"{m['wall_s']:5.2f} {o['wall_s']:5.2f} | {row['ratio_ours_greedy']:6.2f} "
-        f"{row['ratio_ours_greedy_stop']:5.2f} | {_pct(g['completeness'])} "
+        f"{row['ratio_ours_greedy_stop']:5.2f} | {row['cpu_ratio_ours_greedy']:7.2f} "
+        f"{row['cpu_ratio_ours_greedy_stop']:5.2f} | {_pct(g['completeness'])} "
         f"{_pct(gs['completeness'])} {_pct(m['completeness'])} {_pct(o['completeness'])} | "
         f"{g['ratio']:8.2f} {m['ratio']:5.2f} {o['ratio']:5.2f} | "
         f"{'/'.join(coll)}/{o['collisions']}",
@@ -239,12 +253,15 @@ def print_summary(res: dict) -> None:
     print(
         f"{res['layout']}: {res['robots']} robots, {res['fiducials']} fiducials, {n} fields; "
         f"median ours/greedy wall {s['ratio_ours_greedy_median']:.2f}, "
-        f"ours/greedy-stop {s['ratio_ours_greedy_stop_median']:.2f}"
+        f"ours/greedy-stop {s['ratio_ours_greedy_stop_median']:.2f}; CPU time: ours/greedy "
+        f"{s['cpu_ratio_ours_greedy_median']:.2f}, ours/greedy-stop "
+        f"{s['cpu_ratio_ours_greedy_stop_median']:.2f}"
     )
     for p in PLANNERS:
         q = s[p]
         print(
-            f"  {p:11s} median wall {q['wall_s_median']:.2f} s | completeness mean "
+            f"  {p:11s} median wall {q['wall_s_median']:.2f} s, CPU {q['cpu_s_median']:.2f} s"
+            f" | completeness mean "
             f"{_pct(q['completeness_mean'])} min {_pct(q['completeness_min'])} | complete "
             f"{q['fields_complete']}/{n} | robots failed {q['robots_failed']} | "
             f"motion/LB median (complete fields) {q['motion_ratio_median_complete']:.2f} | "

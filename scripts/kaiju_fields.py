@@ -248,9 +248,10 @@ def plan_kaiju(ck, layout, start_deg, mode: str, seed: int, settings: KaijuSetti
     Returns
     -------
     dict
-        ``wall_s`` (the ``pathGen*`` call only), ``did_fail``, ``n_steps``,
-        ``collisions_end`` (kaiju's ``getNCollisions`` after planning), ``at_fold``
-        (bool ``(N,)``) and ``path_deg`` (``(T, N, 2)`` kaiju angles, step 0 first).
+        ``wall_s`` and ``cpu_s`` (process CPU time) of the ``pathGen*`` call,
+        ``did_fail``, ``n_steps``, ``collisions_end`` (kaiju's ``getNCollisions``
+        after planning), ``at_fold`` (bool ``(N,)``) and ``path_deg`` (``(T, N, 2)``
+        kaiju angles, step 0 first).
     """
     grid = build_grid(ck, layout, seed, settings)
     robots = grid.robotDict
@@ -259,16 +260,14 @@ def plan_kaiju(ck, layout, start_deg, mode: str, seed: int, settings: KaijuSetti
     for k, rid in enumerate(ids):
         robots[rid].setAlphaBeta(float(start_deg[k, 0]), float(start_deg[k, 1]))
         robots[rid].setDestinationAlphaBeta(float(fold[k, 0]), float(fold[k, 1]))
-    if mode in ("greedy", "greedy-stop"):
-        t0 = time.perf_counter()
-        grid.pathGenGreedy(mode == "greedy-stop")
-        wall = time.perf_counter() - t0
-    elif mode == "mdp":
-        t0 = time.perf_counter()
-        grid.pathGenMDP(settings.greed, settings.phobia)
-        wall = time.perf_counter() - t0
-    else:
+    if mode not in MODES:
         raise InputError(f"mode: expected one of {', '.join(MODES)}, got {mode!r}")
+    t0, c0 = time.perf_counter(), time.process_time()
+    if mode == "mdp":
+        grid.pathGenMDP(settings.greed, settings.phobia)
+    else:
+        grid.pathGenGreedy(mode == "greedy-stop")
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     # read after the timed call; pybind converts each robot's path to a list
     alpha = np.array([[p[1] for p in robots[rid].alphaPath] for rid in ids])  # (N, T)
     beta = np.array([[p[1] for p in robots[rid].betaPath] for rid in ids])
@@ -276,6 +275,7 @@ def plan_kaiju(ck, layout, start_deg, mode: str, seed: int, settings: KaijuSetti
     final = np.array([[robots[rid].alpha, robots[rid].beta] for rid in ids])
     return {
         "wall_s": wall,
+        "cpu_s": cpu,
         "did_fail": bool(grid.didFail),
         "n_steps": int(grid.nSteps),
         "collisions_end": int(grid.getNCollisions()),
