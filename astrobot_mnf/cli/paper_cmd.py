@@ -18,8 +18,17 @@ def _table(which: int):
     def run(args) -> int:
         from astrobot_mnf.paper.tables import format_table, run_table
 
+        options = {
+            "max_steps": _positive_int("max-steps", args.max_steps),
+            "flow_max_steps": _positive_int("flow-max-steps", args.flow_max_steps),
+            "ablation_seeds": max(0, args.ablation_seeds),
+        }
         data = run_table(
-            which, _positive_int("seeds", args.seeds), _positive_int("max-steps", args.max_steps)
+            which,
+            _positive_int("seeds", args.seeds),
+            _positive_int("workers", args.workers),
+            args.out,
+            options,
         )
         sys.stdout.write((json.dumps(data) if args.json else format_table(data)) + "\n")
         return 0
@@ -28,7 +37,10 @@ def _table(which: int):
 
 
 def _figures(args) -> int:
+    from astrobot_mnf.cli.outputs import check_output_dir
     from astrobot_mnf.paper.figures import make_figures
+
+    check_output_dir(args.output, "-o")
 
     for p in make_figures(args.output):
         sys.stdout.write(f"{p}\n")
@@ -43,7 +55,20 @@ def register(subparsers) -> None:
         p = sub.add_parser(f"table{which}", help=f"the paper's Table {which}")
         p.add_argument("--json", action="store_true", help="one JSON object on stdout")
         p.add_argument("--seeds", type=int, default=2, help="random scenarios per column")
-        p.add_argument("--max-steps", type=int, default=4000, help="step limit per run")
+        p.add_argument("--workers", type=int, default=1, help="worker processes")
+        p.add_argument(
+            "--out",
+            default="paper-results",
+            help="folder of per-seed JSON results; finished seeds are not rerun",
+        )
+        p.add_argument("--max-steps", type=int, default=4000, help="Algorithm 1 step limit")
+        p.add_argument("--flow-max-steps", type=int, default=20000, help="gradient-flow step limit")
+        p.add_argument(
+            "--ablation-seeds",
+            type=int,
+            default=5 if which == 1 else 0,
+            help="seeds that also run the S_i-resolved alpha (Table 1)",
+        )
         p.set_defaults(func=_table(which))
     p = sub.add_parser("figures", help="trajectory and potential figures (6 agents)")
     p.add_argument("-o", "--output", required=True, help="output directory")

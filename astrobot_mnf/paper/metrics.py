@@ -1,32 +1,100 @@
-"""Comparison metrics between coordination runs."""
+"""Comparison metrics between coordination runs, and confidence intervals over seeds.
+
+A run is anything with ``reached`` (N,) and either ``times`` (N,) plus ``t_end``
+(a :class:`~astrobot_mnf.paper.flow.FlowRun`) or ``convergence_step`` (N,), ``dt``
+and ``steps`` (the outcome of Algorithm 1). :func:`arrival_times` turns both into
+per-agent times, NaN for agents that never arrived.
+"""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from scipy import stats
 
-from astrobot_mnf.coordination.outcome import FieldOutcome as Result
+
+def arrival_times(run) -> tuple[np.ndarray, float]:
+    """Per-agent arrival times (NaN if never) and the time at which the run ended."""
+    reached = np.asarray(run.reached, dtype=bool)
+    if hasattr(run, "times"):
+        times = np.where(reached, np.asarray(run.times, dtype=float), np.nan)
+        return times, float(run.t_end)
+    dt = float(run.dt)
+    steps = np.asarray(run.convergence_step, dtype=float)
+    return np.where(reached, steps * dt, np.nan), float(run.steps) * dt
 
 
-def kappa(result_mnf: Result, result_dnf: Result) -> float:
-    """Convergence factor kappa = max_i T_MNF(i) / max_i T_DNF(i) (paper, Sec. Simulations).
+def completeness(run) -> float:
+    """Fraction of agents that reached their target (computed from ``reached``)."""
+    reached = np.asarray(run.reached, dtype=bool)
+    return float(np.mean(reached)) if reached.size else 1.0
 
-    Both maxima are taken over the agents that reached their target in *both*
-    runs, so an agent the DNF never brings home does not make kappa look better
-    (completeness is reported separately). NaN if no agent reached in both.
+
+def kappa_paper(run_mnf, run_dnf) -> dict:
+    """The paper's convergence factor ``max_i T_MNF(i) / max_i T_DNF(i)`` over *all* agents.
+
+    Defined only when both runs bring every agent home. Otherwise the maxima are
+    censored: an agent that never arrives has T = infinity, and ``T > t_end`` for
+    the run's end time ``t_end``. The result says which case holds:
+
+    ``"exact"``       both complete: ``value`` is kappa;
+    ``"upper"``       only the MNF completes: kappa < ``value`` = T_MNF / t_end(DNF);
+    ``"lower"``       only the DNF completes: kappa > ``value`` = t_end(MNF) / T_DNF;
+    ``"undefined"``   neither completes; ``value`` is None.
+
+    Returns
+    -------
+    dict
+        ``{"kind": ..., "value": float or None}``.
     """
-    both = result_mnf.reached & result_dnf.reached
+    tm, end_m = arrival_times(run_mnf)
+    td, end_d = arrival_times(run_dnf)
+    done_m, done_d = bool(np.all(np.isfinite(tm))), bool(np.all(np.isfinite(td)))
+    max_m = float(np.max(tm)) if done_m and tm.size else 0.0
+    max_d = float(np.max(td)) if done_d and td.size else 0.0
+    if done_m and done_d:
+        return {"kind": "exact", "value": max_m / max_d if max_d > 0 else None}
+    if done_m:
+        return {"kind": "upper", "value": max_m / end_d if end_d > 0 else None}
+    if done_d:
+        return {"kind": "lower", "value": end_m / max_d if max_d > 0 else None}
+    return {"kind": "undefined", "value": None}
+
+
+def kappa_common_agents(run_mnf, run_dnf) -> float:
+    """The earlier variant: both maxima over the agents that reached in *both* runs.
+
+    Not the paper's definition (an agent one method never brings home is simply
+    dropped); kept as a clearly named extra column. NaN if no agent reached in both.
+    """
+    tm, _ = arrival_times(run_mnf)
+    td, _ = arrival_times(run_dnf)
+    both = np.isfinite(tm) & np.isfinite(td)
     if not np.any(both):
         return float("nan")
-    t_m = np.max(result_mnf.convergence_step[both] * result_mnf.dt)
-    t_d = np.max(result_dnf.convergence_step[both] * result_dnf.dt)
-    return float(t_m / t_d) if t_d > 0 else float("nan")
+    t_d = float(np.max(td[both]))
+    return float(np.max(tm[both]) / t_d) if t_d > 0 else float("nan")
 
 
-def completeness(result: Result) -> float:
-    """Fraction of agents that reached their target."""
-    return result.completeness
+def collisions(run) -> int:
+    """Contacts counted over the recorded steps of ``run``."""
+    return int(run.collisions)
 
 
-def collisions(result: Result) -> int:
-    """Contacts counted over the recorded steps of ``result``."""
-    return int(result.collisions)
+def mean_ci(values, level: float = 0.95) -> dict:
+    """Mean and Student-t confidence interval of the finite entries of ``values``.
+
+    Returns ``{"n", "mean", "lo", "hi", "median"}``; with fewer than two values
+    the interval is ``None`` (and everything is ``None`` with none).
+    """
+    x = np.asarray([v for v in values if v is not None and math.isfinite(v)], dtype=float)
+    out = {"n": int(x.size), "mean": None, "lo": None, "hi": None, "median": None}
+    if x.size == 0:
+        return out
+    out["mean"] = float(x.mean())
+    out["median"] = float(np.median(x))
+    if x.size >= 2:
+        half = float(stats.t.ppf(0.5 + level / 2, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+        out["lo"], out["hi"] = out["mean"] - half, out["mean"] + half
+    return out

@@ -14,7 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from astrobot_mnf.coordination.gradient import CoordinatorConfig
+from astrobot_mnf.errors import InputError
+from astrobot_mnf.paper.flow import FlowConfig
 from astrobot_mnf.potentials import DNFParams, MNFParams
+from astrobot_mnf.potentials.params import DecentralizedNFParams
 from astrobot_mnf.scenes.points import PointScene
 
 AGENT_RADIUS = 0.2
@@ -53,6 +56,9 @@ TABLE2 = (
     Setup(100, 50, (40.0, 25.0), 15.0, 0.0001, 50),
 )
 TABLE2_PAPER = (0.522, 0.47, 0.602, 0.689)
+#: Table 2's control: the same coalition counts with lambda2 and lambda3 held at
+#: Table 2's first column, so only the coalitions change.
+TABLE2_CONTROL = tuple(Setup(100, 50, (40.0, 25.0), 12.0, 0.001, s.coalitions) for s in TABLE2)
 
 BETA = 10.0
 LAMBDA1 = 0.4
@@ -100,24 +106,62 @@ def mnf_params(setup: Setup) -> MNFParams:
 
 
 def dnf_params() -> DNFParams:
-    """The DNF baseline's parameters (not given in the paper; see docs/paper-reproduction.md)."""
+    """Parameters of the older Tanner-Kumar-style DNF (kept for the astrobot pipeline tests)."""
     return DNFParams(k=2.0, sensing_radius=1.5)
 
 
-def coordinator_config(method: str, max_steps: int = 4000) -> CoordinatorConfig:
-    """Same speed limit, tolerance and step limit for both methods.
+#: The DNF baseline of the tables (De Gennaro-Jadbabaie form), tuned by
+#: ``python -m astrobot_mnf.paper.tuning``; see docs/paper-reproduction.md.
+DNF_BASELINE = DecentralizedNFParams(k=32.0, sensing_radius=0.5, f_height=0.1, f_width=0.1)
 
-    The step factors differ because the potentials' gradients differ in scale
-    (psi grows like |e|^2, the DNF is bounded by 1): each is chosen so that
-    steps saturate the speed limit away from the target.
+#: Time conventions: "normalized" is Algorithm 1 with every step clipped to the same
+#: length (constant speed); "gradient" is the pure gradient flow dq/dt = -grad phi with
+#: one shared gain, integrated by :mod:`astrobot_mnf.paper.flow`.
+CONVENTIONS = ("normalized", "gradient")
+#: The shared gain of the normalized convention: large enough that every step of
+#: both methods is clipped to ``MAX_STEP`` until arrival (direction only).
+NORMALIZED_GAIN = 1e6
+MAX_STEP = 0.05
+TOLERANCE = 0.05
+#: Stopping clearance of the contact check that caps alpha (one normalized step).
+CONTACT_CLEARANCE = MAX_STEP
+#: Grid spacing of the critical-point search (the narrowest passage between two
+#: objects in an agent's configuration space is 1.5 - 2 * 0.6 = 0.3, six cells).
+CP_SPACING = 0.05
+
+
+def coordinator_config(
+    method: str, convention: str = "normalized", max_steps: int = 4000
+) -> CoordinatorConfig:
+    """Algorithm 1's settings, the same for both methods.
+
+    One gain for both methods (:data:`NORMALIZED_GAIN`), so every step has the
+    length ``MAX_STEP`` per dimension until arrival: a constant-speed planner in
+    which only the direction of the gradient matters. ``method`` is accepted for
+    the callers that name it; it changes nothing. The deadlock window is long
+    (500 steps, 25 length units of motion) so that an agent on a long detour is not
+    stopped as deadlocked.
     """
-    gamma = 1.0 if method == "MNF" else 200.0
+    if convention != "normalized":
+        raise InputError(f"convention: Algorithm 1 runs 'normalized', got {convention!r}")
     return CoordinatorConfig(
-        gamma=gamma,
-        max_step=0.05,
+        gamma=NORMALIZED_GAIN,
+        max_step=MAX_STEP,
         dt=1.0,
         max_steps=max_steps,
-        tolerance=0.05,
-        deadlock_window=300,
+        tolerance=TOLERANCE,
+        deadlock_window=500,
+        deadlock_threshold=1e-3,
+    )
+
+
+def flow_config(max_steps: int = 20000) -> FlowConfig:
+    """The pure gradient flow's settings (gain 1 for both methods)."""
+    return FlowConfig(
+        gain=1.0,
+        s_max=MAX_STEP,
+        max_steps=max_steps,
+        tolerance=TOLERANCE,
+        deadlock_window=500,
         deadlock_threshold=1e-3,
     )

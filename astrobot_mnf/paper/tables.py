@@ -1,93 +1,144 @@
-"""Tables 1-2 of the seed paper: run MNF and DNF on seeded scenarios, summarise."""
+"""Tables 1-2 of the seed paper: aggregate the per-seed results into columns with 95% CIs."""
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
-from astrobot_mnf.coordination.gradient import coordinate
 from astrobot_mnf.paper import scenarios as sc
-from astrobot_mnf.paper.metrics import kappa
-from astrobot_mnf.potentials import DNF, MNF, Association
+from astrobot_mnf.paper.engine import load, run_seeds
+from astrobot_mnf.paper.metrics import mean_ci
+
+DEFAULT_OPTIONS = {"max_steps": 4000, "flow_max_steps": 20000, "ablation_seeds": 5}
 
 
-def run_scenario(setup: sc.Setup, seed: int, max_steps: int = 4000) -> dict:
-    """MNF and DNF on one seeded scenario; a JSON-ready entry with ``kappa``."""
-    scene, q0 = sc.make_scenario(setup, seed)
-    assoc = (
-        Association.total(setup.agents)
-        if setup.coalitions == 1
-        else Association.uniform(setup.agents, setup.coalitions)
-    )
-    t0 = time.perf_counter()
-    mnf = MNF(sc.mnf_params(setup), assoc)
-    rm = coordinate(scene, mnf, sc.coordinator_config("MNF", max_steps), q0)
-    rd = coordinate(scene, DNF(sc.dnf_params()), sc.coordinator_config("DNF", max_steps), q0)
-    k = kappa(rm, rd)
+def _convention(entries: list[dict]) -> dict:
+    """Summary of one column under one convention over the seeds' entries."""
+    kinds = [e["kappa_paper"]["kind"] for e in entries]
+    exact = [e["kappa_paper"]["value"] for e in entries if e["kappa_paper"]["kind"] == "exact"]
+    upper = [e["kappa_paper"]["value"] for e in entries if e["kappa_paper"]["kind"] == "upper"]
     return {
-        "seed": int(seed),
-        "kappa": None if not np.isfinite(k) else k,
-        "alpha_dagger_mean": float(np.mean(mnf.alpha)),
-        "alpha_dagger_median": float(np.median(mnf.alpha)),
-        "alpha_dagger_verified": float(np.mean([s.verified for s in mnf.solves])),
-        "mnf": rm.summary(),
-        "dnf": rd.summary(),
-        "wall_s": time.perf_counter() - t0,
+        "mnf_completeness": mean_ci([e["mnf"]["completeness"] for e in entries]),
+        "dnf_completeness": mean_ci([e["dnf"]["completeness"] for e in entries]),
+        "mnf_complete_seeds": sum(e["mnf"]["completeness"] == 1.0 for e in entries),
+        "dnf_complete_seeds": sum(e["dnf"]["completeness"] == 1.0 for e in entries),
+        "collisions_mnf": int(sum(e["mnf"]["collisions"] for e in entries)),
+        "collisions_dnf": int(sum(e["dnf"]["collisions"] for e in entries)),
+        "kappa_paper": mean_ci(exact),
+        "kappa_kinds": {k: kinds.count(k) for k in ("exact", "upper", "lower", "undefined")},
+        "kappa_upper_bound_median": float(np.median(upper)) if upper else None,
+        "kappa_common_agents": mean_ci([e["kappa_common_agents"] for e in entries]),
+        "mnf_t_max": mean_ci([e["mnf"]["t_max"] for e in entries]),
+        "dnf_t_max_reached": mean_ci([e["dnf"]["t_max"] for e in entries]),
     }
 
 
-def run_table(which: int, seeds: int = 2, max_steps: int = 4000) -> dict:
-    """Table ``which`` (1 or 2) over ``seeds`` random scenarios per column."""
-    setups = sc.TABLE1 if which == 1 else sc.TABLE2
-    columns = []
-    for c, setup in enumerate(setups):
-        entries = [run_scenario(setup, 1000 * (c + 1) + s, max_steps) for s in range(seeds)]
-        ks = np.array([e["kappa"] for e in entries if e["kappa"] is not None], dtype=float)
-        paper = sc.TABLE1_PAPER[c] if which == 1 else (sc.TABLE2_PAPER[c], None)
-        columns.append(
-            {
-                "agents": setup.agents,
-                "obstacles": setup.obstacles,
-                "area": list(setup.area),
-                "coalitions": setup.coalitions,
-                "lambda2": setup.lambda2,
-                "lambda3": setup.lambda3,
-                "beta": sc.BETA,
-                "lambda1": sc.LAMBDA1,
-                "kappa_mean": float(ks.mean()) if ks.size else None,
-                "kappa_std": float(ks.std()) if ks.size else None,
-                "alpha_dagger_median": float(
-                    np.median([e["alpha_dagger_median"] for e in entries])
-                ),
-                "mnf_completeness": float(np.mean([e["mnf"]["completeness"] for e in entries])),
-                "dnf_completeness": float(np.mean([e["dnf"]["completeness"] for e in entries])),
-                "collisions_mnf": int(sum(e["mnf"]["collisions"] for e in entries)),
-                "collisions_dnf": int(sum(e["dnf"]["collisions"] for e in entries)),
-                "paper_kappa": paper[0],
-                "paper_alpha_dagger": paper[1],
-                "scenarios": entries,
-            }
+def summarize_column(entries: list[dict], setup: sc.Setup, paper: tuple) -> dict:
+    """One table column: setup, the paper's values, alpha-dagger and both conventions."""
+    alpha = [e["alpha"] for e in entries]
+    return {
+        "agents": setup.agents,
+        "obstacles": setup.obstacles,
+        "area": list(setup.area),
+        "coalitions": setup.coalitions,
+        "lambda1": sc.LAMBDA1,
+        "lambda2": setup.lambda2,
+        "lambda3": setup.lambda3,
+        "beta": sc.BETA,
+        "seeds": len(entries),
+        "paper_kappa": paper[0],
+        "paper_alpha_dagger": paper[1],
+        "alpha_dagger_median": float(np.median([a["alpha_median"] for a in alpha])),
+        "alpha_dagger_p90": float(np.median([a["alpha_p90"] for a in alpha])),
+        "alpha_dagger_verified": mean_ci([a["verified"] for a in alpha]),
+        "alpha_dagger_capped": float(np.mean([a["capped"] for a in alpha])),
+        "solve_s": float(np.mean([e["solve_s"] for e in entries])),
+        "conventions": {
+            conv: _convention([e["runs"][conv] for e in entries]) for conv in sc.CONVENTIONS
+        },
+    }
+
+
+def aggregate(table: int, rows: list[dict]) -> dict:
+    """Columns (and Table 2's control, Table 1's S-resolved ablation) from seed results."""
+    data = {"table": table, "seeds": [r["seed"] for r in rows], "columns": []}
+    if table == 1:
+        for c, setup in enumerate(sc.TABLE1):
+            col = [r["columns"][c] for r in rows]
+            data["columns"].append(summarize_column(col, setup, sc.TABLE1_PAPER[c]))
+        data["resolved"] = []
+        for c, setup in enumerate(sc.TABLE1):
+            col = [r["columns"][c]["resolved"] for r in rows if "resolved" in r["columns"][c]]
+            if col:
+                data["resolved"].append(summarize_column(col, setup, sc.TABLE1_PAPER[c]))
+        return data
+    for key, setups in (("columns", sc.TABLE2), ("control", sc.TABLE2_CONTROL)):
+        data[key] = [
+            summarize_column([r[key][c] for r in rows], s, (sc.TABLE2_PAPER[c], None))
+            for c, s in enumerate(setups)
+        ]
+    return data
+
+
+def run_table(
+    which: int, seeds: int = 2, workers: int = 1, out="paper-results", options=None
+) -> dict:
+    """Run (or resume) seeds ``0 .. seeds-1`` of Table ``which`` and aggregate them."""
+    opts = dict(DEFAULT_OPTIONS, **(options or {}))
+    run_seeds(which, range(seeds), workers, out, opts)
+    return aggregate(which, load(which, range(seeds), out))
+
+
+def _ci(s: dict, digits: int = 3) -> str:
+    if s["mean"] is None:
+        return "n/a"
+    if s["lo"] is None:
+        return f"{s['mean']:.{digits}f}"
+    return f"{s['mean']:.{digits}f} [{s['lo']:.{digits}f}, {s['hi']:.{digits}f}]"
+
+
+def _label(table: int, col: dict) -> str:
+    if table == 2:
+        return f"K={col['coalitions']}"
+    return f"{col['agents']}/{col['obstacles']}"
+
+
+def format_columns(table: int, columns: list[dict], title: str) -> list[str]:
+    """Text lines for one block of columns (both conventions)."""
+    lines = [title]
+    for conv in sc.CONVENTIONS:
+        lines.append(f"  convention: {conv}")
+        lines.append(
+            f"  {'column':>8} {'kappa (paper def.) 95% CI':>27} {'n':>3} {'paper':>6} "
+            f"{'compl MNF':>9} {'compl DNF':>9} {'kappa common':>13} {'coll':>5} "
+            f"{'alpha-dag':>9} {'verif':>5}"
         )
-    return {"table": which, "seeds": seeds, "max_steps": max_steps, "columns": columns}
+        for col in columns:
+            v = col["conventions"][conv]
+            common = _ci(v["kappa_common_agents"], 2)
+            lines.append(
+                f"  {_label(table, col):>8} {_ci(v['kappa_paper']):>27} "
+                f"{v['kappa_paper']['n']:>3} {col['paper_kappa']:>6.3f} "
+                f"{v['mnf_completeness']['mean']:>9.4f} {v['dnf_completeness']['mean']:>9.4f} "
+                f"{common:>13} "
+                f"{v['collisions_mnf'] + v['collisions_dnf']:>5} "
+                f"{col['alpha_dagger_median']:>9.1f} {col['alpha_dagger_verified']['mean']:>5.2f}"
+            )
+    return lines
 
 
 def format_table(data: dict) -> str:
     """Plain-text rendering of :func:`run_table` output."""
-    head = "coalitions" if data["table"] == 2 else "agents/obst"
-    lines = [
-        f"Table {data['table']} ({data['seeds']} seeds per column)",
-        f"{head:>12} {'kappa':>14} {'paper':>6} {'alpha-dag':>9} {'paper':>6} "
-        f"{'compl MNF':>9} {'compl DNF':>9} {'coll':>5}",
-    ]
-    for c in data["columns"]:
-        label = str(c["coalitions"]) if data["table"] == 2 else f"{c['agents']}/{c['obstacles']}"
-        k = f"{c['kappa_mean']:.3f}+-{c['kappa_std']:.3f}" if c["kappa_mean"] is not None else "n/a"
-        pa = c["paper_alpha_dagger"]
-        lines.append(
-            f"{label:>12} {k:>14} {c['paper_kappa']:>6.3f} "
-            f"{c['alpha_dagger_median']:>9.2f} {pa if pa else '-':>6} "
-            f"{c['mnf_completeness']:>9.2f} {c['dnf_completeness']:>9.2f} "
-            f"{c['collisions_mnf'] + c['collisions_dnf']:>5}"
+    t = data["table"]
+    lines = format_columns(t, data["columns"], f"Table {t} ({len(data['seeds'])} seeds)")
+    if t == 2:
+        lines += format_columns(t, data["control"], "Control: lambda2 = 12, lambda3 = 0.001")
+    elif data.get("resolved"):
+        n = data["resolved"][0]["seeds"]
+        lines += format_columns(
+            t, data["resolved"], f"Ablation: alpha re-solved as S_i falls ({n} seeds)"
         )
+    lines.append(
+        "kappa (paper def.) = max_i T_MNF / max_i T_DNF over all agents, on the seeds where "
+        "both complete (n); 'kappa common' is the earlier variant over agents reached by both."
+    )
     return "\n".join(lines)

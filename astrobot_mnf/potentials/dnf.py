@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from astrobot_mnf.potentials.params import DNFParams
+from astrobot_mnf.potentials.params import DecentralizedNFParams, DNFParams
 from astrobot_mnf.potentials.sums import per_agent_sums
 from astrobot_mnf.scenes.base import Scene, SceneDistances
 
@@ -81,3 +81,92 @@ class DNF:
         factor = g * (gamma**k + g) ** (-1.0 / k - 1.0)
         grad_gamma = 2.0 * e / self.scale
         return factor[:, None] * (grad_gamma - (gamma / k)[:, None] * dlog)
+
+
+def cooperation(g: np.ndarray, height: float, width: float) -> tuple[np.ndarray, np.ndarray]:
+    """The cooperation term f(G) of Dimarogonas et al. and its derivative.
+
+    ``f(G) = Y (1 - 3 (G/X)^2 + 2 (G/X)^3)`` for ``G <= X``, 0 beyond: C^1, f(0) = Y,
+    f(X) = f'(X) = 0. It is what keeps an agent that sits at its target (gamma = 0)
+    responsive: without it phi_i = 0 / G^(1/k) would ignore a neighbour closing in.
+    """
+    x = np.clip(g / width, 0.0, 1.0)
+    f = height * (1.0 - 3.0 * x**2 + 2.0 * x**3)
+    df = height * (-6.0 * x + 6.0 * x**2) / width
+    return f, df
+
+
+class DecentralizedNF:
+    """The decentralized navigation function of De Gennaro and Jadbabaie (ACC 2006).
+
+    The seed paper's DNF reference. Each agent i descends
+
+        phi_i = (gamma_i + f_i) / ((gamma_i + f_i)^k + G_i)^(1/k),
+        gamma_i = |e_i|^2 / L^2,  G_i = prod_j sigma(d_ij) * prod_walls sigma(d_iw),
+
+    with the local-sensing bump :func:`sigma` (only objects and walls closer than
+    the sensing radius count) and the cooperation term f_i = f(G_i) of
+    :func:`cooperation`. The walls of the configuration box are obstacles (the
+    reference uses a circular workspace whose boundary term is R^2 - |q|^2; ours is
+    the four walls of the rectangle, each with the same bump).
+
+    Gradient (own configuration), with dlog = sum sigma'/sigma grad d = grad G / G:
+
+        grad phi_i = G (u^k + G)^(-1/k-1) [grad gamma + (f'(G) G - u/k) dlog],  u = gamma + f.
+
+    Parameters
+    ----------
+    params : DecentralizedNFParams
+    """
+
+    name = "DNF"
+
+    def __init__(self, params: DecentralizedNFParams | None = None):
+        self.params = params or DecentralizedNFParams()
+
+    def prepare(self, scene: Scene, q0: np.ndarray | None = None) -> None:
+        """Bind to ``scene`` and fix the length scale L and the wall positions."""
+        self.scene = scene
+        self.targets = np.asarray(scene.targets, dtype=float)
+        self.lower = np.asarray(scene.lower, dtype=float)
+        self.upper = np.asarray(scene.upper, dtype=float)
+        self.inset = float(getattr(scene, "agent_radius", 0.0))
+        self.scale = float(self.params.scale or np.max(self.upper - self.lower))
+
+    def _parts(self, q: np.ndarray, dist: SceneDistances):
+        n = len(self.targets)
+        p = self.params
+        q = np.asarray(q, dtype=float)
+        e = (q - self.targets) / self.scale
+        gamma = np.einsum("ij,ij->i", e, e)
+        sp, dsp = sigma(np.maximum(dist.pair, p.d_floor), p.sensing_radius)
+        so, dso = sigma(np.maximum(dist.obstacle, p.d_floor), p.sensing_radius)
+        logg, dlog = per_agent_sums(
+            n, self.scene.pairs, self.scene.obstacle_pairs, dist,
+            np.log(sp), np.log(so), dsp / sp, dso / so,
+        )  # fmt: skip
+        if p.walls:
+            # Clearance to the low and high wall in each dimension, (N, 2) each.
+            low = np.maximum(q - self.lower - self.inset, p.d_floor)
+            high = np.maximum(self.upper - q - self.inset, p.d_floor)
+            sl, dsl = sigma(low, p.sensing_radius)
+            sh, dsh = sigma(high, p.sensing_radius)
+            logg = logg + np.sum(np.log(sl) + np.log(sh), axis=1)
+            dlog = dlog + dsl / sl - dsh / sh
+        g = np.exp(logg)
+        f, df = cooperation(g, p.f_height, p.f_width)
+        return e, gamma + f, g, df, dlog
+
+    def value(self, q: np.ndarray, dist: SceneDistances) -> np.ndarray:
+        """phi_i for every agent, shape (N,), in [0, 1]."""
+        _, u, g, _, _ = self._parts(q, dist)
+        k = self.params.k
+        return u / (u**k + g) ** (1.0 / k)
+
+    def gradient(self, q: np.ndarray, dist: SceneDistances) -> np.ndarray:
+        """Gradient of phi_i w.r.t. q_i, shape (N, 2)."""
+        e, u, g, df, dlog = self._parts(q, dist)
+        k = self.params.k
+        factor = g * (u**k + g) ** (-1.0 / k - 1.0)
+        inner = 2.0 * e / self.scale + (df * g - u / k)[:, None] * dlog
+        return factor[:, None] * inner

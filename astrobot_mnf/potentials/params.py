@@ -78,3 +78,44 @@ class DNFParams:
         positive("d_floor", self.d_floor)
         if self.scale is not None:
             positive("scale", self.scale)
+
+
+@dataclass(frozen=True)
+class DecentralizedNFParams:
+    """Parameters of the De Gennaro-Jadbabaie decentralized navigation function.
+
+    Attributes
+    ----------
+    k : float
+        Tuning exponent of phi = (gamma + f) / ((gamma + f)^k + G)^(1/k) (> 0).
+    sensing_radius : float
+        Clearance beyond which a neighbour or a wall no longer contributes to G (> 0).
+    f_height : float
+        Y, the value of f at G = 0 (> 0): it keeps phi = 1 on a contact even at the target.
+    f_width : float
+        X, the G below which f is active (> 0); f and f' vanish at G = X.
+    scale : float or None
+        Length that makes gamma = |e|^2 / scale^2 dimensionless; ``None`` uses the
+        largest extent of the scene's configuration box.
+    walls : bool
+        Whether the four walls of the configuration box count as obstacles in G.
+    d_floor : float
+        Clearances are floored to this value inside log-terms (> 0).
+    """
+
+    k: float = 16.0
+    sensing_radius: float = 0.5
+    f_height: float = 0.1
+    f_width: float = 0.1
+    scale: float | None = None
+    walls: bool = True
+    d_floor: float = 1e-6
+
+    def __post_init__(self):
+        positive("k", self.k)
+        positive("sensing_radius", self.sensing_radius)
+        positive("f_height", self.f_height)
+        positive("f_width", self.f_width)
+        positive("d_floor", self.d_floor)
+        if self.scale is not None:
+            positive("scale", self.scale)

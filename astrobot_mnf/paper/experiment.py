@@ -1,0 +1,148 @@
+"""One seed of a paper table: every column's MNF and DNF runs under both time conventions.
+
+The unit of work of :mod:`astrobot_mnf.paper.engine`. A seed of Table 1 is one
+random scenario per column (scene seed ``1000 * (column + 1) + seed``, as before).
+A seed of Table 2 is *one* swarm (scene seed ``5000 + seed``) shared by every
+coalition count and by the control columns, so the coalition effect is not mixed
+with scenario differences; the DNF does not depend on coalitions and runs once.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from astrobot_mnf.coordination.gradient import coordinate
+from astrobot_mnf.paper import scenarios as sc
+from astrobot_mnf.paper.confined_mnf import ConfinedMNF
+from astrobot_mnf.paper.flow import gradient_flow
+from astrobot_mnf.paper.metrics import (
+    arrival_times,
+    completeness,
+    kappa_common_agents,
+    kappa_paper,
+)
+from astrobot_mnf.potentials import Association
+from astrobot_mnf.potentials.dnf import DecentralizedNF
+
+TABLE2_SWARM_SEED = 5000
+
+
+def confined_mnf(setup: sc.Setup, peer_mode: str = "zero", solution=None) -> ConfinedMNF:
+    """The tables' MNF for one column: alpha solved on the fine grid with the contact cap."""
+    return ConfinedMNF(
+        sc.mnf_params(setup),
+        association(setup),
+        peer_mode=peer_mode,
+        spacing=sc.CP_SPACING,
+        clearance=sc.CONTACT_CLEARANCE,
+        solution=solution,
+    )
+
+
+def association(setup: sc.Setup) -> Association:
+    """Total association for one coalition, else ``Association.uniform``."""
+    if setup.coalitions == 1:
+        return Association.total(setup.agents)
+    return Association.uniform(setup.agents, setup.coalitions)
+
+
+def run_once(scene, potential, q0, convention: str, options: dict):
+    """One run of ``potential`` under ``convention``; returns (run, JSON summary)."""
+    t0 = time.perf_counter()
+    if convention == "normalized":
+        cfg = sc.coordinator_config(potential.name, "normalized", options["max_steps"])
+        run = coordinate(scene, potential, cfg, q0)
+    else:
+        run = gradient_flow(scene, potential, sc.flow_config(options["flow_max_steps"]), q0)
+    times, t_end = arrival_times(run)
+    reached = np.asarray(run.reached, dtype=bool)
+    summary = {
+        "completeness": completeness(run),
+        "reached": int(reached.sum()),
+        "agents": int(reached.size),
+        "collisions": int(run.collisions),
+        "t_max": float(np.nanmax(times)) if reached.any() else None,
+        "t_end": t_end,
+        "steps": int(run.steps),
+        "censored_agents": int((~reached).sum()),
+        "wall_s": time.perf_counter() - t0,
+    }
+    return run, summary
+
+
+def compare(scene, mnf, dnf_runs: dict, q0, options: dict) -> dict:
+    """MNF under both conventions next to the given DNF runs, with both kappas."""
+    out = {}
+    for conv in sc.CONVENTIONS:
+        run_m, sum_m = run_once(scene, mnf, q0, conv, options)
+        run_d, sum_d = dnf_runs[conv]
+        k_common = kappa_common_agents(run_m, run_d)
+        out[conv] = {
+            "mnf": sum_m,
+            "dnf": sum_d,
+            "kappa_paper": kappa_paper(run_m, run_d),
+            "kappa_common_agents": k_common if np.isfinite(k_common) else None,
+        }
+    return out
+
+
+def dnf_runs(scene, q0, options: dict) -> dict:
+    """The DNF baseline under both conventions."""
+    return {
+        conv: run_once(scene, DecentralizedNF(sc.DNF_BASELINE), q0, conv, options)
+        for conv in sc.CONVENTIONS
+    }
+
+
+def table1_seed(seed: int, options: dict) -> dict:
+    """Every Table 1 column for one seed (plus the S_i-resolved ablation on early seeds)."""
+    columns = []
+    for c, setup in enumerate(sc.TABLE1):
+        scene, q0 = sc.make_scenario(setup, 1000 * (c + 1) + seed)
+        t0 = time.perf_counter()
+        mnf = confined_mnf(setup)
+        mnf.prepare(scene, q0)
+        entry = {"column": c, "alpha": mnf.report(), "solve_s": time.perf_counter() - t0}
+        dnf = dnf_runs(scene, q0, options)
+        entry["runs"] = compare(scene, mnf, dnf, q0, options)
+        if seed < options.get("ablation_seeds", 0):
+            t0 = time.perf_counter()
+            res = confined_mnf(setup, "resolved")
+            res.prepare(scene, q0)
+            entry["resolved"] = {
+                "alpha": res.report(),
+                "solve_s": time.perf_counter() - t0,
+                "runs": compare(scene, res, dnf, q0, options),
+            }
+        columns.append(entry)
+    return {"table": 1, "seed": int(seed), "columns": columns}
+
+
+def table2_seed(seed: int, options: dict) -> dict:
+    """Every Table 2 column and control column on one shared swarm."""
+    base = sc.TABLE2[0]
+    scene, q0 = sc.make_scenario(base, TABLE2_SWARM_SEED + seed)
+    dnf = dnf_runs(scene, q0, options)
+    solved: dict[float, ConfinedMNF] = {}
+    out = {"table": 2, "seed": int(seed), "columns": [], "control": []}
+    for key, setups in (("columns", sc.TABLE2), ("control", sc.TABLE2_CONTROL)):
+        for c, setup in enumerate(setups):
+            t0 = time.perf_counter()
+            mnf = confined_mnf(setup, solution=solved.get(setup.lambda2))
+            mnf.prepare(scene, q0)
+            solved.setdefault(setup.lambda2, mnf)
+            entry = {"column": c, "alpha": mnf.report(), "solve_s": time.perf_counter() - t0}
+            entry["runs"] = compare(scene, mnf, dnf, q0, options)
+            out[key].append(entry)
+    return out
+
+
+def run_seed(table: int, seed: int, options: dict) -> dict:
+    """Entry point of a worker: one seed of ``table`` (1 or 2)."""
+    t0 = time.perf_counter()
+    out = table1_seed(seed, options) if table == 1 else table2_seed(seed, options)
+    out["wall_s"] = time.perf_counter() - t0
+    out["options"] = dict(options)
+    return out
