@@ -28,6 +28,7 @@ from astrobot_mnf.assignment.catalog import (
     random_catalog,
     save_catalog,
 )
+from astrobot_mnf.assignment.exact import solve_exact
 from astrobot_mnf.assignment.greedy import fill_choice, solve_greedy
 from astrobot_mnf.assignment.ilp import Solution, solve_ilp
 from astrobot_mnf.assignment.output import target_rows, to_targets, write_targets
@@ -52,6 +53,7 @@ __all__ = [
     "parse_catalog_json",
     "random_catalog",
     "save_catalog",
+    "solve_exact",
     "solve_greedy",
     "solve_ilp",
     "target_rows",

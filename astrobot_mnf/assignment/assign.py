@@ -8,8 +8,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from astrobot_mnf.assignment.catalog import Catalog
-from astrobot_mnf.assignment.greedy import _State, fill_choice, robot_bound, solve_greedy
-from astrobot_mnf.assignment.ilp import Solution, solve_ilp
+from astrobot_mnf.assignment.exact import solve_exact
+from astrobot_mnf.assignment.greedy import _State, fill_choice, solve_greedy
+from astrobot_mnf.assignment.ilp import Solution
 from astrobot_mnf.assignment.plannability import DEFAULT_MAX_ROUNDS, PlanLoop, plannable_assignment
 from astrobot_mnf.assignment.problem import DEFAULT_MARGIN_MM, Problem, build_problem
 from astrobot_mnf.errors import InputError
@@ -124,21 +125,17 @@ def solver_for(problem: Problem, config: AssignConfig):
         return lambda forbidden=None, fixed=None: solve_greedy(problem, forbidden, fixed)
 
     def ilp(forbidden=None, fixed=None):
-        # dense catalogs: when greedy already gives every robot its best weight, it is
-        # optimal (the per-robot bound is met) and the integer program is not needed
-        t0 = time.perf_counter()
-        g = solve_greedy(problem, forbidden, fixed, bound=False)
-        bound = robot_bound(problem, forbidden)
-        if g.weight >= bound - 1e-9:
-            wall = time.perf_counter() - t0
-            return Solution(g.choice, g.weight, bound, 0.0, "optimal_robot_bound", wall)
-        return solve_ilp(problem, config.time_limit_s, forbidden=forbidden, fixed=fixed)
+        return solve_exact(problem, config.time_limit_s, forbidden=forbidden, fixed=fixed)
 
     return ilp
 
 
 def assign_catalog(
-    model, catalog: Catalog, config: AssignConfig | None = None, run_config=None
+    model,
+    catalog: Catalog,
+    config: AssignConfig | None = None,
+    run_config=None,
+    problem: Problem | None = None,
 ) -> AssignResult:
     """Choose, plan and explain the assignment of ``catalog`` on ``model``'s layout.
 
@@ -149,6 +146,9 @@ def assign_catalog(
     config : AssignConfig, optional
     run_config : RunConfig, optional
         Planner settings (default ``RunConfig()``).
+    problem : Problem, optional
+        A problem already built for this catalog (to compare methods on one build);
+        ``wall_s`` then excludes the build.
 
     Returns
     -------
@@ -156,7 +156,8 @@ def assign_catalog(
     """
     config = config or AssignConfig()
     t0 = time.perf_counter()
-    problem = build_problem(model, catalog, margin=config.margin_mm)
+    if problem is None:
+        problem = build_problem(model, catalog, margin=config.margin_mm)
     solve = solver_for(problem, config)
     t1 = time.perf_counter()
     sol = solve()

@@ -106,6 +106,25 @@ def _rows(problem: Problem):
     return (np.concatenate(ri), np.concatenate(ci), np.concatenate(vi)), np.concatenate(rhs)
 
 
+def constraint_matrix(problem: Problem):
+    """``(A, b)`` of ``A x <= b`` over all candidates, built once per problem."""
+    from scipy.sparse import csr_array
+
+    if "matrix" not in problem.cache:
+        (r, col, v), rhs = _rows(problem)
+        a = csr_array((v, (r, col)), shape=(len(rhs), len(problem.cands)))
+        problem.cache["matrix"] = (a, rhs)
+    return problem.cache["matrix"]
+
+
+def _restrict(a, rhs, cols: np.ndarray):
+    """Rows of ``A[:, cols]`` that still constrain binaries (2+ entries, or ``<= 0``)."""
+    sub = a[:, cols].tocsr()
+    nnz = np.diff(sub.indptr)
+    keep = (nnz >= 2) | ((nnz == 1) & (rhs < 1))
+    return sub[keep], rhs[keep]
+
+
 def solve_ilp(
     problem: Problem,
     time_limit: float = 10.0,
@@ -113,8 +132,9 @@ def solve_ilp(
     fixed: np.ndarray | None = None,
     mip_rel_gap: float = 1e-6,
     relax: bool = False,
+    columns: np.ndarray | None = None,
 ) -> Solution:
-    """The best-weight assignment (within ``time_limit`` seconds).
+    """The best-weight assignment (within ``time_limit`` seconds), by HiGHS.
 
     Parameters
     ----------
@@ -130,43 +150,46 @@ def solve_ilp(
         Relative gap at which HiGHS stops.
     relax : bool
         Solve the LP relaxation only (its optimum is an upper bound).
+    columns : ndarray of bool, shape (C,), optional
+        Solve over these candidates only (the others are 0); the bound is then the
+        restricted problem's.
 
     Returns
     -------
     Solution
     """
     from scipy.optimize import Bounds, LinearConstraint, milp
-    from scipy.sparse import csr_array
 
     t0 = time.perf_counter()
     c = problem.cands
-    n_c = len(c)
-    ub = problem.usable.astype(float)
+    allowed = problem.usable.copy()
     if forbidden is not None:
-        ub[forbidden] = 0.0
-    lb = np.zeros(n_c)
+        allowed &= ~forbidden
+    if columns is not None:
+        allowed &= columns
+    lb = np.zeros(len(c))
     if fixed is not None and len(fixed):
+        allowed[fixed] = True
         lb[fixed] = 1.0
-        ub[fixed] = 1.0
-    if n_c == 0 or not ub.any():
+    cols = np.flatnonzero(allowed)
+    if not cols.size:
         return Solution(np.zeros(0, np.intp), 0.0, 0.0, 0.0, "optimal", time.perf_counter() - t0)
-    (r, col, v), rhs = _rows(problem)
-    a = csr_array((v, (r, col)), shape=(len(rhs), n_c))
+    a, rhs = _restrict(*constraint_matrix(problem), cols)
+    w = c.weight[cols]
     res = milp(
-        -c.weight,
-        integrality=np.zeros(n_c) if relax else np.ones(n_c),
-        bounds=Bounds(lb, ub),
-        constraints=LinearConstraint(a, -np.inf, rhs),
+        -w,
+        integrality=np.zeros(cols.size) if relax else np.ones(cols.size),
+        bounds=Bounds(lb[cols], np.ones(cols.size)),
+        constraints=LinearConstraint(a, -np.inf, rhs) if len(rhs) else None,
         options={"time_limit": float(time_limit), "mip_rel_gap": mip_rel_gap, "disp": False},
     )
     wall = time.perf_counter() - t0
     if res.x is None:
-        status = "no_solution" if res.status != 1 else "time_limit_no_solution"
-        return Solution(np.zeros(0, np.intp), 0.0, float(c.weight @ ub), 1.0, status, wall)
+        status = "time_limit_no_solution" if res.status == 1 else f"status_{res.status}"
+        return Solution(np.zeros(0, np.intp), 0.0, float(w.sum()), 1.0, status, wall)
     if relax:
-        bound = -float(res.fun)
-        return Solution(np.zeros(0, np.intp), 0.0, bound, 1.0, "relaxed", wall)
-    choice = np.flatnonzero(res.x > 0.5)
+        return Solution(np.zeros(0, np.intp), 0.0, -float(res.fun), 1.0, "relaxed", wall)
+    choice = cols[res.x > 0.5]
     weight = problem.weight_of(choice)
     dual = getattr(res, "mip_dual_bound", None)
     bound = -float(dual) if dual is not None and np.isfinite(dual) else weight

@@ -45,6 +45,8 @@ class Problem:
         Pairs of usable candidates of different robots that touch.
     timings : dict
         Wall seconds of each build stage.
+    cache : dict
+        Derived data the solvers build once (the constraint matrix).
     """
 
     model: object
@@ -55,6 +57,7 @@ class Problem:
     fold_hits: np.ndarray
     conflicts: np.ndarray
     timings: dict = field(default_factory=dict)
+    cache: dict = field(default_factory=dict, repr=False)
 
     @property
     def usable(self) -> np.ndarray:

@@ -1,0 +1,206 @@
+"""Benchmark target assignment: acceptance catalogs, a density sweep, a 100k catalog.
+
+Usage::
+
+    python scripts/bench_assignment.py acceptance --json acc.json --h5 acc.h5
+    python scripts/bench_assignment.py density --seeds 3 --json dens.json --h5 dens.h5 \\
+        --png density.png
+    python scripts/bench_assignment.py large --layout /tmp/desi-5000.json --targets 100000
+
+``acceptance``: sdss-v-like, uniform catalogs of 500 / 1,500 / 5,000 targets with
+weights 1-3, 5 seeds each, ILP and greedy on the same build, both planned.
+``density``: catalog sizes from 0.25x to 10x the robot count, ILP and greedy,
+not planned unless ``--plan``. ``large``: candidate search (and optionally the
+whole assignment) of one big catalog. Prints a table; writes JSON/HDF5/PNG.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+
+import numpy as np
+
+from astrobot_mnf.assignment import AssignConfig, assign_catalog, build_problem, random_catalog
+from astrobot_mnf.assignment.candidates import find_candidates
+from astrobot_mnf.assignment.stats_file import density_figure, write_stats
+from astrobot_mnf.cli.common import read_layout
+from astrobot_mnf.collision import CollisionModel
+from astrobot_mnf.coordination import RunConfig
+
+
+def record(model, catalog, method, seed, plan, time_limit, problem, build_s) -> dict:
+    """One assignment run as a flat record."""
+    cfg = AssignConfig(method=method, time_limit_s=time_limit, plan=plan)
+    res = assign_catalog(model, catalog, cfg, RunConfig(seed=seed), problem=problem)
+    s = res.summary()
+    online = int((~model.arrays.offline).sum())
+    plan_s = sum(h["plan_wall_s"] for h in s["rounds_detail"])
+    return {
+        "targets": s["catalog"],
+        "density": s["catalog"] / model.n_robots,
+        "seed": seed,
+        "method": method,
+        "status": s["status"],
+        "reachable": s["reachable"],
+        "candidates": s["usable_candidates"],
+        "conflicts": s["conflicts"],
+        "assigned": s["assigned"],
+        "assigned_fraction": s["assigned"] / online,
+        "weight": s["weight"],
+        "solver_weight": s["solver_weight"],
+        "upper_bound": s["weight_upper_bound"],
+        "gap": s["gap"],
+        "solver_gap": s["solver_gap"],
+        "planned_completeness": s["planned_completeness"],
+        "collisions": s["collisions"],
+        "rounds": s["rounds"],
+        "given_up": len(s["given_up"]),
+        "idle": s["idle"],
+        "unexplained_idle": s["idle"].get("unexplained", 0),
+        "build_s": build_s,
+        "solve_s": s["timings"]["solve_s"],
+        "assign_s": build_s + s["timings"]["solve_s"],
+        "plan_s": plan_s,
+        "wall_s": build_s + s["wall_s"],
+    }
+
+
+def run_catalogs(model, sizes, seeds, plan, time_limit) -> list[dict]:
+    rows = []
+    for n in sizes:
+        for seed in seeds:
+            cat = random_catalog(model.layout, int(n), seed)
+            t0 = time.perf_counter()
+            problem = build_problem(model, cat)
+            build_s = time.perf_counter() - t0
+            for method in ("ilp", "greedy"):
+                r = record(model, cat, method, seed, plan, time_limit, problem, build_s)
+                rows.append(r)
+                print(_line(r), flush=True)
+    return rows
+
+
+def _line(r) -> str:
+    comp = r["planned_completeness"]
+    comp = "-" if comp is None else f"{comp:.3f}"
+    return (
+        f"{r['targets']:>6} {r['seed']:>3} {r['method']:<6} {r['status']:<19} "
+        f"{r['assigned']:>5} {r['weight']:>7.0f} {r['upper_bound']:>8.1f} {r['gap']:>7.2%} "
+        f"{comp:>6} {r['collisions'] if r['collisions'] is not None else '-':>3} "
+        f"{r['rounds']:>2} {r['unexplained_idle']:>3} {r['assign_s']:>6.2f} {r['plan_s']:>6.2f}"
+    )
+
+
+HEADER = (
+    f"{'targets':>6} {'seed':>3} {'method':<6} {'status':<19} {'asgn':>5} {'weight':>7} "
+    f"{'bound':>8} {'gap':>7} {'plan':>6} {'col':>3} {'rd':>2} {'unx':>3} "
+    f"{'asg_s':>6} {'plan_s':>6}"
+)
+
+
+def summarise(rows) -> dict:
+    """Per size and method: medians and the acceptance checks."""
+    out = {}
+    for n in sorted({r["targets"] for r in rows}):
+        for m in ("ilp", "greedy"):
+            sel = [r for r in rows if r["targets"] == n and r["method"] == m]
+            out[f"{n}/{m}"] = {
+                "catalogs": len(sel),
+                "median_assign_s": float(np.median([r["assign_s"] for r in sel])),
+                "median_wall_s": float(np.median([r["wall_s"] for r in sel])),
+                "median_weight": float(np.median([r["weight"] for r in sel])),
+                "max_gap": float(max(r["gap"] for r in sel)),
+                "median_assigned": float(np.median([r["assigned"] for r in sel])),
+                "all_planned_100": all(r["planned_completeness"] in (1.0, None) for r in sel),
+                "collisions": int(sum(r["collisions"] or 0 for r in sel)),
+                "unexplained_idle": int(sum(r["unexplained_idle"] for r in sel)),
+            }
+    pairs = {}
+    for r in rows:
+        pairs.setdefault((r["targets"], r["seed"]), {})[r["method"]] = r["weight"]
+    out["ilp_ge_greedy_everywhere"] = all(
+        v["ilp"] >= v["greedy"] - 1e-9 for v in pairs.values() if len(v) == 2
+    )
+    return out
+
+
+def large(args) -> dict:
+    model = CollisionModel(read_layout(args.layout))
+    cat = random_catalog(model.layout, args.targets, 0)
+    t0 = time.perf_counter()
+    cands = find_candidates(model, cat)
+    t_c = time.perf_counter() - t0
+    out = {
+        "layout": model.layout.name,
+        "robots": model.n_robots,
+        "targets": args.targets,
+        "candidates": len(cands),
+        "candidates_s": t_c,
+    }
+    print(f"candidates: {len(cands)} for {args.targets} targets in {t_c:.2f} s")
+    if args.full:
+        t0 = time.perf_counter()
+        p = build_problem(model, cat)
+        out["build_s"] = time.perf_counter() - t0
+        out["timings"] = p.timings
+        out["conflicts"] = len(p.conflicts)
+        for m in ("greedy", "ilp"):
+            cfg = AssignConfig(method=m, time_limit_s=args.time_limit, plan=False)
+            s = assign_catalog(model, cat, cfg, problem=p).summary()
+            out[m] = {k: s[k] for k in ("assigned", "weight", "weight_upper_bound", "gap")}
+            out[m].update(status=s["status"], solve_s=s["timings"]["solve_s"])
+            print(m, out[m])
+        print(f"build (candidates, blocks, conflicts): {out['build_s']:.2f} s {p.timings}")
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("mode", choices=("acceptance", "density", "large"))
+    ap.add_argument("--layout", default="sdss-v-like")
+    ap.add_argument("--seeds", type=int, default=None, help="seeds per size")
+    ap.add_argument("--plan", action="store_true", help="density: plan every assignment")
+    ap.add_argument("--time-limit", type=float, default=10.0)
+    ap.add_argument("--targets", type=int, default=100_000, help="large: catalog size")
+    ap.add_argument("--full", action="store_true", help="large: also conflicts and solvers")
+    ap.add_argument("--json")
+    ap.add_argument("--h5")
+    ap.add_argument("--png")
+    args = ap.parse_args(argv)
+    meta = {
+        "command": " ".join(["python", *sys.argv]),
+        "layout": args.layout,
+        "machine": platform.platform(),
+    }
+    if args.mode == "large":
+        out = large(args)
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump({"meta": meta, "large": out}, f, indent=1)
+        return 0
+    model = CollisionModel(read_layout(args.layout))
+    if args.mode == "acceptance":
+        sizes, seeds, plan = (500, 1500, 5000), range(args.seeds or 5), True
+    else:
+        sizes = [int(round(f * model.n_robots)) for f in (0.25, 0.5, 1, 2, 3, 5, 10)]
+        seeds, plan = range(args.seeds or 3), args.plan
+    print(HEADER)
+    rows = run_catalogs(model, sizes, list(seeds), plan, args.time_limit)
+    summary = summarise(rows)
+    print(json.dumps(summary, indent=1))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"meta": meta, "summary": summary, "runs": rows}, f, indent=1)
+    if args.h5:
+        write_stats(args.h5, rows, meta)
+    if args.png:
+        density_figure(rows, args.png)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
