@@ -14,6 +14,7 @@ import pytest
 
 from astrobot_mnf.collision import CollisionModel, verify
 from astrobot_mnf.collision.verify import SCREEN_TOL, Collision, VerifyReport
+from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import preset_layout
 from astrobot_mnf.layout.hexgrid import GEOMETRIES, HexSpec, generate_hex
 
@@ -147,13 +148,13 @@ def test_float32_path_is_read_as_is(models):
 
 def test_bad_trajectories_raise(models):
     m = models["demo-19"]
-    with pytest.raises(ValueError, match="shape"):
+    with pytest.raises(InputError, match="shape"):
         verify(m, np.zeros((3, m.n_robots, 3)))
     bad = _linear(m, 0, 1.0, 10)
     bad[7, 4, 1] = np.nan
-    with pytest.raises(ValueError, match="non-finite"):
+    with pytest.raises(InputError, match="non-finite"):
         verify(m, bad)
-    with pytest.raises(ValueError, match="stride"):
+    with pytest.raises(InputError, match="stride"):
         verify(m, bad[:3], stride=2.0)
 
 

@@ -32,6 +32,7 @@ import numpy as np
 
 from astrobot_mnf.collision.model import CollisionModel
 from astrobot_mnf.collision.pairs import pair_clearances
+from astrobot_mnf.errors import InputError
 
 #: Numpy clearances within this margin (mm) of a decision are re-measured with FCL.
 #: The numpy kernel agrees with FCL to 1e-9 mm (tests), far inside this margin.
@@ -79,14 +80,14 @@ def _validate(model: CollisionModel, trajectory) -> np.ndarray:
     if not np.issubdtype(traj.dtype, np.floating):
         traj = traj.astype(float)
     if traj.ndim != 3 or traj.shape[1:] != (model.n_robots, 2) or len(traj) == 0:
-        raise ValueError(
+        raise InputError(
             f"trajectory: expected shape (T, {model.n_robots}, 2) with T >= 1 "
             f"(per-step alpha, beta in rad), got {traj.shape}"
         )
     chunk = max(1, 2**20 // max(traj[0].size, 1))  # bounded temporaries
     for t in range(0, len(traj), chunk):
         if not np.isfinite(traj[t : t + chunk]).all():
-            raise ValueError("trajectory: contains non-finite angles")
+            raise InputError("trajectory: contains non-finite angles")
     return traj
 
 
@@ -158,7 +159,7 @@ def verify(
     """
     traj = _validate(model, trajectory)
     if not (isinstance(stride, int) and stride >= 1):
-        raise ValueError(f"stride: must be an integer >= 1, got {stride!r}")
+        raise InputError(f"stride: must be an integer >= 1, got {stride!r}")
     T = len(traj)
     kinds = _kinds(model, boundary and model.field_radius is not None)
     scr = _Screen(model, traj, kinds)
