@@ -68,11 +68,15 @@ def pair_clearances(
     offline robots. Dispatches to the compiled kernel unless ``ASTROBOT_MNF_KERNEL``
     is ``numpy`` or numba is not installed.
     """
-    if os.environ.get(KERNEL_ENV, "").lower() != "numpy":
-        fn = _compiled_kernel()
-        if fn:
-            return fn(model, ang, rr_idx, rf_idx, bd_idx, gradients)
+    if compiled_enabled():
+        return _compiled(model, ang, rr_idx, rf_idx, bd_idx, gradients)
     return numpy_pair_clearances(model, ang, rr_idx, rf_idx, bd_idx, gradients)
+
+
+def compiled_enabled() -> bool:
+    """Whether the compiled kernels run: numba is importable and ``ASTROBOT_MNF_KERNEL``
+    is not ``numpy`` (read on every call, so tests can switch per run)."""
+    return os.environ.get(KERNEL_ENV, "").lower() != "numpy" and bool(_compiled_kernel())
 
 
 def numpy_pair_clearances(

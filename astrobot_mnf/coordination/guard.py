@@ -26,7 +26,8 @@ from typing import Protocol
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel
-from astrobot_mnf.collision.pairs import pair_clearances
+from astrobot_mnf.collision.pairs import ClearanceCache, compiled_enabled, pair_clearances
+from astrobot_mnf.coordination.nearpairs import near_pairs, near_pairs_compiled
 
 #: Clearance (mm) the guard keeps at and between samples.
 MARGIN = 1e-3
@@ -91,6 +92,9 @@ class MotionGuard:
     def __init__(self, model: CollisionModel, clearances, margin: float = MARGIN):
         self.model = model
         self.clearances = clearances
+        # the compiled fast path reads the cache's arrays; any other callable gets numpy
+        fast = isinstance(clearances, ClearanceCache) and compiled_enabled()
+        self._near = near_pairs_compiled if fast else near_pairs
         self.margin = float(margin)
         self.reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)
         self.has_bd = model.field_radius is not None
@@ -120,19 +124,16 @@ class MotionGuard:
         n = m.n_robots
         c_old = self.clearances
         step = q_prop - q_old
-        cands = q_old[None] + FALLBACKS[:, None, :] * step[None]  # (L, N, 2)
-        level = np.where(moving, 0, STAY)
-        rr_all = np.flatnonzero(moving[m.rr_pairs].any(axis=1))
-        rf_all = np.flatnonzero(moving[m.rf_pairs[:, 0]])
         # Pairs farther apart than both robots can move are safe for every fallback
         # (fallbacks only shorten moves): c1 >= c0 - B, so c0 - B > margin gives
         # c1 > margin and c0 + c1 - B > 2 margin. Only the near pairs are evaluated.
-        b_max = (np.abs(step) * self.reach).sum(axis=1)
-        c0_rr, c0_rf, c0_bd = c_old(rr_all, rf_all, np.arange(n))
-        i0, j0 = m.rr_pairs[rr_all, 0], m.rr_pairs[rr_all, 1]
-        rr_all = rr_all[c0_rr - b_max[i0] - b_max[j0] <= self.margin]
-        rf_all = rf_all[c0_rf - b_max[m.rf_pairs[rf_all, 0]] <= self.margin]
-        bd_near = (c0_bd - b_max <= self.margin) if self.has_bd else np.zeros(n, bool)
+        rr_all, rf_all, bd_near = self._near(m, moving, step, self.reach, c_old, self.margin)
+        if not (rr_all.size or rf_all.size or bd_near.any()):
+            # nothing near: every proposed move stands (the same arithmetic as cands[0])
+            level = np.where(moving, 0, STAY)
+            return q_old + FALLBACKS[level] * step, level
+        cands = q_old[None] + FALLBACKS[:, None, :] * step[None]  # (L, N, 2)
+        level = np.where(moving, 0, STAY)
         ctx = (q_old, cands, rr_all, rf_all, bd_near, c_old)
         level = self._settle(level, moving, *ctx)
         for _ in range(2):

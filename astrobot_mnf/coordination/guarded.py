@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel
-from astrobot_mnf.collision.pairs import ClearanceCache
+from astrobot_mnf.collision.pairs import ClearanceCache, compiled_enabled
 from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.coordination.guard import FALLBACKS, MotionGuard
 from astrobot_mnf.coordination.outcome import FieldOutcome
@@ -85,6 +85,7 @@ def descend(
     scene.set_live(active)
     potential = make_potential(config, n)
     potential.prepare(scene, q0)
+    gradient = potential_gradient(potential, scene)
     cache = ClearanceCache(model)
     guard = MotionGuard(model, cache)
     step_max = config.max_step_rad
@@ -104,7 +105,7 @@ def descend(
         cache.update(measured)
         # preconditioned descent: beta_weight > 1 makes beta fold first (a metric
         # on joint space; still a descent direction of the same potential)
-        d = -potential.gradient(q, scene.to_distances(measured)) * precond
+        d = -gradient(q, measured) * precond
         # a joint at its limit cannot follow a push beyond it: drop that component
         # before normalising, so the free joint moves at full speed
         d[((q <= scene.lower) & (d < 0)) | ((q >= scene.upper) & (d > 0))] = 0.0
@@ -141,6 +142,19 @@ def descend(
         method=config.method,
         strategy={"escapes": int(esc.count.sum()), "guard_levels": [int(v) for v in fallbacks]},
     )
+
+
+def potential_gradient(potential, scene: AstrobotScene):
+    """``gradient(q, measurement)`` of the potential: compiled for the MNF, else numpy.
+
+    Both give the same values bit for bit (``potentials.compiled``); the compiled one
+    skips the full pair arrays in which unmeasured pairs read as far.
+    """
+    if isinstance(potential, MNF) and compiled_enabled():
+        from astrobot_mnf.potentials.compiled import mnf_gradient
+
+        return lambda q, m: mnf_gradient(potential, q, m, scene.scale)
+    return lambda q, m: potential.gradient(q, scene.to_distances(m))
 
 
 def last_move_step(path: np.ndarray, reached: np.ndarray) -> np.ndarray:
