@@ -53,7 +53,8 @@ def test_cli_batch_resume_and_report(tmp_path):
     ]
     r = run_cli(*args)
     assert r.returncode == 0, r.stderr
-    assert r.stderr == ""  # no progress bar when stderr is not a terminal
+    # no progress bar when stderr is not a terminal: plain progress lines only
+    assert all(ln.startswith("batch: ") for ln in r.stderr.splitlines()), r.stderr
     assert "6/6 fields" in r.stdout
     with h5py.File(out, "r") as f:
         assert f.attrs["format"] == "astrobot-mnf-batch"

@@ -123,8 +123,14 @@ def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:
     -------
     FieldRecord
     """
+    # SIGTERM from the parent's cleanup ends a worker at once, mid-field.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     from astrobot_mnf.coordination.config import RunConfig
 
+    if parent_pid is not None:
+        from astrobot_mnf.batch.orphans import exit_with_parent
+
+        exit_with_parent(parent_pid)
     model = _model(ctx.layout_key, layout)
     solver = importlib.import_module(ctx.solver)
     config = RunConfig.from_dict({**ctx.config, **job.params})
@@ -137,7 +143,7 @@ def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:
     return record_from_result(res, job, ctx.keep_paths)
 
 
-def _pool_init(layout: dict) -> None:
+def _pool_init(layout: dict, parent_pid: int | None = None) -> None:
     # Ctrl-C goes to the whole process group; the parent alone decides what stops.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _POOL_LAYOUT.clear()
@@ -168,10 +174,15 @@ def run_pool(
     ex = ProcessPoolExecutor(
         max_workers=workers,
         initializer=_pool_init,
-        initargs=(layout,),
+        # workers are children of the forkserver, not of this process: they watch
+        # this pid and exit when it is gone (kill -9 included), which in turn lets
+        # the forkserver and the resource tracker exit
+        initargs=(layout, os.getpid()),
         mp_context=multiprocessing.get_context("forkserver"),
     )
     pending, nxt = set(), 0
+            for proc in procs:  # reap them, so that none outlives this call
+                proc.join(timeout=5)
     try:
         while nxt < len(jobs) or pending:
             while nxt < len(jobs) and len(pending) < 2 * workers:
@@ -185,12 +196,14 @@ def run_pool(
         if pending or nxt < len(jobs):
             # Interrupted: workers ignore SIGINT, so stop them instead of waiting for
             # their current fields (which would be redone on resume anyway).
-            for proc in list(getattr(ex, "_processes", {}).values()):
+            procs = list((getattr(ex, "_processes", None) or {}).values())
+            for proc in procs:
                 proc.terminate()
             ex.shutdown(wait=False, cancel_futures=True)
 
 
 def run_dask(
+    quiet = _QuietDask()
     layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob], scheduler: str, workers: int
 ) -> Iterator[FieldRecord]:
     """Plan the fields on Dask distributed, yielding each as it completes.
@@ -210,19 +223,25 @@ def run_dask(
     cluster = None
     try:
         if scheduler == "local":
-            cluster = LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                host="127.0.0.1",
-            )
+            # Workers spawned while SIGINT is ignored keep ignoring it (Python leaves
+            # an ignored SIGINT alone at start-up): Ctrl-C reaches the whole process
+            # group, and only this process should decide what stops.
+            # Their warnings about cancelled tasks would flood the terminal after an
+            # interrupt; errors still show (the environment reaches spawned workers).
+            with _sigint_ignored(), _env(DASK_LOGGING__DISTRIBUTED="error"):
+                cluster = LocalCluster(
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    host="127.0.0.1",
+                )
             client = Client(cluster)
         else:
             client = Client(scheduler, timeout="10s")
     except (OSError, TimeoutError, ValueError) as exc:
         if cluster is not None:
-            cluster.close()
+            _close_quietly(cluster, quiet)
         raise InputError(f"--scheduler: cannot connect to {scheduler!r} ({exc})") from None
     try:
         # The layout travels to each worker once, not with every field.
@@ -237,6 +256,66 @@ def run_dask(
             fut.release()
             yield rec
     finally:
-        client.close()
+        # Closing a cluster whose tasks are cancelled logs pages of warnings and
+        # tracebacks from distributed; the interrupted user gets one line instead.
+        _close_quietly(client, quiet)
         if cluster is not None:
-            cluster.close()
+            _close_quietly(cluster, quiet)
+
+
+class _QuietDask:
+    """Silence ``distributed``'s loggers for the rest of the process (at close)."""
+
+    NAMES = ("distributed", "tornado", "asyncio")
+
+    def silence(self) -> None:
+        import logging
+
+        for name in self.NAMES:
+            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
+def _close_quietly(obj, quiet: _QuietDask) -> None:
+    import contextlib
+    import sys
+
+    interrupted = sys.exc_info()[0] is not None
+    if interrupted:
+        quiet.silence()
+    with _sigint_ignored(), contextlib.suppress(Exception):
+        obj.close()
+
+
+class _sigint_ignored:
+    """Ignore SIGINT inside the block (main thread only; elsewhere a no-op)."""
+
+    def __enter__(self):
+        import threading
+
+        self._old = None
+        if threading.current_thread() is threading.main_thread():
+            self._old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        return self
+
+    def __exit__(self, *exc):
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+
+
+class _env:
+    """Set environment variables inside the block, restoring them after."""
+
+    def __init__(self, **values):
+        self.values = values
+
+    def __enter__(self):
+        self._old = {k: os.environ.get(k) for k in self.values}
+        os.environ.update(self.values)
+        return self
+
+    def __exit__(self, *exc):
+        for k, v in self._old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import json
 import os
+import signal
+import threading
 import time
 from dataclasses import dataclass
 
-from astrobot_mnf.batch import engines
+from astrobot_mnf.batch import engines, preflight
 from astrobot_mnf.batch.jobs import BatchSpec
+from astrobot_mnf.batch.lock import BatchLock
 from astrobot_mnf.batch.progress import progress_bar
 from astrobot_mnf.store.batch_file import BatchWriter
 
@@ -40,6 +43,60 @@ class BatchOutcome:
         return 60.0 * self.planned / self.wall_s if self.wall_s > 0 else float("nan")
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread like Ctrl-C (the CLI exits 143 on it)."""
+
+
+class _Signals:
+    """SIGINT and SIGTERM raise in the main thread, but never in the middle of a write.
+
+    A field being written is finished first (the file stays readable, and the field
+    is kept); the interrupt is raised right after. Handlers are installed only in
+    the main thread and only over Python's defaults (an ignored SIGINT, as in a
+    background job, stays ignored).
+    """
+
+    def __init__(self):
+        self.writing = False
+        self.pending: BaseException | None = None
+        self._old: dict = {}
+
+    def __enter__(self):
+        if threading.current_thread() is not threading.main_thread():
+            return self
+        defaults = {
+            signal.SIGINT: signal.default_int_handler,
+            signal.SIGTERM: signal.SIG_DFL,
+        }
+        for sig, default in defaults.items():
+            if signal.getsignal(sig) is default:
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old.clear()
+
+    def _handle(self, signum, frame):
+        exc = Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+        if self.writing:
+            self.pending = exc
+            return
+        raise exc
+
+    def write(self, writer, rec) -> None:
+        """``writer.write(rec)`` with interrupts held until it is done."""
+        self.writing = True
+        try:
+            writer.write(rec)
+        finally:
+            self.writing = False
+        if self.pending is not None:
+            exc, self.pending = self.pending, None
+            raise exc
+
+
 def run_batch(
     spec: BatchSpec,
     out,
@@ -48,8 +105,13 @@ def run_batch(
     quiet: bool = False,
     command_line: str = "",
     on_field=None,
+    force: bool = False,
 ) -> BatchOutcome:
     """Plan the fields of ``spec`` not yet in ``out`` and append them to it.
+
+    Before the first field, the layout's start configuration and every targets file
+    are checked (:func:`~astrobot_mnf.batch.preflight.check_batch_inputs`), and
+    ``<out>.lock`` is taken so that no second run writes the same file.
 
     Parameters
     ----------
@@ -64,11 +126,13 @@ def run_batch(
         ``None``: local process pool; ``"local"``: a Dask LocalCluster;
         ``"tcp://HOST:PORT"``: an existing Dask scheduler.
     quiet : bool
-        No progress bar.
+        No progress output.
     command_line : str
         Stored in the file's attributes.
     on_field : callable, optional
         Called with each written :class:`~astrobot_mnf.store.batch_file.FieldRecord`.
+    force : bool
+        Accept targets files made for another layout.
 
     Returns
     -------
@@ -77,10 +141,17 @@ def run_batch(
     Raises
     ------
     InputError
-        ``out`` is not a batch file or was made with other settings.
+        Bad layout start or targets file, ``out`` in use by another run, not a
+        batch file, made with other settings, or a planned field's targets file
+        changed since.
+    Terminated
+        On SIGTERM (after the field being written, if any, is complete).
+    KeyboardInterrupt
+        On SIGINT, likewise.
     """
     t0 = time.perf_counter()
     workers = workers or os.cpu_count() or 1
+    digests = preflight.check_batch_inputs(spec, force)
     jobs = spec.jobs()
     attrs = {
         "command_line": command_line,
@@ -88,37 +159,64 @@ def run_batch(
         "layout_json": json.dumps(spec.layout),
         "sweep_names": json.dumps(spec.sweep_names),
     }
-    with BatchWriter(out, spec.identity(), attrs, spec.sweep, len(jobs)) as writer:
+    identity = preflight.resume_identity(spec)
+    with (
+        _Signals() as signals,
+        BatchLock(out),
+        BatchWriter(out, identity, attrs, spec.sweep, len(jobs)) as writer,
+    ):
+        preflight.check_finished_targets(writer.f, spec, digests)
         todo = [j for j in jobs if j.job not in writer.finished]
         skipped = len(jobs) - len(todo)
-        ctx = engines.SolveContext(
-            layout_key=engines.layout_key(spec.layout),
-            solver=spec.solver,
-            config=spec.config,
-            keep_paths=spec.keep_paths,
+        planned = _plan(
+            spec,
+            todo,
+            len(jobs),
+            skipped,
+            workers,
+            scheduler,
+            quiet,
+            signals,
+            writer,
+            digests,
+            on_field,
         )
-        if not todo:
-            stream = iter(())
-        elif scheduler:
-            stream = engines.run_dask(spec.layout, ctx, todo, scheduler, workers)
-        elif workers == 1 or len(todo) == 1:
-            stream = engines.run_inline(spec.layout, ctx, todo)
-        else:
-            stream = engines.run_pool(spec.layout, ctx, todo, min(workers, len(todo)))
-        bar = progress_bar(len(jobs), initial=skipped, quiet=quiet)
-        planned = 0
-        try:
-            for rec in stream:
-                writer.write(rec)
-                planned += 1
-                bar.update(1)
-                if on_field is not None:
-                    on_field(rec)
-        finally:
-            bar.close()
-            close = getattr(stream, "close", None)
-            if close is not None:
-                close()
     return BatchOutcome(
         total=len(jobs), skipped=skipped, planned=planned, wall_s=time.perf_counter() - t0
     )
+
+
+def _plan(
+    spec, todo, total, skipped, workers, scheduler, quiet, signals, writer, digests, on_field
+):
+    ctx = engines.SolveContext(
+        layout_key=engines.layout_key(spec.layout),
+        solver=spec.solver,
+        config=spec.config,
+        keep_paths=spec.keep_paths,
+    )
+    if not todo:
+        stream = iter(())
+    elif scheduler:
+        stream = engines.run_dask(spec.layout, ctx, todo, scheduler, workers)
+    elif workers == 1 or len(todo) == 1:
+        stream = engines.run_inline(spec.layout, ctx, todo)
+    else:
+        stream = engines.run_pool(spec.layout, ctx, todo, min(workers, len(todo)))
+    bar = progress_bar(total, initial=skipped, quiet=quiet)
+    planned = 0
+    try:
+        for rec in stream:
+            if digests:
+                rec.summary[preflight.DIGEST_KEY] = digests[rec.field]
+            signals.write(writer, rec)
+            planned += 1
+            bar.update(1)
+            if on_field is not None:
+                on_field(rec)
+    finally:
+        bar.close()
+        close = getattr(stream, "close", None)
+        if close is not None:
+            close()
+    return planned

@@ -9,6 +9,7 @@ import sys
 from astrobot_mnf.batch import BatchSpec, parse_assignment, run_batch
 from astrobot_mnf.batch.jobs import target_files
 from astrobot_mnf.cli.common import resolve_layout_path
+from astrobot_mnf.cli.outputs import HDF5_SUFFIXES, add_force_option, check_output
 from astrobot_mnf.coordination.config import METHODS, RunConfig
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import layout_to_dict, load_layout
@@ -68,6 +69,7 @@ def register(sub) -> None:
         "--keep-paths", action="store_true", help="store every field's joint paths (compressed)"
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar, no final line")
+    add_force_option(p)
     p.set_defaults(func=_batch)
 
 
@@ -104,15 +106,30 @@ def spec_from_args(args: argparse.Namespace) -> BatchSpec:
 
 
 def _batch(args: argparse.Namespace) -> int:
+    from astrobot_mnf import progress
+    from astrobot_mnf.batch.runner import Terminated
+
     spec = spec_from_args(args)
-    outcome = run_batch(
-        spec,
-        args.out,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        quiet=args.quiet,
-        command_line=shlex.join(["astrobot-mnf", *sys.argv[1:]]),
+    # a non-batch file is refused by the writer, with or without --force
+    check_output(
+        args.out, "--out", HDF5_SUFFIXES, [resolve_layout_path(args.layout), *spec.targets]
     )
+    progress.configure_stderr(quiet=args.quiet)
+    try:
+        outcome = run_batch(
+            spec,
+            args.out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            quiet=args.quiet,
+            command_line=shlex.join(["astrobot-mnf", *sys.argv[1:]]),
+            force=args.force,
+        )
+    except Terminated:
+        sys.stderr.write(f"astrobot-mnf: terminated; {args.out} keeps the finished fields\n")
+        return 143
+    finally:
+        progress.end_stages()
     if not args.quiet:
         print(
             f"{args.out}: {outcome.skipped + outcome.planned}/{outcome.total} fields "

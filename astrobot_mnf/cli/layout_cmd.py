@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import json
 import time
+from pathlib import Path
 
 from astrobot_mnf.cli.common import print_json, read_layout
+from astrobot_mnf.cli.outputs import JSON_SUFFIXES, add_force_option, atomic_write, check_output
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.kinematics import patrol_radii
 from astrobot_mnf.layout import (
@@ -19,6 +22,8 @@ from astrobot_mnf.layout import (
     preset_layout,
     save_layout,
 )
+from astrobot_mnf.layout.checks import check_start
+from astrobot_mnf.layout.io import FORMAT as LAYOUT_FORMAT
 from astrobot_mnf.layout.workspace import coverage
 
 
@@ -96,6 +101,7 @@ def register(sub) -> None:
         help="keep sites with polar angle in [START, END) deg",
     )
     h.add_argument("--name", default="", help="layout name stored in the file")
+    add_force_option(h)
     h.set_defaults(func=_hex)
 
     pr = lsub.add_parser(
@@ -105,6 +111,7 @@ def register(sub) -> None:
     )
     pr.add_argument("name", choices=sorted(PRESETS))
     pr.add_argument("-o", "--output", required=True, help="layout JSON file to write")
+    add_force_option(pr)
     pr.set_defaults(func=_preset)
 
     i = lsub.add_parser(
@@ -124,7 +131,20 @@ def register(sub) -> None:
     _register_import(lsub)
 
 
+def _check_output(args: argparse.Namespace) -> None:
+    # an existing file is replaced only if it is a layout (or with --force)
+    check_output(args.output, "-o", JSON_SUFFIXES, force=args.force, replaceable=_is_layout_file)
+
+
+def _is_layout_file(path) -> bool:
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8")).get("format") == LAYOUT_FORMAT
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
 def _hex(args: argparse.Namespace) -> int:
+    _check_output(args)
     base = GEOMETRIES[args.geometry]
     geom = RobotGeometry(
         alpha_len=args.alpha_len if args.alpha_len is not None else base.alpha_len,
@@ -157,6 +177,7 @@ def _hex(args: argparse.Namespace) -> int:
 
 
 def _preset(args: argparse.Namespace) -> int:
+    _check_output(args)
     t0 = time.perf_counter()
     layout = preset_layout(args.name)
     _write(layout, args.output, time.perf_counter() - t0)
@@ -164,10 +185,7 @@ def _preset(args: argparse.Namespace) -> int:
 
 
 def _write(layout: Layout, path: str, seconds: float) -> None:
-    try:
-        save_layout(layout, path)
-    except OSError as exc:
-        raise InputError(f"cannot write: {exc.strerror}", path) from None
+    atomic_write(path, lambda tmp: save_layout(layout, tmp))
     print(
         f"wrote {path}: {layout.n_robots} robots, {len(layout.fiducials)} fiducials "
         f"(generated in {seconds:.2f} s)"
@@ -204,6 +222,7 @@ def layout_summary(layout: Layout, with_coverage: bool = True) -> dict:
 
 def _info(args: argparse.Namespace) -> int:
     layout = read_layout(args.layout)
+    check_start(layout, source=args.layout)  # folded robots that collide: not a valid layout
     summary = layout_summary(layout, with_coverage=not args.no_coverage)
     if args.json:
         print_json(summary)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from astrobot_mnf.cli.outputs import check_output_dir
 from astrobot_mnf.errors import InputError
 
 
@@ -34,7 +35,11 @@ def _report(args: argparse.Namespace) -> int:
     if not path.is_file():
         raise InputError(f"{args.batch}: batch file not found")
     outdir = Path(args.outdir) if args.outdir else path.with_name(path.stem + "_report")
-    report = make_report(path, outdir)
+    check_output_dir(outdir, "-o", inputs=[path])
+    try:
+        report = make_report(path, outdir)
+    except OSError as exc:  # the directory was checked; this is a full disk or a race
+        raise InputError(f"cannot write: {exc.strerror or exc}", str(outdir)) from None
     c = report["completeness"]
     print(
         f"{outdir}: {len(report['figures'])} figures, report.md, report.json "

@@ -7,9 +7,15 @@ import shlex
 import sys
 
 from astrobot_mnf.cli.common import print_json, read_layout
+from astrobot_mnf.cli.outputs import add_force_option
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.coordination import RunConfig, plan_field, plan_transition
-from astrobot_mnf.targets import assign_targets, load_targets, random_targets
+from astrobot_mnf.targets import (
+    assign_targets,
+    load_targets,
+    random_targets,
+    summarize_rejections,
+)
 
 
 def register(sub) -> None:
@@ -66,6 +72,7 @@ def register(sub) -> None:
     p.add_argument("--out", help="write the result (paths, per-robot status) to this HDF5 file")
     p.add_argument("--plot", help="draw layout, targets, paths and failed robots to this PNG")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_force_option(p)
     p.set_defaults(func=_run)
 
 
@@ -86,11 +93,23 @@ def _config(args) -> RunConfig:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from astrobot_mnf import progress
+    from astrobot_mnf.cli import preflight
+    from astrobot_mnf.cli.outputs import guarded_write
+
     config = _config(args)  # validate options before any work
+    force = bool(getattr(args, "force", False))
+    preflight.check_run_outputs(args)  # before planning, not after it
+    progress.configure_stderr()
+    progress.stage("validating the layout")
     layout = read_layout(args.layout)
     model = CollisionModel(layout, buffer=config.buffer_mm)
-    targets = load_targets(args.targets) if args.targets else random_targets(model, args.seed)
-    assignment = assign_targets(model, targets)
+    preflight.check_layout_start(model, args.layout)
+    progress.stage("validating the targets")
+    if args.targets:
+        assignment = preflight.load_assignment(model, args.targets, force)
+    else:
+        assignment = preflight.field_assignment(model, random_targets(model, args.seed))
     if args.from_targets:
         start = assign_targets(model, load_targets(args.from_targets))
         result = plan_transition(model, start, assignment, config)
@@ -99,11 +118,15 @@ def _run(args: argparse.Namespace) -> int:
     if args.out:
         from astrobot_mnf.store.result_file import write_result
 
-        write_result(args.out, layout, config, result, shlex.join(["astrobot-mnf", *sys.argv[1:]]))
+        progress.stage("writing %s", args.out)
+        command = shlex.join(["astrobot-mnf", *sys.argv[1:]])
+        guarded_write(args.out, lambda: write_result(args.out, layout, config, result, command))
     if args.plot:
         from astrobot_mnf.viz.field import field_figure
 
-        field_figure(layout, result, args.plot)
+        progress.stage("drawing %s", args.plot)
+        guarded_write(args.plot, lambda: field_figure(layout, result, args.plot))
+    progress.end_stages()
     summary = result.summary()
     if args.json:
         print_json(summary)
@@ -121,12 +144,9 @@ def _run(args: argparse.Namespace) -> int:
 def _print_summary(layout, s: dict, targets_src: str, out, plot) -> None:
     rej = s["rejected_targets"]
     print(f"layout      {layout.name or '?'}: {s['robots']} robots")
-    print(
-        f"targets     {s['targets']} usable from {targets_src}"
-        + (f", {len(rej)} rejected" if rej else "")
-    )
-    for p in rej[:20]:
-        print(f"            robot {p['robot']}: {p['reason']} {p['detail']}".rstrip())
+    print(f"targets     {s['targets']} usable from {targets_src}")
+    if rej:  # counts per reason and the first ids; 'targets check' lists them all
+        print(f"            {summarize_rejections(rej)}")
     done = f"{s['completeness']:.2%}" if s["completeness"] is not None else "n/a"
     print(f"complete    {done} ({s['reached']}/{s['targets']} reached)")
     if s["failed"]:

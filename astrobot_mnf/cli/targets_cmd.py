@@ -5,8 +5,18 @@ from __future__ import annotations
 import argparse
 
 from astrobot_mnf.cli.common import print_json, read_layout
+from astrobot_mnf.cli.outputs import TARGET_SUFFIXES, add_force_option, check_output
 from astrobot_mnf.collision import CollisionModel
-from astrobot_mnf.targets import assign_targets, load_targets, random_targets, save_targets
+from astrobot_mnf.errors import InputError
+from astrobot_mnf.layout.checks import check_start
+from astrobot_mnf.layout.presets import resolve_layout_path
+from astrobot_mnf.targets import (
+    assign_targets,
+    check_layout_match,
+    load_targets,
+    random_targets,
+    save_targets,
+)
 
 
 def register(sub) -> None:
@@ -32,6 +42,7 @@ def register(sub) -> None:
         help="fraction of robots that get a target (default 1)",
     )
     r.add_argument("-o", "--output", required=True, help="targets file (.json or .csv)")
+    add_force_option(r)
     r.set_defaults(func=_random)
     c = tsub.add_parser(
         "check",
@@ -42,12 +53,29 @@ def register(sub) -> None:
     c.add_argument("layout", help="layout JSON file or bundled layout name")
     c.add_argument("targets", help="targets file (.json or .csv)")
     c.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    add_force_option(c)
     c.set_defaults(func=_check)
 
 
 def _random(args: argparse.Namespace) -> int:
+    # never onto the layout; an existing file only if it is a targets file (or --force)
+    check_output(
+        args.output,
+        "-o",
+        TARGET_SUFFIXES,
+        [resolve_layout_path(args.layout)],
+        args.force,
+        replaceable=_is_targets_file,
+    )
     model = CollisionModel(read_layout(args.layout))
+    check_start(model, source=args.layout)
     targets = random_targets(model, args.seed, fraction=args.fraction)
+    if not len(targets):
+        raise InputError(
+            "no robot of this layout can be given a collision-free random target "
+            "(check the field radius and the offline robots)",
+            args.layout,
+        )
     save_targets(targets, args.output)
     print(
         f"wrote {args.output}: {len(targets)} targets for {model.n_robots} robots "
@@ -56,15 +84,28 @@ def _random(args: argparse.Namespace) -> int:
     return 0
 
 
+def _is_targets_file(path) -> bool:
+    try:
+        load_targets(path)
+    except InputError:
+        return False
+    return True
+
+
 def _check(args: argparse.Namespace) -> int:
     model = CollisionModel(read_layout(args.layout))
-    report = assign_targets(model, load_targets(args.targets)).report()
+    check_start(model, source=args.layout)
+    targets = load_targets(args.targets)
+    check_layout_match(targets, model.layout, args.targets, args.force)
+    report = assign_targets(model, targets).report()
     if args.json:
         print_json(report)
         return 0
     print(
         f"{report['given']} targets given, {report['usable']} usable, {report['rejected']} rejected"
     )
+    if report["by_reason"]:
+        print("  " + ", ".join(f"{n} {reason}" for reason, n in report["by_reason"].items()))
     for prob in report["problems"]:
         extra = f" ({prob['detail']})" if prob["detail"] else ""
         print(f"  robot {prob['robot']}: {prob['reason']}{extra}")

@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from astrobot_mnf.errors import InputError
-from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot
+from astrobot_mnf.layout.checks import check_start
+from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot, min_base_distance
 
 
 @dataclass(frozen=True)
@@ -138,10 +139,11 @@ class HexSpec:
             v = getattr(self, name)
             if v is not None and not (math.isfinite(v) and v > 0):
                 raise InputError(f"{name}: must be a finite number > 0, got {v!r}")
-        if self.pitch < 2 * self.geometry.alpha_len:
+        need = min_base_distance(self.geometry.alpha_len, self.geometry.alpha_len)
+        if self.pitch < need:
             raise InputError(
                 f"pitch: {self.pitch!r} mm is smaller than two alpha arms "
-                f"({2 * self.geometry.alpha_len} mm); bases would overlap"
+                f"({need:g} mm); bases would overlap"
             )
         for name in ("fiducial_every", "outer_fiducials"):
             v = getattr(self, name)
@@ -184,6 +186,12 @@ def generate_hex(spec: HexSpec, name: str = "", description: str = "") -> Layout
     -------
     Layout
         Robots numbered from 0 outwards; fiducials numbered separately.
+
+    Raises
+    ------
+    InputError
+        Bad parameters, no robot left, or folded robots that collide with each
+        other, a fiducial or the boundary (see :mod:`astrobot_mnf.layout.checks`).
     """
     if spec.rings is not None:
         rings = spec.rings
@@ -232,7 +240,7 @@ def generate_hex(spec: HexSpec, name: str = "", description: str = "") -> Layout
     field_radius = None
     if spec.clip_radius is not None:
         field_radius = spec.clip_radius + geom.alpha_len + geom.beta_len
-    return Layout(
+    layout = Layout(
         robots=tuple(robots),
         fiducials=tuple(fiducials),
         field_radius=field_radius,
@@ -240,6 +248,10 @@ def generate_hex(spec: HexSpec, name: str = "", description: str = "") -> Layout
         description=description,
         pitch=spec.pitch,
     )
+    # A pitch above the base rule can still fold robots into each other (or onto a
+    # fiducial): such a grid is refused here, as every command refuses to plan on it.
+    check_start(layout)
+    return layout
 
 
 #: The bundled presets: name -> (HexSpec, description). ``layouts/*.json`` are

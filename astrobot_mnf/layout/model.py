@@ -118,8 +118,7 @@ class Robot:
     fibers: tuple[tuple[str, float, float], ...] = ()
 
     def __post_init__(self):
-        if isinstance(self.id, bool) or not isinstance(self.id, int | np.integer):
-            raise LayoutError(f"id: must be an integer, got {self.id!r}")
+        _id(self.id)
         for name in ("x", "y", "alpha_len", "beta_len", "orientation"):
             _finite(getattr(self, name), name)
         for name in ("alpha_len", "beta_len"):
@@ -188,8 +187,7 @@ class Fiducial:
     radius: float
 
     def __post_init__(self):
-        if isinstance(self.id, bool) or not isinstance(self.id, int | np.integer):
-            raise LayoutError(f"id: must be an integer, got {self.id!r}")
+        _id(self.id)
         for name in ("x", "y", "radius"):
             _finite(getattr(self, name), name)
         if self.radius <= 0:
@@ -243,10 +241,12 @@ class Layout:
 
     Notes
     -----
-    Two robot bases *overlap* when they are closer than the longer of their two
-    alpha arms (the alpha arm turns inside the robot body, so no real plate can
-    have that). A robot base overlaps a fiducial when it lies within the
-    fiducial radius plus the robot's alpha length.
+    Two robot bases *overlap* when they are closer than the sum of their alpha arms
+    (:func:`min_base_distance`: the alpha arm turns inside the robot body, so no
+    real plate can have that); ``layout hex`` applies the same rule to its pitch. A
+    robot base overlaps a fiducial when it lies within the fiducial radius plus the
+    robot's alpha length. Whether the folded robots collide (which depends on the
+    collision buffer of a run) is checked by :mod:`astrobot_mnf.layout.checks`.
     """
 
     robots: tuple[Robot, ...]
@@ -287,13 +287,15 @@ class Layout:
         arr = self.arrays
         if len(self.robots) > 1:
             tree = cKDTree(arr.base)
-            max_alpha = float(arr.alpha_len.max())
-            for i, j in sorted(tree.query_pairs(max_alpha)):
+            reach = float(min_base_distance(arr.alpha_len.max(), arr.alpha_len.max()))
+            for i, j in sorted(tree.query_pairs(reach)):
                 d = float(np.hypot(*(arr.base[i] - arr.base[j])))
-                if d < max(arr.alpha_len[i], arr.alpha_len[j]):
+                need = min_base_distance(arr.alpha_len[i], arr.alpha_len[j])
+                if d < need:
                     raise LayoutError(
                         f"robots[{j}]: base ({arr.base[j][0]:g}, {arr.base[j][1]:g}) overlaps "
-                        f"robot {arr.ids[i]} at distance {d:.4g} mm"
+                        f"robot {arr.ids[i]} at distance {d:.4g} mm (bases need at least "
+                        f"{need:.4g} mm, the sum of their alpha arms)"
                     )
         if self.fiducials:
             fxy = np.array([(f.x, f.y) for f in self.fiducials])
@@ -386,6 +388,22 @@ class Layout:
             return float("nan")
         d, _ = cKDTree(self.arrays.base).query(self.arrays.base, k=2)
         return float(np.median(d[:, 1]))
+
+
+def min_base_distance(alpha_i: float, alpha_j: float) -> float:
+    """Least distance (mm) between two robot bases: the sum of their alpha arms.
+
+    The one pitch rule of the package: the layout loader rejects closer bases and
+    ``layout hex`` rejects a smaller pitch.
+    """
+    return float(alpha_i) + float(alpha_j)
+
+
+def _id(value) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise LayoutError(f"id: must be an integer, got {value!r}")
+    if not -(2**63) <= int(value) < 2**63:  # ids live in int64 arrays
+        raise LayoutError(f"id: out of range, got {value!r}")
 
 
 def _finite(value, name):

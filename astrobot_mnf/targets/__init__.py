@@ -1,6 +1,14 @@
 """Targets: files (JSON, CSV), matching to a layout with a report, random fields."""
 
-from astrobot_mnf.targets.assign import REASONS, Assignment, TargetProblem, assign_targets
+from astrobot_mnf.targets.assign import (
+    REASONS,
+    Assignment,
+    TargetProblem,
+    assign_targets,
+    check_layout_match,
+    require_usable,
+    summarize_rejections,
+)
 from astrobot_mnf.targets.io import Targets, load_targets, parse_csv, parse_json, save_targets
 from astrobot_mnf.targets.random import random_targets
 
@@ -13,6 +21,9 @@ __all__ = [
     "Assignment",
     "TargetProblem",
     "assign_targets",
+    "check_layout_match",
+    "require_usable",
+    "summarize_rejections",
     "REASONS",
     "random_targets",
 ]

@@ -12,6 +12,7 @@ import numpy as np
 
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.collision import CollisionModel
+from astrobot_mnf.errors import TargetsError
 from astrobot_mnf.targets.io import Targets
 
 #: Reasons a target is rejected, in the order they are checked.
@@ -66,6 +67,10 @@ class Assignment:
     def n_targets(self) -> int:
         """Number of usable targets."""
         return int(self.has_target.sum())
+
+    def rejection_summary(self, first: int = 5) -> str:
+        """Rejected targets as counts per reason plus the first few robot ids."""
+        return summarize_rejections(self.problems, first)
 
     def report(self) -> dict:
         """A JSON-ready validation report."""
@@ -214,3 +219,93 @@ def _drop_colliding(model: CollisionModel, angles, has, problems) -> None:
                 break  # re-evaluate: dropping one may clear other pairs
         if not dropped:
             return
+
+def summarize_rejections(problems, first: int = 5) -> str:
+    """``"468 rejected: 460 unknown_robot (robots 19, 20, 21, ...), 8 collides_robot (...)"``.
+
+    Parameters
+    ----------
+    problems : iterable of TargetProblem or dict
+        Rejected targets (``dict`` as in a result summary: ``robot``, ``reason``).
+    first : int
+        Robot ids shown per reason.
+
+    Returns
+    -------
+    str
+        One line; ``""`` when nothing was rejected.
+    """
+    by_reason: dict[str, list[int]] = {}
+    for p in problems:
+        rid, reason = (p["robot"], p["reason"]) if isinstance(p, dict) else (p.robot, p.reason)
+        by_reason.setdefault(reason, []).append(int(rid))
+    if not by_reason:
+        return ""
+    total = sum(len(v) for v in by_reason.values())
+    parts = []
+    for reason, ids in sorted(by_reason.items(), key=lambda kv: -len(kv[1])):
+        shown = ", ".join(map(str, ids[:first])) + (", ..." if len(ids) > first else "")
+        parts.append(f"{len(ids)} {reason} (robot{'s' if len(ids) > 1 else ''} {shown})")
+    return f"{total} rejected: " + ", ".join(parts)
+
+
+def check_layout_match(targets: Targets, layout, source: str | None = None, force=False):
+    """Refuse a targets file made for another layout (its name or robot count).
+
+    Files that do not say which layout they were made for (no ``layout`` name, no
+    ``robots`` count) always pass.
+
+    Parameters
+    ----------
+    targets : Targets
+        As read from the file.
+    layout : Layout
+        The layout the run plans on.
+    source : str, optional
+        The targets file, prefixed to the message.
+    force : bool
+        Only warn: return the mismatch text instead of raising.
+
+    Returns
+    -------
+    str
+        ``""`` when the file matches, else the mismatch (with ``force``).
+
+    Raises
+    ------
+    TargetsError
+        On a mismatch without ``force``.
+    """
+    made = []
+    if targets.layout_name and layout.name and targets.layout_name != layout.name:
+        made.append(f"layout {targets.layout_name!r}")
+    if targets.layout_robots is not None and targets.layout_robots != layout.n_robots:
+        made.append(f"{targets.layout_robots} robots")
+    if not made:
+        return ""
+    text = (
+        f"made for {' with '.join(made)}, not for {layout.name or 'this layout'!r} "
+        f"({layout.n_robots} robots)"
+    )
+    if not force:
+        raise TargetsError(f"{text}; use --force to plan it anyway", source)
+    return text
+
+
+def require_usable(assignment: Assignment, source: str | None = None) -> None:
+    """Refuse a field without a single usable target (it would report 100 %).
+
+    Raises
+    ------
+    TargetsError
+        Naming why every target was rejected (or that there was none).
+    """
+    if assignment.n_targets:
+        return
+    if not assignment.n_given:
+        raise TargetsError("no usable target: the field holds no target", source)
+    raise TargetsError(
+        f"no usable target: all {assignment.n_given} "
+        f"{assignment.rejection_summary().split(' ', 1)[1]}",
+        source,
+    )

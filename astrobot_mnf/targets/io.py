@@ -9,10 +9,12 @@ per-target problems instead of failing.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,7 +29,7 @@ VERSION = 1
 _ENTRY_KEYS = {"robot", "x", "y", "alpha", "beta"}
 #: Accepted and ignored: ``catalog_id`` is written by ``astrobot-mnf assign`` for the user.
 _IGNORED_KEYS = {"catalog_id"}
-_TOP_KEYS = {"format", "version", "units", "layout", "seed", "targets"}
+_TOP_KEYS = {"format", "version", "units", "layout", "robots", "seed", "targets"}
 
 
 @dataclass(frozen=True)
@@ -42,9 +44,12 @@ class Targets:
     angles : ndarray, shape (K, 2)
         ``(alpha, beta)`` in **radians**; ``nan`` rows for targets given as x/y.
     layout_name : str
-        The layout the file says it was made for (informative only).
+        The name of the layout the file says it was made for ('' when unknown);
+        :func:`~astrobot_mnf.targets.assign.check_layout_match` compares it.
     seed : int or None
         The seed that generated a random field, when known.
+    layout_robots : int or None
+        The robot count of the layout the file was made for, when known.
     """
 
     robot_ids: np.ndarray
@@ -52,6 +57,7 @@ class Targets:
     angles: np.ndarray
     layout_name: str = ""
     seed: int | None = None
+    layout_robots: int | None = None
 
     def __len__(self) -> int:
         return len(self.robot_ids)
@@ -71,6 +77,8 @@ def _entry(raw, path: str) -> tuple[int, tuple, tuple]:
     rid = raw.get("robot")
     if isinstance(rid, bool) or not isinstance(rid, int):
         raise TargetsError(f"{path}.robot: expected an integer robot id, got {rid!r}")
+    if not -(2**63) <= rid < 2**63:
+        raise TargetsError(f"{path}.robot: robot id out of range, got {rid!r}")
     has_xy = "x" in raw or "y" in raw
     has_ang = "alpha" in raw or "beta" in raw
     if has_xy == has_ang:
@@ -90,11 +98,18 @@ def _entry(raw, path: str) -> tuple[int, tuple, tuple]:
     return rid, nan2, (math.radians(vals[0]), math.radians(vals[1]))
 
 
-def _build(entries, layout_name="", seed=None) -> Targets:
+def _build(entries, layout_name="", seed=None, layout_robots=None) -> Targets:
     ids = np.array([e[0] for e in entries], dtype=np.int64)
     xy = np.array([e[1] for e in entries], dtype=float).reshape(-1, 2)
     ang = np.array([e[2] for e in entries], dtype=float).reshape(-1, 2)
-    return Targets(robot_ids=ids, xy=xy, angles=ang, layout_name=layout_name, seed=seed)
+    return Targets(
+        robot_ids=ids,
+        xy=xy,
+        angles=ang,
+        layout_name=layout_name,
+        seed=seed,
+        layout_robots=layout_robots,
+    )
 
 
 def parse_json(text: str, source: str = "targets") -> Targets:
@@ -125,17 +140,24 @@ def parse_json(text: str, source: str = "targets") -> Targets:
         name = doc.get("layout", "")
         if not isinstance(name, str):
             raise TargetsError(f"$.layout: expected a string, got {name!r}")
+        robots = doc.get("robots")
+        if robots is not None and (
+            isinstance(robots, bool) or not isinstance(robots, int) or robots < 1
+        ):
+            raise TargetsError(f"$.robots: expected a robot count >= 1, got {robots!r}")
     except TargetsError as exc:
         raise TargetsError(exc.detail, source) from None
-    return _build(entries, name, seed)
+    return _build(entries, name, seed, robots)
 
 
 def parse_csv(text: str, source: str = "targets") -> Targets:
     """Parse a targets CSV: header with ``robot`` and ``x,y`` and/or ``alpha,beta``.
 
     Each row fills either its x/y cells or its alpha/beta cells (deg). Lines
-    starting with ``#`` are comments.
+    starting with ``#`` are comments; ``# layout: NAME`` and ``# robots: N`` (as
+    :func:`save_targets` writes them) name the layout the file was made for.
     """
+    meta = _csv_meta(text, source)
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
         raise TargetsError("empty CSV (expected a header line)", source)
@@ -165,7 +187,26 @@ def parse_csv(text: str, source: str = "targets") -> Targets:
             entries.append(_entry(raw, f"line {k}"))
         except TargetsError as exc:
             raise TargetsError(exc.detail, source) from None
-    return _build(entries)
+    return _build(entries, meta.get("layout", ""), None, meta.get("robots"))
+
+
+def _csv_meta(text: str, source: str) -> dict:
+    meta: dict = {}
+    for ln in text.splitlines():
+        key, sep, value = ln.lstrip().lstrip("#").partition(":")
+        if not ln.lstrip().startswith("#") or not sep:
+            continue
+        key, value = key.strip(), value.strip()
+        if key == "layout":
+            meta["layout"] = value
+        elif key == "robots":
+            try:
+                meta["robots"] = int(value)
+            except ValueError:
+                raise TargetsError(f"'# robots:' comment: not a count: {value!r}", source) from None
+            if meta["robots"] < 1:
+                raise TargetsError(f"'# robots:' comment: must be >= 1, got {value!r}", source)
+    return meta
 
 
 def load_targets(path: str | Path) -> Targets:
@@ -204,6 +245,10 @@ def save_targets(targets: Targets, path: str | Path) -> None:
         writer = csv.DictWriter(
             buf, fieldnames=["robot", "x", "y", "alpha", "beta"], lineterminator="\n"
         )
+        if targets.layout_name:
+            buf.write(f"# layout: {targets.layout_name}\n")
+        if targets.layout_robots is not None:
+            buf.write(f"# robots: {int(targets.layout_robots)}\n")
         writer.writeheader()
         writer.writerows(rows)
         text = buf.getvalue()
@@ -215,12 +260,16 @@ def save_targets(targets: Targets, path: str | Path) -> None:
             "layout": targets.layout_name,
             "targets": rows,
         }
+        if targets.layout_robots is not None:
+            doc["robots"] = int(targets.layout_robots)
         if targets.seed is not None:
             doc["seed"] = targets.seed
         text = json.dumps(doc, indent=1) + "\n"
-    tmp = path.with_name(path.name + ".tmp")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         tmp.write_text(text, encoding="utf-8")
         tmp.replace(path)
     except OSError as exc:
-        raise TargetsError(f"cannot write: {exc.strerror}", str(path)) from None
+        with contextlib.suppress(OSError):  # a read-only directory refuses the unlink too
+            tmp.unlink()
+        raise TargetsError(f"cannot write: {exc.strerror or exc}", str(path)) from None

@@ -78,4 +78,5 @@ def random_targets(
         angles=np.full((idx.size, 2), np.nan),
         layout_name=model.layout.name,
         seed=int(seed),
+        layout_robots=model.n_robots,
     )

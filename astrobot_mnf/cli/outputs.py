@@ -1,0 +1,206 @@
+"""Output paths, checked before the expensive work starts, and written atomically.
+
+A planning run can take minutes; a bad ``--plot`` suffix, a missing directory or a
+read-only filesystem found only at the end (after ``--out`` was already written)
+wastes that time and ends in a traceback. Every command therefore calls
+:func:`check_output` for each of its output paths right after parsing, and writes
+through :func:`atomic_write`, whose temporary file is cleaned up without ever
+raising (on a read-only filesystem even ``unlink`` fails).
+
+Rules of :func:`check_output`:
+
+- the suffix is one the writer supports;
+- the directory exists, is a directory and accepts a new file (tried, not guessed
+  from permission bits: root ignores them, a read-only mount does not);
+- the path is not one of the command's input files — never, ``--force`` or not;
+- an existing file is replaced only when it is of the kind the command writes
+  (an HDF5 file for ``--out``), or with ``--force``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+from astrobot_mnf.errors import InputError
+
+HDF5_SUFFIXES = (".h5", ".hdf5")
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+JSON_SUFFIXES = (".json",)
+TARGET_SUFFIXES = (".json", ".csv")
+_HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
+
+
+def add_force_option(parser) -> None:
+    """Add ``--force`` (replace existing outputs; plan a targets file made for another layout)."""
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an existing output file of another kind, and plan a targets file "
+        "made for another layout",
+    )
+
+
+def is_hdf5(path) -> bool:
+    """Whether ``path`` starts with the HDF5 signature (at offset 0)."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(8) == _HDF5_MAGIC
+    except OSError:
+        return False
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return os.path.abspath(a) == os.path.abspath(b)
+
+
+def _probe_directory(directory: Path, option: str, path: str) -> None:
+    if not directory.exists():
+        raise InputError(f"{option}: cannot write: no directory {str(directory)!r}", path)
+    if not directory.is_dir():
+        raise InputError(f"{option}: cannot write: {str(directory)!r} is not a directory", path)
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".astrobot-probe-", dir=directory)
+    except OSError as exc:
+        raise InputError(
+            f"{option}: cannot write in {str(directory)!r} ({exc.strerror or exc})", path
+        ) from None
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(probe)
+
+
+def check_output(
+    path,
+    option: str,
+    suffixes: Iterable[str],
+    inputs: Iterable = (),
+    force: bool = False,
+    replaceable: Callable[[Path], bool] | None = None,
+) -> Path:
+    """Check an output file path before any work (see the module rules).
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file.
+    option : str
+        The option that named it (``--out``), for the message.
+    suffixes : iterable of str
+        Allowed suffixes, lower case with the dot.
+    inputs : iterable of str or Path
+        The command's input files; the output may be none of them.
+    force : bool
+        Replace an existing file even when ``replaceable`` says no.
+    replaceable : callable, optional
+        ``replaceable(path)`` is true when an existing file may be replaced without
+        ``--force`` (default: any existing regular file may).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    InputError
+        One line naming the path and the problem.
+    """
+    p = Path(path)
+    src = str(path)
+    allowed = tuple(suffixes)
+    for other in inputs:
+        if other is not None and _same_file(p, Path(other)):
+            raise InputError(f"{option}: is an input of this command; never overwritten", src)
+    if p.suffix.lower() not in allowed:
+        raise InputError(
+            f"{option}: unsupported file type {p.suffix or '(none)'!r} (use {', '.join(allowed)})",
+            src,
+        )
+    if p.exists() or p.is_symlink():
+        if p.is_dir():
+            raise InputError(f"{option}: is a directory", src)
+        if not force and replaceable is not None and not replaceable(p):
+            raise InputError(
+                f"{option}: exists and is not a file this command writes; "
+                "use --force to replace it",
+                src,
+            )
+    _probe_directory(p.parent if str(p.parent) else Path("."), option, src)
+    return p
+
+
+def check_output_dir(path, option: str, inputs: Iterable = ()) -> Path:
+    """Check an output directory: absent (its parent must be writable) or a writable directory.
+
+    Raises
+    ------
+    InputError
+        The path exists and is not a directory, is an input, or cannot be written.
+    """
+    p = Path(path)
+    src = str(path)
+    for other in inputs:
+        if other is not None and _same_file(p, Path(other)):
+            raise InputError(f"{option}: is an input of this command", src)
+    if p.exists():
+        if not p.is_dir():
+            raise InputError(f"{option}: exists and is not a directory", src)
+        _probe_directory(p, option, src)
+    else:
+        parent = p.parent if str(p.parent) else Path(".")
+        # missing intermediate directories are created, like mkdir -p: find the first
+        # existing ancestor and check that one
+        while not parent.exists() and parent != parent.parent:
+            parent = parent.parent
+        _probe_directory(parent, option, src)
+    return p
+
+
+def atomic_write(path, write: Callable[[Path], None]) -> None:
+    """Write ``path`` through a temporary file in its directory, then rename.
+
+    Parameters
+    ----------
+    path : str or Path
+        The final file.
+    write : callable
+        ``write(tmp_path)`` writes the whole content to ``tmp_path``.
+
+    Raises
+    ------
+    InputError
+        The write or the rename failed; the temporary file is removed if it can
+        be, and its removal never raises.
+    """
+    p = Path(path)
+    tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
+    try:
+        write(tmp)
+        os.replace(tmp, p)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise InputError(f"cannot write: {exc.strerror or exc}", str(path)) from None
+
+
+def guarded_write(path, write: Callable[[], None]) -> None:
+    """Call a writer that does its own file handling, turning ``OSError`` into one line.
+
+    For writers outside the CLI (the result file, the figures) whose own cleanup
+    may raise on a read-only filesystem: whatever they raise as ``OSError`` (or as
+    ``ValueError`` from an unsupported format) becomes an :class:`InputError`.
+    """
+    try:
+        write()
+    except InputError:
+        raise
+    except OSError as exc:
+        raise InputError(f"cannot write: {exc.strerror or exc}", str(path)) from None
+    except ValueError as exc:
+        raise InputError(f"cannot write: {exc}", str(path)) from None
