@@ -123,14 +123,8 @@ def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:
     -------
     FieldRecord
     """
-    # SIGTERM from the parent's cleanup ends a worker at once, mid-field.
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     from astrobot_mnf.coordination.config import RunConfig
 
-    if parent_pid is not None:
-        from astrobot_mnf.batch.orphans import exit_with_parent
-
-        exit_with_parent(parent_pid)
     model = _model(ctx.layout_key, layout)
     solver = importlib.import_module(ctx.solver)
     config = RunConfig.from_dict({**ctx.config, **job.params})
@@ -146,8 +140,14 @@ def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:
 def _pool_init(layout: dict, parent_pid: int | None = None) -> None:
     # Ctrl-C goes to the whole process group; the parent alone decides what stops.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # SIGTERM from the parent's cleanup ends a worker at once, mid-field.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _POOL_LAYOUT.clear()
     _POOL_LAYOUT["layout"] = layout
+    if parent_pid is not None:
+        from astrobot_mnf.batch.orphans import exit_with_parent
+
+        exit_with_parent(parent_pid)
 
 
 def _pool_solve(ctx: SolveContext, job: FieldJob) -> FieldRecord:
@@ -181,8 +181,6 @@ def run_pool(
         mp_context=multiprocessing.get_context("forkserver"),
     )
     pending, nxt = set(), 0
-            for proc in procs:  # reap them, so that none outlives this call
-                proc.join(timeout=5)
     try:
         while nxt < len(jobs) or pending:
             while nxt < len(jobs) and len(pending) < 2 * workers:
@@ -200,10 +198,11 @@ def run_pool(
             for proc in procs:
                 proc.terminate()
             ex.shutdown(wait=False, cancel_futures=True)
+            for proc in procs:  # reap them, so that none outlives this call
+                proc.join(timeout=5)
 
 
 def run_dask(
-    quiet = _QuietDask()
     layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob], scheduler: str, workers: int
 ) -> Iterator[FieldRecord]:
     """Plan the fields on Dask distributed, yielding each as it completes.
@@ -221,6 +220,7 @@ def run_dask(
             "--scheduler needs dask[distributed] (pip install 'astrobot-mnf[dask]')"
         ) from None
     cluster = None
+    quiet = _QuietDask()
     try:
         if scheduler == "local":
             # Workers spawned while SIGINT is ignored keep ignoring it (Python leaves
