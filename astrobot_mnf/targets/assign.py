@@ -13,6 +13,7 @@ import numpy as np
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.errors import TargetsError
+from astrobot_mnf.targets.fibers import apply_fibers
 from astrobot_mnf.targets.io import Targets
 
 #: Reasons a target is rejected, in the order they are checked.
@@ -20,6 +21,7 @@ REASONS = {
     "unknown_robot": "no robot with this id in the layout",
     "duplicate": "a second target for the same robot (the first one is kept)",
     "offline_robot": "the robot is offline",
+    "no_fiber": "the target names a fiber the robot does not carry",
     "unreachable": "the fiber position lies outside the robot's patrol annulus",
     "outside_limits": "no elbow branch within the joint limits reaches it",
     "collides_fiducial": "the robot at its target touches a fiducial",
@@ -144,6 +146,9 @@ def _resolve(arr, targets, rows, slots, angles, has, problems, layout):
     geometric = (d <= arr.alpha_len + arr.beta_len + 1e-9) & (
         d >= np.abs(arr.alpha_len - arr.beta_len) - 1e-9
     )
+    no_fiber = apply_fibers(
+        layout, arr, targets, rows, slots, full_xy, ik, ok, geometric, rmin, rmax
+    )
     given = np.full_like(angles, np.nan)
     given[slots] = targets.angles[rows]
     in_lim = kin.within_limits(arr, given)
@@ -158,6 +163,9 @@ def _resolve(arr, targets, rows, slots, angles, has, problems, layout):
                 continue
             angles[i] = targets.angles[k]
         else:
+            if i in no_fiber:
+                problems.append(TargetProblem(rid, "no_fiber", f"fiber {targets.fibers[k]!r}"))
+                continue
             if not geometric[i]:
                 problems.append(
                     TargetProblem(
@@ -219,6 +227,7 @@ def _drop_colliding(model: CollisionModel, angles, has, problems) -> None:
                 break  # re-evaluate: dropping one may clear other pairs
         if not dropped:
             return
+
 
 def summarize_rejections(problems, first: int = 5) -> str:
     """``"468 rejected: 460 unknown_robot (robots 19, 20, 21, ...), 8 collides_robot (...)"``.

@@ -26,7 +26,7 @@ from astrobot_mnf.validation import read_text
 
 FORMAT = "astrobot-mnf-targets"
 VERSION = 1
-_ENTRY_KEYS = {"robot", "x", "y", "alpha", "beta"}
+_ENTRY_KEYS = {"robot", "x", "y", "alpha", "beta", "fiber"}
 #: Accepted and ignored: ``catalog_id`` is written by ``astrobot-mnf assign`` for the user.
 _IGNORED_KEYS = {"catalog_id"}
 _TOP_KEYS = {"format", "version", "units", "layout", "robots", "seed", "targets"}
@@ -50,6 +50,10 @@ class Targets:
         The seed that generated a random field, when known.
     layout_robots : int or None
         The robot count of the layout the file was made for, when known.
+    fibers : tuple of str
+        Per target, the fiber its x, y is for (``"metrology"``, ``"apogee"``,
+        ``"boss"``, ... as the layout's robots name them; ``""`` for the default
+        fiber); empty when no target names one. Ignored for alpha/beta targets.
     """
 
     robot_ids: np.ndarray
@@ -58,6 +62,7 @@ class Targets:
     layout_name: str = ""
     seed: int | None = None
     layout_robots: int | None = None
+    fibers: tuple[str, ...] = ()
 
     def __len__(self) -> int:
         return len(self.robot_ids)
@@ -73,7 +78,9 @@ def _entry(raw, path: str) -> tuple[int, tuple, tuple]:
         raise TargetsError(f"{path}: expected an object, got {type(raw).__name__}")
     extra = sorted(set(raw) - _ENTRY_KEYS - _IGNORED_KEYS)
     if extra:
-        raise TargetsError(f"{path}.{extra[0]}: unknown key (allowed: robot, x, y, alpha, beta)")
+        raise TargetsError(
+            f"{path}.{extra[0]}: unknown key (allowed: robot, x, y, alpha, beta, fiber)"
+        )
     rid = raw.get("robot")
     if isinstance(rid, bool) or not isinstance(rid, int):
         raise TargetsError(f"{path}.robot: expected an integer robot id, got {rid!r}")
@@ -93,15 +100,19 @@ def _entry(raw, path: str) -> tuple[int, tuple, tuple]:
             raise TargetsError(f"{path}.{key}: must be finite, got {v!r}")
         vals.append(float(v))
     nan2 = (math.nan, math.nan)
+    fiber = raw.get("fiber", "")
+    if not isinstance(fiber, str) or (fiber and not fiber.strip()) or fiber != fiber.strip():
+        raise TargetsError(f"{path}.fiber: expected a fiber name, got {fiber!r}")
     if has_xy:
-        return rid, tuple(vals), nan2
-    return rid, nan2, (math.radians(vals[0]), math.radians(vals[1]))
+        return rid, tuple(vals), nan2, fiber
+    return rid, nan2, (math.radians(vals[0]), math.radians(vals[1])), fiber
 
 
 def _build(entries, layout_name="", seed=None, layout_robots=None) -> Targets:
     ids = np.array([e[0] for e in entries], dtype=np.int64)
     xy = np.array([e[1] for e in entries], dtype=float).reshape(-1, 2)
     ang = np.array([e[2] for e in entries], dtype=float).reshape(-1, 2)
+    fibers = tuple(e[3] for e in entries) if any(e[3] for e in entries) else ()
     return Targets(
         robot_ids=ids,
         xy=xy,
@@ -109,6 +120,7 @@ def _build(entries, layout_name="", seed=None, layout_robots=None) -> Targets:
         layout_name=layout_name,
         seed=seed,
         layout_robots=layout_robots,
+        fibers=fibers,
     )
 
 
@@ -167,7 +179,7 @@ def parse_csv(text: str, source: str = "targets") -> Targets:
     unknown = sorted(set(header) - _ENTRY_KEYS - _IGNORED_KEYS)
     if "robot" not in header or unknown:
         what = f"unknown column {unknown[0]!r}" if unknown else "missing robot"
-        raise TargetsError(f"header: {what} (columns: robot, x, y, alpha, beta)", source)
+        raise TargetsError(f"header: {what} (columns: robot, x, y, alpha, beta, fiber)", source)
     entries = []
     for k, row in enumerate(reader, start=2):
         if None in row:
@@ -178,7 +190,7 @@ def parse_csv(text: str, source: str = "targets") -> Targets:
             if not cell or key in _IGNORED_KEYS:
                 continue
             try:
-                raw[key] = int(cell) if key == "robot" else float(cell)
+                raw[key] = cell if key == "fiber" else int(cell) if key == "robot" else float(cell)
             except ValueError:
                 raise TargetsError(
                     f"line {k}, column {key}: not a number: {cell!r}", source
@@ -240,10 +252,16 @@ def save_targets(targets: Targets, path: str | Path) -> None:
                     "beta": round(math.degrees(ang[1]), 9),
                 }
             )
+    for row, fiber in zip(rows, targets.fibers, strict=False):
+        if fiber:
+            row["fiber"] = fiber
     if path.suffix.lower() == ".csv":
         buf = io.StringIO()
         writer = csv.DictWriter(
-            buf, fieldnames=["robot", "x", "y", "alpha", "beta"], lineterminator="\n"
+            buf,
+            fieldnames=["robot", "x", "y", "alpha", "beta"]
+            + (["fiber"] if any(targets.fibers) else []),
+            lineterminator="\n",
         )
         if targets.layout_name:
             buf.write(f"# layout: {targets.layout_name}\n")
