@@ -14,6 +14,7 @@ import numpy as np
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.collision.pairs import ClearanceCache, compiled_enabled
 from astrobot_mnf.coordination.config import RunConfig
+from astrobot_mnf.coordination.direction import propose, propose_compiled
 from astrobot_mnf.coordination.guard import FALLBACKS, MotionGuard
 from astrobot_mnf.coordination.outcome import FieldOutcome
 from astrobot_mnf.potentials import DNF, MNF, Association, DNFParams, MNFParams
@@ -90,6 +91,7 @@ def descend(
     guard = MotionGuard(model, cache)
     step_max = config.max_step_rad
     precond = np.array([1.0, config.beta_weight])
+    step_move = propose_compiled if compiled_enabled() else propose
     q = np.array(q0, dtype=float)
     reached = ~active | np.all(q == goals, axis=1)
     esc = _Escapes(n, config, step_max, rng)
@@ -105,18 +107,10 @@ def descend(
         cache.update(measured)
         # preconditioned descent: beta_weight > 1 makes beta fold first (a metric
         # on joint space; still a descent direction of the same potential)
-        d = -gradient(q, measured) * precond
-        # a joint at its limit cannot follow a push beyond it: drop that component
-        # before normalising, so the free joint moves at full speed
-        d[((q <= scene.lower) & (d < 0)) | ((q >= scene.upper) & (d > 0))] = 0.0
-        size = np.abs(d).max(axis=1)
-        # full joint speed along the descent direction (the speed limit is the clip)
-        d *= (step_max / np.where(size > 0, size, np.inf))[:, None]
-        esc.override(d, moving)
-        rem = goals - q
-        near = moving & (np.abs(rem).max(axis=1) <= step_max)
-        d[near] = rem[near]
-        prop = np.where(moving[:, None], np.clip(q + d, scene.lower, scene.upper), q)
+        prop = step_move(
+            q, gradient(q, measured), precond, scene.lower, scene.upper, goals,
+            step_max, moving, esc.left > 0, esc.dir,
+        )  # fmt: skip
         q, level = guard(q, prop, moving)
         fallbacks += np.bincount(level[moving], minlength=len(FALLBACKS))
         err = np.linalg.norm(q - goals, axis=1)
@@ -151,9 +145,9 @@ def potential_gradient(potential, scene: AstrobotScene):
     skips the full pair arrays in which unmeasured pairs read as far.
     """
     if isinstance(potential, MNF) and compiled_enabled():
-        from astrobot_mnf.potentials.compiled import mnf_gradient
+        from astrobot_mnf.potentials.compiled import CompiledMNFGradient
 
-        return lambda q, m: mnf_gradient(potential, q, m, scene.scale)
+        return CompiledMNFGradient(potential, scene.scale)
     return lambda q, m: potential.gradient(q, scene.to_distances(m))
 
 
@@ -179,11 +173,6 @@ class _Escapes:
         self.left = np.zeros(n, int)
         self.dir = np.zeros((n, 2))
         self.dead = np.zeros(n, bool)
-
-    def override(self, d: np.ndarray, moving: np.ndarray) -> None:
-        """Replace the descent direction of robots in an escape by their escape move."""
-        on = moving & (self.left > 0)
-        d[on] = self.dir[on]
 
     def tick(self, trying, better, q, goals) -> None:
         """Advance one step: count stalls, start escapes, give up."""

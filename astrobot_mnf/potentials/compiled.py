@@ -19,68 +19,68 @@ import numpy as np
 from numba import njit
 
 
-def mnf_gradient(mnf, q: np.ndarray, measured, scale: float) -> np.ndarray:
-    """Gradient of every robot's MNF from a :class:`~astrobot_mnf.collision.pairs.Measurement`.
+class CompiledMNFGradient:
+    """``gradient(q, measurement)`` of a prepared MNF, compiled (see the module docstring).
 
     Parameters
     ----------
     mnf : MNF
         A prepared MNF (``mnf.prepare(scene, q0)`` done).
-    q : ndarray, shape (N, 2)
-        Joint angles (rad).
-    measured : Measurement
-        Clearances (mm) and gradients of the live pairs at ``q``.
     scale : float
         The scene's ``length_scale`` (mm): the potentials see clearance / scale.
 
-    Returns
-    -------
-    ndarray, shape (N, 2)
+    Notes
+    -----
+    The pair rows of a measurement change only when the set of moving robots does;
+    their robot indices are kept until then.
     """
-    model = mnf.scene.model
-    p, c, prm = measured.pairs, measured.values, mnf.params
-    e = np.asarray(q, dtype=float) - mnf.targets
-    en2 = np.einsum("ij,ij->i", e, e)
-    peer = mnf.association.peer_sum(en2)
-    rr = model.rr_pairs[p.rr]
-    bd = c.bd is not None
-    # powers stay in numpy: its pow differs from libm's in the last bit for some
-    # arguments, and the compiled path must reproduce the reference exactly
-    v_rr, s_rr = _terms(c.rr, scale, prm.d_floor)
-    v_rf, s_rf = _terms(c.rf, scale, prm.d_floor)
-    v_bd, s_bd = _terms(c.bd if bd else np.zeros(0), scale, prm.d_floor)
-    en = np.sqrt(en2)
-    ia = 1.0 / np.asarray(mnf.alpha, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        radial = np.where(en > 0, ia * en ** (ia - 2.0), 0.0)
-    return _gradient(
-        e,
-        en,
-        peer,
-        ia,
-        radial,
-        en**ia,
-        mnf.radius,
-        rr[:, 0].copy(),
-        rr[:, 1].copy(),
-        v_rr,
-        s_rr,
-        c.rr_grad_i,
-        c.rr_grad_j,
-        model.rf_pairs[p.rf, 0],
-        v_rf,
-        s_rf,
-        c.rf_grad,
-        p.bd if bd else np.zeros(0, np.intp),
-        v_bd,
-        s_bd,
-        c.bd_grad if bd else np.zeros((0, 2)),
-        float(scale),
-        prm.lambda1,
-        prm.lambda2,
-        prm.lambda3,
-        prm.beta,
-    )
+
+    def __init__(self, mnf, scale: float):
+        self.mnf, self.scale = mnf, float(scale)
+        self.model = mnf.scene.model
+        self.ia = 1.0 / np.asarray(mnf.alpha, dtype=float)
+        self._pairs = None
+
+    def _rows(self, pairs):
+        if pairs is not self._pairs:
+            rr = self.model.rr_pairs[pairs.rr]
+            self._rows_cache = (
+                np.ascontiguousarray(rr[:, 0]),
+                np.ascontiguousarray(rr[:, 1]),
+                np.ascontiguousarray(self.model.rf_pairs[pairs.rf, 0]),
+            )
+            self._pairs = pairs
+        return self._rows_cache
+
+    def __call__(self, q: np.ndarray, measured) -> np.ndarray:
+        """Gradient (N, 2) of every robot's MNF at ``q`` from the clearances ``measured``."""
+        mnf, prm, scale = self.mnf, self.mnf.params, self.scale
+        p, c = measured.pairs, measured.values
+        ri, rj, rf_a = self._rows(p)
+        e = np.asarray(q, dtype=float) - mnf.targets
+        en2 = np.einsum("ij,ij->i", e, e)
+        peer = mnf.association.peer_sum(en2)
+        bd = c.bd is not None
+        # powers stay in numpy: its pow differs from libm's in the last bit for some
+        # arguments, and the compiled path must reproduce the reference exactly
+        v_rr, s_rr = _terms(c.rr, scale, prm.d_floor)
+        v_rf, s_rf = _terms(c.rf, scale, prm.d_floor)
+        v_bd, s_bd = _terms(c.bd if bd else _EMPTY, scale, prm.d_floor)
+        en = np.sqrt(en2)
+        ia = self.ia
+        safe = np.where(en > 0, en, 1.0)  # radial is 0 at the target (psi_gradient)
+        radial = np.where(en > 0, ia * safe ** (ia - 2.0), 0.0)
+        return _gradient(
+            e, en, peer, ia, radial, en**ia, mnf.radius,
+            ri, rj, v_rr, s_rr, c.rr_grad_i, c.rr_grad_j, rf_a, v_rf, s_rf, c.rf_grad,
+            p.bd if bd else _NO_ROWS, v_bd, s_bd, c.bd_grad if bd else _NO_GRAD,
+            scale, prm.lambda1, prm.lambda2, prm.lambda3, prm.beta,
+        )  # fmt: skip
+
+
+_EMPTY = np.zeros(0)
+_NO_ROWS = np.zeros(0, np.intp)
+_NO_GRAD = np.zeros((0, 2))
 
 
 def _terms(c: np.ndarray, scale: float, d_floor: float):

@@ -56,8 +56,15 @@ class AstrobotScene(Scene):
         self.set_live(np.ones(n, dtype=bool))
 
     def set_live(self, live: np.ndarray) -> None:
-        """Evaluate only the pairs that involve a robot of boolean mask ``live`` (N,)."""
-        self.live = np.asarray(live, dtype=bool)
+        """Evaluate only the pairs that involve a robot of boolean mask ``live`` (N,).
+
+        The pair rows are recomputed only when the mask changes (robots stop rarely),
+        so the same :class:`~astrobot_mnf.collision.pairs.PairSet` object is kept.
+        """
+        live = np.asarray(live, dtype=bool)
+        if getattr(self, "live", None) is not None and np.array_equal(live, self.live):
+            return
+        self.live = live.copy()
         self.live_pairs = live_pairs(self.model, self.live)
 
     def measure(self, q: np.ndarray, gradients: bool = True) -> Measurement:
