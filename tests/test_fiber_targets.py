@@ -6,6 +6,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.collision import CollisionModel
@@ -127,3 +129,32 @@ def test_read_write_round_trip(tmp_path):
 def test_bad_fiber_values(entry, match):
     with pytest.raises(TargetsError, match=match):
         parse_json(json.dumps([entry]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    bx=st.floats(1.0, 20.0),
+    by=st.floats(-3.0, 3.0),
+    alpha=st.floats(0.0, 2 * np.pi - 1e-6),
+    beta=st.floats(0.05, np.pi - 0.05),
+)
+def test_inverse_fiber_round_trip(demo_layout, bx, by, alpha, beta):
+    arr = demo_layout.arrays
+    n = arr.ids.size
+    q = np.tile([alpha, beta], (n, 1))
+    off = np.array([bx, by])
+    xy = kin.fiber_xy(arr, q, off)
+    back, ok = kin.inverse_fiber(arr, xy, off, branch=None)
+    # some poses need beta outside [0, 180] for this offset: then no branch is allowed
+    assert np.all(kin.within_limits(arr, back[ok]))
+    assert np.allclose(kin.fiber_xy(arr, back[ok], off), xy[ok], atol=1e-9)
+    shift = np.arctan2(by, bx)
+    if 0 <= beta + shift <= np.pi and 0 <= beta <= np.pi:
+        assert ok.all()
+
+
+def test_fiber_xy_is_the_plain_fiber_on_the_axis(demo_layout):
+    arr = demo_layout.arrays
+    q = kin.random_angles(arr, np.random.default_rng(3))
+    assert np.allclose(kin.fiber_xy(arr, q, np.column_stack([arr.beta_len, 0 * arr.beta_len])),
+                       kin.fiber(arr, q), atol=1e-12)  # fmt: skip

@@ -275,3 +275,50 @@ def test_cli_import(tmp_path, capsys):
 def test_subprocess_exit_code(tmp_path):
     res = run_cli("layout", "import", "csv", tmp_path / "missing.csv", "-o", tmp_path / "t.json")
     assert res.returncode == 2 and "no such file" in res.stderr
+
+
+def _doc_with_fibers(demo_layout, fibers):
+    doc = layout_to_dict(demo_layout)
+    doc["robots"][0]["fibers"] = fibers
+    return doc
+
+
+def test_fibers_key_round_trip(demo_layout, tmp_path):
+    from astrobot_mnf.layout import layout_from_dict, save_layout
+
+    lay = layout_from_dict(_doc_with_fibers(demo_layout, {"sci": [15.0, 0.4], "met": [14, 0]}))
+    assert lay.robots[0].fibers == (("sci", 15.0, 0.4), ("met", 14.0, 0.0))
+    assert lay.robots[1].fibers == ()
+    assert np.isnan(lay.fiber_offsets("sci")[1]).all()
+    save_layout(lay, tmp_path / "f.json")
+    assert load_layout(tmp_path / "f.json").robots[0].fibers == lay.robots[0].fibers
+    # layouts without fibers are written exactly as before (no fibers key at all)
+    assert "fibers" not in json.dumps(layout_to_dict(demo_layout))
+
+
+@pytest.mark.parametrize(
+    "fibers, match",
+    [
+        ([1, 2], "fibers: expected an object"),
+        ({"a": [1]}, r"fibers.a: expected \[x, y\]"),
+        ({"a": [0, 0]}, "beta rotation axis"),
+        ({"a": ["x", 1]}, "expected a number"),
+        ({"": [1, 0]}, "must not be empty"),
+        ({"a": [1, float("nan")]}, "must be finite"),
+    ],
+)
+def test_bad_fibers_key(demo_layout, fibers, match):
+    from astrobot_mnf.layout import layout_from_dict
+
+    with pytest.raises(LayoutError, match=match):
+        layout_from_dict(_doc_with_fibers(demo_layout, fibers))
+
+
+def test_robot_fibers_validated(demo_layout):
+    import dataclasses
+
+    r = demo_layout.robots[0]
+    with pytest.raises(LayoutError, match="duplicate fiber name"):
+        dataclasses.replace(r, fibers=(("a", 1.0, 0.0), ("a", 2.0, 0.0)))
+    with pytest.raises(LayoutError, match="must be a sequence"):
+        dataclasses.replace(r, fibers="boss")
