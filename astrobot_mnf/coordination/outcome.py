@@ -36,6 +36,7 @@ ARRAY_NAMES = (
     "target_angles",
     "reached",
     "convergence_step",
+    "start_step",
     "failure",
     "blocking",
 )
@@ -143,6 +144,13 @@ class FieldOutcome:
         """
         n = int(self.has_target.sum())
         return float((self.reached & self.has_target).sum()) / n if n else float("nan")
+
+    @property
+    def start_step(self) -> np.ndarray:
+        """Per robot, the first step of its motion (the robot leaves ``paths[0]`` at the
+        end of it, so it moves from time ``start_step * dt``); -1 for robots that never move."""
+        moved = np.any(self.paths != self.paths[0], axis=2)  # (T+1, N)
+        return np.where(moved.any(axis=0), np.argmax(moved, axis=0) - 1, -1)
 
     def convergence_time(self) -> np.ndarray:
         """Per-robot convergence time (steps times dt), NaN for robots that never reached."""

@@ -19,6 +19,7 @@ UNITS = {
     "target_xy": "mm",
     "paths": "deg",
     "convergence_step": "steps",
+    "start_step": "steps",
 }
 
 
