@@ -322,3 +322,20 @@ def test_robot_fibers_validated(demo_layout):
         dataclasses.replace(r, fibers=(("a", 1.0, 0.0), ("a", 2.0, 0.0)))
     with pytest.raises(LayoutError, match="must be a sequence"):
         dataclasses.replace(r, fibers="boss")
+
+
+def test_cli_import_checks_the_output(tmp_path, capsys):
+    rpath = tmp_path / "robots.json"  # an input that the output may not overwrite
+    rpath.write_text(ROBOTS_CSV)
+    code, err = _cli(capsys, "layout", "import", "csv", rpath, "--beta-collision", "0", "14",
+                     "2", "-o", rpath)  # fmt: skip
+    assert code == 2 and "input" in err
+    assert rpath.read_text() == ROBOTS_CSV
+    other = tmp_path / "notes.json"
+    other.write_text('{"not": "a layout"}')
+    code, err = _cli(capsys, "layout", "import", "sdss-v", "--positioners", POS, "--wok", WOK,
+                     "-o", other)  # fmt: skip
+    assert code == 2 and other.read_text() == '{"not": "a layout"}'
+    code, err = _cli(capsys, "layout", "import", "sdss-v", "--positioners", POS, "--wok", WOK,
+                     "-o", other, "--force")  # fmt: skip
+    assert code == 0, err

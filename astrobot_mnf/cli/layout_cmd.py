@@ -274,6 +274,7 @@ def _register_import(lsub) -> None:
     sv.add_argument("--no-gfa", action="store_true", help="leave out kaiju's six GFA obstacles")
     sv.add_argument("--name", default="sdss-v-wok", help="layout name (default: sdss-v-wok)")
     sv.add_argument("-o", "--output", required=True, help="layout JSON file to write")
+    add_force_option(sv)
     sv.set_defaults(func=_import_sdss_v)
 
     cv = isub.add_parser(
@@ -297,12 +298,17 @@ def _register_import(lsub) -> None:
     cv.add_argument("--name", default="", help="layout name")
     cv.add_argument("--description", default="", help="layout description")
     cv.add_argument("-o", "--output", required=True, help="layout JSON file to write")
+    add_force_option(cv)
     cv.set_defaults(func=_import_csv)
 
 
 def _import_sdss_v(args: argparse.Namespace) -> int:
     from astrobot_mnf.layout.importers import import_sdss_v
 
+    inputs = (args.positioners, args.wok, args.fiducials)
+    check_output(
+        args.output, "-o", JSON_SUFFIXES, inputs, force=args.force, replaceable=_is_layout_file
+    )
     t0 = time.perf_counter()
     layout = import_sdss_v(
         args.positioners,
@@ -322,6 +328,10 @@ def _import_sdss_v(args: argparse.Namespace) -> int:
 def _import_csv(args: argparse.Namespace) -> int:
     from astrobot_mnf.layout.importers import import_csv
 
+    inputs = (args.robots, args.fiducials)
+    check_output(
+        args.output, "-o", JSON_SUFFIXES, inputs, force=args.force, replaceable=_is_layout_file
+    )
     t0 = time.perf_counter()
     layout = import_csv(
         args.robots,
