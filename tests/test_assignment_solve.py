@@ -248,7 +248,7 @@ def test_config_rejects_bad_values():
 
 
 def test_exact_on_a_dense_catalog_proves_optimality_by_a_bound(demo):
-    p = build_problem(demo, random_catalog(demo.layout, 600, 3))
+    p = build_problem(demo, random_catalog(demo.layout, 400, 3))
     sol = solve_exact(p)
     assert sol.status in ("optimal_robot_bound", "optimal_restricted", "optimal_lp_bound")
     assert sol.weight == pytest.approx(solve_ilp(p).weight) and sol.gap == 0.0

@@ -87,7 +87,7 @@ def density_figure(records: list[dict], path_png: str | Path | None = None):
         pairs = _paired(records, d)
         ratio.append([g / i for i, g in pairs if i > 0])
     ax2.boxplot(ratio, positions=range(len(dens)), widths=0.5)
-    ax2.set_xticks(range(len(dens)), [f"{d:g}" for d in dens])
+    ax2.set_xticks(range(len(dens)), [f"{d:.2g}" for d in dens])
     ax2.set_xlabel("catalog size / robots")
     ax2.set_ylabel("greedy weight / ILP weight")
     ax2.axhline(1.0, color="0.5", lw=0.8)
