@@ -40,7 +40,9 @@ from astrobot_mnf.errors import InputError  # noqa: E402
 
 PLANNERS = (*kf.MODES, "ours")
 NOTE = (
-    "wall times from a shared 2-core machine: only the ratios, measured interleaved, mean anything"
+    "wall and CPU times from a shared, loaded 2-core machine: only the ratios, measured "
+    "interleaved, mean anything (CPU time, process_time of the planning call, is the less "
+    "load-sensitive one)"
 )
 
 
