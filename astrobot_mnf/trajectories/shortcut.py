@@ -1,0 +1,267 @@
+"""Shorter motion: re-time and shortcut a dense plan, every change checked for collisions.
+
+The planner's dense path moves every joint at most ``step`` per step, but it takes
+detours (the beta arm retracts before alpha swings, escape manoeuvres) and, in the
+reverse direction, every robot ends at the last step. The motion time is set by
+the few robots that finish last. :func:`shorten` works on those robots only:
+
+1. It looks at the plan in the time direction in which the robots start together
+   and finish one by one (a reverse plan played backwards ends together, so it is
+   read from the end), and drops steps in which no robot moves.
+2. For each robot that finishes after the goal horizon (the lower bound, rounded
+   up to a whole step), latest first, it tries replacements of its own motion:
+   *direct tails* (follow the plan to sample ``a``, then a straight joint-space
+   line at full joint speed to the end) and *window shortcuts* (a straight line at
+   full speed between samples ``a < b`` of its path, the rest of its path moved
+   earlier by the time saved). Waits and slow steps inside a replaced part vanish.
+3. A change is kept only when :class:`~astrobot_mnf.trajectories.localcheck.LocalCheck`
+   certifies every pair of that robot collision-free over the changed samples and
+   between them; the other robots are never touched.
+
+All motion stays on the plan's time grid (``dt`` per step, at most ``step`` per joint
+per step), so joint speeds stay within the limit and the result is a sampled field
+that :func:`astrobot_mnf.collision.verify` reads directly. The result is never
+longer than the input.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from astrobot_mnf.collision import CollisionModel
+from astrobot_mnf.errors import InputError
+from astrobot_mnf.trajectories.localcheck import LocalCheck
+from astrobot_mnf.validation import integer, positive
+
+#: Joint moves below this (rad) count as standing still.
+STILL = 1e-12
+
+
+@dataclass(frozen=True)
+class ShortenConfig:
+    """Settings of :func:`shorten`.
+
+    Attributes
+    ----------
+    tail_every : int
+        Direct tails are tried from every ``tail_every``-th sample of a robot's path.
+    windows : int
+        Random window shortcuts tried per robot and pass.
+    passes : int
+        Passes over the late robots (a pass stops early when all are on time).
+    margin_mm : float
+        Clearance every accepted change keeps from every neighbour (mm).
+    budget_s : float
+        Wall-time budget of the search; the best field so far is kept when it runs out.
+    seed : int
+        Seeds the choice of windows.
+    """
+
+    tail_every: int = 6
+    windows: int = 40
+    passes: int = 3
+    margin_mm: float = 0.0
+    budget_s: float = 30.0
+    seed: int = 0
+
+    def __post_init__(self):
+        integer("tail_every", self.tail_every, 1)
+        integer("windows", self.windows, 0)
+        integer("passes", self.passes, 1)
+        integer("seed", self.seed, 0)
+        positive("margin_mm", self.margin_mm, strict=False)
+        positive("budget_s", self.budget_s)
+
+
+@dataclass
+class Shortened:
+    """Result of :func:`shorten`: the field on the plan's grid and what the search did."""
+
+    paths: np.ndarray  #: (K, N, 2) rad, sample k at time k * dt
+    dt: float
+    steps_before: int
+    steps_after: int
+    goal_steps: int  #: the lower bound in whole steps
+    tried: int
+    accepted: int
+    late_robots: int  #: robots still finishing after the goal horizon
+    wall_s: float
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary of the search (no arrays)."""
+        keys = ("steps_before", "steps_after", "goal_steps", "tried", "accepted", "late_robots")
+        return {**{k: int(getattr(self, k)) for k in keys}, "wall_s": float(self.wall_s)}
+
+
+def straight(p0: np.ndarray, p1: np.ndarray, step: float, independent: bool) -> np.ndarray:
+    """Samples (excluding ``p0``, ending exactly at ``p1``) of a full-speed move.
+
+    ``independent``: each joint moves ``step`` per sample until it arrives (both
+    start together); otherwise the straight joint-space line, both joints arriving
+    together at the speed of the longer one. Either takes ``ceil(max |p1 - p0| / step)``
+    samples, so no joint moves more than ``step`` per sample.
+    """
+    d = p1 - p0
+    n = max(int(np.ceil(np.abs(d).max() / step - 1e-9)), 1)
+    k = np.arange(1, n + 1)[:, None]
+    if independent:
+        out = p0 + np.sign(d) * np.minimum(k * step, np.abs(d))
+    else:
+        out = p0 + d * (k / n)
+    out[-1] = p1
+    return out
+
+
+def finish_steps(traj: np.ndarray) -> np.ndarray:
+    """Per robot, the first sample after which it no longer moves."""
+    moving = (np.abs(np.diff(traj, axis=0)) > STILL).any(axis=2)  # (K-1, N)
+    last = len(moving) - 1 - np.argmax(moving[::-1], axis=0)
+    return np.where(moving.any(axis=0), last + 1, 0)
+
+
+def _view(traj: np.ndarray) -> tuple[np.ndarray, bool]:
+    """The time direction in which robots start together; common waits dropped."""
+    moving = (np.abs(np.diff(traj, axis=0)) > STILL).any(axis=2)
+    if not moving.any():
+        return traj[:1].copy(), False
+    lead = np.argmax(moving, axis=0)[moving.any(axis=0)]
+    trail = (len(moving) - 1 - np.argmax(moving[::-1], axis=0))[moving.any(axis=0)]
+    flip = lead.sum() > (len(moving) - 1 - trail).sum()
+    view = traj[::-1] if flip else traj
+    keep = np.r_[True, (np.abs(np.diff(view, axis=0)) > STILL).any(axis=(1, 2))]
+    return np.ascontiguousarray(view[keep], dtype=float), bool(flip)
+
+
+def shorten(
+    model: CollisionModel,
+    paths,
+    step_rad: float,
+    dt: float,
+    config: ShortenConfig | None = None,
+) -> Shortened:
+    """Re-time and shortcut a dense collision-free plan (see the module docstring).
+
+    Parameters
+    ----------
+    model : CollisionModel
+        The collision model the plan was made (and verified) with.
+    paths : array_like, shape (T+1, N, 2)
+        Dense plan (rad), at most ``step_rad`` per joint per step.
+    step_rad : float
+        Largest joint move per step (rad).
+    dt : float
+        Seconds per step.
+    config : ShortenConfig, optional
+
+    Returns
+    -------
+    Shortened
+    """
+    cfg = config or ShortenConfig()
+    positive("step_rad", step_rad)
+    positive("dt", dt)
+    p = np.asarray(paths, dtype=float)
+    if p.ndim != 3 or p.shape[1:] != (model.n_robots, 2) or len(p) < 1:
+        raise InputError(f"paths: expected shape (T+1, {model.n_robots}, 2), got {p.shape}")
+    if np.abs(np.diff(p, axis=0)).max(initial=0.0) > step_rad * (1 + 1e-9):
+        raise InputError("paths: a joint moves more than step_rad in one step")
+    t0 = time.perf_counter()
+    p = np.where(model.online[None, :, None], p, model.arrays.parked[None])
+    view, flip = _view(p)
+    travel = np.abs(view[-1] - view[0]).max(axis=1)
+    goal = int(np.ceil(travel.max(initial=0.0) / step_rad - 1e-9))
+    search = _Search(model, view, step_rad, goal, cfg, t0)
+    search.run()
+    out = view[: max(int(finish_steps(view).max(initial=0)), 0) + 1]
+    out = out[::-1] if flip else out
+    late = int((finish_steps(view) > goal).sum())
+    return Shortened(
+        np.ascontiguousarray(out),
+        dt,
+        len(p) - 1,
+        len(out) - 1,
+        goal,
+        search.tried,
+        search.accepted,
+        late,
+        time.perf_counter() - t0,
+    )
+
+
+class _Search:
+    """The per-robot shortcut search on a view whose robots start together."""
+
+    def __init__(self, model, view, step, goal, cfg: ShortenConfig, t0: float):
+        self.view, self.step, self.goal, self.cfg, self.t0 = view, step, goal, cfg, t0
+        self.check = LocalCheck(model, view, cfg.margin_mm)
+        self.rng = np.random.default_rng(cfg.seed)
+        self.online = model.online
+        self.tried = self.accepted = 0
+
+    def out_of_time(self) -> bool:
+        return time.perf_counter() - self.t0 > self.cfg.budget_s
+
+    def run(self) -> None:
+        for _ in range(self.cfg.passes):
+            f = finish_steps(self.view)
+            late = [i for i in np.argsort(-f, kind="stable") if f[i] > self.goal and self.online[i]]
+            if not late:
+                return
+            for i in late:
+                if self.out_of_time():
+                    return
+                self.improve(int(i))
+
+    def _try(self, i: int, start: int, column: np.ndarray) -> bool:
+        self.tried += 1
+        if self.check.ok(i, start, column):
+            self.view[start:, i] = column
+            self.accepted += 1
+            return True
+        return False
+
+    def _column(self, i, head_end: int, middle: np.ndarray, rest_from: int, f: int):
+        """New samples of robot ``i`` from ``head_end + 1`` to the end: ``middle``, then
+        its old path from ``rest_from`` (moved earlier), then holding the last pose."""
+        r = self.view[:, i]
+        K = len(r)
+        col = np.concatenate([middle, r[rest_from + 1 : f + 1]])
+        if len(col) > K - head_end - 1:
+            return None
+        pad = np.repeat(r[f : f + 1], K - head_end - 1 - len(col), axis=0)
+        return np.concatenate([col, pad])
+
+    def improve(self, i: int) -> None:
+        """Try direct tails, then window shortcuts, until robot ``i`` is on time."""
+        f = int(finish_steps(self.view[:, i : i + 1])[0])
+        r = self.view[:, i]
+        for a in range(0, f, self.cfg.tail_every):
+            if self.out_of_time():
+                return
+            for indep in (True, False):
+                mid = straight(r[a], r[f], self.step, indep)
+                if a + len(mid) >= f:
+                    continue
+                col = self._column(i, a, mid, f, f)
+                if col is not None and self._try(i, a + 1, col):
+                    if a + len(mid) > self.goal:  # still late: shortcut what is left
+                        self._windows(i)
+                    return
+        self._windows(i)
+
+    def _windows(self, i: int) -> None:
+        for _ in range(self.cfg.windows):
+            f = int(finish_steps(self.view[:, i : i + 1])[0])
+            if f <= self.goal or f < 3 or self.out_of_time():
+                return
+            r = self.view[:, i]
+            a, b = sorted(self.rng.choice(f + 1, size=2, replace=False).tolist())
+            mid = straight(r[a], r[b], self.step, bool(self.rng.integers(2)))
+            if len(mid) >= b - a:
+                continue  # saves nothing
+            col = self._column(i, a, mid, b, f)
+            if col is not None:
+                self._try(i, a + 1, col)
