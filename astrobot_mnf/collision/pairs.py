@@ -105,6 +105,16 @@ def numpy_pair_clearances(
     return PairClearances(rr, gi, gj, rf, gf, bd, gb)
 
 
+def all_clearances(model: CollisionModel, angles: np.ndarray) -> PairClearances:
+    """Clearances (mm, no gradients) of every pair of the model at ``angles`` (N, 2).
+
+    The same values as ``model.clearances(angles, gradients=False)`` (``rr``, ``rf``,
+    ``bd`` for ``boundary``), through the compiled kernel when it is enabled.
+    """
+    rows = (np.arange(len(model.rr_pairs)), np.arange(len(model.rf_pairs)))
+    return pair_clearances(model, model.prepare(angles), *rows, np.arange(model.n_robots))
+
+
 class PairSet(NamedTuple):
     """Rows of the pairs evaluated at one step: robot-robot, robot-fiducial, boundary."""
 

@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel, verify
+from astrobot_mnf.collision.pairs import all_clearances
 from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.coordination.guarded import descend, last_move_step
 from astrobot_mnf.coordination.outcome import FieldOutcome
@@ -36,7 +37,7 @@ def _blocking(model: CollisionModel, q: np.ndarray, robots: np.ndarray) -> np.nd
     out = np.full((model.n_robots, N_BLOCKING), -1, dtype=np.int64)
     if not robots.size:
         return out
-    c = model.clearances(q, gradients=False)
+    c = all_clearances(model, q)
     ids = model.arrays.ids
     for i in robots:  # failed robots only: a handful, once per field
         rows = np.flatnonzero((model.rr_pairs == i).any(axis=1))
@@ -87,7 +88,7 @@ def _drop_displaced(
     keep = keep.copy()
     while True:
         q = np.where(keep[:, None], targets, fold)
-        c = model.clearances(q, gradients=False)
+        c = all_clearances(model, q)
         bad = model.rr_pairs[c.rr < 0]
         pairs = bad[keep[bad[:, 0]] != keep[bad[:, 1]]]
         if not len(pairs):

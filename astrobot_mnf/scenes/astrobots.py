@@ -13,7 +13,12 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel
-from astrobot_mnf.collision.pairs import Measurement, live_pairs, pair_clearances
+from astrobot_mnf.collision.pairs import (
+    Measurement,
+    all_clearances,
+    live_pairs,
+    pair_clearances,
+)
 from astrobot_mnf.scenes.base import Scene, SceneDistances
 
 #: Clearance reported for pairs that are not evaluated (no live robot in them).
@@ -144,14 +149,14 @@ class AstrobotScene(Scene):
         capsule point by at most ``|da| R_alpha + |db| R_beta``, and Cauchy-Schwarz
         bounds that by ``|(da, db)| sqrt(R_alpha^2 + R_beta^2)``.
         """
-        c = self.model.clearances(self.targets, gradients=False)
+        c = all_clearances(self.model, self.targets)
         n = self.n_agents
         cmin = np.full(n, np.inf)
         np.minimum.at(cmin, self.model.rr_pairs[:, 0], c.rr)
         np.minimum.at(cmin, self.model.rr_pairs[:, 1], c.rr)
         np.minimum.at(cmin, self.model.rf_pairs[:, 0], c.rf)
-        if c.boundary is not None:
-            cmin = np.minimum(cmin, c.boundary)
+        if c.bd is not None:
+            cmin = np.minimum(cmin, c.bd)
         lever = np.hypot(self.model.reach_alpha, self.model.reach_beta)
         # an isolated robot: bound r by a full turn so omega stays meaningful
         r = np.minimum(cmin / lever, 2 * np.pi)
@@ -163,6 +168,6 @@ class AstrobotScene(Scene):
 
     def collisions(self, q: np.ndarray) -> int:
         """Number of pairs in contact (clearance <= 0) at ``q``, over all pairs."""
-        c = self.model.clearances(q, gradients=False)
-        bd = 0 if c.boundary is None else int(np.count_nonzero(c.boundary <= 0))
+        c = all_clearances(self.model, q)
+        bd = 0 if c.bd is None else int(np.count_nonzero(c.bd <= 0))
         return int(np.count_nonzero(c.rr <= 0) + np.count_nonzero(c.rf <= 0)) + bd
