@@ -6,12 +6,16 @@ Usage::
     python scripts/bench_assignment.py density --seeds 3 --json dens.json --h5 dens.h5 \\
         --png density.png
     python scripts/bench_assignment.py large --layout /tmp/desi-5000.json --targets 100000
+    python scripts/bench_assignment.py loop --json loop.json
 
 ``acceptance``: sdss-v-like, uniform catalogs of 500 / 1,500 / 5,000 targets with
 weights 1-3, 5 seeds each, ILP and greedy on the same build, both planned.
 ``density``: catalog sizes from 0.25x to 10x the robot count, ILP and greedy,
 not planned unless ``--plan``. ``large``: candidate search (and optionally the
-whole assignment) of one big catalog. Prints a table; writes JSON/HDF5/PNG.
+whole assignment) of one big catalog. ``loop``: the plannability loop with a
+deliberately weakened planner (no retries, no escapes) on moons-like and
+sdss-v-like catalogs of 4x the robots, so that the first plan fails somewhere.
+Prints a table; writes JSON/HDF5/PNG.
 """
 
 from __future__ import annotations
@@ -158,9 +162,30 @@ def large(args) -> dict:
     return out
 
 
+def loop(args) -> list[dict]:
+    out = []
+    for name in ("moons-like", "sdss-v-like"):
+        model = CollisionModel(read_layout(name))
+        cat = random_catalog(model.layout, 4 * model.n_robots, 0)
+        weak = RunConfig(seed=0, retries=0, max_escapes=0)
+        cfg = AssignConfig(time_limit_s=args.time_limit)
+        s = assign_catalog(model, cat, cfg, weak).summary()
+        keys = ("status", "assigned", "solver_weight", "weight", "weight_upper_bound", "gap")
+        keys += ("planned_completeness", "collisions")
+        row = {"layout": name, "targets": len(cat), **{k: s[k] for k in keys}}
+        row.update(rounds=s["rounds"], given_up=s["given_up"], idle=s["idle"], wall_s=s["wall_s"])
+        row["per_round"] = [
+            {"assigned": h["assigned"], "reached": h["reached"], "failed": h["failed"]}
+            for h in s["rounds_detail"]
+        ]
+        print(json.dumps(row))
+        out.append(row)
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("mode", choices=("acceptance", "density", "large"))
+    ap.add_argument("mode", choices=("acceptance", "density", "large", "loop"))
     ap.add_argument("--layout", default="sdss-v-like")
     ap.add_argument("--seeds", type=int, default=None, help="seeds per size")
     ap.add_argument("--plan", action="store_true", help="density: plan every assignment")
@@ -181,6 +206,12 @@ def main(argv=None) -> int:
         if args.json:
             with open(args.json, "w") as f:
                 json.dump({"meta": meta, "large": out}, f, indent=1)
+        return 0
+    if args.mode == "loop":
+        out = loop(args)
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump({"meta": meta, "loop": out}, f, indent=1)
         return 0
     model = CollisionModel(read_layout(args.layout))
     if args.mode == "acceptance":

@@ -87,5 +87,9 @@ def solve_exact(problem: Problem, time_limit: float = 10.0, forbidden=None, fixe
         bound = min(bound, full.upper_bound)
     if full.weight > best.weight:
         best = full
-    status = "optimal" if best.weight >= bound - max(EPS, 1e-6 * bound) else "time_limit"
-    return done(best, bound, status)
+    if best.weight >= bound - max(EPS, 1e-6 * bound):
+        return done(best, bound, "optimal")
+    # stopped by the time limit: the LP relaxation may still tighten the reported gap
+    lp = solve_ilp(problem, time_limit, forbidden=forbidden, fixed=fixed, relax=True)
+    bound = min(bound, lp.upper_bound) if lp.status == "relaxed" else bound
+    return done(best, bound, "time_limit")
