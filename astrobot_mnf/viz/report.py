@@ -1,8 +1,21 @@
-"""``make_report``: figures, Markdown and JSON summary of a batch file.
+"""``make_report``: what a survey planner needs from a batch file, as PNG, Markdown,
+one self-contained HTML page and JSON.
 
-Figures (PNG, matplotlib Agg): completeness distribution, convergence-time
-distribution (per field and per robot), completeness versus each swept setting (mean
-with the 10-90 % range over the paired fields) and failure reasons.
+- ``completeness.png``: failed robots per field (log counts) and every field's
+  completeness (one point per field, incomplete fields labelled).
+- ``convergence.png``: per robot, when it starts moving and how long it moves until
+  it arrives; per field, the motion time.
+- ``progress.png``: completeness versus time (fraction of the targeted robots that
+  have started, are on target, and (kept paths only) the mean fraction of joint
+  travel done).
+- ``completeness_vs_<name>.png``: per swept setting, every field's completeness.
+- ``failures.png``: failure reasons summed over fields.
+- ``report.md``, ``report.html``, ``report.json``: the summary table, the incomplete
+  fields (seed or targets file, failed robots with reasons and blocking neighbours,
+  the command that plans that field alone) and the figures.
+
+The pieces: :mod:`.report_data` (numbers), :mod:`.report_repro` (reproduce commands),
+:mod:`.report_figures`, :mod:`.report_md`, :mod:`.report_html`.
 """
 
 from __future__ import annotations
@@ -10,43 +23,91 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import h5py
 import numpy as np
-from matplotlib.figure import Figure
 
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.store.batch_file import load_batch
+from astrobot_mnf.viz import report_figures as rf
+from astrobot_mnf.viz.report_data import collect
+from astrobot_mnf.viz.report_html import html_report
+from astrobot_mnf.viz.report_md import markdown_report
+from astrobot_mnf.viz.report_repro import layout_argument
 
 
-def _stats(x) -> dict:
+def stats(x) -> dict:
+    """``n``, mean, std, min, 10 / 50 / 90 % percentiles and max of finite ``x``."""
     x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
     if x.size == 0:
         return {"n": 0}
     q = np.percentile(x, [0, 10, 50, 90, 100])
+    keys = ("min", "p10", "median", "p90", "max")
     return {
         "n": int(x.size),
         "mean": float(x.mean()),
         "std": float(x.std()),
-        "min": float(q[0]),
-        "p10": float(q[1]),
-        "median": float(q[2]),
-        "p90": float(q[3]),
-        "max": float(q[4]),
+        **{k: float(v) for k, v in zip(keys, q, strict=True)},
     }
 
 
-def _robot_convergence_steps(path, jobs) -> np.ndarray:
-    out = []
-    with h5py.File(path, "r") as f:
-        for j in jobs:
-            c = f["fields"][f"{int(j):06d}"]["convergence_step"][()]
-            out.append(c[c >= 0])
-    return np.concatenate(out) if out else np.zeros(0)
+def _sorted_values(col) -> list:
+    values = list(dict.fromkeys(col.tolist()))
+    try:
+        values.sort()
+    except TypeError:  # mixed kinds: keep the batch's order
+        pass
+    return values
 
 
-def _save(fig, path):
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+def _sweeps(batch) -> dict:
+    s = batch.summary
+    out = {}
+    for name in batch.sweep_names:
+        col = s[f"param_{name}"]
+        rows = []
+        for v in _sorted_values(col):
+            sel = col == v
+            rows.append(
+                {
+                    "value": v,
+                    "incomplete": int((~(s["completeness"][sel] >= 1.0)).sum()),
+                    **stats(s["completeness"][sel]),
+                }
+            )
+        out[name] = rows
+    return out
+
+
+def _curve_points(timeline, fractions=(0.25, 0.5, 0.75, 0.9, 1.0)) -> list:
+    """Mean on-target / started percentages at a few times (fractions of the longest field)."""
+    t = timeline.t_s
+    rows = []
+    for f in fractions:
+        i = int(round(f * (len(t) - 1)))
+        row = {"t_s": float(t[i]), "on_target_pct": float(100 * timeline.on_target[:, i].mean())}
+        if len(timeline.started):
+            row["started_pct"] = float(100 * timeline.started[:, i].mean())
+        if len(timeline.travel):
+            row["travel_done_pct"] = float(100 * timeline.travel[:, i].mean())
+        rows.append(row)
+    return rows
+
+
+def _figures(batch, facts, out: Path) -> list:
+    s = batch.summary
+    figs = [
+        ("completeness.png", rf.completeness_figure(s, facts.incomplete)),
+        ("convergence.png", rf.timing_figure(facts.timing, s)),
+        ("progress.png", rf.progress_figure(facts.timeline)),
+    ]
+    for name in batch.sweep_names:
+        col = s[f"param_{name}"]
+        fig = rf.sweep_figure(name, _sorted_values(col), col, s["completeness"])
+        figs.append((f"completeness_vs_{name}.png", fig))
+    figs.append(("failures.png", rf.failures_figure(batch.failures())))
+    for fname, fig in figs:
+        rf.save(fig, out / fname)
+    return [f for f, _ in figs]
 
 
 def make_report(batch_path, outdir) -> dict:
@@ -57,9 +118,9 @@ def make_report(batch_path, outdir) -> dict:
     batch_path : str or Path
         A batch HDF5 file (finished fields are reported; a partial batch is fine).
     outdir : str or Path
-        Created if needed; receives ``completeness.png``, ``convergence.png``,
-        ``completeness_vs_<name>.png`` per swept setting, ``failures.png``,
-        ``report.md`` and ``report.json``.
+        Created if needed; receives the PNG figures, ``report.md``, ``report.html``,
+        ``report.json`` and, when the batch's layout is not a bundled one, the
+        ``layout.json`` the reproduce commands name.
 
     Returns
     -------
@@ -77,93 +138,38 @@ def make_report(batch_path, outdir) -> dict:
         raise InputError(f"{batch_path}: no finished field to report on")
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    figures = []
-
-    fig = Figure(figsize=(6, 4))
-    ax = fig.subplots()
-    ax.hist(
-        100 * s["completeness"],
-        bins=min(40, max(5, len(s["job"]) // 4)),
-        color="tab:blue",
-        edgecolor="white",
-    )
-    ax.set_xlabel("completeness (% of targets reached)")
-    ax.set_ylabel("fields")
-    ax.set_title(f"Completeness over {len(s['job'])} fields")
-    _save(fig, out / "completeness.png")
-    figures.append("completeness.png")
-
-    robot_steps = _robot_convergence_steps(batch_path, s["job"])
-    fig = Figure(figsize=(10, 4))
-    a1, a2 = fig.subplots(1, 2)
-    a1.hist(s["motion_time_s"], bins=30, color="tab:green", edgecolor="white")
-    a1.set_xlabel("field motion time (s)")
-    a1.set_ylabel("fields")
-    a1.set_title("Convergence time per field")
-    a2.hist(robot_steps, bins=40, color="tab:olive", edgecolor="white")
-    a2.set_xlabel("convergence step of each robot that reached its target")
-    a2.set_ylabel("robots")
-    a2.set_title("Convergence step per robot")
-    _save(fig, out / "convergence.png")
-    figures.append("convergence.png")
-
-    sweeps = {}
-    for name in batch.sweep_names:
-        col = s[f"param_{name}"]
-        values = list(dict.fromkeys(col.tolist()))
-        try:
-            values.sort()
-        except TypeError:
-            pass
-        rows = []
-        for v in values:
-            c = s["completeness"][col == v]
-            rows.append({"value": v, **_stats(c)})
-        sweeps[name] = rows
-        x = np.arange(len(values))
-        mean = np.array([r["mean"] for r in rows]) * 100
-        lo = np.array([r["p10"] for r in rows]) * 100
-        hi = np.array([r["p90"] for r in rows]) * 100
-        fig = Figure(figsize=(6, 4))
-        ax = fig.subplots()
-        ax.errorbar(x, mean, yerr=[mean - lo, hi - mean], fmt="o-", capsize=4)
-        ax.set_xticks(x, [str(v) for v in values])
-        ax.set_xlabel(name)
-        ax.set_ylabel("completeness (%): mean, 10-90 % range")
-        ax.set_title(f"Completeness versus {name}")
-        _save(fig, out / f"completeness_vs_{name}.png")
-        figures.append(f"completeness_vs_{name}.png")
-
-    failures = batch.failures()
-    fig = Figure(figsize=(6, 4))
-    ax = fig.subplots()
-    if failures:
-        ax.barh(list(failures)[::-1], list(failures.values())[::-1], color="tab:red")
-    else:
-        ax.text(0.5, 0.5, "no failures", ha="center", va="center", transform=ax.transAxes)
-    ax.set_xlabel("robots (summed over fields)")
-    ax.set_title("Failure reasons")
-    _save(fig, out / "failures.png")
-    figures.append("failures.png")
-
+    layout_arg = layout_argument(batch.attrs.get("layout", {}), out)
+    facts = collect(batch, layout_arg)
+    tm = facts.timing
     report = {
         "batch": str(batch_path),
+        "command_line": str(batch.attrs.get("command_line", "")),
+        "layout": layout_arg,
         "fields_finished": int(len(s["job"])),
         "fields_total": int(batch.attrs.get("n_jobs", len(s["job"]))),
         "package_version": str(batch.attrs.get("package_version", "")),
-        "completeness": _stats(s["completeness"]),
+        "completeness": stats(s["completeness"]),
         "fields_complete": int((s["completeness"] >= 1.0).sum()),
-        "steps": _stats(s["steps"]),
-        "motion_time_s": _stats(s["motion_time_s"]),
-        "robot_convergence_step": _stats(robot_steps),
-        "wall_s_per_field": _stats(s["wall_s"]),
+        "fields_incomplete": len(facts.incomplete),
+        "steps": stats(s["steps"]),
+        "motion_time_s": stats(s["motion_time_s"]),
+        "robot_start_s": stats(tm.start_s),
+        "robot_moving_s": stats(tm.moving_s),
+        "robot_arrival_s": stats(tm.arrival_s),
+        "robots_arriving_in_last_step": tm.at_end,
+        "start_times_from": tm.source,
+        "completeness_vs_time": _curve_points(facts.timeline),
+        "wall_s_per_field": stats(s["wall_s"]),
         "collisions": int(s["collisions"].sum()),
-        "failures": failures,
-        "sweeps": sweeps,
-        "figures": figures,
+        "direction": str(batch.attrs.get("spec", {}).get("config", {}).get("direction", "")),
+        "failures": batch.failures(),
+        "sweeps": _sweeps(batch),
+        "incomplete": facts.incomplete,
     }
+    report["figures"] = _figures(batch, facts, out)
     (out / "report.json").write_text(json.dumps(report, indent=2, default=_jsonable) + "\n")
-    (out / "report.md").write_text(_markdown(report))
+    (out / "report.md").write_text(markdown_report(report))
+    (out / "report.html").write_text(html_report(report, out))
     return report
 
 
@@ -171,55 +177,3 @@ def _jsonable(x):
     if isinstance(x, np.generic):
         return x.item()
     raise TypeError(type(x))
-
-
-def _fmt(st: dict, scale=1.0, unit="") -> str:
-    if not st.get("n"):
-        return "n/a"
-    return (
-        f"mean {st['mean'] * scale:.2f}{unit}, median {st['median'] * scale:.2f}{unit}, "
-        f"10-90 % {st['p10'] * scale:.2f}-{st['p90'] * scale:.2f}{unit}"
-    )
-
-
-def _markdown(r: dict) -> str:
-    lines = [
-        f"# Batch report: {r['batch']}",
-        "",
-        f"{r['fields_finished']} of {r['fields_total']} fields finished "
-        f"(astrobot-mnf {r['package_version']}).",
-        "",
-        "| quantity | value |",
-        "|---|---|",
-        f"| completeness | {_fmt(r['completeness'], 100, ' %')} |",
-        f"| fields fully complete | {r['fields_complete']} |",
-        f"| steps per field | {_fmt(r['steps'])} |",
-        f"| motion time per field | {_fmt(r['motion_time_s'], unit=' s')} |",
-        f"| robot convergence step | {_fmt(r['robot_convergence_step'])} |",
-        f"| wall time per field | {_fmt(r['wall_s_per_field'], unit=' s')} |",
-        f"| collisions (FCL-verified) | {r['collisions']} |",
-        "",
-    ]
-    lines += ["## Failure reasons", ""]
-    if r["failures"]:
-        lines += ["| reason | robots |", "|---|---|"]
-        lines += [f"| {k} | {v} |" for k, v in r["failures"].items()]
-    else:
-        lines.append("None.")
-    lines.append("")
-    for name, rows in r["sweeps"].items():
-        lines += [
-            f"## Completeness versus {name}",
-            "",
-            f"| {name} | fields | mean | median | 10 % | 90 % |",
-            "|---|---|---|---|---|---|",
-        ]
-        lines += [
-            f"| {row['value']} | {row['n']} | {100 * row['mean']:.2f} % | "
-            f"{100 * row['median']:.2f} % | {100 * row['p10']:.2f} % | "
-            f"{100 * row['p90']:.2f} % |"
-            for row in rows
-        ]
-        lines.append("")
-    lines += ["## Figures", ""] + [f"![{f[:-4]}]({f})" for f in r["figures"]] + [""]
-    return "\n".join(lines)

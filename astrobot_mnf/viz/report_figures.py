@@ -1,0 +1,192 @@
+"""The batch report's figures (``matplotlib.figure.Figure`` only: no pyplot state).
+
+Rules every figure follows: a percentage axis never runs past 100 %; robot and field
+counts sit on integer ticks; a rare bad field stays visible next to many good ones
+(log counts, or one point per field).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.ticker import FixedLocator, FormatStrFormatter, MaxNLocator, NullLocator
+
+GOOD, BAD, MEAN = "0.6", "tab:red", "tab:blue"
+
+
+def save(fig: Figure, path) -> None:
+    """Lay out and write ``fig`` as PNG."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+
+
+def _percent_axis(ax, values_pct) -> None:
+    """Y limits for percentages: top exactly 100, bottom a little below the lowest value."""
+    v = np.asarray(values_pct, dtype=float)
+    v = v[np.isfinite(v)]
+    lo = float(v.min()) if v.size else 0.0
+    if lo >= 100.0:  # nothing below 100 %: a plain range, not a magnified sliver
+        ax.set_ylim(95.0, 100.0)
+    else:
+        span = max(100.0 - lo, 0.5)
+        ax.set_ylim(max(0.0, lo - 0.08 * span), 100.0)
+    ax.set_ylabel("completeness (%)")
+
+
+def _log_counts(ax, x, counts, color, width=0.8) -> None:
+    """Bars on a log count axis, each labelled with its count (a count of 1 stays visible)."""
+    ax.bar(x, counts, width=width, color=color, edgecolor="white")
+    ax.set_yscale("log")
+    top = max(int(np.max(counts)), 1) if len(counts) else 1
+    ax.set_ylim(0.7, top * 3.0)
+    # Plain integer labels at 1, 2, 5, 10, ... (the default log labels read 10^0).
+    ticks = [m * 10**e for e in range(len(str(top)) + 1) for m in (1, 2, 5) if m * 10**e <= top * 3]
+    ax.yaxis.set_major_locator(FixedLocator(ticks))
+    ax.yaxis.set_major_formatter(FormatStrFormatter("%d"))
+    ax.yaxis.set_minor_locator(NullLocator())
+    for xi, c in zip(x, counts, strict=True):
+        if c:
+            ax.text(xi, c * 1.1, str(int(c)), ha="center", va="bottom", fontsize=8)
+
+
+def completeness_figure(summary: dict, incomplete: list) -> Figure:
+    """Failed robots per field (log counts) and completeness of every field (strip)."""
+    fig = Figure(figsize=(11, 4))
+    a1, a2 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.6]})
+    n_failed = np.asarray(summary["n_failed"], dtype=int)
+    k = np.arange(int(n_failed.max()) + 1 if n_failed.size else 1)
+    counts = np.bincount(n_failed, minlength=len(k))
+    _log_counts(a1, k, counts, color=MEAN)
+    a1.set_xlim(-0.6, max(len(k) - 1, 5) + 0.6)  # one bar stays a bar, not the whole axis
+    a1.xaxis.set_major_locator(
+        FixedLocator(k) if len(k) <= 12 else MaxNLocator(integer=True, min_n_ticks=1)
+    )
+    a1.set_xlabel("robots that missed their target")
+    a1.set_ylabel("fields (log scale)")
+    a1.set_title(f"Failed robots per field ({len(n_failed)} fields)")
+
+    jobs = np.asarray(summary["job"])
+    pct = 100 * np.asarray(summary["completeness"], dtype=float)
+    bad = ~(pct >= 100.0)
+    a2.scatter(jobs[~bad], pct[~bad], s=9, color=GOOD, label="complete", clip_on=False)
+    if bad.any():
+        a2.scatter(jobs[bad], pct[bad], s=30, color=BAD, label="incomplete", clip_on=False)
+    else:
+        a2.text(0.5, 0.5, f"all {len(pct)} fields at 100 %", ha="center", transform=a2.transAxes)
+    for e in incomplete[:40]:  # label the bad fields (beyond 40 the list in the text does)
+        if e["completeness"] is not None:
+            a2.annotate(
+                str(e["job"]),
+                (e["job"], 100 * e["completeness"]),
+                textcoords="offset points",
+                xytext=(4, -3),
+                fontsize=7,
+                color=BAD,
+            )
+    _percent_axis(a2, pct)
+    a2.xaxis.set_major_locator(MaxNLocator(integer=True))
+    a2.set_xlabel("field (job number)")
+    a2.set_title(f"Completeness per field: {int(bad.sum())} incomplete")
+    a2.legend(loc="best", fontsize=8)
+    return fig
+
+
+def timing_figure(timing, summary: dict) -> Figure:
+    """Per robot: start time and moving time; per field: motion time."""
+    fig = Figure(figsize=(12, 3.8))
+    a1, a2, a3 = fig.subplots(1, 3)
+    if timing.source:
+        a1.hist(timing.start_s, bins=40, color="tab:purple", edgecolor="white")
+        a2.hist(timing.moving_s, bins=40, color="tab:olive", edgecolor="white")
+        for ax in (a1, a2):
+            ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+            ax.set_ylabel("robots")
+    else:
+        for ax in (a1, a2):
+            ax.text(
+                0.5,
+                0.5,
+                "not stored in this file:\nrerun the batch with this version\nor --keep-paths",
+                ha="center",
+                va="center",
+                transform=ax.transAxes,
+            )
+            ax.yaxis.set_major_locator(NullLocator())
+    a1.set_xlabel("time the robot starts moving (s)")
+    a1.set_title("Start of motion (robots that reach)")
+    a2.set_xlabel("time from its start to its arrival (s)")
+    a2.set_title("Moving time per robot")
+    a3.hist(summary["motion_time_s"], bins=30, color="tab:green", edgecolor="white")
+    a3.yaxis.set_major_locator(MaxNLocator(integer=True))
+    a3.set_xlabel("field motion time (s)")
+    a3.set_ylabel("fields")
+    a3.set_title("Motion time per field")
+    return fig
+
+
+def _band(ax, t, rows, color, label) -> None:
+    if not len(rows):
+        return
+    pct = 100 * np.asarray(rows)
+    ax.fill_between(t, *np.percentile(pct, [10, 90], axis=0), color=color, alpha=0.2, lw=0)
+    ax.plot(t, pct.mean(axis=0), color=color, lw=2, label=label)
+
+
+def progress_figure(timeline) -> Figure:
+    """Completeness versus time: mean over fields (lines) and 10-90 % range (bands)."""
+    fig = Figure(figsize=(7.5, 4))
+    ax = fig.subplots()
+    t = timeline.t_s
+    _band(ax, t, timeline.started, "tab:purple", "started moving")
+    _band(ax, t, timeline.travel, "tab:orange", "joint travel done (mean over robots)")
+    _band(ax, t, timeline.on_target, MEAN, "on target (arrived)")
+    ax.set_ylim(0, 100)
+    ax.set_xlim(0, float(t[-1]) if len(t) and t[-1] > 0 else 1.0)
+    ax.set_xlabel("time since the start of the motion (s)")
+    ax.set_ylabel("robots with a target (%)")
+    ax.set_title("Completeness versus time (mean over fields, 10-90 % band)")
+    ax.legend(loc="upper left", fontsize=8)
+    return fig
+
+
+def sweep_figure(name: str, values: list, column, completeness) -> Figure:
+    """Completeness of every field per swept value (jittered points) and the mean."""
+    fig = Figure(figsize=(6.5, 4))
+    ax = fig.subplots()
+    rng = np.random.default_rng(0)  # fixed jitter: the same file draws the same figure
+    pct = 100 * np.asarray(completeness, dtype=float)
+    means = []
+    for x, v in enumerate(values):
+        c = pct[np.asarray(column) == v]
+        good = c >= 100.0
+        jit = x + rng.uniform(-0.18, 0.18, c.size)
+        ax.scatter(jit[good], c[good], s=9, color=GOOD, clip_on=False)
+        ax.scatter(jit[~good], c[~good], s=22, color=BAD, clip_on=False, zorder=3)
+        means.append(np.nanmean(c) if c.size else np.nan)
+    ax.plot(np.arange(len(values)), means, "o-", color=MEAN, label="mean", zorder=4)
+    ax.xaxis.set_major_locator(FixedLocator(np.arange(len(values))))
+    ax.set_xticklabels([str(v) for v in values])
+    _percent_axis(ax, pct)
+    ax.set_xlabel(name)
+    ax.set_title(f"Completeness versus {name} (one point per field)")
+    ax.legend(loc="best", fontsize=8)
+    return fig
+
+
+def failures_figure(failures: dict) -> Figure:
+    """Failure reasons, robots summed over fields (integer ticks)."""
+    fig = Figure(figsize=(6, 3))
+    ax = fig.subplots()
+    if failures:
+        names, counts = list(failures)[::-1], list(failures.values())[::-1]
+        ax.barh(names, counts, color=BAD)
+        for y, c in enumerate(counts):
+            ax.text(c, y, f" {c}", va="center", fontsize=8)
+        ax.set_xlim(0, max(counts) * 1.15)
+    else:
+        ax.text(0.5, 0.5, "no failures", ha="center", va="center", transform=ax.transAxes)
+        ax.yaxis.set_major_locator(NullLocator())
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel("robots (summed over fields)")
+    ax.set_title("Failure reasons")
+    return fig

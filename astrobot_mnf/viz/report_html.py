@@ -1,0 +1,125 @@
+"""The batch report as one self-contained HTML page (figures inlined as base64 PNG)."""
+
+from __future__ import annotations
+
+import base64
+from html import escape
+from pathlib import Path
+
+from astrobot_mnf.viz.report_md import failed_rows, field_title, pct, summary_rows, timing_note
+
+_CSS = """
+body { font-family: system-ui, sans-serif; margin: 1.5em auto; max-width: 1150px;
+       color: #222; line-height: 1.35; }
+h1 { font-size: 1.4em; margin-bottom: .2em; } h2 { font-size: 1.15em; margin-top: 1.4em; }
+h3 { font-size: 1em; margin: 1em 0 .3em; color: #a00; }
+table { border-collapse: collapse; margin: .4em 0; font-size: .9em; }
+td, th { border: 1px solid #ccc; padding: 2px 8px; text-align: left; vertical-align: top; }
+th { background: #f2f2f2; }
+code, pre { font-family: ui-monospace, monospace; font-size: .85em; }
+pre { background: #f6f6f6; padding: 6px 8px; white-space: pre-wrap; word-break: break-all; }
+img { max-width: 100%; display: block; margin: .5em 0; }
+.note { color: #555; font-size: .9em; }
+"""
+
+
+def _table(header, rows) -> str:
+    head = "".join(f"<th>{escape(h)}</th>" for h in header)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{escape(str(c))}</td>" for c in row) + "</tr>" for row in rows
+    )
+    return f"<table><tr>{head}</tr>{body}</table>"
+
+
+def _img(path: Path) -> str:
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    return f'<img alt="{escape(path.stem)}" src="data:image/png;base64,{data}">'
+
+
+def _incomplete(r: dict) -> str:
+    if not r["incomplete"]:
+        return "<p>None: every finished field reached all its targets.</p>"
+    parts = [
+        f"<p>{len(r['incomplete'])} fields missed targets. Each command plans that field "
+        "alone with the batch's settings (run it where the report was made; add "
+        "<code>--plot field.png</code> to draw it).</p>"
+    ]
+    for e in r["incomplete"]:
+        parts.append(f"<h3>{escape(field_title(e))}</h3>")
+        parts.append(_table(("robot", "reason", "blocking neighbours"), failed_rows(e)))
+        parts.append(f"<pre>{escape(e['command'])}</pre>")
+    return "\n".join(parts)
+
+
+def _sweeps(r: dict) -> str:
+    parts = []
+    for name, rows in r["sweeps"].items():
+        parts.append(f"<h2>Completeness versus {escape(name)}</h2>")
+        parts.append(
+            _table(
+                (name, "fields", "incomplete", "mean", "median", "10 %", "90 %"),
+                [
+                    (
+                        row["value"],
+                        row["n"],
+                        row["incomplete"],
+                        pct(row["mean"]),
+                        pct(row["median"]),
+                        pct(row["p10"]),
+                        pct(row["p90"]),
+                    )
+                    for row in rows
+                ],
+            )
+        )
+    return "\n".join(parts)
+
+
+def html_report(r: dict, outdir) -> str:
+    """The whole report as one HTML page; the figures are read from ``outdir``.
+
+    Parameters
+    ----------
+    r : dict
+        The report dictionary of :func:`~astrobot_mnf.viz.report.make_report`.
+    outdir : str or Path
+        Where the figures were written.
+
+    Returns
+    -------
+    str
+        A page that needs no other file (no scripts, no external resources).
+    """
+    out = Path(outdir)
+    figs = {f: _img(out / f) for f in r["figures"]}
+    made = f"<p class='note'>Made by <code>{escape(r['command_line'])}</code></p>"
+    failures = (
+        _table(("reason", "robots"), list(r["failures"].items()))
+        if r["failures"]
+        else "<p>None.</p>"
+    )
+    body = [
+        f"<h1>Batch report: {escape(r['batch'])}</h1>",
+        f"<p>{r['fields_finished']} of {r['fields_total']} fields finished "
+        f"(astrobot-mnf {escape(r['package_version'])}); layout "
+        f"<code>{escape(r['layout'])}</code>.</p>",
+        made if r["command_line"] else "",
+        _table(("quantity", "value"), summary_rows(r)),
+        f"<p class='note'>{escape(timing_note(r))}</p>",
+        figs.get("completeness.png", ""),
+        "<h2>Incomplete fields</h2>",
+        _incomplete(r),
+        "<h2>Convergence</h2>",
+        figs.get("convergence.png", ""),
+        figs.get("progress.png", ""),
+        _sweeps(r),
+        *[v for k, v in figs.items() if k.startswith("completeness_vs_")],
+        "<h2>Failure reasons</h2>",
+        failures,
+        figs.get("failures.png", ""),
+    ]
+    return (
+        "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
+        f"<title>Batch report: {escape(r['batch'])}</title><style>{_CSS}</style></head>"
+        "<body>\n" + "\n".join(b for b in body if b) + "\n</body></html>\n"
+    )

@@ -1,0 +1,143 @@
+"""The batch report as Markdown, and the text pieces the HTML page shares with it."""
+
+from __future__ import annotations
+
+
+def fmt_stats(st: dict, scale=1.0, unit="", digits=2) -> str:
+    """``mean, median, 10-90 %`` of a :func:`~astrobot_mnf.viz.report.stats` dict."""
+    if not st.get("n"):
+        return "n/a"
+    f = f"{{:.{digits}f}}"
+    m, md = f.format(st["mean"] * scale), f.format(st["median"] * scale)
+    lo, hi = f.format(st["p10"] * scale), f.format(st["p90"] * scale)
+    return f"mean {m}{unit}, median {md}{unit}, 10-90 % {lo}-{hi}{unit}"
+
+
+def pct(x) -> str:
+    """A completeness fraction as a percentage that never rounds a miss up to 100 %."""
+    if x is None:
+        return "n/a"
+    p = 100 * x
+    return f"{p:.2f} %" if p >= 100 or round(p, 2) < 100 else f"{p:.4f} %"
+
+
+def summary_rows(r: dict) -> list[tuple[str, str]]:
+    """``(quantity, value)`` rows of the summary table."""
+    n_reached = r["robot_arrival_s"].get("n", 0)
+    return [
+        ("completeness per field", fmt_stats(r["completeness"], 100, " %")),
+        ("fields complete", f"{r['fields_complete']} of {r['fields_finished']}"),
+        ("fields incomplete", str(r["fields_incomplete"])),
+        ("steps per field", fmt_stats(r["steps"], digits=0)),
+        ("motion time per field", fmt_stats(r["motion_time_s"], unit=" s")),
+        ("robot starts moving at", fmt_stats(r["robot_start_s"], unit=" s")),
+        ("robot moves (start to arrival)", fmt_stats(r["robot_moving_s"], unit=" s")),
+        ("robot arrives at", fmt_stats(r["robot_arrival_s"], unit=" s")),
+        (
+            "robots arriving in their field's last step",
+            f"{r['robots_arriving_in_last_step']} of {n_reached} that reach",
+        ),
+        ("wall time per field", fmt_stats(r["wall_s_per_field"], unit=" s")),
+        ("collisions (FCL-verified)", str(r["collisions"])),
+    ]
+
+
+def timing_note(r: dict) -> str:
+    """What the per-robot times mean for this batch, in one paragraph."""
+    parts = []
+    if r.get("direction") == "reverse":
+        parts.append(
+            "Direction reverse (the default): each field is planned from the targets to "
+            "the fold and played back, so a robot arrives on its target when its reversed "
+            f"motion began: {r['robots_arriving_in_last_step']} of "
+            f"{r['robot_arrival_s'].get('n', 0)} robots that reach arrive in their field's "
+            "last step. What differs between robots is when they start moving."
+        )
+    if r["start_times_from"] == "paths":
+        parts.append("Start times are derived from the stored paths.")
+    elif not r["start_times_from"]:
+        parts.append(
+            "This file stores neither per-robot start steps nor paths, so start and "
+            "moving times are not shown: rerun the batch with this version (it stores "
+            "start_step) or with --keep-paths."
+        )
+    if not any("travel_done_pct" in p for p in r["completeness_vs_time"]):
+        parts.append("The joint-travel curve of the progress figure needs --keep-paths.")
+    return " ".join(parts)
+
+
+def failed_rows(entry: dict) -> list[tuple[str, str, str]]:
+    """``(robot, reason, blocking neighbours)`` rows of one incomplete field."""
+    return [
+        (str(f["robot"]), f["reason"], ", ".join(map(str, f["blocking"])) or "-")
+        for f in entry["failed"]
+    ]
+
+
+def field_title(e: dict) -> str:
+    """One line naming an incomplete field: index, seed or targets file, completeness."""
+    src = (
+        f"targets {e['targets_file']}, seed {e['seed']}"
+        if e["targets_file"]
+        else (f"seed {e['seed']}")
+    )
+    params = "".join(f", {k}={v}" for k, v in e["params"].items())
+    return (
+        f"Field {e['field']} (job {e['job']}{params}): {src}, "
+        f"{e['reached']}/{e['targets']} reached = {pct(e['completeness'])}"
+    )
+
+
+def _incomplete_md(r: dict) -> list[str]:
+    lines = ["## Incomplete fields", ""]
+    if not r["incomplete"]:
+        return lines + ["None: every finished field reached all its targets.", ""]
+    lines += [
+        f"{len(r['incomplete'])} fields missed targets. Each command below plans that "
+        "field alone with the batch's settings (run it where the report was made; add "
+        "`--plot field.png` to draw it).",
+        "",
+    ]
+    for e in r["incomplete"]:
+        lines += [f"### {field_title(e)}", "", "| robot | reason | blocking neighbours |"]
+        lines += ["|---|---|---|"] + [f"| {a} | {b} | {c} |" for a, b, c in failed_rows(e)]
+        lines += ["", "```bash", e["command"], "```", ""]
+    return lines
+
+
+def markdown_report(r: dict) -> str:
+    """The whole report as Markdown (figures referenced by file name)."""
+    lines = [
+        f"# Batch report: {r['batch']}",
+        "",
+        f"{r['fields_finished']} of {r['fields_total']} fields finished "
+        f"(astrobot-mnf {r['package_version']}); layout `{r['layout']}`.",
+        "",
+    ]
+    if r["command_line"]:
+        lines += [f"Made by `{r['command_line']}`.", ""]
+    lines += ["| quantity | value |", "|---|---|"]
+    lines += [f"| {q} | {v} |" for q, v in summary_rows(r)] + ["", timing_note(r), ""]
+    lines += _incomplete_md(r)
+    lines += ["## Failure reasons", ""]
+    if r["failures"]:
+        lines += ["| reason | robots |", "|---|---|"]
+        lines += [f"| {k} | {v} |" for k, v in r["failures"].items()]
+    else:
+        lines.append("None.")
+    lines.append("")
+    for name, rows in r["sweeps"].items():
+        lines += [
+            f"## Completeness versus {name}",
+            "",
+            f"| {name} | fields | incomplete | mean | median | 10 % | 90 % |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        lines += [
+            f"| {row['value']} | {row['n']} | {row['incomplete']} | {pct(row['mean'])} | "
+            f"{pct(row['median'])} | {pct(row['p10'])} | {pct(row['p90'])} |"
+            for row in rows
+        ]
+        lines.append("")
+    lines += ["## Figures", ""] + [f"![{f[:-4]}]({f})" for f in r["figures"]] + [""]
+    return "\n".join(lines)
