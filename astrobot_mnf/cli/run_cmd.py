@@ -8,6 +8,12 @@ import sys
 
 from astrobot_mnf.cli.common import print_json, read_layout
 from astrobot_mnf.cli.outputs import add_force_option
+from astrobot_mnf.cli.trajectory_options import (
+    add_trajectory_options,
+    check_trajectory_options,
+    export_trajectories,
+    print_trajectory_report,
+)
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.coordination import RunConfig, plan_field, plan_transition
 from astrobot_mnf.targets import (
@@ -73,6 +79,7 @@ def register(sub) -> None:
     p.add_argument("--plot", help="draw layout, targets, paths and failed robots to this PNG")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_force_option(p)
+    add_trajectory_options(p)
     p.set_defaults(func=_run)
 
 
@@ -100,6 +107,7 @@ def _run(args: argparse.Namespace) -> int:
     config = _config(args)  # validate options before any work
     force = bool(getattr(args, "force", False))
     preflight.check_run_outputs(args)  # before planning, not after it
+    check_trajectory_options(args, preflight.run_inputs(args))
     progress.configure_stderr()
     progress.stage("validating the layout")
     layout = read_layout(args.layout)
@@ -115,12 +123,15 @@ def _run(args: argparse.Namespace) -> int:
         result = plan_transition(model, start, assignment, config)
     else:
         result = plan_field(model, assignment, config)
+    traj = export_trajectories(args, result, model)
     if args.out:
         from astrobot_mnf.store.result_file import write_result
 
         progress.stage("writing %s", args.out)
         command = shlex.join(["astrobot-mnf", *sys.argv[1:]])
-        guarded_write(args.out, lambda: write_result(args.out, layout, config, result, command))
+        guarded_write(
+            args.out, lambda: write_result(args.out, layout, config, result, command, traj)
+        )
     if args.plot:
         from astrobot_mnf.viz.field import field_figure
 
@@ -128,6 +139,8 @@ def _run(args: argparse.Namespace) -> int:
         guarded_write(args.plot, lambda: field_figure(layout, result, args.plot))
     progress.end_stages()
     summary = result.summary()
+    if traj is not None:
+        summary["trajectories"] = traj.report
     if args.json:
         print_json(summary)
         return 0
@@ -138,6 +151,7 @@ def _run(args: argparse.Namespace) -> int:
         out=args.out,
         plot=args.plot,
     )
+    print_trajectory_report(traj)
     return 0
 
 

@@ -26,7 +26,9 @@ FORMAT = "astrobot-mnf-result"
 VERSION = 2
 
 
-def write_result(path: str | Path, layout: Layout, config, result, command: str = "") -> None:
+def write_result(
+    path: str | Path, layout: Layout, config, result, command: str = "", trajectories=None
+) -> None:
     """Write a :class:`~astrobot_mnf.coordination.FieldOutcome` to HDF5.
 
     Parameters
@@ -41,6 +43,9 @@ def write_result(path: str | Path, layout: Layout, config, result, command: str 
         The planned field.
     command : str
         The command line, for provenance.
+    trajectories : Trajectories, optional
+        Exported trajectories (``astrobot_mnf.trajectories``), stored in the group
+        ``trajectories`` (see ``docs/trajectories.md``).
     """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
@@ -62,6 +67,10 @@ def write_result(path: str | Path, layout: Layout, config, result, command: str 
             arrays["target_xy"] = np.where(result.has_target[:, None], xy, np.nan)
             arrays["paths"] = np.degrees(result.paths)
             write_field(f, arrays)
+            if trajectories is not None:
+                from astrobot_mnf.trajectories import write_trajectories
+
+                write_trajectories(f.create_group("trajectories"), trajectories)
         tmp.replace(path)
     except OSError as exc:
         try:

@@ -235,22 +235,45 @@ class _Search:
         return np.concatenate([col, pad])
 
     def improve(self, i: int) -> None:
-        """Try direct tails, then window shortcuts, until robot ``i`` is on time."""
-        f = int(finish_steps(self.view[:, i : i + 1])[0])
-        r = self.view[:, i]
-        for a in range(0, f, self.cfg.tail_every):
+        """Make late robot ``i`` earlier: its own tails and windows, then its neighbours'."""
+        if self._tails(i) and self._finish(i) <= self.goal:
+            return
+        self._windows(i)
+        if self._finish(i) <= self.goal:
+            return
+        # blocked: bring its neighbours to their end sooner (in this view every robot
+        # ends folded or parked, so a neighbour that gets there earlier frees room)
+        for j in self.check.partners(i):
             if self.out_of_time():
                 return
+            if self.online[j]:
+                self._tails(int(j))
+        self._tails(i)
+        self._windows(i)
+
+    def _finish(self, i: int) -> int:
+        return int(finish_steps(self.view[:, i : i + 1])[0])
+
+    def _tails(self, i: int) -> bool:
+        """Direct tails of robot ``i``: the smallest change that meets the goal first,
+        then the largest gain. True when one was accepted."""
+        f = self._finish(i)
+        r = self.view[:, i]
+        cands = []
+        for a in range(0, f, self.cfg.tail_every):
             for indep in (True, False):
                 mid = straight(r[a], r[f], self.step, indep)
-                if a + len(mid) >= f:
-                    continue
-                col = self._column(i, a, mid, f, f)
-                if col is not None and self._try(i, a + 1, col):
-                    if a + len(mid) > self.goal:  # still late: shortcut what is left
-                        self._windows(i)
-                    return
-        self._windows(i)
+                if a + len(mid) < f:
+                    cands.append((a + len(mid) > self.goal, a + len(mid), -a, a, mid))
+        # meeting the goal: latest start (least change) first; otherwise: earliest finish
+        cands.sort(key=lambda c: (c[0], c[2] if not c[0] else c[1]))
+        for *_, a, mid in cands:
+            if self.out_of_time():
+                return False
+            col = self._column(i, a, mid, f, f)
+            if col is not None and self._try(i, a + 1, col):
+                return True
+        return False
 
     def _windows(self, i: int) -> None:
         for _ in range(self.cfg.windows):

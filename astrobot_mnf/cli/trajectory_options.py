@@ -1,0 +1,91 @@
+"""``run --trajectories FILE.json``: the options and the export step of ``run``."""
+
+from __future__ import annotations
+
+import argparse
+
+from astrobot_mnf.trajectories import TOLERANCE_DEG
+
+
+def add_trajectory_options(p: argparse.ArgumentParser) -> None:
+    """Add ``--trajectories``, ``--tolerance``, ``--shorten/--no-shorten`` and ``--accel``."""
+    p.add_argument(
+        "--trajectories",
+        metavar="FILE.json",
+        help="export per-joint [angle_deg, time_s] points per robot (the SDSS-V controller's "
+        "JSON), verified collision-free as executed; also stored in --out",
+    )
+    p.add_argument(
+        "--tolerance",
+        type=float,
+        default=TOLERANCE_DEG,
+        metavar="DEG",
+        help=f"largest joint deviation of the exported points from the verified motion "
+        f"(default {TOLERANCE_DEG})",
+    )
+    p.add_argument(
+        "--shorten",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="re-time and shortcut the plan before export, every change verified (default on)",
+    )
+    p.add_argument(
+        "--accel",
+        type=float,
+        default=None,
+        metavar="DEG_S2",
+        help="joint acceleration limit for the exported timing (default: none)",
+    )
+
+
+def check_trajectory_options(args, inputs) -> None:
+    """Validate the options and the output path before planning."""
+    from astrobot_mnf.cli.outputs import check_output
+    from astrobot_mnf.validation import positive
+
+    if not getattr(args, "trajectories", None):
+        return
+    positive("--tolerance", args.tolerance, strict=False)
+    if args.accel is not None:
+        positive("--accel", args.accel)
+    force = bool(getattr(args, "force", False))
+    check_output(args.trajectories, "--trajectories", (".json",), [*inputs, args.out], force)
+
+
+def export_trajectories(args, result, model):
+    """Build, verify and write the trajectories; None without ``--trajectories``."""
+    if not getattr(args, "trajectories", None):
+        return None
+    from astrobot_mnf import progress
+    from astrobot_mnf.cli.outputs import guarded_write
+    from astrobot_mnf.trajectories import build_trajectories, write_json
+
+    progress.stage("exporting trajectories to %s", args.trajectories)
+    traj = build_trajectories(
+        result,
+        model,
+        tolerance_deg=args.tolerance,
+        shorten_motion=args.shorten,
+        accel_deg_s2=args.accel,
+    )
+    traj.report["file"] = str(args.trajectories)
+    guarded_write(args.trajectories, lambda: write_json(args.trajectories, traj))
+    return traj
+
+
+def print_trajectory_report(traj) -> None:
+    """The text summary's lines about the exported trajectories (none without them)."""
+    if traj is None:
+        return
+    r = traj.report
+    pj = r["points_per_joint"]
+    ok = "verified collision-free as executed" if r["verified"] else "NOT verified"
+    print(
+        f"trajectories {r['file']}: {ok}, min clearance {r['min_clearance_mm']:.4f} mm, "
+        f"{pj['median']:.0f} points per joint (median, max {pj['max']}), "
+        f"tolerance {r['tolerance_deg']} deg"
+    )
+    print(
+        f"             motion {r['motion_time_s']:.2f} s = {r['ratio']:.3f}x the lower bound "
+        f"{r['lower_bound_s']:.2f} s (plan {r['raw_ratio']:.3f}x)"
+    )
