@@ -5,8 +5,9 @@ pool or Dask and appends each finished field to the batch file; ``load_batch(pat
 reads it back; ``make_report(path, outdir)`` draws the figures. See ``docs/batch.md``.
 """
 
-from astrobot_mnf.batch.jobs import BatchSpec, FieldJob, field_seed, parse_assignment
+from astrobot_mnf.batch.jobs import BatchSpec, FieldJob, field_seed
 from astrobot_mnf.batch.runner import BatchOutcome, run_batch
+from astrobot_mnf.coordination.settings import parse_assignment
 from astrobot_mnf.store.batch_file import FORMAT, FORMAT_VERSION, Batch, BatchWriter, load_batch
 
 __all__ = [

@@ -16,8 +16,19 @@ import sys
 from astrobot_mnf import __version__
 from astrobot_mnf.errors import InputError
 
-#: Subcommand modules, in the order ``--help`` lists them.
-COMMAND_MODULES = ("run", "layout", "targets", "assign", "batch", "report", "paper")
+#: Subcommand modules, in the order ``--help`` lists them, with their one-line help.
+#: Only the module of the command being run is imported (``--help`` imports none), so
+#: a command pays for its own dependencies alone.
+COMMANDS = {
+    "run": "plan collision-free moves for one field (the main job)",
+    "layout": "generate, inspect, import and export layouts",
+    "targets": "make random target fields, check target files",
+    "assign": "assign catalog targets to robots (ILP or greedy) and plan the assignment",
+    "batch": "plan many fields (random or given) and parameter sweeps",
+    "report": "figures and summary of a batch file",
+    "paper": "reproduce the seed paper's simulations",
+}
+COMMAND_MODULES = tuple(COMMANDS)
 EXIT_BAD_INPUT = 2
 
 
@@ -29,8 +40,11 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The full argument parser with every available subcommand."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser; ``command`` names the one subcommand whose module is loaded.
+
+    The other subcommands are listed with their help line only. ``None`` loads all.
+    """
     parser = _Parser(
         prog="astrobot-mnf",
         description="Coordinate robotic fiber positioners with meta navigation functions. "
@@ -39,7 +53,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"astrobot-mnf {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in available_commands():
-        importlib.import_module(f"astrobot_mnf.cli.{name}_cmd").register(sub)
+        if command is None or name == command:
+            importlib.import_module(f"astrobot_mnf.cli.{name}_cmd").register(sub)
+        else:
+            sub.add_parser(name, help=COMMANDS[name], add_help=False)
     return parser
 
 
@@ -64,8 +81,9 @@ def _normalise(argv: list[str], commands: list[str]) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the process exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser()
-    args = parser.parse_args(_normalise(argv, available_commands()))
+    argv = _normalise(argv, available_commands())
+    parser = build_parser(argv[0] if argv[0] in COMMANDS else "")
+    args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except InputError as exc:

@@ -87,7 +87,7 @@ SHORTCUTS = ("method", "direction", "association", "speed_deg_s", "step_deg", "m
 
 
 def _config(args) -> RunConfig:
-    from astrobot_mnf.batch.jobs import parse_assignment
+    from astrobot_mnf.coordination.settings import parse_assignment
 
     values = {}
     for spec in args.set:
@@ -100,6 +100,15 @@ def _config(args) -> RunConfig:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from astrobot_mnf import progress
+
+    try:
+        return _run_field(args)
+    finally:  # an error ends the stages too: no stale stage line after the message
+        progress.end_stages()
+
+
+def _run_field(args: argparse.Namespace) -> int:
     from astrobot_mnf import progress
     from astrobot_mnf.cli import preflight
     from astrobot_mnf.cli.outputs import guarded_write

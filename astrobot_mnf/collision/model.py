@@ -20,13 +20,13 @@ from itertools import product
 from typing import NamedTuple
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.collision.clearance import Clearances
 from astrobot_mnf.collision.segments import point_segment, segment_segment
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout.model import Layout
+from astrobot_mnf.spatial import close_pairs, cross_pairs
 
 ALPHA_SLOT, BETA_SLOT = 0, 1
 #: Axis distances below this (mm) have no defined normal: gradients there are 0.
@@ -117,19 +117,14 @@ class CollisionModel:
         base, reach = self.arrays.base, self.reach_alpha
         rmax = float(reach.max())
         if self.n_robots > 1:
-            cand = cKDTree(base).query_pairs(2 * rmax, output_type="ndarray")
-            cand = np.sort(cand.reshape(-1, 2), axis=1)
+            cand = close_pairs(base, 2 * rmax)
             d = np.linalg.norm(base[cand[:, 0]] - base[cand[:, 1]], axis=1)
             rr = cand[d < reach[cand[:, 0]] + reach[cand[:, 1]]]
             rr = rr[np.lexsort((rr[:, 1], rr[:, 0]))]
         else:
             rr = np.zeros((0, 2), dtype=int)
         if len(self.fiducial_radius):
-            hits = cKDTree(base).query_ball_point(
-                self.fiducial_xy, rmax + float(self.fiducial_radius.max())
-            )
-            rf = np.array([(i, k) for k, hs in enumerate(hits) for i in hs], dtype=int)
-            rf = rf.reshape(-1, 2)
+            rf = cross_pairs(base, self.fiducial_xy, rmax + float(self.fiducial_radius.max()))
             d = np.linalg.norm(base[rf[:, 0]] - self.fiducial_xy[rf[:, 1]], axis=1)
             rf = rf[d < reach[rf[:, 0]] + self.fiducial_radius[rf[:, 1]]]
             rf = rf[np.lexsort((rf[:, 1], rf[:, 0]))]

@@ -27,9 +27,9 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from astrobot_mnf.errors import LayoutError
+from astrobot_mnf.spatial import close_pairs, cross_pairs, nearest_distance
 
 TWO_PI = 2.0 * math.pi
 
@@ -286,9 +286,8 @@ class Layout:
     def _check_overlaps(self):
         arr = self.arrays
         if len(self.robots) > 1:
-            tree = cKDTree(arr.base)
             reach = float(min_base_distance(arr.alpha_len.max(), arr.alpha_len.max()))
-            for i, j in sorted(tree.query_pairs(reach)):
+            for i, j in close_pairs(arr.base, reach).tolist():
                 d = float(np.hypot(*(arr.base[i] - arr.base[j])))
                 need = min_base_distance(arr.alpha_len[i], arr.alpha_len[j])
                 if d < need:
@@ -300,16 +299,14 @@ class Layout:
         if self.fiducials:
             fxy = np.array([(f.x, f.y) for f in self.fiducials])
             frad = np.array([f.radius for f in self.fiducials])
-            tree = cKDTree(fxy)
             reach = float(frad.max() + arr.alpha_len.max())
-            for i, hits in enumerate(tree.query_ball_point(arr.base, reach)):
-                for k in hits:
-                    d = float(np.hypot(*(arr.base[i] - fxy[k])))
-                    if d < frad[k] + arr.alpha_len[i]:
-                        raise LayoutError(
-                            f"robots[{i}]: base overlaps fiducial {self.fiducials[k].id} "
-                            f"at distance {d:.4g} mm"
-                        )
+            for i, k in cross_pairs(arr.base, fxy, reach).tolist():
+                d = float(np.hypot(*(arr.base[i] - fxy[k])))
+                if d < frad[k] + arr.alpha_len[i]:
+                    raise LayoutError(
+                        f"robots[{i}]: base overlaps fiducial {self.fiducials[k].id} "
+                        f"at distance {d:.4g} mm"
+                    )
 
     # -- lookup --------------------------------------------------------------
     def index_of(self, robot_id: int) -> int:
@@ -386,8 +383,7 @@ class Layout:
             return self.pitch
         if self.n_robots < 2:
             return float("nan")
-        d, _ = cKDTree(self.arrays.base).query(self.arrays.base, k=2)
-        return float(np.median(d[:, 1]))
+        return float(np.median(nearest_distance(self.arrays.base)))
 
 
 def min_base_distance(alpha_i: float, alpha_j: float) -> float:
