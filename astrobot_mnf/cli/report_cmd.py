@@ -14,9 +14,11 @@ def register(sub) -> None:
     p = sub.add_parser(
         "report",
         help="figures and summary of a batch file",
-        description="Completeness and convergence distributions, completeness "
-        "versus each swept setting and failure reasons: PNG "
-        "figures plus report.md and report.json.",
+        description="The incomplete fields (seed or targets file, failed robots with "
+        "reasons and blocking neighbours, the command that plans each alone), "
+        "completeness per field and versus each swept setting, per-robot start and "
+        "moving times, completeness versus time and failure reasons: PNG figures plus "
+        "report.md, a self-contained report.html and report.json.",
     )
     p.add_argument("batch", help="batch HDF5 file written by 'astrobot-mnf batch'")
     p.add_argument(
@@ -42,7 +44,8 @@ def _report(args: argparse.Namespace) -> int:
         raise InputError(f"cannot write: {exc.strerror or exc}", str(outdir)) from None
     c = report["completeness"]
     print(
-        f"{outdir}: {len(report['figures'])} figures, report.md, report.json "
-        f"({report['fields_finished']} fields, mean completeness {100 * c['mean']:.2f} %)"
+        f"{outdir}: {len(report['figures'])} figures, report.md, report.html, report.json "
+        f"({report['fields_finished']} fields, mean completeness {100 * c['mean']:.2f} %, "
+        f"{report['fields_incomplete']} incomplete)"
     )
     return 0

@@ -6,18 +6,25 @@ import base64
 from html import escape
 from pathlib import Path
 
-from astrobot_mnf.viz.report_md import failed_rows, field_title, pct, summary_rows, timing_note
+from astrobot_mnf.viz.report_md import (
+    INCOMPLETE_HEADER,
+    INCOMPLETE_INTRO,
+    field_cells,
+    pct,
+    summary_rows,
+    timing_note,
+)
 
 _CSS = """
 body { font-family: system-ui, sans-serif; margin: 1.5em auto; max-width: 1150px;
        color: #222; line-height: 1.35; }
 h1 { font-size: 1.4em; margin-bottom: .2em; } h2 { font-size: 1.15em; margin-top: 1.4em; }
-h3 { font-size: 1em; margin: 1em 0 .3em; color: #a00; }
+table.fields td:nth-child(3) { color: #a00; white-space: nowrap; }
+table.fields td:nth-child(5) { min-width: 24em; }
 table { border-collapse: collapse; margin: .4em 0; font-size: .9em; }
 td, th { border: 1px solid #ccc; padding: 2px 8px; text-align: left; vertical-align: top; }
 th { background: #f2f2f2; }
-code, pre { font-family: ui-monospace, monospace; font-size: .85em; }
-pre { background: #f6f6f6; padding: 6px 8px; white-space: pre-wrap; word-break: break-all; }
+code { font-family: ui-monospace, monospace; font-size: .85em; background: #f6f6f6; }
 img { max-width: 100%; display: block; margin: .5em 0; }
 .note { color: #555; font-size: .9em; }
 """
@@ -39,16 +46,15 @@ def _img(path: Path) -> str:
 def _incomplete(r: dict) -> str:
     if not r["incomplete"]:
         return "<p>None: every finished field reached all its targets.</p>"
-    parts = [
-        f"<p>{len(r['incomplete'])} fields missed targets. Each command plans that field "
-        "alone with the batch's settings (run it where the report was made; add "
-        "<code>--plot field.png</code> to draw it).</p>"
-    ]
-    for e in r["incomplete"]:
-        parts.append(f"<h3>{escape(field_title(e))}</h3>")
-        parts.append(_table(("robot", "reason", "blocking neighbours"), failed_rows(e)))
-        parts.append(f"<pre>{escape(e['command'])}</pre>")
-    return "\n".join(parts)
+    rows = "".join(
+        "<tr>"
+        + "".join(f"<td>{escape(c).replace('; ', '<br>')}</td>" for c in field_cells(e))
+        + f"<td><code>{escape(e['command'])}</code></td></tr>"
+        for e in r["incomplete"]
+    )
+    head = "".join(f"<th>{escape(h)}</th>" for h in INCOMPLETE_HEADER)
+    intro = f"<p>{len(r['incomplete'])} {escape(INCOMPLETE_INTRO)}</p>"
+    return f"{intro}<table class='fields'><tr>{head}</tr>{rows}</table>"
 
 
 def _sweeps(r: dict) -> str:

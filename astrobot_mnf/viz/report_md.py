@@ -66,43 +66,45 @@ def timing_note(r: dict) -> str:
     return " ".join(parts)
 
 
-def failed_rows(entry: dict) -> list[tuple[str, str, str]]:
-    """``(robot, reason, blocking neighbours)`` rows of one incomplete field."""
-    return [
-        (str(f["robot"]), f["reason"], ", ".join(map(str, f["blocking"])) or "-")
-        for f in entry["failed"]
-    ]
+def failed_text(entry: dict) -> str:
+    """The failed robots of one incomplete field in one line.
+
+    ``robot reason (blocked by a, b, c)``, ``; ``-separated.
+    """
+    parts = []
+    for f in entry["failed"]:
+        by = f" (blocked by {', '.join(map(str, f['blocking']))})" if f["blocking"] else ""
+        parts.append(f"{f['robot']} {f['reason']}{by}")
+    return "; ".join(parts)
 
 
-def field_title(e: dict) -> str:
-    """One line naming an incomplete field: index, seed or targets file, completeness."""
-    src = (
-        f"targets {e['targets_file']}, seed {e['seed']}"
-        if e["targets_file"]
-        else (f"seed {e['seed']}")
-    )
+def field_cells(e: dict) -> tuple[str, str, str, str]:
+    """``(field, seed or targets file, completeness, failed robots)`` of an incomplete field."""
     params = "".join(f", {k}={v}" for k, v in e["params"].items())
-    return (
-        f"Field {e['field']} (job {e['job']}{params}): {src}, "
-        f"{e['reached']}/{e['targets']} reached = {pct(e['completeness'])}"
-    )
+    name = f"{e['field']} (job {e['job']}{params})"
+    src = f"{e['targets_file']}, seed {e['seed']}" if e["targets_file"] else f"seed {e['seed']}"
+    done = f"{pct(e['completeness'])} ({e['reached']}/{e['targets']})"
+    return name, src, done, failed_text(e)
+
+
+INCOMPLETE_HEADER = ("field", "seed / targets", "completeness", "failed robots", "reproduce")
+INCOMPLETE_INTRO = (
+    "fields missed targets. Each command plans that field alone with the batch's "
+    "settings and reproduces it exactly (run it where the report was made; add "
+    "--plot field.png to draw it, --json for the numbers)."
+)
 
 
 def _incomplete_md(r: dict) -> list[str]:
     lines = ["## Incomplete fields", ""]
     if not r["incomplete"]:
         return lines + ["None: every finished field reached all its targets.", ""]
-    lines += [
-        f"{len(r['incomplete'])} fields missed targets. Each command below plans that "
-        "field alone with the batch's settings (run it where the report was made; add "
-        "`--plot field.png` to draw it).",
-        "",
-    ]
+    lines += [f"{len(r['incomplete'])} {INCOMPLETE_INTRO}", ""]
+    lines += ["| " + " | ".join(INCOMPLETE_HEADER) + " |", "|---|---|---|---|---|"]
     for e in r["incomplete"]:
-        lines += [f"### {field_title(e)}", "", "| robot | reason | blocking neighbours |"]
-        lines += ["|---|---|---|"] + [f"| {a} | {b} | {c} |" for a, b, c in failed_rows(e)]
-        lines += ["", "```bash", e["command"], "```", ""]
-    return lines
+        cells = [*field_cells(e), f"`{e['command']}`"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines + [""]
 
 
 def markdown_report(r: dict) -> str:
