@@ -145,8 +145,11 @@ def _pool_init(layout: dict, parent_pid: int | None = None) -> None:
     _POOL_LAYOUT.clear()
     _POOL_LAYOUT["layout"] = layout
     if parent_pid is not None:
-        from astrobot_mnf.batch.orphans import exit_with_parent
+        from astrobot_mnf.orphans import exit_with_parent, set_parent_death_signal
 
+        # die with the forkserver (our parent), which dies with the batch process
+        if set_parent_death_signal() and os.getppid() == 1:
+            os._exit(1)
         exit_with_parent(parent_pid)
 
 
@@ -171,6 +174,13 @@ def run_pool(
     jobs = list(jobs)
     # Not fork: forked workers would inherit the open batch file, and with it its
     # lock, which would then outlive a killed parent until the orphans exit.
+    from astrobot_mnf import orphans
+
+    ctx_mp = multiprocessing.get_context("forkserver")
+    # a forkserver started from here dies with this process (see astrobot_mnf.orphans;
+    # a light module, imported first, so that this holds from the forkserver's start)
+    os.environ[orphans.ENV_BATCH_PID] = str(os.getpid())
+    ctx_mp.set_forkserver_preload(["astrobot_mnf.orphans", "__main__"])
     ex = ProcessPoolExecutor(
         max_workers=workers,
         initializer=_pool_init,
@@ -178,7 +188,7 @@ def run_pool(
         # this pid and exit when it is gone (kill -9 included), which in turn lets
         # the forkserver and the resource tracker exit
         initargs=(layout, os.getpid()),
-        mp_context=multiprocessing.get_context("forkserver"),
+        mp_context=ctx_mp,
     )
     pending, nxt = set(), 0
     try:

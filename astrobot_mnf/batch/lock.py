@@ -2,10 +2,11 @@
 
 HDF5's own file locking is often switched off (``HDF5_USE_FILE_LOCKING=FALSE``, the
 usual setting on network filesystems), and then two batches on one ``--out`` both
-"succeed" and corrupt it. ``BatchLock`` takes a POSIX record lock (``fcntl.lockf``,
-which NFS supports through its lock manager) on ``<out>.lock``; the kernel drops it
-when the holder dies, even by ``kill -9``, so a stale lock file never blocks a
-resume. Where ``fcntl`` does not exist (Windows) the lock is a no-op.
+"succeed" and corrupt it. ``BatchLock`` takes an exclusive ``flock`` on
+``<out>.lock`` (per open file, so it also stops a second run inside the same
+process; Linux maps it onto NFS byte-range locks); the kernel drops it when the
+holder dies, even by ``kill -9``, so a stale lock file never blocks a resume.
+Where ``fcntl`` does not exist (Windows) the lock is a no-op.
 """
 
 from __future__ import annotations
@@ -57,7 +58,7 @@ class BatchLock:
                     f"cannot create the lock file {self.path} ({exc.strerror})", self.out
                 ) from None
             try:
-                fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
                 holder = _read_pid(fd)
                 os.close(fd)
