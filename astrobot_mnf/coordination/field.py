@@ -191,7 +191,8 @@ def _plan_reverse(model: CollisionModel, assignment: Assignment, config: RunConf
         "escapes": escapes,
         "guard_levels": res.strategy["guard_levels"],
     }
-    return res.paths[::-1].copy(), reached, failure, q_block, strategy
+    # a reversed view, not a copy: one path array per field (desi-5000: 29 MB each)
+    return res.paths[::-1], reached, failure, q_block, strategy
 
 
 def _plan_forward(model: CollisionModel, assignment: Assignment, config: RunConfig, rng):
