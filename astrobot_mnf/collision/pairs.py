@@ -127,7 +127,8 @@ def live_pairs(model: CollisionModel, live: np.ndarray) -> PairSet:
     """The pairs that involve at least one robot of boolean mask ``live`` (N,)."""
     live = np.asarray(live, dtype=bool)
     return PairSet(
-        np.flatnonzero(live[model.rr_pairs].any(axis=1)),
+        # two column lookups: numpy's any(axis=1) over 2 columns is many times slower
+        np.flatnonzero(live[model.rr_pairs[:, 0]] | live[model.rr_pairs[:, 1]]),
         np.flatnonzero(live[model.rf_pairs[:, 0]]),
         np.flatnonzero(live) if model.field_radius is not None else np.zeros(0, np.intp),
     )

@@ -158,12 +158,13 @@ class MotionGuard:
         bad_rr = np.zeros(len(m.rr_pairs), bool)
         bad_rf = np.zeros(len(m.rf_pairs), bool)
         bad_bd = np.zeros(n, bool)
+        pr = m.rr_pairs[rr_all]
         for _ in range(len(FALLBACKS) * n + 1):
             q_try = cands[level, rows]
             disp = np.abs(q_try - q_old)
-            mov = disp.any(axis=1)
+            mov = (disp[:, 0] != 0) | (disp[:, 1] != 0)
             bound = (disp * self.reach).sum(axis=1)
-            rr_idx = rr_all[dirty[m.rr_pairs[rr_all]].any(axis=1)]
+            rr_idx = rr_all[dirty[pr[:, 0]] | dirty[pr[:, 1]]]
             rf_idx = rf_all[dirty[m.rf_pairs[rf_all, 0]]]
             bd_idx = np.flatnonzero(dirty & bd_near)
             c1 = pair_clearances(m, q_try, rr_idx, rf_idx, bd_idx)

@@ -58,7 +58,7 @@ class CompiledMNFGradient:
         p, c = measured.pairs, measured.values
         ri, rj, rf_a = self._rows(p)
         e = np.asarray(q, dtype=float) - mnf.targets
-        en2 = np.einsum("ij,ij->i", e, e)
+        en2 = e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1]  # what einsum("ij,ij->i") computes
         peer = mnf.association.peer_sum(en2)
         bd = c.bd is not None
         # powers stay in numpy: its pow differs from libm's in the last bit for some
