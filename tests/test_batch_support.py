@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import time
+
 import numpy as np
 
 from astrobot_mnf.coordination.outcome import FieldOutcome

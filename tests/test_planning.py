@@ -17,10 +17,10 @@ from astrobot_mnf.coordination import (
     run_random_field,
 )
 from astrobot_mnf.coordination.guard import STAY
-from astrobot_mnf.scenes.astrobots import AstrobotScene
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import preset_layout
 from astrobot_mnf.potentials import MNF, MNFParams
+from astrobot_mnf.scenes.astrobots import AstrobotScene
 from astrobot_mnf.targets import assign_targets, random_targets
 
 
