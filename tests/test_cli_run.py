@@ -181,3 +181,13 @@ def test_default_run_without_arguments():
     assert proc.returncode == 0, proc.stderr
     s = json.loads(proc.stdout)
     assert s["robots"] == 487 and s["collisions"] == 0
+
+
+def test_run_animate_writes_a_gif_and_checks_the_name_first(tmp_path):
+    gif = tmp_path / "a.gif"
+    proc = run_cli("demo-19", "--seed", "3", "--animate", gif, "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a") and gif.stat().st_size > 50_000
+    for bad in ("a.avi", "missing/a.gif"):
+        p = run_cli("demo-19", "--animate", tmp_path / bad)
+        assert p.returncode == 2 and "--animate" in p.stderr and "Traceback" not in p.stderr

@@ -29,6 +29,7 @@ from astrobot_mnf.errors import InputError
 
 HDF5_SUFFIXES = (".h5", ".hdf5")
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+ANIMATION_SUFFIXES = (".gif", ".html", ".mp4")
 JSON_SUFFIXES = (".json",)
 TARGET_SUFFIXES = (".json", ".csv")
 _HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"

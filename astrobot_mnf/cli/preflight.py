@@ -8,12 +8,16 @@ Each failure is an :class:`~astrobot_mnf.errors.InputError`: one line, exit 2.
 
 from __future__ import annotations
 
+import shutil
+
 from astrobot_mnf.cli.outputs import (
+    ANIMATION_SUFFIXES,
     HDF5_SUFFIXES,
     PLOT_SUFFIXES,
     check_output,
     is_hdf5,
 )
+from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout.checks import check_start
 from astrobot_mnf.layout.presets import resolve_layout_path
 from astrobot_mnf.targets import (
@@ -34,13 +38,19 @@ def run_inputs(args) -> list:
 
 
 def check_run_outputs(args) -> None:
-    """``--out`` and ``--plot`` of ``run``: checked before any planning."""
+    """``--out``, ``--plot`` and ``--animate`` of ``run``: checked before any planning."""
     force = bool(getattr(args, "force", False))
     inputs = run_inputs(args)
     if args.out:
         check_output(args.out, "--out", HDF5_SUFFIXES, inputs, force, replaceable=is_hdf5)
     if args.plot:
         check_output(args.plot, "--plot", PLOT_SUFFIXES, [*inputs, args.out], force)
+    if getattr(args, "animate", None):
+        check_output(args.animate, "--animate", ANIMATION_SUFFIXES, [*inputs, args.out], force)
+        if args.animate.lower().endswith(".mp4") and shutil.which("ffmpeg") is None:
+            raise InputError(
+                "--animate: an .mp4 needs ffmpeg on PATH (not found); use .gif or .html"
+            )
 
 
 def check_layout_start(model, layout_spec=None) -> None:

@@ -77,6 +77,11 @@ def register(sub) -> None:
     )
     p.add_argument("--out", help="write the result (paths, per-robot status) to this HDF5 file")
     p.add_argument("--plot", help="draw layout, targets, paths and failed robots to this PNG")
+    p.add_argument(
+        "--animate",
+        metavar="FILE",
+        help="animate the planned motion: .gif, .html (self-contained) or .mp4 (needs ffmpeg)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_force_option(p)
     add_trajectory_options(p)
@@ -146,6 +151,11 @@ def _run_field(args: argparse.Namespace) -> int:
 
         progress.stage("drawing %s", args.plot)
         guarded_write(args.plot, lambda: field_figure(layout, result, args.plot))
+    if args.animate:
+        from astrobot_mnf.viz.animate import animate
+
+        progress.stage("animating %s", args.animate)
+        guarded_write(args.animate, lambda: animate(layout, result, args.animate))
     progress.end_stages()
     summary = result.summary()
     if traj is not None:
