@@ -6,23 +6,31 @@ import pytest
 from astrobot_mnf.coordination.gradient import CoordinatorConfig, clip_steps, coordinate
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.paper import scenarios as sc
-from astrobot_mnf.paper.metrics import kappa
+from astrobot_mnf.paper.experiment import confined_mnf
+from astrobot_mnf.paper.metrics import completeness, kappa_paper
 from astrobot_mnf.paper.tables import run_scenario
-from astrobot_mnf.potentials import DNF, MNF, Association
+from astrobot_mnf.potentials import DNF
+from astrobot_mnf.potentials.dnf import DecentralizedNF
 
 
-def test_small_table1_scenario_kappa_below_one_and_collision_free():
-    # Table 1's first column (20 agents, 12 obstacles, 30 x 15), its first seed.
-    # (At lower densities kappa is often > 1; see docs/paper-reproduction.md.)
+def test_small_table1_scenario_complete_and_collision_free():
+    # Table 1's first column (20 agents, 12 obstacles, 30 x 15), its first seed. Whether
+    # kappa is below 1 is a question over many seeds (docs/paper-reproduction.md); what
+    # one scenario must show is that both methods finish without a contact.
     setup = sc.TABLE1[0]
     scene, q0 = sc.make_scenario(setup, 1000)
-    rm = coordinate(
-        scene, MNF(sc.mnf_params(setup), Association.total(20)), sc.coordinator_config("MNF"), q0
-    )
-    rd = coordinate(scene, DNF(sc.dnf_params()), sc.coordinator_config("DNF"), q0)
+    rm = coordinate(scene, confined_mnf(setup), sc.coordinator_config("MNF"), q0)
+    rd = coordinate(scene, DecentralizedNF(sc.DNF_BASELINE), sc.coordinator_config("DNF"), q0)
     assert rm.collisions == 0 and rd.collisions == 0
-    assert rm.completeness >= 0.8
-    assert kappa(rm, rd) < 1.0
+    assert completeness(rm) == 1.0 and completeness(rd) >= 0.9
+    k = kappa_paper(rm, rd)
+    t_m = rm.convergence_step.max() * rm.dt
+    if completeness(rd) == 1.0:
+        assert k["kind"] == "exact"
+        assert k["value"] == pytest.approx(t_m / (rd.convergence_step.max() * rd.dt))
+    else:  # the DNF's slowest agent never arrives: kappa is below T_MNF / t_end(DNF)
+        assert k["kind"] == "upper"
+        assert k["value"] == pytest.approx(t_m / (rd.steps * rd.dt))
     assert rm.paths.shape == (rm.steps + 1, 20, 2) and rm.potentials.shape == (rm.steps + 1, 20)
     np.testing.assert_allclose(rm.paths[-1][rm.reached], scene.targets[rm.reached])
 
@@ -30,8 +38,6 @@ def test_small_table1_scenario_kappa_below_one_and_collision_free():
 def test_deterministic_for_a_seed():
     setup = sc.Setup(6, 3, (12.0, 8.0), 12.0, 0.001)
     a, b = run_scenario(setup, 7, 1500), run_scenario(setup, 7, 1500)
-    a.pop("wall_s")
-    b.pop("wall_s")
     assert a == b
 
 

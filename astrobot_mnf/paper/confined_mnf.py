@@ -128,12 +128,20 @@ class ConfinedMNF(MNF):
         fractions = {"zero": (0.0,), "start": (1.0,), "resolved": LEVELS}[self.peer_mode]
         self.levels = peer0[:, None] * np.asarray(fractions)[None, :]
         grid = SceneGrid(scene, self.spacing, self.params.d_floor)
-        self.solves = [self._solve_agent(scene, q0, grid, i, peer0[i]) for i in range(len(q0))]
+        coarse = grid.subsampled(2)
+        self.solves = [
+            self._solve_agent(scene, q0, (grid, coarse), i, peer0[i]) for i in range(len(q0))
+        ]
         self.table = np.array([[s.alpha for s in row] for row in self.solves])
         self.alpha = self.table[:, 0].copy()
 
-    def _solve_agent(self, scene, q0, grid, i, peer0):
-        """alpha-dagger of agent i at each of its S levels (once per run, not per step)."""
+    def _solve_agent(self, scene, q0, grids, i, peer0):
+        """alpha-dagger of agent i at each of its S levels (once per run, not per step).
+
+        The search runs on every other grid point first and is finished and checked
+        on the full grid (``solve_alpha_dagger(coarse=...)``).
+        """
+        grid, coarse_grid = grids
         err = float(np.linalg.norm(q0[i] - self.targets[i])) + 2.0
         row = []
         for k, level in enumerate(self.levels[i]):
@@ -144,7 +152,10 @@ class ConfinedMNF(MNF):
             cap = contact_cap(self.params, err, s_max, self.clearance, self.alpha_cap)
             field = agent_field(scene, i, q0, float(level), self.params)
             finder = GridCriticalPointFinder(field, grid)
-            row.append(solve_alpha_dagger(finder, float(self.radius[i]), alpha_max=cap))
+            coarse = GridCriticalPointFinder(field, coarse_grid)
+            row.append(
+                solve_alpha_dagger(finder, float(self.radius[i]), alpha_max=cap, coarse=coarse)
+            )
         return row
 
     def _update_alpha(self, q) -> None:

@@ -65,7 +65,9 @@ def pending(table: int, seeds, out) -> list[int]:
     return [s for s in seeds if not seed_path(out, table, s).exists()]
 
 
-def run_seeds(table: int, seeds, workers: int, out, options: dict, log=sys.stderr) -> list[int]:
+def run_seeds(
+    table: int, seeds, workers: int, out, options: dict, log=sys.stderr, task=None
+) -> list[int]:
     """Run every pending seed; returns the seeds run now.
 
     Parameters
@@ -79,14 +81,20 @@ def run_seeds(table: int, seeds, workers: int, out, options: dict, log=sys.stder
         Results folder.
     options : dict
         Passed to :func:`astrobot_mnf.paper.experiment.run_seed`.
+    log : file
+        Progress lines go here.
+    task : callable, optional
+        ``task(table, seed, options, path)`` that writes one seed's file; a picklable
+        module-level function (tests use a cheap one). Default: the paper's seed run.
     """
+    task = task or _task
     if table not in (1, 2):
         raise InputError(f"table: expected 1 or 2, got {table!r}")
     todo = pending(table, seeds, out)
     t0 = time.perf_counter()
     if workers == 1:
         for k, s in enumerate(todo):
-            _task(table, s, options, str(seed_path(out, table, s)))
+            task(table, s, options, str(seed_path(out, table, s)))
             log.write(f"table {table}: seed {s} done ({k + 1}/{len(todo)}, "
                       f"{time.perf_counter() - t0:.0f} s)\n")  # fmt: skip
         return todo
@@ -97,7 +105,7 @@ def run_seeds(table: int, seeds, workers: int, out, options: dict, log=sys.stder
     done = 0
     try:
         futures = {
-            pool.submit(_task, table, s, options, str(seed_path(out, table, s))): s for s in todo
+            pool.submit(task, table, s, options, str(seed_path(out, table, s))): s for s in todo
         }
         remaining = set(futures)
         while remaining:

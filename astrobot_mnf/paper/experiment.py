@@ -48,12 +48,56 @@ def association(setup: sc.Setup) -> Association:
     return Association.uniform(setup.agents, setup.coalitions)
 
 
+class GradientOnly:
+    """A potential seen through its gradient only: ``value`` returns zeros.
+
+    Algorithm 1 records every agent's potential at every step, which costs as much
+    as the gradient; the tables never read it.
+    """
+
+    def __init__(self, potential):
+        self.potential = potential
+        self.name = potential.name
+
+    def prepare(self, scene, q0) -> None:
+        """Delegate to the wrapped potential."""
+        self.potential.prepare(scene, q0)
+
+    def gradient(self, q, dist):
+        """The wrapped potential's gradient."""
+        return self.potential.gradient(q, dist)
+
+    def value(self, q, dist):
+        """Zeros (not recorded)."""
+        return np.zeros(len(q))
+
+
+def memoize_distances(scene):
+    """Let ``scene.distances`` reuse its last answer for an equal configuration.
+
+    Algorithm 1 asks for the distances of a configuration and then counts its
+    contacts, which asks again; this halves that work. Keyed by the array's bytes,
+    so an in-place change of ``q`` is a new configuration.
+    """
+    compute = type(scene).distances.__get__(scene)
+    last: dict = {}
+
+    def distances(q):
+        key = np.asarray(q, dtype=float).tobytes()
+        if last.get("key") != key:
+            last["key"], last["value"] = key, compute(q)
+        return last["value"]
+
+    scene.distances = distances
+    return scene
+
+
 def run_once(scene, potential, q0, convention: str, options: dict):
     """One run of ``potential`` under ``convention``; returns (run, JSON summary)."""
     t0 = time.perf_counter()
     if convention == "normalized":
         cfg = sc.coordinator_config(potential.name, "normalized", options["max_steps"])
-        run = coordinate(scene, potential, cfg, q0)
+        run = coordinate(scene, GradientOnly(potential), cfg, q0)
     else:
         run = gradient_flow(scene, potential, sc.flow_config(options["flow_max_steps"]), q0)
     times, t_end = arrival_times(run)
@@ -72,10 +116,10 @@ def run_once(scene, potential, q0, convention: str, options: dict):
     return run, summary
 
 
-def compare(scene, mnf, dnf_runs: dict, q0, options: dict) -> dict:
-    """MNF under both conventions next to the given DNF runs, with both kappas."""
+def compare(scene, mnf, dnf_runs: dict, q0, options: dict, conventions=sc.CONVENTIONS) -> dict:
+    """MNF under each convention next to the given DNF runs, with both kappas."""
     out = {}
-    for conv in sc.CONVENTIONS:
+    for conv in conventions:
         run_m, sum_m = run_once(scene, mnf, q0, conv, options)
         run_d, sum_d = dnf_runs[conv]
         k_common = kappa_common_agents(run_m, run_d)
@@ -101,6 +145,7 @@ def table1_seed(seed: int, options: dict) -> dict:
     columns = []
     for c, setup in enumerate(sc.TABLE1):
         scene, q0 = sc.make_scenario(setup, 1000 * (c + 1) + seed)
+        memoize_distances(scene)
         t0 = time.perf_counter()
         mnf = confined_mnf(setup)
         mnf.prepare(scene, q0)
@@ -124,12 +169,17 @@ def table2_seed(seed: int, options: dict) -> dict:
     """Every Table 2 column and control column on one shared swarm."""
     base = sc.TABLE2[0]
     scene, q0 = sc.make_scenario(base, TABLE2_SWARM_SEED + seed)
+    memoize_distances(scene)
     dnf = dnf_runs(scene, q0, options)
     solved: dict[float, ConfinedMNF] = {}
     out = {"table": 2, "seed": int(seed), "columns": [], "control": []}
     for key, setups in (("columns", sc.TABLE2), ("control", sc.TABLE2_CONTROL)):
         for c, setup in enumerate(setups):
             t0 = time.perf_counter()
+            same = [e for e in out["columns"] if sc.TABLE2[e["column"]] == setup]
+            if key == "control" and same:  # a control column equal to a main column
+                out[key].append(dict(same[0], column=c))
+                continue
             mnf = confined_mnf(setup, solution=solved.get(setup.lambda2))
             mnf.prepare(scene, q0)
             solved.setdefault(setup.lambda2, mnf)

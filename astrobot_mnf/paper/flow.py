@@ -168,7 +168,7 @@ def gradient_flow(scene, potential, config: FlowConfig, q0: np.ndarray) -> FlowR
         clock.append(t)
         where.append(q.copy())
         dist = scene.distances(q)
-        collisions += scene.collisions(q)
+        collisions += int(np.count_nonzero(dist.pair <= 0) + np.count_nonzero(dist.obstacle <= 0))
     return FlowRun(
         reached=reached,
         times=times,

@@ -123,8 +123,10 @@ CONVENTIONS = ("normalized", "gradient")
 NORMALIZED_GAIN = 1e6
 MAX_STEP = 0.05
 TOLERANCE = 0.05
-#: Stopping clearance of the contact check that caps alpha (one normalized step).
-CONTACT_CLEARANCE = MAX_STEP
+#: Stopping clearance of the contact check that caps alpha: two agents closing in on
+#: each other at one normalized step each (0.05 gave a contact in Table 1's densest
+#: column, 0.15 capped so many agents that completeness fell to 0.94; see the docs).
+CONTACT_CLEARANCE = 2 * MAX_STEP
 #: Grid spacing of the critical-point search (the narrowest passage between two
 #: objects in an agent's configuration space is 1.5 - 2 * 0.6 = 0.3, six cells).
 CP_SPACING = 0.05

@@ -79,6 +79,27 @@ def aggregate(table: int, rows: list[dict]) -> dict:
     return data
 
 
+def run_scenario(setup: sc.Setup, seed: int, max_steps: int = 4000) -> dict:
+    """MNF and DNF on one seeded scenario of ``setup``, normalized convention only.
+
+    A small single-scenario entry point (the tables run
+    :func:`astrobot_mnf.paper.experiment.run_seed`); deterministic for a seed.
+    """
+    from astrobot_mnf.paper.experiment import compare, confined_mnf, run_once
+    from astrobot_mnf.potentials.dnf import DecentralizedNF
+
+    scene, q0 = sc.make_scenario(setup, seed)
+    opts = dict(DEFAULT_OPTIONS, max_steps=max_steps)
+    mnf = confined_mnf(setup)
+    mnf.prepare(scene, q0)
+    dnf = {"normalized": run_once(scene, DecentralizedNF(sc.DNF_BASELINE), q0, "normalized", opts)}
+    runs = compare(scene, mnf, dnf, q0, opts, conventions=("normalized",))
+    for r in runs["normalized"].values():
+        if isinstance(r, dict):
+            r.pop("wall_s", None)
+    return {"seed": int(seed), "alpha": mnf.report(), **runs["normalized"]}
+
+
 def run_table(
     which: int, seeds: int = 2, workers: int = 1, out="paper-results", options=None
 ) -> dict:

@@ -27,7 +27,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from astrobot_mnf.potentials.confined import psi_gradient, psi_value
 from astrobot_mnf.potentials.params import MNFParams
@@ -193,6 +192,7 @@ def solve_alpha_dagger(
     xtol: float = 1e-2,
     alpha_min: float = ALPHA_MIN,
     alpha_max: float = ALPHA_MAX,
+    coarse: CriticalPointFinder | None = None,
 ) -> AlphaDagger:
     """Smallest alpha at which every non-target CP of psi_i lies within ``radius``.
 
@@ -207,8 +207,16 @@ def solve_alpha_dagger(
     alpha_min, alpha_max : float
         Search range; if even ``alpha_max`` does not confine, it is returned with
         ``verified=False``.
+    coarse : CriticalPointFinder, optional
+        A cheaper finder (e.g. every other point of the same grid). The search runs
+        on it first; the fine finder then checks that alpha and, if a minimum it
+        sees is still outside ``radius``, the search goes on from there on the fine
+        grid. The answer is always checked on ``finder``.
     """
     t = finder.field.scene.targets[finder.field.agent]
+    start = None
+    if coarse is not None:
+        start = solve_alpha_dagger(coarse, radius, xtol, alpha_min, alpha_max).alpha
 
     def farthest(alpha: float, refine: bool = False) -> tuple[float, int]:
         cps = finder.find(alpha, refine)
@@ -220,20 +228,23 @@ def solve_alpha_dagger(
         dist, n = farthest(alpha)
         return (dist - radius) if n else -radius
 
-    if f(alpha_min) <= 0:
-        alpha = alpha_min
+    if f(start or alpha_min) <= 0:
+        alpha = start or alpha_min
     else:
-        lo, hi = alpha_min, min(2.0, alpha_max)
+        lo = start or alpha_min
+        hi = min(2.0 * lo if start else 2.0, alpha_max)
         while f(hi) > 0:
             lo, hi = hi, min(hi * 2.0, alpha_max)
             if lo >= alpha_max:
                 dist, n = farthest(alpha_max, True)
                 return AlphaDagger(alpha_max, radius, dist, n, bool(dist <= radius), alpha_max)
+        from scipy.optimize import brentq  # only when alpha-dagger is solved
+
         alpha = brentq(f, lo, hi, xtol=xtol, rtol=xtol)
         # f is a step function of alpha (minima vanish in saddle-node pairs), so the
         # root brentq returns may sit just on the unconfined side: step over it.
         while f(alpha) > 0 and alpha < hi:
-            alpha = min(alpha + xtol, hi)
+            alpha = min(alpha + xtol * max(1.0, alpha), hi)
     dist, n = farthest(alpha, True)
     return AlphaDagger(float(alpha), radius, dist, n, bool(dist <= radius), alpha_max)
 
@@ -277,6 +288,8 @@ def contact_cap(
         return 1.0
     if g(alpha_max) <= 0:
         return float(alpha_max)
+    from scipy.optimize import brentq
+
     return float(brentq(g, 1.0, alpha_max, xtol=1e-3))
 
 
@@ -324,6 +337,16 @@ class SceneGrid:
         self.shape = (len(self.xs), len(self.ys))
         self.rsum = rsum.reshape(self.shape)
         self.contact = contact.reshape(self.shape)
+
+    def subsampled(self, step: int) -> SceneGrid:
+        """The same grid keeping every ``step``-th point per dimension (values are exact)."""
+        out = object.__new__(SceneGrid)
+        out.__dict__.update(self.__dict__)
+        out.xs, out.ys = self.xs[::step], self.ys[::step]
+        out.rsum, out.contact = self.rsum[::step, ::step], self.contact[::step, ::step]
+        out.shape = out.rsum.shape
+        out.spacing = float(max(out.xs[1] - out.xs[0], out.ys[1] - out.ys[0]))
+        return out
 
     def window(self, i: int, lo: np.ndarray, hi: np.ndarray):
         """Agent ``i``'s grid points, repulsion sum and free mask inside ``[lo, hi]``.
