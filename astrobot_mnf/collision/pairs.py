@@ -11,6 +11,7 @@ environment variable ``ASTROBOT_MNF_KERNEL`` is not ``numpy``;
 
 from __future__ import annotations
 
+import logging
 import os
 from typing import NamedTuple
 
@@ -44,12 +45,18 @@ _compiled = None  # the compiled function once imported, False if numba is missi
 def _compiled_kernel():
     global _compiled
     if _compiled is None:
+        # a stage line, shown only if this lasts: numba compiles the kernels on the
+        # first run after an install (tens of seconds) and loads them from its cache later
+        logging.getLogger("astrobot_mnf").info(
+            "loading the compiled kernels (the first run after installing compiles them)"
+        )
         try:  # imported on first use: numba costs a few tenths of a second to import
-            from astrobot_mnf.collision.compiled import compiled_pair_clearances
+            from astrobot_mnf.collision.compiled import compiled_pair_clearances, warm_up
         except ImportError:
             _compiled = False
         else:
             _compiled = compiled_pair_clearances
+            warm_up()
     return _compiled
 
 
