@@ -31,32 +31,22 @@ class CompiledMNFGradient:
 
     Notes
     -----
-    The pair rows of a measurement change only when the set of moving robots does;
-    their robot indices are kept until then.
+    The kernel reads each measured pair's robots from the model's pair tables, so
+    nothing is re-indexed when the set of moving robots changes.
     """
 
     def __init__(self, mnf, scale: float):
         self.mnf, self.scale = mnf, float(scale)
         self.model = mnf.scene.model
         self.ia = 1.0 / np.asarray(mnf.alpha, dtype=float)
-        self._pairs = None
-
-    def _rows(self, pairs):
-        if pairs is not self._pairs:
-            rr = self.model.rr_pairs[pairs.rr]
-            self._rows_cache = (
-                np.ascontiguousarray(rr[:, 0]),
-                np.ascontiguousarray(rr[:, 1]),
-                np.ascontiguousarray(self.model.rf_pairs[pairs.rf, 0]),
-            )
-            self._pairs = pairs
-        return self._rows_cache
+        self.rr_pairs = np.ascontiguousarray(self.model.rr_pairs, dtype=np.intp)
+        self.rf_pairs = np.ascontiguousarray(self.model.rf_pairs, dtype=np.intp)
+        self.bd_rows = np.arange(self.model.n_robots, dtype=np.intp)[:, None]
 
     def __call__(self, q: np.ndarray, measured) -> np.ndarray:
         """Gradient (N, 2) of every robot's MNF at ``q`` from the clearances ``measured``."""
         mnf, prm, scale = self.mnf, self.mnf.params, self.scale
         p, c = measured.pairs, measured.values
-        ri, rj, rf_a = self._rows(p)
         e = np.asarray(q, dtype=float) - mnf.targets
         en2 = e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1]  # what einsum("ij,ij->i") computes
         peer = mnf.association.peer_sum(en2)
@@ -72,8 +62,9 @@ class CompiledMNFGradient:
         radial = np.where(en > 0, ia * safe ** (ia - 2.0), 0.0)
         return _gradient(
             e, en, peer, ia, radial, en**ia, mnf.radius,
-            ri, rj, v_rr, s_rr, c.rr_grad_i, c.rr_grad_j, rf_a, v_rf, s_rf, c.rf_grad,
-            p.bd if bd else _NO_ROWS, v_bd, s_bd, c.bd_grad if bd else _NO_GRAD,
+            self.rr_pairs, p.rr, v_rr, s_rr, c.rr_grad_i, c.rr_grad_j,
+            self.rf_pairs, p.rf, v_rf, s_rf, c.rf_grad,
+            self.bd_rows, p.bd if bd else _NO_ROWS, v_bd, s_bd, c.bd_grad if bd else _NO_GRAD,
             scale, prm.lambda1, prm.lambda2, prm.lambda3, prm.beta,
         )  # fmt: skip
 
@@ -90,10 +81,10 @@ def _terms(c: np.ndarray, scale: float, d_floor: float):
 
 
 @njit(cache=True, error_model="numpy")
-def _accumulate(idx, value, slope, g, scale, total, grad):
-    # one bincount pass over the measured pairs, in their order
-    for k in range(idx.size):
-        a = idx[k]
+def _accumulate(table, rows, col, value, slope, g, scale, total, grad):
+    # one bincount pass over the measured pairs, in their order; robot = table[row, col]
+    for k in range(rows.size):
+        a = table[rows[k], col]
         total[a] += value[k]
         grad[a, 0] += slope[k] * (g[k, 0] / scale)
         grad[a, 1] += slope[k] * (g[k, 1] / scale)
@@ -101,16 +92,16 @@ def _accumulate(idx, value, slope, g, scale, total, grad):
 
 @njit(cache=True, error_model="numpy")
 def _gradient(
-    e, en, peer, ia, radial, eia, radius, ri, rj, v_rr, s_rr, g_i, g_j,
-    rf_a, v_rf, s_rf, g_rf, bd_a, v_bd, s_bd, g_bd, scale, l1, l2, l3, beta,
+    e, en, peer, ia, radial, eia, radius, rr_pairs, rr, v_rr, s_rr, g_i, g_j,
+    rf_pairs, rf, v_rf, s_rf, g_rf, bd_rows, bd, v_bd, s_bd, g_bd, scale, l1, l2, l3, beta,
 ):  # fmt: skip
     n = e.shape[0]
     t_i, t_j, t_o = np.zeros(n), np.zeros(n), np.zeros(n)
     gr_i, gr_j, gr_o = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
-    _accumulate(ri, v_rr, s_rr, g_i, scale, t_i, gr_i)
-    _accumulate(rj, v_rr, s_rr, g_j, scale, t_j, gr_j)
-    _accumulate(rf_a, v_rf, s_rf, g_rf, scale, t_o, gr_o)
-    _accumulate(bd_a, v_bd, s_bd, g_bd, scale, t_o, gr_o)
+    _accumulate(rr_pairs, rr, 0, v_rr, s_rr, g_i, scale, t_i, gr_i)
+    _accumulate(rr_pairs, rr, 1, v_rr, s_rr, g_j, scale, t_j, gr_j)
+    _accumulate(rf_pairs, rf, 0, v_rf, s_rf, g_rf, scale, t_o, gr_o)
+    _accumulate(bd_rows, bd, 0, v_bd, s_bd, g_bd, scale, t_o, gr_o)
     out = np.empty((n, 2))
     for a in range(n):
         if en[a] < radius[a]:  # inside the confinement region: the kernel beta*|e|

@@ -1,0 +1,89 @@
+"""The compiled per-step core equals its numpy reference exactly (not just to a tolerance)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import astrobot_mnf as am
+from astrobot_mnf.collision.pairs import ClearanceCache
+from astrobot_mnf.coordination import RunConfig, run_random_field
+from astrobot_mnf.coordination.direction import propose, propose_compiled
+from astrobot_mnf.coordination.guarded import make_potential
+from astrobot_mnf.coordination.nearpairs import near_pairs, near_pairs_compiled
+from astrobot_mnf.potentials.compiled import CompiledMNFGradient
+from astrobot_mnf.scenes.astrobots import AstrobotScene
+from astrobot_mnf.targets import assign_targets
+
+
+@pytest.fixture(scope="module", params=["sdss-v-like", "desi-petal-like"])
+def field(request):
+    layout = am.load_layout(request.param)
+    model = am.collision_model(layout)
+    goal = assign_targets(model, am.random_targets(layout, seed=2))
+    return model, goal
+
+
+def _between(model, goal, rng):
+    """Configurations on the way from the targets to the fold, some robots stopped."""
+    t = rng.uniform(0, 1, (model.n_robots, 1))
+    q = goal.angles + t * (model.arrays.parked - goal.angles)
+    live = rng.uniform(size=model.n_robots) < 0.7
+    return q, live
+
+
+def test_mnf_gradient_is_bit_identical(field):
+    model, goal = field
+    rng = np.random.default_rng(0)
+    for k in range(5):
+        scene = AstrobotScene(model, model.arrays.parked, length_scale=1.0 + k % 2)
+        pot = make_potential(RunConfig(), model.n_robots)
+        pot.prepare(scene, goal.angles)
+        q, live = _between(model, goal, rng)
+        scene.set_live(live)
+        m = scene.measure(q)
+        ref = pot.gradient(q, scene.to_distances(m))
+        np.testing.assert_array_equal(CompiledMNFGradient(pot, scene.scale)(q, m), ref)
+
+
+def test_proposed_moves_are_bit_identical(field):
+    model, goal = field
+    rng = np.random.default_rng(1)
+    scene = AstrobotScene(model, model.arrays.parked)
+    for _ in range(10):
+        q, moving = _between(model, goal, rng)
+        q[:5] = scene.lower[:5]  # joints at their limits
+        grad = rng.normal(size=q.shape) * rng.choice([0.0, 1e-3, 1.0], size=q.shape)
+        escaping = rng.uniform(size=len(q)) < 0.1
+        esc = rng.normal(size=q.shape) * 0.01
+        goals = np.where(rng.uniform(size=(len(q), 1)) < 0.2, q + 1e-3, model.arrays.parked)
+        args = (q, grad, np.array([1.0, 3.0]), scene.lower, scene.upper, goals, 0.0175,
+                moving, escaping, esc)  # fmt: skip
+        np.testing.assert_array_equal(propose_compiled(*args), propose(*args))
+
+
+def test_guard_fast_path_selects_the_same_pairs(field):
+    model, goal = field
+    rng = np.random.default_rng(2)
+    cache = ClearanceCache(model)
+    reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)
+    selected = 0
+    for _ in range(10):
+        q, moving = _between(model, goal, rng)
+        cache.refresh(q)
+        step = rng.normal(size=q.shape) * 0.05
+        ref = near_pairs(model, moving, step, reach, cache, 1e-3)
+        got = near_pairs_compiled(model, moving, step, reach, cache, 1e-3)
+        for a, b in zip(got, ref, strict=True):
+            np.testing.assert_array_equal(a, b)
+        selected += len(ref[0])
+    assert selected > 0  # the cases exercise the selection, not only empty sets
+
+
+def test_whole_field_equals_the_numpy_reference(monkeypatch):
+    model = am.collision_model(am.load_layout("demo-19"))
+    fast = run_random_field(model, 4, RunConfig())
+    monkeypatch.setenv("ASTROBOT_MNF_KERNEL", "numpy")
+    ref = run_random_field(model, 4, RunConfig())
+    np.testing.assert_array_equal(fast.paths, ref.paths)
+    assert fast.verification["min_clearance"] == ref.verification["min_clearance"]
