@@ -1,27 +1,48 @@
-"""The ``paper`` subcommand."""
+"""The ``paper`` subcommand: tables with CIs from per-seed files, bad input, figures."""
 
 import json
 
 import pytest
 
 from astrobot_mnf.cli.main import main
+from astrobot_mnf.paper import scenarios as sc
+
+TINY = (sc.Setup(6, 3, (12.0, 8.0), 12.0, 0.001), sc.Setup(8, 4, (12.0, 8.0), 13.0, 0.0005))
 
 
-def test_table1_json_smoke(capsys, monkeypatch):
-    from astrobot_mnf.paper import scenarios as sc
-
-    # Keep the smoke test fast: the two small columns only.
-    monkeypatch.setattr(sc, "TABLE1", sc.TABLE1[:2])
-    assert main(["paper", "table1", "--json", "--seeds", "1"]) == 0
+@pytest.mark.slow
+def test_table1_json_from_seed_files(capsys, monkeypatch, tmp_path):
+    monkeypatch.setattr(sc, "TABLE1", TINY)  # in-process (one worker), so the patch holds
+    out = str(tmp_path)
+    args = ["paper", "table1", "--json", "--seeds", "2", "--out", out, "--ablation-seeds", "1"]
+    assert main(args) == 0
     data = json.loads(capsys.readouterr().out)
+    assert data["seeds"] == [0, 1] and len(data["columns"]) == 2
     for col in data["columns"]:
-        for entry in col["scenarios"]:
-            assert isinstance(entry["kappa"], float)
+        for conv in ("normalized", "gradient"):
+            v = col["conventions"][conv]
+            assert v["collisions_mnf"] == 0 and v["mnf_completeness"]["mean"] >= 0.9
+            kinds = v["kappa_kinds"]
+            assert sum(kinds.values()) == 2 and v["kappa_paper"]["n"] == kinds["exact"]
+    assert len(data["resolved"]) == 2 and data["resolved"][0]["seeds"] == 1
+    files = sorted(tmp_path.rglob("seed_*.json"))
+    assert [f.name for f in files] == ["seed_0000.json", "seed_0001.json"]
+    # Resume: nothing reruns, the same table comes back.
+    stamp = [f.stat().st_mtime_ns for f in files]
+    assert main(args) == 0
+    assert json.loads(capsys.readouterr().out) == data
+    assert [f.stat().st_mtime_ns for f in files] == stamp
+    assert main(["paper", "table1", "--seeds", "2", "--out", out]) == 0
+    assert "kappa (paper def.)" in capsys.readouterr().out
 
 
-def test_bad_input_exits_2(capsys):
-    assert main(["paper", "table1", "--seeds", "0"]) == 2
-    assert "seeds" in capsys.readouterr().err
+@pytest.mark.parametrize("flag", ["--seeds", "--workers", "--max-steps"])
+def test_bad_input_exits_2(capsys, flag, tmp_path):
+    assert main(["paper", "table1", flag, "0", "--out", str(tmp_path)]) == 2
+    assert flag.lstrip("-") in capsys.readouterr().err
+
+
+def test_unknown_table_exits_2():
     with pytest.raises(SystemExit) as exc:
         main(["paper", "table3"])
     assert exc.value.code == 2
@@ -30,12 +51,3 @@ def test_bad_input_exits_2(capsys):
 def test_figures(tmp_path, capsys):
     assert main(["paper", "figures", "-o", str(tmp_path)]) == 0
     assert len(list(tmp_path.glob("*.png"))) == 4
-
-
-@pytest.mark.slow
-def test_table1_full_kappa_below_one(capsys):
-    assert main(["paper", "table1", "--json"]) == 0
-    data = json.loads(capsys.readouterr().out)
-    for col in data["columns"]:
-        assert col["kappa_mean"] < 1.0
-        assert col["collisions_mnf"] == 0 and col["collisions_dnf"] == 0

@@ -163,3 +163,28 @@ def format_table(data: dict) -> str:
         "both complete (n); 'kappa common' is the earlier variant over agents reached by both."
     )
     return "\n".join(lines)
+
+
+def markdown_columns(table: int, columns: list[dict]) -> str:
+    """A Markdown table of ``columns`` (both conventions), as in docs/paper-reproduction.md."""
+    head = (
+        "| column | paper kappa | convention | kappa (paper def.), mean [95% CI] | seeds both "
+        "complete | kappa kinds exact/upper/lower/undef. | completeness MNF / DNF | "
+        "kappa over common agents | collisions MNF / DNF | alpha-dagger median (verified) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|"
+    )
+    rows = [head]
+    for col in columns:
+        for conv in sc.CONVENTIONS:
+            v = col["conventions"][conv]
+            k = v["kappa_kinds"]
+            rows.append(
+                f"| {_label(table, col)} | {col['paper_kappa']:.3f} | {conv} | "
+                f"{_ci(v['kappa_paper'])} | {v['kappa_paper']['n']}/{col['seeds']} | "
+                f"{k['exact']}/{k['upper']}/{k['lower']}/{k['undefined']} | "
+                f"{v['mnf_completeness']['mean']:.4f} / {v['dnf_completeness']['mean']:.4f} | "
+                f"{_ci(v['kappa_common_agents'])} | "
+                f"{v['collisions_mnf']} / {v['collisions_dnf']} | "
+                f"{col['alpha_dagger_median']:.1f} ({col['alpha_dagger_verified']['mean']:.2f}) |"
+            )
+    return "\n".join(rows)

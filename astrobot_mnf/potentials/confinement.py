@@ -232,7 +232,7 @@ def solve_alpha_dagger(
         alpha = start or alpha_min
     else:
         lo = start or alpha_min
-        hi = min(2.0 * lo if start else 2.0, alpha_max)
+        hi = min(max(2.0, 2.0 * lo) if lo > 1.5 else 2.0, alpha_max)
         while f(hi) > 0:
             lo, hi = hi, min(hi * 2.0, alpha_max)
             if lo >= alpha_max:
