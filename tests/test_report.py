@@ -205,7 +205,7 @@ def test_percent_axes_end_at_100_and_counts_sit_on_integers():
     assert strip.get_ylim()[1] == 100.0 and strip.get_ylim()[0] < 98.97
     assert all(float(t).is_integer() for t in hist.get_xticks())
     col = np.r_[np.full(100, 1), np.full(100, 2)]
-    ax = rf.sweep_figure("retries", [1, 2], col, s["completeness"]).axes[0]
+    ax = rf.sweep_figure("retries", [1, 2], [col == 1, col == 2], s["completeness"]).axes[0]
     assert ax.get_ylim()[1] == 100.0
     ax = rf.failures_figure({"deadlock": 3, "displaced": 1}).axes[0]
     assert all(float(t).is_integer() for t in ax.get_xticks())
@@ -223,6 +223,16 @@ def test_bad_input(tmp_path):
     r = run_cli("report", notbatch, "-o", tmp_path / "o2")
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_sweep_values_and_masks_take_a_swept_none():
+    from astrobot_mnf.viz.report import sweep_mask, sweep_values
+
+    col = np.array([np.nan, 2.0, np.nan, 1.5])
+    assert sweep_values(col) == [None, 1.5, 2.0]
+    assert sweep_mask(col, None).tolist() == [True, False, True, False]
+    assert sweep_mask(col, 2.0).tolist() == [False, True, False, False]
+    assert sweep_values(np.array(["b", "a", "b"])) == ["a", "b"]
 
 
 @pytest.mark.slow

@@ -50,13 +50,25 @@ def stats(x) -> dict:
     }
 
 
-def _sorted_values(col) -> list:
-    values = list(dict.fromkeys(col.tolist()))
+def sweep_values(col) -> list:
+    """The distinct values of a swept column, sorted; a swept ``None`` (NaN) is ``None``."""
+    values: list = []
+    for x in col.tolist():
+        x = None if isinstance(x, float) and x != x else x
+        if x not in values:
+            values.append(x)
     try:
-        values.sort()
+        return sorted(values, key=lambda v: (v is not None, v))
     except TypeError:  # mixed kinds: keep the batch's order
-        pass
-    return values
+        return values
+
+
+def sweep_mask(col, value) -> np.ndarray:
+    """Fields of a swept column with this value (``None`` matches the NaN it is stored as)."""
+    col = np.asarray(col)
+    if value is None:
+        return np.isnan(col) if col.dtype.kind == "f" else np.zeros(len(col), dtype=bool)
+    return col == value
 
 
 def _sweeps(batch) -> dict:
@@ -65,8 +77,8 @@ def _sweeps(batch) -> dict:
     for name in batch.sweep_names:
         col = s[f"param_{name}"]
         rows = []
-        for v in _sorted_values(col):
-            sel = col == v
+        for v in sweep_values(col):
+            sel = sweep_mask(col, v)
             rows.append(
                 {
                     "value": v,
@@ -102,7 +114,9 @@ def _figures(batch, facts, out: Path) -> list:
     ]
     for name in batch.sweep_names:
         col = s[f"param_{name}"]
-        fig = rf.sweep_figure(name, _sorted_values(col), col, s["completeness"])
+        values = sweep_values(col)
+        masks = [sweep_mask(col, v) for v in values]
+        fig = rf.sweep_figure(name, values, masks, s["completeness"])
         figs.append((f"completeness_vs_{name}.png", fig))
     figs.append(("failures.png", rf.failures_figure(batch.failures())))
     for fname, fig in figs:

@@ -149,15 +149,18 @@ def progress_figure(timeline) -> Figure:
     return fig
 
 
-def sweep_figure(name: str, values: list, column, completeness) -> Figure:
-    """Completeness of every field per swept value (jittered points) and the mean."""
+def sweep_figure(name: str, values: list, masks: list, completeness) -> Figure:
+    """Completeness of every field per swept value (jittered points) and the mean.
+
+    ``masks[i]`` selects the fields of ``values[i]``.
+    """
     fig = Figure(figsize=(6.5, 4))
     ax = fig.subplots()
     rng = np.random.default_rng(0)  # fixed jitter: the same file draws the same figure
     pct = 100 * np.asarray(completeness, dtype=float)
     means = []
-    for x, v in enumerate(values):
-        c = pct[np.asarray(column) == v]
+    for x, sel in enumerate(masks):
+        c = pct[np.asarray(sel, dtype=bool)]
         good = c >= 100.0
         jit = x + rng.uniform(-0.18, 0.18, c.size)
         ax.scatter(jit[good], c[good], s=9, color=GOOD, clip_on=False)
@@ -165,7 +168,7 @@ def sweep_figure(name: str, values: list, column, completeness) -> Figure:
         means.append(np.nanmean(c) if c.size else np.nan)
     ax.plot(np.arange(len(values)), means, "o-", color=MEAN, label="mean", zorder=4)
     ax.xaxis.set_major_locator(FixedLocator(np.arange(len(values))))
-    ax.set_xticklabels([str(v) for v in values])
+    ax.set_xticklabels(["none" if v is None else str(v) for v in values])
     _percent_axis(ax, pct)
     ax.set_xlabel(name)
     ax.set_title(f"Completeness versus {name} (one point per field)")

@@ -66,13 +66,10 @@ def _sweeps(r: dict) -> str:
                 (name, "fields", "incomplete", "mean", "median", "10 %", "90 %"),
                 [
                     (
-                        row["value"],
+                        "none" if row["value"] is None else row["value"],
                         row["n"],
                         row["incomplete"],
-                        pct(row["mean"]),
-                        pct(row["median"]),
-                        pct(row["p10"]),
-                        pct(row["p90"]),
+                        *(pct(row.get(k)) for k in ("mean", "median", "p10", "p90")),
                     )
                     for row in rows
                 ],

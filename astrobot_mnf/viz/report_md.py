@@ -15,7 +15,7 @@ def fmt_stats(st: dict, scale=1.0, unit="", digits=2) -> str:
 
 def pct(x) -> str:
     """A completeness fraction as a percentage that never rounds a miss up to 100 %."""
-    if x is None:
+    if x is None or x != x:
         return "n/a"
     p = 100 * x
     return f"{p:.2f} %" if p >= 100 or round(p, 2) < 100 else f"{p:.4f} %"
@@ -135,11 +135,10 @@ def markdown_report(r: dict) -> str:
             f"| {name} | fields | incomplete | mean | median | 10 % | 90 % |",
             "|---|---|---|---|---|---|---|",
         ]
-        lines += [
-            f"| {row['value']} | {row['n']} | {row['incomplete']} | {pct(row['mean'])} | "
-            f"{pct(row['median'])} | {pct(row['p10'])} | {pct(row['p90'])} |"
-            for row in rows
-        ]
+        for row in rows:
+            value = "none" if row["value"] is None else row["value"]
+            q = [pct(row.get(k)) for k in ("mean", "median", "p10", "p90")]
+            lines.append(f"| {value} | {row['n']} | {row['incomplete']} | " + " | ".join(q) + " |")
         lines.append("")
     lines += ["## Figures", ""] + [f"![{f[:-4]}]({f})" for f in r["figures"]] + [""]
     return "\n".join(lines)
