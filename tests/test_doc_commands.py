@@ -174,3 +174,14 @@ def test_shell_blocks_run(page, tmp_path):
 def test_every_page_is_seen():
     assert (REPO / "README.md") in PAGES_WITH_COMMANDS  # the quick start runs
     assert len(PAGES) > 5
+
+
+def test_package_metadata_licence_urls_and_py_typed():
+    import tomllib
+
+    meta = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    assert meta["license"] == {"text": "BSD-3-Clause"} and meta["urls"]
+    licence = (REPO / "LICENSE").read_text()
+    assert "BSD 3-Clause License" in licence and "sdss-kaiju 1.4.1" in licence
+    assert (REPO / "layouts" / "sdss-v-wok.LICENSE.txt").is_file()
+    assert (REPO / "astrobot_mnf" / "py.typed").is_file()  # shipped: the wheel takes the package
