@@ -129,3 +129,24 @@ def test_functions_stay_short_or_say_why(path):
             body = node.body[1:] if doc else node.body  # code lines, docstring excluded
             length = body[-1].end_lineno - body[0].lineno + 1 if body else 0
             assert length <= 80 or "Long because" in doc, f"{node.name}: {length} lines"
+
+
+def test_blocking_neighbours_are_the_nearest_pairs(model):
+    from astrobot_mnf.collision.pairs import all_clearances
+    from astrobot_mnf.coordination.field import N_BLOCKING, _blocking
+
+    rng = np.random.default_rng(0)
+    q = model.arrays.parked + rng.normal(size=(model.n_robots, 2)) * 0.3
+    robots = rng.choice(model.n_robots, 7, replace=False)
+    got = _blocking(model, q, robots)
+    c = all_clearances(model, q)
+    for i in range(model.n_robots):
+        if i not in robots:
+            assert (got[i] == -1).all()
+            continue
+        rows = np.flatnonzero((model.rr_pairs == i).any(axis=1))
+        other = np.where(
+            model.rr_pairs[rows, 0] == i, model.rr_pairs[rows, 1], model.rr_pairs[rows, 0]
+        )
+        near = other[np.argsort(c.rr[rows], kind="stable")[:N_BLOCKING]]
+        np.testing.assert_array_equal(got[i, : near.size], model.arrays.ids[near])

@@ -34,18 +34,29 @@ N_BLOCKING = 3
 
 
 def _blocking(model: CollisionModel, q: np.ndarray, robots: np.ndarray) -> np.ndarray:
+    """Ids of the ``N_BLOCKING`` nearest neighbours (smallest clearance) of each robot listed.
+
+    Vectorized over the failed robots' pairs: a field where every robot fails (a step
+    limit of 2 on 30,000 robots) costs one sort, not a scan of all pairs per robot.
+    """
     out = np.full((model.n_robots, N_BLOCKING), -1, dtype=np.int64)
     if not robots.size:
         return out
     c = all_clearances(model, q)
-    ids = model.arrays.ids
-    for i in robots:  # failed robots only: a handful, once per field
-        rows = np.flatnonzero((model.rr_pairs == i).any(axis=1))
-        other = np.where(
-            model.rr_pairs[rows, 0] == i, model.rr_pairs[rows, 1], model.rr_pairs[rows, 0]
-        )
-        order = np.argsort(c.rr[rows], kind="stable")[:N_BLOCKING]
-        out[i, : order.size] = ids[other[order]]
+    failed = np.zeros(model.n_robots, bool)
+    failed[robots] = True
+    pr = model.rr_pairs
+    # each pair once from each failed side: (robot, neighbour, clearance)
+    sides = [(pr[:, 0], pr[:, 1]), (pr[:, 1], pr[:, 0])]
+    me = np.concatenate([a[failed[a]] for a, _ in sides])
+    other = np.concatenate([b[failed[a]] for a, b in sides])
+    clear = np.concatenate([c.rr[failed[a]] for a, _ in sides])
+    # stable: by robot, then clearance, then pair order (as a per-robot argsort gave)
+    order = np.lexsort((clear, me))
+    me, other = me[order], other[order]
+    rank = np.arange(me.size) - np.searchsorted(me, me)
+    keep = rank < N_BLOCKING
+    out[me[keep], rank[keep]] = model.arrays.ids[other[keep]]
     return out
 
 
