@@ -31,11 +31,16 @@ def register(sub) -> None:
     """Add the ``layout`` command group."""
     p = sub.add_parser(
         "layout",
-        help="generate, inspect and export layouts",
-        description="Generate, inspect and export focal-plane layouts.",
+        help="generate, inspect, import and export layouts",
+        description="Generate, inspect, import and export focal-plane layouts.",
     )
     lsub = p.add_subparsers(dest="layout_command", metavar="ACTION", required=True)
+    _register_hex(lsub)
+    _register_preset_and_info(lsub)
+    _register_import(lsub)
 
+
+def _register_hex(lsub) -> None:
     h = lsub.add_parser(
         "hex",
         help="generate a hexagonal grid layout",
@@ -104,6 +109,8 @@ def register(sub) -> None:
     add_force_option(h)
     h.set_defaults(func=_hex)
 
+
+def _register_preset_and_info(lsub) -> None:
     pr = lsub.add_parser(
         "preset",
         help="write a bundled preset (e.g. desi-5000) to a file",
@@ -127,8 +134,6 @@ def register(sub) -> None:
         help="skip the coverage computation (faster on huge layouts)",
     )
     i.set_defaults(func=_info)
-
-    _register_import(lsub)
 
 
 def _check_output(args: argparse.Namespace) -> None:

@@ -1,0 +1,223 @@
+"""The parts of a layout: robots (arms, limits, capsules, fibers) and fiducials.
+
+Frozen, validated dataclasses; angles in radians, lengths in millimetres (see
+``astrobot_mnf.layout.model`` for the conventions). :class:`~astrobot_mnf.layout.model.Layout`
+assembles them and checks how they sit together.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from astrobot_mnf.errors import LayoutError
+
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """A collision capsule along an arm axis.
+
+    Parameters
+    ----------
+    start, end : float
+        Distance (mm) of the segment ends from the arm's joint, along the arm.
+    radius : float
+        Capsule radius (mm): half the arm width plus the collision buffer.
+    """
+
+    start: float
+    end: float
+    radius: float
+
+    def __post_init__(self):
+        _finite(self.start, "start")
+        _finite(self.end, "end")
+        _finite(self.radius, "radius")
+        if self.radius <= 0:
+            raise LayoutError(f"radius: must be > 0, got {self.radius!r}")
+        if self.end <= self.start:
+            raise LayoutError(f"end: must be > start ({self.start!r}), got {self.end!r}")
+
+    @property
+    def length(self) -> float:
+        """Length of the capsule's core segment (mm)."""
+        return self.end - self.start
+
+
+@dataclass(frozen=True)
+class Robot:
+    """One two-arm positioner.
+
+    Parameters
+    ----------
+    id : int
+        Unique robot id.
+    x, y : float
+        Base (alpha axis) position in the focal-plane frame (mm).
+    alpha_len, beta_len : float
+        Alpha arm length (base to elbow) and elbow-to-fiber distance (mm).
+    alpha_limits, beta_limits : tuple of float
+        ``(min, max)`` joint ranges (rad). Alpha is measured from ``orientation``.
+    fold : tuple of float
+        The folded (lattice) configuration ``(alpha, beta)`` (rad).
+    beta_collision : Capsule
+        Collision capsule of the beta arm, distances from the elbow.
+    alpha_collision : Capsule or None
+        Collision capsule of the alpha arm, distances from the base; ``None``
+        when the alpha arm stays inside the robot body and cannot collide.
+    orientation : float
+        Angle (rad) of the robot's alpha zero direction in the focal plane.
+    hole : str or None
+        Hole name on the focal plate, for the user's reference.
+    offline : bool
+        An offline robot never moves; it is a fixed obstacle at ``offline_angles``.
+    offline_angles : tuple of float or None
+        ``(alpha, beta)`` (rad) of an offline robot; ``None`` means ``fold``.
+    fibers : tuple of (str, float, float)
+        The fibers this robot carries, ``(name, x, y)`` with ``(x, y)`` the offset
+        (mm) in the beta-arm frame (see the module docstring); names unique. Empty
+        when the layout does not say (the fiber is then the point ``beta_len``
+        along the beta axis).
+    """
+
+    id: int
+    x: float
+    y: float
+    alpha_len: float
+    beta_len: float
+    alpha_limits: tuple[float, float]
+    beta_limits: tuple[float, float]
+    fold: tuple[float, float]
+    beta_collision: Capsule
+    alpha_collision: Capsule | None = None
+    orientation: float = 0.0
+    hole: str | None = None
+    offline: bool = False
+    offline_angles: tuple[float, float] | None = None
+    fibers: tuple[tuple[str, float, float], ...] = ()
+
+    def __post_init__(self):
+        _id(self.id)
+        for name in ("x", "y", "alpha_len", "beta_len", "orientation"):
+            _finite(getattr(self, name), name)
+        for name in ("alpha_len", "beta_len"):
+            if getattr(self, name) <= 0:
+                raise LayoutError(f"{name}: must be > 0, got {getattr(self, name)!r}")
+        for name in ("alpha_limits", "beta_limits"):
+            lo, hi = _pair(getattr(self, name), name)
+            if hi <= lo:
+                raise LayoutError(f"{name}: empty range [{lo!r}, {hi!r}] (need min < max)")
+            if hi - lo > TWO_PI + 1e-9:
+                raise LayoutError(f"{name}: range wider than 360 deg: [{lo!r}, {hi!r}]")
+        for name in ("fold", "offline_angles"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            a, b = _pair(value, name)
+            if not self.within_limits(a, b):
+                raise LayoutError(f"{name}: ({a!r}, {b!r}) is outside the joint limits")
+        object.__setattr__(self, "fibers", _check_fibers(self.fibers))
+
+    def fiber_offset(self, name: str) -> tuple[float, float] | None:
+        """Beta-arm-frame offset ``(x, y)`` (mm) of fiber ``name``, or ``None``."""
+        for fname, fx, fy in self.fibers:
+            if fname == name:
+                return fx, fy
+        return None
+
+    def within_limits(self, alpha: float, beta: float, tol: float = 1e-9) -> bool:
+        """Whether ``(alpha, beta)`` (rad) lies inside the joint limits."""
+        return (
+            self.alpha_limits[0] - tol <= alpha <= self.alpha_limits[1] + tol
+            and self.beta_limits[0] - tol <= beta <= self.beta_limits[1] + tol
+        )
+
+    @property
+    def parked_angles(self) -> tuple[float, float]:
+        """Where an offline robot stands: ``offline_angles`` or else ``fold``."""
+        return self.offline_angles if self.offline_angles is not None else self.fold
+
+    @property
+    def reach(self) -> float:
+        """Largest distance from the base of any collision-capsule point (mm)."""
+        r = self.alpha_len + self.beta_collision.end + self.beta_collision.radius
+        if self.alpha_collision is not None:
+            r = max(r, self.alpha_collision.end + self.alpha_collision.radius)
+        return r
+
+
+@dataclass(frozen=True)
+class Fiducial:
+    """A fixed fiducial fiber: a disc (cylinder) obstacle in the focal plane.
+
+    Parameters
+    ----------
+    id : int
+        Unique fiducial id.
+    x, y : float
+        Centre (mm).
+    radius : float
+        Collision radius (mm), buffer included.
+    """
+
+    id: int
+    x: float
+    y: float
+    radius: float
+
+    def __post_init__(self):
+        _id(self.id)
+        for name in ("x", "y", "radius"):
+            _finite(getattr(self, name), name)
+        if self.radius <= 0:
+            raise LayoutError(f"radius: must be > 0, got {self.radius!r}")
+
+
+def _id(value) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise LayoutError(f"id: must be an integer, got {value!r}")
+    if not -(2**63) <= int(value) < 2**63:  # ids live in int64 arrays
+        raise LayoutError(f"id: out of range, got {value!r}")
+
+
+def _finite(value, name):
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise LayoutError(f"{name}: must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise LayoutError(f"{name}: must be finite, got {value!r}")
+
+
+def _check_fibers(value) -> tuple[tuple[str, float, float], ...]:
+    """Validate ``Robot.fibers`` and return it as a tuple of ``(name, x, y)``."""
+    if not isinstance(value, tuple | list):
+        raise LayoutError(f"fibers: must be a sequence of (name, x, y), got {value!r}")
+    out, seen = [], set()
+    for entry in value:
+        if not isinstance(entry, tuple | list) or len(entry) != 3:
+            raise LayoutError(f"fibers: each fiber must be (name, x, y), got {entry!r}")
+        fname, fx, fy = entry
+        if not isinstance(fname, str) or not fname.strip():
+            raise LayoutError(f"fibers: a fiber name must be a non-empty string, got {fname!r}")
+        if fname in seen:
+            raise LayoutError(f"fibers: duplicate fiber name {fname!r}")
+        seen.add(fname)
+        _finite(fx, "fibers")
+        _finite(fy, "fibers")
+        if math.hypot(fx, fy) <= 0:
+            raise LayoutError(
+                f"fibers: fiber {fname!r} lies on the beta rotation axis (offset 0, 0)"
+            )
+        out.append((fname, float(fx), float(fy)))
+    return tuple(out)
+
+
+def _pair(value, name):
+    if not isinstance(value, tuple | list) or len(value) != 2:
+        raise LayoutError(f"{name}: must be a pair (min, max), got {value!r}")
+    for v in value:
+        _finite(v, name)
+    return value[0], value[1]
