@@ -24,16 +24,6 @@ from astrobot_mnf.batch.jobs import FieldJob
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.store.batch_file import FieldRecord
 
-ARRAYS = (
-    "robot_ids",
-    "has_target",
-    "target_angles",
-    "reached",
-    "convergence_step",
-    "failure",
-    "blocking",
-)
-
 
 @dataclass(frozen=True)
 class SolveContext:
@@ -54,45 +44,35 @@ _MODELS: dict = {}  # layout_key -> CollisionModel, per worker process
 _POOL_LAYOUT: dict = {}
 
 
-def _model(key: str, layout: dict):
-    if key not in _MODELS:
+def _model(key: str, layout: dict, buffer: float = 0.0):
+    if (key, buffer) not in _MODELS:
         from astrobot_mnf.collision import CollisionModel
         from astrobot_mnf.layout import layout_from_dict
 
         _MODELS.clear()  # one layout at a time is all a batch needs
-        _MODELS[key] = CollisionModel(layout_from_dict(layout))
-    return _MODELS[key]
+        _MODELS[key, buffer] = CollisionModel(layout_from_dict(layout), buffer=buffer)
+    return _MODELS[key, buffer]
 
 
 def record_from_result(res, job: FieldJob, keep_paths: bool) -> FieldRecord:
-    """Turn a solver's ``FieldResult`` into what the writer stores.
+    """Turn a solver's ``FieldOutcome`` into what the writer stores.
 
-    The summary counts are computed here from the per-robot arrays, so the table
-    does not depend on how the solver formats its own summary.
+    The summary row is ``res.summary()``'s scalar entries (``outcome.SCALARS``), the
+    datasets ``res.arrays()``: the same names and meanings as a single-run result file.
     """
-    arrays = {k: np.asarray(getattr(res, k)) for k in ARRAYS}
-    arrays["failure"] = np.asarray([str(x) for x in arrays["failure"]], dtype=object)
-    # files carry degrees, like every other file of the toolkit
-    arrays["target_angles"] = np.degrees(arrays["target_angles"])
+    from astrobot_mnf.coordination.outcome import SCALARS
+
+    arrays = res.arrays()
     if keep_paths:
         arrays["paths"] = np.degrees(np.asarray(res.paths))
-    has = arrays["has_target"].astype(bool)
+    full = res.summary()
     summary = {
         "job": job.job,
         "field": job.field,
         "combo": job.combo,
         "seed": job.seed,
         "targets_file": job.targets or "",
-        "robots": int(has.size),
-        "targets": int(has.sum()),
-        "reached": int((arrays["reached"].astype(bool) & has).sum()),
-        # every robot that missed its target, whatever the reason (as in `run --json`)
-        "deadlocked": int((has & ~arrays["reached"].astype(bool)).sum()),
-        "completeness": float(res.completeness),
-        "steps": int(res.steps),
-        "motion_time_s": float(res.motion_time_s),
-        "wall_s": float(res.wall_s),
-        "collisions": int(res.collisions),
+        **{k: full[k] for k in SCALARS},
     }
     summary.update({f"param_{k}": v for k, v in job.params.items()})
     return FieldRecord(
@@ -110,6 +90,9 @@ def record_from_result(res, job: FieldJob, keep_paths: bool) -> FieldRecord:
 def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:
     """Plan one field (the worker function of every engine).
 
+    The field seed ``job.seed`` is also the planner seed, so the field is the one
+    ``astrobot-mnf run LAYOUT --seed <job.seed>`` plans (same settings given).
+
     Parameters
     ----------
     layout : dict
@@ -125,9 +108,9 @@ def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:
     """
     from astrobot_mnf.coordination.config import RunConfig
 
-    model = _model(ctx.layout_key, layout)
+    config = RunConfig.from_dict({**ctx.config, **job.params, "seed": job.seed})
+    model = _model(ctx.layout_key, layout, config.buffer_mm)
     solver = importlib.import_module(ctx.solver)
-    config = RunConfig.from_dict({**ctx.config, **job.params})
     if job.targets:
         from astrobot_mnf.targets import assign_targets, load_targets
 
