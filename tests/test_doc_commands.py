@@ -176,11 +176,12 @@ def test_every_page_is_seen():
     assert len(PAGES) > 5
 
 
-def test_package_metadata_licence_urls_and_py_typed():
+def test_package_metadata_licence_and_py_typed():
     import tomllib
 
     meta = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
-    assert meta["license"] == {"text": "BSD-3-Clause"} and meta["urls"]
+    # no [project.urls] until the project has a public address: none is invented
+    assert meta["license"] == {"text": "BSD-3-Clause"} and "urls" not in meta
     licence = (REPO / "LICENSE").read_text()
     assert "BSD 3-Clause License" in licence and "sdss-kaiju 1.4.1" in licence
     assert (REPO / "layouts" / "sdss-v-wok.LICENSE.txt").is_file()

@@ -155,11 +155,6 @@ def test_identity_names_target_files_without_hashing_them(targets_dir, demo_layo
     assert all(len(r["targets_sha256"]) == 64 for r in rows)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="viz/report.py matches swept values with ==, and a swept None is NaN in the "
-    "table (KeyError: 'mean'); the fix belongs to viz/report.py",
-)
 def test_report_of_a_batch_with_a_none_sweep_value(capsys, demo_layout, tmp_path):
     out = tmp_path / "b.h5"
     spec = BatchSpec(

@@ -152,9 +152,10 @@ def _resolve(arr, targets, rows, slots, angles, has, problems, layout):
     given = np.full_like(angles, np.nan)
     given[slots] = targets.angles[rows]
     in_lim = kin.within_limits(arr, given)
+    as_angles = targets.given_as_angles  # a property over all rows: computed once, not per row
     for k, i in zip(rows.tolist(), slots.tolist(), strict=True):
         rid = int(arr.ids[i])
-        if targets.given_as_angles[k]:
+        if as_angles[k]:
             if not in_lim[i]:
                 a, b = np.degrees(targets.angles[k])
                 problems.append(
