@@ -58,7 +58,7 @@ def test_assign_writes_plannable_targets_with_catalog_ids(tmp_path, catalog_csv,
     assert s["planned_completeness"] == 1.0 and s["collisions"] == 0
     assert s["weight"] <= s["weight_upper_bound"] + 1e-9 and s["assigned"] == s["robots_used"]
     assert png.stat().st_size > 10_000
-    rows = list(csv.DictReader(out.open()))
+    rows = list(csv.DictReader(ln for ln in out.open() if not ln.startswith("#")))
     assert len(rows) == s["assigned"] and all(r["catalog_id"].startswith("t") for r in rows)
     assert len({r["catalog_id"] for r in rows}) == len(rows)
     assert len(load_targets(out)) == s["assigned"]

@@ -10,9 +10,6 @@ angles ``alpha, beta`` (deg), so that exactly the chosen configuration is planne
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import math
 from pathlib import Path
 
@@ -21,8 +18,7 @@ import numpy as np
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.assignment.fibers import DEFAULT_FIBER
 from astrobot_mnf.assignment.problem import Problem
-from astrobot_mnf.errors import InputError
-from astrobot_mnf.targets.io import FORMAT, VERSION, Targets
+from astrobot_mnf.targets.io import Targets, write_target_rows
 
 #: Angles closer than this (rad) count as the configuration the reader would pick.
 SAME_ANGLES_RAD = 1e-9
@@ -80,26 +76,6 @@ def write_targets(problem: Problem, choice: np.ndarray, path: str | Path) -> int
     """Write the assignment as a targets file (CSV for ``.csv``, else JSON); returns rows."""
     path = Path(path)
     rows = target_rows(problem, choice)
-    if path.suffix.lower() == ".csv":
-        buf = io.StringIO()
-        cols = ["robot", "x", "y", "alpha", "beta", "catalog_id"]
-        w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
-        w.writeheader()
-        w.writerows(rows)
-        text = buf.getvalue()
-    else:
-        doc = {
-            "format": FORMAT,
-            "version": VERSION,
-            "units": {"length": "mm", "angle": "deg"},
-            "layout": problem.model.layout.name,
-            "targets": rows,
-        }
-        text = json.dumps(doc, indent=1) + "\n"
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        tmp.replace(path)
-    except OSError as exc:
-        raise InputError(f"cannot write: {exc.strerror}", str(path)) from None
+    layout = problem.model.layout
+    write_target_rows(rows, path, layout.name, layout.n_robots)
     return len(rows)

@@ -255,18 +255,32 @@ def save_targets(targets: Targets, path: str | Path) -> None:
     for row, fiber in zip(rows, targets.fibers, strict=False):
         if fiber:
             row["fiber"] = fiber
+    write_target_rows(rows, path, targets.layout_name, targets.layout_robots, targets.seed)
+
+
+def write_target_rows(
+    rows: list[dict],
+    path: str | Path,
+    layout_name: str = "",
+    layout_robots: int | None = None,
+    seed: int | None = None,
+) -> None:
+    """Write target rows (dicts with ``robot`` and ``x, y`` or ``alpha, beta`` in degrees,
+    optionally ``fiber`` and ``catalog_id``) as a targets file, atomically.
+
+    CSV when ``path`` ends in ``.csv`` (columns in the documented order, the layout name
+    and robot count as ``#`` comment lines), JSON otherwise.
+    """
+    path = Path(path)
     if path.suffix.lower() == ".csv":
         buf = io.StringIO()
-        writer = csv.DictWriter(
-            buf,
-            fieldnames=["robot", "x", "y", "alpha", "beta"]
-            + (["fiber"] if any(targets.fibers) else []),
-            lineterminator="\n",
-        )
-        if targets.layout_name:
-            buf.write(f"# layout: {targets.layout_name}\n")
-        if targets.layout_robots is not None:
-            buf.write(f"# robots: {int(targets.layout_robots)}\n")
+        cols = ["robot", "x", "y", "alpha", "beta"]
+        cols += [c for c in ("fiber", "catalog_id") if any(c in r for r in rows)]
+        writer = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
+        if layout_name:
+            buf.write(f"# layout: {layout_name}\n")
+        if layout_robots is not None:
+            buf.write(f"# robots: {int(layout_robots)}\n")
         writer.writeheader()
         writer.writerows(rows)
         text = buf.getvalue()
@@ -275,13 +289,13 @@ def save_targets(targets: Targets, path: str | Path) -> None:
             "format": FORMAT,
             "version": VERSION,
             "units": {"length": "mm", "angle": "deg"},
-            "layout": targets.layout_name,
+            "layout": layout_name,
             "targets": rows,
         }
-        if targets.layout_robots is not None:
-            doc["robots"] = int(targets.layout_robots)
-        if targets.seed is not None:
-            doc["seed"] = targets.seed
+        if layout_robots is not None:
+            doc["robots"] = int(layout_robots)
+        if seed is not None:
+            doc["seed"] = seed
         text = json.dumps(doc, indent=1) + "\n"
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
