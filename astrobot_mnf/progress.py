@@ -67,6 +67,11 @@ class StageHandler(logging.Handler):
         if record.levelno >= logging.WARNING:
             self._write(f"{record.levelname.lower()}: {msg}")
             return
+        if self.delay_s <= 0:  # -v: every stage line at once
+            self._write(msg)
+            with self._lock_stage:
+                self._stage, self._shown_at = (msg, time.monotonic()), time.monotonic()
+            return
         with self._lock_stage:
             self._stage = (msg, time.monotonic())
             self._shown_at = None
@@ -101,10 +106,20 @@ class StageHandler(logging.Handler):
 
 
 _installed: StageHandler | None = None
+#: The command line's ``-q`` (-1), default (0) or ``-v`` (1 or more), see :func:`set_verbosity`.
+_verbosity = 0
+
+
+def set_verbosity(level: int) -> None:
+    """``-q`` (-1): warnings and errors only; 0: delayed stage lines; ``-v`` (>= 1): every
+    stage line at once (and debug records with ``-vv``). Applies to later
+    :func:`configure_stderr` calls that do not say otherwise."""
+    global _verbosity
+    _verbosity = int(level)
 
 
 def configure_stderr(
-    quiet: bool = False, delay_s: float = 2.0, heartbeat_s: float = 10.0
+    quiet: bool | None = None, delay_s: float | None = None, heartbeat_s: float = 10.0
 ) -> StageHandler | None:
     """Send the package's INFO log records to stderr as delayed stage lines.
 
@@ -112,9 +127,11 @@ def configure_stderr(
 
     Parameters
     ----------
-    quiet : bool
-        Only warnings and errors.
-    delay_s, heartbeat_s : float
+    quiet : bool, optional
+        Only warnings and errors (default: from :func:`set_verbosity`).
+    delay_s : float, optional
+        See :class:`StageHandler` (default 2 s, 0 with ``-v``).
+    heartbeat_s : float
         See :class:`StageHandler`.
 
     Returns
@@ -123,14 +140,18 @@ def configure_stderr(
         The installed handler (``None`` when ``quiet``).
     """
     global _installed
+    quiet = _verbosity < 0 if quiet is None else quiet
+    if delay_s is None:
+        delay_s = 0.0 if _verbosity > 0 else 2.0
+    level = logging.DEBUG if _verbosity > 1 else logging.INFO
     log = logging.getLogger(LOGGER_NAME)
     if _installed is not None:
         log.removeHandler(_installed)
         _installed.close()
         _installed = None
-    log.setLevel(logging.WARNING if quiet else logging.INFO)
+    log.setLevel(logging.WARNING if quiet else level)
     _installed = StageHandler(delay_s=delay_s, heartbeat_s=heartbeat_s)
-    _installed.setLevel(logging.WARNING if quiet else logging.INFO)
+    _installed.setLevel(logging.WARNING if quiet else level)
     log.addHandler(_installed)
     return None if quiet else _installed
 

@@ -55,9 +55,33 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     for name in available_commands():
         if command is None or name == command:
             importlib.import_module(f"astrobot_mnf.cli.{name}_cmd").register(sub)
+            _add_verbosity(sub.choices[name])
         else:
             sub.add_parser(name, help=COMMANDS[name], add_help=False)
     return parser
+
+
+def _add_verbosity(parser: argparse.ArgumentParser) -> None:
+    """``-v/--verbose`` and ``-q/--quiet`` on every leaf command (``layout hex`` too)."""
+    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    if subs:
+        for child in subs[0].choices.values():
+            _add_verbosity(child)
+        return
+    have = parser._option_string_actions
+    if "-v" not in have:
+        parser.add_argument(
+            "-v",
+            "--verbose",
+            action="count",
+            default=0,
+            help="progress on stderr: every stage line at once (-vv: debug records too)",
+        )
+    quiet = [f for f in ("-q", "--quiet") if f not in have]
+    if quiet:
+        parser.add_argument(
+            *quiet, dest="quiet", action="store_true", help="no progress lines on stderr"
+        )
 
 
 def available_commands() -> list[str]:
@@ -84,6 +108,10 @@ def main(argv: list[str] | None = None) -> int:
     argv = _normalise(argv, available_commands())
     parser = build_parser(argv[0] if argv[0] in COMMANDS else "")
     args = parser.parse_args(argv)
+    from astrobot_mnf import progress
+
+    progress.set_verbosity(-1 if getattr(args, "quiet", False) else getattr(args, "verbose", 0))
+    progress.configure_stderr()  # stage lines of long work, for every command
     try:
         return int(args.func(args) or 0)
     except InputError as exc:
