@@ -19,12 +19,11 @@ from scipy.optimize import brentq
 
 from astrobot_mnf.potentials import MNFParams
 from astrobot_mnf.potentials.confinement import (
-    GridCriticalPointFinder,
-    SceneGrid,
     agent_field,
     contact_cap,
     solve_alpha_dagger,
 )
+from astrobot_mnf.potentials.scene_grid import GridCriticalPointFinder, SceneGrid
 from astrobot_mnf.scenes.points import PointScene
 
 TARGET = np.array([4.0, 5.0])

@@ -18,7 +18,7 @@ Table 1). :class:`ConfinedMNF` offers three ways to choose that S_i:
     S_i(0), the library's behaviour (kept to measure the difference).
 
 The critical-point search runs on one shared fine grid of the scene
-(:class:`~astrobot_mnf.potentials.confinement.SceneGrid`) and each agent's search
+(:class:`~astrobot_mnf.potentials.scene_grid.SceneGrid`) and each agent's search
 range is capped by a contact check
 (:func:`~astrobot_mnf.potentials.confinement.contact_cap`).
 """
@@ -32,12 +32,11 @@ import numpy as np
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.potentials import MNF
 from astrobot_mnf.potentials.confinement import (
-    GridCriticalPointFinder,
-    SceneGrid,
     agent_field,
     contact_cap,
     solve_alpha_dagger,
 )
+from astrobot_mnf.potentials.scene_grid import GridCriticalPointFinder, SceneGrid
 
 PEER_MODES = ("zero", "resolved", "start")
 #: Fractions of S_i(0) at which the "resolved" mode solves alpha-dagger.
