@@ -16,8 +16,8 @@ kaiju is not a dependency: build it outside the repository and pass ``--kaiju-pa
 
 Example (the table in docs/performance.md)::
 
-    bash /work/shared/peers/build_kaiju.sh .venv/bin/python /work/peers/kaiju
-    python scripts/bench_vs_kaiju.py --kaiju-path /work/peers/kaiju --fields 10 \\
+    bash ../shared/peers/build_kaiju.sh .venv/bin/python .peers/kaiju
+    python scripts/bench_vs_kaiju.py --kaiju-path .peers/kaiju --fields 10 \\
         --verify-kaiju --json bench-results/vs-kaiju.json
 """
 

@@ -42,7 +42,7 @@ KAIJU_DEFAULT_JHAT = (1.0, 0.0, 0.0)
 KHAT = (0.0, 0.0, 1.0)
 
 BUILD_HINT = (
-    "build it with: bash /work/shared/peers/build_kaiju.sh .venv/bin/python DIR "
+    "build it with: bash ../shared/peers/build_kaiju.sh .venv/bin/python DIR "
     "(sdss-kaiju 1.4.1 from its sdist), then pass --kaiju-path DIR or set KAIJU_PATH"
 )
 
