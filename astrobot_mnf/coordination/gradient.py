@@ -11,6 +11,7 @@ from astrobot_mnf.coordination.guard import Guard, Unguarded
 from astrobot_mnf.coordination.outcome import FieldOutcome
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.scenes.base import Scene
+from astrobot_mnf.validation import integer, positive
 
 
 @dataclass(frozen=True)
@@ -47,21 +48,27 @@ class CoordinatorConfig:
 
     def __post_init__(self):
         ms = np.broadcast_to(np.asarray(self.max_step, dtype=float), (2,))
-        checks = {
-            "gamma": self.gamma,
-            "dt": self.dt,
-            "tolerance": self.tolerance,
-            "deadlock_threshold": self.deadlock_threshold,
-        }
-        for name, v in checks.items():
-            if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
-                raise InputError(f"{name}: must be a finite number > 0, got {v!r}")
+        for name in ("gamma", "dt", "tolerance", "deadlock_threshold"):
+            positive(name, getattr(self, name))
         if not np.all(np.isfinite(ms) & (ms > 0)):
             raise InputError(f"max_step: must be > 0, got {self.max_step!r}")
         for name in ("max_steps", "deadlock_window"):
-            v = getattr(self, name)
-            if not (isinstance(v, int) and v >= 1):
-                raise InputError(f"{name}: must be an integer >= 1, got {v!r}")
+            integer(name, getattr(self, name), 1)
+
+
+def start(scene: Scene, potential, q0) -> tuple[np.ndarray, np.ndarray]:
+    """Validate the start ``q0`` (N, 2), prepare the potential, return ``(q, targets)``.
+
+    The common beginning of every point-scene planner (Algorithm 1 here, the paper's
+    continuous gradient flow in ``paper/flow.py``).
+    """
+    q = np.array(q0, dtype=float)
+    n = scene.n_agents
+    if q.shape != (n, 2) or not np.all(np.isfinite(q)):
+        raise InputError(f"q0: expected a finite ({n}, 2) array, got shape {q.shape}")
+    if hasattr(potential, "prepare"):
+        potential.prepare(scene, q)
+    return q, np.asarray(scene.targets, dtype=float)
 
 
 def clip_steps(step: np.ndarray, max_step: np.ndarray) -> np.ndarray:
@@ -99,13 +106,8 @@ def coordinate(
     """
     t0 = time.perf_counter()
     guard = guard if guard is not None else Unguarded()
-    q = np.array(q0, dtype=float)
+    q, targets = start(scene, potential, q0)
     n = scene.n_agents
-    if q.shape != (n, 2) or not np.all(np.isfinite(q)):
-        raise InputError(f"q0: expected a finite ({n}, 2) array, got shape {q.shape}")
-    if hasattr(potential, "prepare"):
-        potential.prepare(scene, q)
-    targets = np.asarray(scene.targets, dtype=float)
     max_step = np.broadcast_to(np.asarray(config.max_step, dtype=float), (2,))
     w = config.deadlock_window
 

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from astrobot_mnf.errors import InputError
+from astrobot_mnf.coordination.gradient import start
+from astrobot_mnf.validation import integer, positive
 
 
 @dataclass(frozen=True)
@@ -66,13 +67,9 @@ class FlowConfig:
     def __post_init__(self):
         names = ("gain", "s_max", "dt_max", "tolerance", "deadlock_threshold")
         for name in names + ("deadlock_time_fraction",):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
-                raise InputError(f"{name}: must be a finite number > 0, got {v!r}")
+            positive(name, getattr(self, name))
         for name in ("max_steps", "deadlock_window"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise InputError(f"{name}: must be an integer >= 1, got {v!r}")
+            integer(name, getattr(self, name), 1)
 
 
 @dataclass
@@ -120,13 +117,8 @@ def gradient_flow(scene, potential, config: FlowConfig, q0: np.ndarray) -> FlowR
     -------
     FlowRun
     """
-    q = np.array(q0, dtype=float)
+    q, targets = start(scene, potential, q0)
     n = scene.n_agents
-    if q.shape != (n, 2) or not np.all(np.isfinite(q)):
-        raise InputError(f"q0: expected a finite ({n}, 2) array, got shape {q.shape}")
-    if hasattr(potential, "prepare"):
-        potential.prepare(scene, q)
-    targets = np.asarray(scene.targets, dtype=float)
     err = np.linalg.norm(q - targets, axis=1)
     reached = err <= config.tolerance
     q[reached] = targets[reached]
