@@ -68,3 +68,33 @@ def parse_json(text: str, source: str, error: type[InputError] = InputError):
         ) from None
     except ValueError as exc:  # NaN / Infinity literals
         raise error(str(exc), source) from None
+
+
+def target_list_document(doc, fmt: str, version: int, keys: set, units: dict, error):
+    """Check the envelope of a JSON document holding a ``targets`` list; return the
+    document (a bare list becomes one) and its ``targets`` entries.
+
+    Shared by the targets files and the assignment catalogs: ``format``, ``version``,
+    no unknown top-level ``keys``, the only supported ``units``; ``error`` is the
+    :class:`InputError` kind to raise, with messages naming the JSON path.
+    """
+    if isinstance(doc, list):  # a bare list of entries is accepted too
+        doc = {"format": fmt, "version": version, "targets": doc}
+    if not isinstance(doc, dict):
+        raise error(f"$: expected a JSON object, got {type(doc).__name__}")
+    extra = sorted(set(doc) - keys)
+    if extra:
+        raise error(f"$.{extra[0]}: unknown key")
+    if doc.get("format") != fmt:
+        raise error(f"$.format: expected {fmt!r}, got {doc.get('format')!r}")
+    if doc.get("version") != version:
+        raise error(f"$.version: unsupported version {doc.get('version')!r}")
+    got = doc.get("units", units)
+    if got != units:
+        names = " and ".join(units.values())
+        verb = "is" if len(units) == 1 else "are"
+        raise error(f"$.units: only {names} {verb} supported, got {got!r}")
+    raw = doc.get("targets")
+    if not isinstance(raw, list):
+        raise error(f"$.targets: expected a list, got {type(raw).__name__}")
+    return doc, raw

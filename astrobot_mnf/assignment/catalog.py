@@ -22,7 +22,7 @@ import numpy as np
 
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.validation import parse_json as strict_json
-from astrobot_mnf.validation import read_text
+from astrobot_mnf.validation import read_text, target_list_document
 
 FORMAT = "astrobot-mnf-catalog"
 VERSION = 1
@@ -186,22 +186,9 @@ def parse_catalog_json(text: str, source: str = "catalog") -> Catalog:
     """Parse a catalog JSON document (an object with ``targets`` or a bare list)."""
     doc = strict_json(text, source, CatalogError)
     try:
-        if isinstance(doc, list):
-            doc = {"format": FORMAT, "version": VERSION, "targets": doc}
-        if not isinstance(doc, dict):
-            raise CatalogError(f"$: expected a JSON object, got {type(doc).__name__}")
-        extra = sorted(set(doc) - _TOP_KEYS)
-        if extra:
-            raise CatalogError(f"$.{extra[0]}: unknown key")
-        if doc.get("format") != FORMAT:
-            raise CatalogError(f"$.format: expected {FORMAT!r}, got {doc.get('format')!r}")
-        if doc.get("version") != VERSION:
-            raise CatalogError(f"$.version: unsupported version {doc.get('version')!r}")
-        if doc.get("units", {"length": "mm"}) != {"length": "mm"}:
-            raise CatalogError(f"$.units: only mm is supported, got {doc['units']!r}")
-        raw = doc.get("targets")
-        if not isinstance(raw, list):
-            raise CatalogError(f"$.targets: expected a list, got {type(raw).__name__}")
+        doc, raw = target_list_document(
+            doc, FORMAT, VERSION, _TOP_KEYS, {"length": "mm"}, CatalogError
+        )
         entries = [_entry(e, f"$.targets[{k}]") for k, e in enumerate(raw)]
         name = doc.get("name", "")
         if not isinstance(name, str):

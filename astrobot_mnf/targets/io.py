@@ -22,7 +22,7 @@ import numpy as np
 
 from astrobot_mnf.errors import TargetsError
 from astrobot_mnf.validation import parse_json as strict_json
-from astrobot_mnf.validation import read_text
+from astrobot_mnf.validation import read_text, target_list_document
 
 FORMAT = "astrobot-mnf-targets"
 VERSION = 1
@@ -128,23 +128,9 @@ def parse_json(text: str, source: str = "targets") -> Targets:
     """Parse a targets JSON document (see ``docs/formats.md``)."""
     doc = strict_json(text, source, TargetsError)
     try:
-        if isinstance(doc, list):  # a bare list of entries is accepted too
-            doc = {"format": FORMAT, "version": VERSION, "targets": doc}
-        if not isinstance(doc, dict):
-            raise TargetsError(f"$: expected a JSON object, got {type(doc).__name__}")
-        extra = sorted(set(doc) - _TOP_KEYS)
-        if extra:
-            raise TargetsError(f"$.{extra[0]}: unknown key")
-        if doc.get("format") != FORMAT:
-            raise TargetsError(f"$.format: expected {FORMAT!r}, got {doc.get('format')!r}")
-        if doc.get("version") != VERSION:
-            raise TargetsError(f"$.version: unsupported version {doc.get('version')!r}")
-        units = doc.get("units", {"length": "mm", "angle": "deg"})
-        if units != {"length": "mm", "angle": "deg"}:
-            raise TargetsError(f"$.units: only mm and deg are supported, got {units!r}")
-        raw = doc.get("targets")
-        if not isinstance(raw, list):
-            raise TargetsError(f"$.targets: expected a list, got {type(raw).__name__}")
+        doc, raw = target_list_document(
+            doc, FORMAT, VERSION, _TOP_KEYS, {"length": "mm", "angle": "deg"}, TargetsError
+        )
         entries = [_entry(e, f"$.targets[{k}]") for k, e in enumerate(raw)]
         seed = doc.get("seed")
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
