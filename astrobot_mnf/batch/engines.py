@@ -33,6 +33,8 @@ class SolveContext:
     solver: str
     config: dict
     keep_paths: bool
+    kind: str = "field"
+    assign: dict | None = None
 
 
 def layout_key(layout: dict) -> str:
@@ -88,7 +90,7 @@ def record_from_result(res, job: FieldJob, keep_paths: bool) -> FieldRecord:
 
 
 def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:
-    """Plan one field (the worker function of every engine).
+    """Plan one field, or assign one catalog (the worker function of every engine).
 
     The field seed ``job.seed`` is also the planner seed, so the field is the one
     ``astrobot-mnf run LAYOUT --seed <job.seed>`` plans (same settings given).
@@ -108,6 +110,12 @@ def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:
     """
     from astrobot_mnf.coordination.config import RunConfig
 
+    if ctx.kind == "assignment":  # a random catalog, assigned and planned
+        from astrobot_mnf.assignment.batch_job import solve_job
+
+        config = RunConfig.from_dict({**ctx.config, "seed": job.seed})
+        model = _model(ctx.layout_key, layout, config.buffer_mm)
+        return solve_job(model, job, config, ctx.assign or {})
     config = RunConfig.from_dict({**ctx.config, **job.params, "seed": job.seed})
     model = _model(ctx.layout_key, layout, config.buffer_mm)
     solver = importlib.import_module(ctx.solver)

@@ -97,6 +97,13 @@ class BatchSpec:
         Store every field's joint paths.
     solver : str
         Module providing ``run_random_field`` and ``plan_field``.
+    kind : {"field", "assignment"}
+        ``"assignment"``: each job assigns and plans a random catalog instead of
+        planning a field; the sweep is over ``density`` and ``method`` (see
+        :mod:`astrobot_mnf.assignment.batch_job`).
+    assign : dict
+        Assignment settings besides the method (``AssignConfig`` fields), for
+        ``kind="assignment"``.
     """
 
     layout: dict
@@ -107,6 +114,8 @@ class BatchSpec:
     targets: tuple = ()
     keep_paths: bool = False
     solver: str = DEFAULT_SOLVER
+    kind: str = "field"
+    assign: dict = field(default_factory=dict)
 
     def __post_init__(self):
         if isinstance(self.fields, bool) or not isinstance(self.fields, int) or self.fields < 1:
@@ -122,6 +131,18 @@ class BatchSpec:
         names = [n for n, _ in self.sweep]
         if len(set(names)) != len(names):
             raise InputError("--sweep: a setting is swept twice")
+        if self.kind == "assignment":
+            from astrobot_mnf.assignment.batch_job import check_spec
+
+            check_spec(self)
+        elif self.kind != "field":
+            raise InputError(f"kind: expected field or assignment, got {self.kind!r}")
+        elif self.assign:
+            raise InputError("assign: assignment settings given to a field batch")
+
+    def run_params(self, params: dict) -> dict:
+        """The swept values of a combination that are ``RunConfig`` settings."""
+        return {} if self.kind == "assignment" else dict(params)
 
     @property
     def sweep_names(self) -> list[str]:
@@ -152,7 +173,10 @@ class BatchSpec:
 
     def identity(self) -> dict:
         """JSON-ready dictionary of the settings a resumed run must match."""
+        # field batches keep the identity they had before kinds existed (resumable)
+        extra = {"kind": self.kind, "assign": self.assign} if self.kind != "field" else {}
         return {
+            **extra,
             "layout_sha256": hashlib.sha256(_canon(self.layout).encode()).hexdigest(),
             "fields": self.fields,
             "seed": self.seed,
@@ -172,6 +196,8 @@ class BatchSpec:
             "targets": list(self.targets),
             "keep_paths": self.keep_paths,
             "solver": self.solver,
+            "kind": self.kind,
+            "assign": self.assign,
             "seed_rule": "numpy.random.SeedSequence([seed, field]).generate_state(1)[0]",
         }
 

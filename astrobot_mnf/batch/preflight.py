@@ -37,7 +37,10 @@ def _buffers(spec) -> list[float]:
     from astrobot_mnf.coordination.config import RunConfig
 
     return sorted(
-        {RunConfig.from_dict({**spec.config, **combo}).buffer_mm for combo in spec.combos()}
+        {
+            RunConfig.from_dict({**spec.config, **spec.run_params(combo)}).buffer_mm
+            for combo in spec.combos()
+        }
     )
 
 

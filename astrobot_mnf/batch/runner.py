@@ -158,6 +158,7 @@ def run_batch(
         "spec_json": json.dumps(spec.to_dict()),
         "layout_json": json.dumps(spec.layout),
         "sweep_names": json.dumps(spec.sweep_names),
+        "kind": spec.kind,
     }
     identity = preflight.resume_identity(spec)
     with (
@@ -194,6 +195,8 @@ def _plan(
         solver=spec.solver,
         config=spec.config,
         keep_paths=spec.keep_paths,
+        kind=spec.kind,
+        assign=spec.assign,
     )
     if not todo:
         stream = iter(())

@@ -17,6 +17,11 @@ Layout of a batch file (format ``astrobot-mnf-batch``, version 2; see
     /summary          one row per finished field, compound dtype (SUMMARY_COLUMNS
                       plus param_<name> per swept setting), in completion order
 
+An assignment batch (root attribute ``kind = "assignment"``; a file without the
+attribute is a field batch) has the columns ``ASSIGNMENT_COLUMNS`` instead, and its
+field groups hold the planned field's datasets plus ``catalog_index`` and
+``idle_reason`` (see ``astrobot_mnf/assignment/batch_job.py``).
+
 Crash safety: only this module's :class:`BatchWriter` writes, from one process. A
 field's datasets are written first, then its summary row, then its ``finished``
 attribute, then the file is flushed; a group without ``finished`` is incomplete and
@@ -64,6 +69,27 @@ SUMMARY_COLUMNS = (
     ("collisions", "i8"),
     ("min_clearance", "f8"),
 )
+#: Batch kinds: one planned field per job, or one assigned and planned catalog per job.
+KINDS = ("field", "assignment")
+#: Summary columns of an assignment batch (``assignment.batch_job.summary_row`` keys).
+ASSIGNMENT_COLUMNS = (
+    *SUMMARY_COLUMNS[:4],
+    *((n, "i8") for n in ("robots", "catalog", "reachable", "candidates", "conflicts")),
+    ("assigned", "i8"),
+    ("assigned_fraction", "f8"),
+    *((n, "f8") for n in ("weight", "weight_upper_bound", "gap", "solver_gap")),
+    ("status", "str"),
+    ("robots_used", "i8"),
+    ("idle", "i8"),
+    *((f"idle_{r}", "i8") for r in ("offline", "no_reachable_target", "obstacles")),
+    *((f"idle_{r}", "i8") for r in ("given_up", "targets_taken", "all_conflicting")),
+    ("idle_unexplained", "i8"),
+    ("planned_completeness", "f8"),
+    ("collisions", "i8"),
+    ("rounds", "i8"),
+    ("given_up", "i8"),
+    *((n, "f8") for n in ("build_s", "solve_s", "plan_s", "wall_s")),
+)
 UNITS = {**FIELD_UNITS, "motion_time_s": "s", "wall_s": "s", "min_clearance": "mm"}
 _STR = STR
 
@@ -84,9 +110,10 @@ def param_kind(values) -> str:
     return "str"
 
 
-def summary_dtype(sweep) -> np.dtype:
+def summary_dtype(sweep, kind: str = "field") -> np.dtype:
     """The compound dtype of the summary table for a sweep ``[(name, values), ...]``."""
-    cols = list(SUMMARY_COLUMNS) + [(f"param_{n}", param_kind(list(v))) for n, v in sweep]
+    fixed = ASSIGNMENT_COLUMNS if kind == "assignment" else SUMMARY_COLUMNS
+    cols = list(fixed) + [(f"param_{n}", param_kind(list(v))) for n, v in sweep]
     return np.dtype([(n, _np_dtype(k)) for n, k in cols])
 
 
@@ -143,7 +170,8 @@ class BatchWriter:
     identity : dict
         The settings a resumed run must match (``BatchSpec.identity()``).
     attrs : dict
-        Root attributes for a new file (``spec_json``, ``layout_json``, ...).
+        Root attributes for a new file (``spec_json``, ``layout_json``, ...); its
+        ``kind`` (default ``"field"``) chooses the summary columns.
     sweep : list of (str, list)
         Swept settings, to build the summary dtype.
     n_jobs : int
@@ -158,7 +186,7 @@ class BatchWriter:
     def __init__(self, path, identity: dict, attrs: dict, sweep, n_jobs: int):
         self.path = str(path)
         self._identity = json.dumps(identity, sort_keys=True)
-        self._dtype = summary_dtype(sweep)
+        self._dtype = summary_dtype(sweep, attrs.get("kind", "field"))
         self.resumed = os.path.exists(self.path)
         self.done: set[int] = set()
         self.f = _open(self.path, "a" if self.resumed else "x")
@@ -303,6 +331,11 @@ class Batch:
     attrs: dict
     summary: dict
     sweep_names: list
+
+    @property
+    def kind(self) -> str:
+        """``"field"`` or ``"assignment"`` (files without the attribute are field batches)."""
+        return str(self.attrs.get("kind", "field"))
 
     def field(self, job: int) -> dict:
         """Arrays and attributes of one field (``paths`` when stored)."""
