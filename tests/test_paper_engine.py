@@ -20,7 +20,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def cheap_task(table, seed, options, path):
     """Writes a tiny result (module level, so a forkserver worker can import it)."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps({"seed": seed, "pid": os.getpid(), "x": options["x"]}))
+    row = {"seed": seed, "pid": os.getpid(), "x": options["x"], "options": options}
+    Path(path).write_text(json.dumps(row))
     return seed
 
 
@@ -34,8 +35,12 @@ def test_files_per_seed_resume_and_pool(tmp_path):
     # Resume: only the missing seed runs again.
     seed_path(tmp_path, 1, 2).unlink()
     assert pending(1, range(4), tmp_path) == [2]
-    assert run_seeds(1, range(4), 1, tmp_path, {"x": 8}, log=log, task=cheap_task) == [2]
-    assert load(1, [2], tmp_path)[0]["x"] == 8 and load(1, [1], tmp_path)[0]["x"] == 7
+    assert run_seeds(1, range(4), 1, tmp_path, {"x": 7}, log=log, task=cheap_task) == [2]
+    # Files made with other options are not mixed in: they are run again.
+    assert pending(1, range(4), tmp_path, {"x": 8}) == [0, 1, 2, 3]
+    assert load(1, range(4), tmp_path, {"x": 8}) == []
+    assert run_seeds(1, range(1), 1, tmp_path, {"x": 8}, log=log, task=cheap_task) == [0]
+    assert load(1, [0], tmp_path)[0]["x"] == 8 and load(1, [1], tmp_path)[0]["x"] == 7
 
 
 def test_bad_table(tmp_path):

@@ -66,7 +66,7 @@ def register(subparsers) -> None:
         p.add_argument(
             "--ablation-seeds",
             type=int,
-            default=5 if which == 1 else 0,
+            default=3 if which == 1 else 0,
             help="seeds that also run the S_i-resolved alpha (Table 1)",
         )
         p.set_defaults(func=_table(which))

@@ -36,6 +36,12 @@ class CoordinatorConfig:
     deadlock_threshold : float
         An agent whose |e_i| decreased by no more than this over the last window
         (and is not at target) is deadlocked and stops.
+    clearance_fraction : float or None
+        If set (in (0, 1)), each agent's step is also shortened to at most this
+        fraction of its smallest clearance (:meth:`Scene.nearest_clearance`). With
+        a fraction below 1/2 no pair can reach contact in one step (each of two
+        agents closes at most that fraction of the gap), so the discrete run keeps
+        the continuous flow's collision freedom; ``None`` leaves steps as they are.
     """
 
     gamma: float = 1.0
@@ -45,8 +51,10 @@ class CoordinatorConfig:
     tolerance: float = 0.05
     deadlock_window: int = 200
     deadlock_threshold: float = 1e-3
+    clearance_fraction: float | None = None
 
     def __post_init__(self):
+        check_fraction(self.clearance_fraction)
         ms = np.broadcast_to(np.asarray(self.max_step, dtype=float), (2,))
         for name in ("gamma", "dt", "tolerance", "deadlock_threshold"):
             positive(name, getattr(self, name))
@@ -75,6 +83,38 @@ def clip_steps(step: np.ndarray, max_step: np.ndarray) -> np.ndarray:
     """Scale each row of ``step`` (N, 2) so no component exceeds ``max_step`` (2,)."""
     ratio = np.max(np.abs(step) / max_step, axis=1)
     return step / np.maximum(ratio, 1.0)[:, None]
+
+
+def check_fraction(value) -> None:
+    """Validate a ``clearance_fraction`` setting (None, or a number in (0, 1))."""
+    if value is not None and not (isinstance(value, int | float) and 0.0 < value < 1.0):
+        raise InputError(f"clearance_fraction: expected None or a number in (0, 1), got {value!r}")
+
+
+def limit_to_clearance(scene: Scene, dist, step: np.ndarray, fraction) -> np.ndarray:
+    """Shorten each row of ``step`` to at most ``fraction`` of that agent's nearest clearance.
+
+    Returns ``step`` unchanged when ``fraction`` is None.
+    """
+    if fraction is None:
+        return step
+    room = fraction * np.maximum(scene.nearest_clearance(dist), 0.0)
+    length = np.linalg.norm(step, axis=1)
+    scale = np.where(length > room, room / np.maximum(length, 1e-300), 1.0)
+    return step * scale[:, None]
+
+
+def safe_arrivals(scene: Scene, q, targets, arrive, fraction) -> np.ndarray:
+    """Which arriving agents may snap onto their target without risking contact.
+
+    All of them when ``fraction`` is None; else those whose snap is no longer than
+    ``fraction`` of their nearest clearance at ``q`` (the others still count as
+    arrived, within the tolerance, and stay where they are).
+    """
+    if fraction is None or not arrive.any():
+        return arrive
+    room = fraction * np.maximum(scene.nearest_clearance(scene.distances(q)), 0.0)
+    return arrive & (np.linalg.norm(q - targets, axis=1) <= room)
 
 
 def coordinate(
@@ -124,13 +164,15 @@ def coordinate(
         step_no += 1
         moving = ~(reached | dead)
         step = clip_steps(-config.gamma * potential.gradient(q, dist), max_step)
+        step = limit_to_clearance(scene, dist, step, config.clearance_fraction)
         proposed = np.where(moving[:, None], q + step, q)
         proposed = np.clip(proposed, scene.lower, scene.upper)
         q, _ = guard(q, proposed, moving)
         err = np.linalg.norm(q - targets, axis=1)
         arrive = moving & (err <= config.tolerance)
-        q[arrive] = targets[arrive]
-        err[arrive] = 0.0
+        snap = safe_arrivals(scene, q, targets, arrive, config.clearance_fraction)
+        q[snap] = targets[snap]
+        err[snap] = 0.0
         reached |= arrive
         conv[arrive] = step_no
         if step_no >= w:

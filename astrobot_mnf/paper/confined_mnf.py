@@ -55,8 +55,9 @@ class ConfinedMNF(MNF):
         Which associative sum the confinement is solved for (module docstring).
     spacing : float
         Grid spacing of the critical-point search.
-    clearance : float
-        Stopping clearance of the contact check that caps alpha per agent.
+    clearance : float or None
+        Stopping clearance of the contact check that caps alpha per agent; None
+        searches up to ``alpha_max`` (for runs whose steps are clearance-limited).
     alpha_max : float
         Hard cap of the search.
     solution : ConfinedMNF, optional
@@ -80,7 +81,7 @@ class ConfinedMNF(MNF):
         association=None,
         peer_mode: str = "zero",
         spacing: float = 0.05,
-        clearance: float = 0.15,
+        clearance: float | None = 0.15,
         alpha_max: float = 1024.0,
         solution: ConfinedMNF | None = None,
     ):
@@ -91,7 +92,7 @@ class ConfinedMNF(MNF):
         super().__init__(params, association)
         self.peer_mode = peer_mode
         self.spacing = float(spacing)
-        self.clearance = float(clearance)
+        self.clearance = None if clearance is None else float(clearance)
         self.alpha_cap = float(alpha_max)
         if solution is not None:
             same = all(
@@ -148,7 +149,11 @@ class ConfinedMNF(MNF):
             s_max = peer0 if k == 0 else self.levels[i][k - 1]
             if self.peer_mode == "zero":
                 s_max = peer0
-            cap = contact_cap(self.params, err, s_max, self.clearance, self.alpha_cap)
+            cap = (
+                self.alpha_cap
+                if self.clearance is None
+                else contact_cap(self.params, err, s_max, self.clearance, self.alpha_cap)
+            )
             field = agent_field(scene, i, q0, float(level), self.params)
             finder = GridCriticalPointFinder(field, grid)
             coarse = GridCriticalPointFinder(field, coarse_grid)

@@ -60,9 +60,24 @@ def _task(table: int, seed: int, options: dict, path: str) -> int:
     return seed
 
 
-def pending(table: int, seeds, out) -> list[int]:
-    """The seeds of ``seeds`` without a result file in ``out``."""
-    return [s for s in seeds if not seed_path(out, table, s).exists()]
+def _current(path: Path, options: dict | None) -> bool:
+    """Whether the seed file at ``path`` exists and was made with ``options``."""
+    if not path.exists():
+        return False
+    if options is None:
+        return True
+    try:
+        return json.loads(path.read_text()).get("options") == options
+    except (OSError, ValueError):
+        return False  # unreadable: run it again
+
+
+def pending(table: int, seeds, out, options: dict | None = None) -> list[int]:
+    """The seeds of ``seeds`` without a result file in ``out`` made with ``options``.
+
+    ``options=None`` accepts any existing file.
+    """
+    return [s for s in seeds if not _current(seed_path(out, table, s), options)]
 
 
 def run_seeds(
@@ -90,7 +105,7 @@ def run_seeds(
     task = task or _task
     if table not in (1, 2):
         raise InputError(f"table: expected 1 or 2, got {table!r}")
-    todo = pending(table, seeds, out)
+    todo = pending(table, seeds, out, options)
     t0 = time.perf_counter()
     if workers == 1:
         for k, s in enumerate(todo):
@@ -133,11 +148,11 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
         p.join(timeout=5)
 
 
-def load(table: int, seeds, out) -> list[dict]:
-    """The result files of ``seeds`` that exist, in seed order."""
+def load(table: int, seeds, out, options: dict | None = None) -> list[dict]:
+    """The result files of ``seeds`` that exist (made with ``options``), in seed order."""
     rows = []
     for s in seeds:
         p = seed_path(out, table, s)
-        if p.exists():
+        if _current(p, options):
             rows.append(json.loads(p.read_text()))
     return rows

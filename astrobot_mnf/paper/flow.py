@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from astrobot_mnf.coordination.gradient import start
+from astrobot_mnf.coordination.gradient import check_fraction, safe_arrivals, start
 from astrobot_mnf.validation import integer, positive
 
 
@@ -53,6 +53,11 @@ class FlowConfig:
         an obstacle, says nothing about a slow agent).
     deadlock_time_fraction : float
         See ``deadlock_threshold`` (> 0).
+    clearance_fraction : float or None
+        If set (in (0, 1)), a step is also short enough that no agent moves more
+        than this fraction of its nearest clearance (the step stays shared by all
+        agents, so flow time stays the true time); below 1/2 no pair can reach
+        contact in one Euler step.
     """
 
     gain: float = 1.0
@@ -63,8 +68,10 @@ class FlowConfig:
     deadlock_window: int = 500
     deadlock_threshold: float = 1e-3
     deadlock_time_fraction: float = 0.1
+    clearance_fraction: float | None = None
 
     def __post_init__(self):
+        check_fraction(self.clearance_fraction)
         names = ("gain", "s_max", "dt_max", "tolerance", "deadlock_threshold")
         for name in names + ("deadlock_time_fraction",):
             positive(name, getattr(self, name))
@@ -139,14 +146,20 @@ def gradient_flow(scene, potential, config: FlowConfig, q0: np.ndarray) -> FlowR
         reversed_ = np.any(np.einsum("ij,ij->i", vel, last_vel) < 0)
         scale = max(scale * 0.5, 1e-4) if reversed_ else min(1.0, scale * 1.25)
         last_vel = vel
-        vmax = float(np.max(np.linalg.norm(vel, axis=1)))
+        speed = np.linalg.norm(vel, axis=1)
+        vmax = float(np.max(speed))
         dt = config.dt_max if vmax <= 0 else min(config.dt_max, scale * config.s_max / vmax)
+        if config.clearance_fraction is not None and vmax > 0:
+            room = config.clearance_fraction * np.maximum(scene.nearest_clearance(dist), 0.0)
+            fast = speed > 0
+            dt = min(dt, float(np.min(room[fast] / speed[fast])))
         q = np.clip(q + dt * vel, scene.lower, scene.upper)
         t += dt
         err = np.linalg.norm(q - targets, axis=1)
         arrive = moving & (err <= config.tolerance)
-        q[arrive] = targets[arrive]
-        err[arrive] = 0.0
+        snap = safe_arrivals(scene, q, targets, arrive, config.clearance_fraction)
+        q[snap] = targets[snap]
+        err[snap] = 0.0
         reached |= arrive
         times[arrive] = t
         w = config.deadlock_window

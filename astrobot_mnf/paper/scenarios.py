@@ -123,10 +123,16 @@ CONVENTIONS = ("normalized", "gradient")
 NORMALIZED_GAIN = 1e6
 MAX_STEP = 0.05
 TOLERANCE = 0.05
-#: Stopping clearance of the contact check that caps alpha: two agents closing in on
-#: each other at one normalized step each (0.05 gave a contact in Table 1's densest
-#: column, 0.15 capped so many agents that completeness fell to 0.94; see the docs).
-CONTACT_CLEARANCE = 2 * MAX_STEP
+#: Every step of both methods, in both conventions, is also limited to this fraction
+#: of the agent's nearest clearance (``CoordinatorConfig.clearance_fraction``,
+#: ``FlowConfig.clearance_fraction``): below 1/2 no discrete step can reach contact,
+#: as the continuous flow cannot. It replaced a cap on alpha by a contact check
+#: (stopping clearance 0.1), which held alpha near 92 where S_i(0) is large and
+#: left 1-8 % of agents in unconfined minima; see docs/paper-reproduction.md.
+CLEARANCE_FRACTION = 0.4
+#: Stopping clearance of the contact check that caps alpha (None: no cap below
+#: ``alpha_max``; the clearance-limited steps keep the runs contact-free).
+CONTACT_CLEARANCE = None
 #: Grid spacing of the critical-point search (the narrowest passage between two
 #: objects in an agent's configuration space is 1.5 - 2 * 0.6 = 0.3, six cells).
 CP_SPACING = 0.05
@@ -154,6 +160,7 @@ def coordinator_config(
         tolerance=TOLERANCE,
         deadlock_window=500,
         deadlock_threshold=1e-3,
+        clearance_fraction=CLEARANCE_FRACTION,
     )
 
 
@@ -166,4 +173,5 @@ def flow_config(max_steps: int = 20000) -> FlowConfig:
         tolerance=TOLERANCE,
         deadlock_window=500,
         deadlock_threshold=1e-3,
+        clearance_fraction=CLEARANCE_FRACTION,
     )

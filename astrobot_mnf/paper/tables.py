@@ -8,7 +8,7 @@ from astrobot_mnf.paper import scenarios as sc
 from astrobot_mnf.paper.engine import load, run_seeds
 from astrobot_mnf.paper.metrics import mean_ci
 
-DEFAULT_OPTIONS = {"max_steps": 4000, "flow_max_steps": 20000, "ablation_seeds": 5}
+DEFAULT_OPTIONS = {"max_steps": 4000, "flow_max_steps": 20000, "ablation_seeds": 3}
 
 
 def _convention(entries: list[dict]) -> dict:
@@ -104,9 +104,22 @@ def run_table(
     which: int, seeds: int = 2, workers: int = 1, out="paper-results", options=None
 ) -> dict:
     """Run (or resume) seeds ``0 .. seeds-1`` of Table ``which`` and aggregate them."""
-    opts = dict(DEFAULT_OPTIONS, **(options or {}))
+    opts = dict(DEFAULT_OPTIONS, **(options or {}), **method_settings())
     run_seeds(which, range(seeds), workers, out, opts)
-    return aggregate(which, load(which, range(seeds), out))
+    return aggregate(which, load(which, range(seeds), out, opts))
+
+
+def method_settings() -> dict:
+    """The scenario settings a seed's result depends on besides its options.
+
+    Stored with every seed file, so a results folder made with other settings is
+    rerun rather than mixed in.
+    """
+    return {
+        "clearance_fraction": sc.CLEARANCE_FRACTION,
+        "contact_clearance": sc.CONTACT_CLEARANCE,
+        "cp_spacing": sc.CP_SPACING,
+    }
 
 
 def _ci(s: dict, digits: int = 3) -> str:

@@ -77,6 +77,20 @@ class Scene(ABC):
         d = self.distances(q)
         return int(np.count_nonzero(d.pair <= 0.0) + np.count_nonzero(d.obstacle <= 0.0))
 
+    def nearest_clearance(self, dist: SceneDistances) -> np.ndarray:
+        """Each agent's smallest clearance to any object it is paired with, shape (N,).
+
+        ``inf`` for an agent with no pairs. Used to bound a discrete step: an agent
+        that moves less than a fraction of it cannot reach contact in one step.
+        """
+        near = np.full(self.n_agents, np.inf)
+        if len(self.pairs):
+            np.minimum.at(near, self.pairs[:, 0], dist.pair)
+            np.minimum.at(near, self.pairs[:, 1], dist.pair)
+        if len(self.obstacle_pairs):
+            np.minimum.at(near, self.obstacle_pairs[:, 0], dist.obstacle)
+        return near
+
     def probe(self, i: int, qi: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Clearances of agent ``i`` to every object it is paired with, at K trial configurations.
 
