@@ -55,6 +55,16 @@ def register(sub) -> None:
         "on the same field seeds",
     )
     p.add_argument("--out", required=True, help="batch HDF5 file (resumed if it exists)")
+    add_engine_options(p)
+    p.add_argument(
+        "--keep-paths", action="store_true", help="store every field's joint paths (compressed)"
+    )
+    add_force_option(p)
+    p.set_defaults(func=_batch)
+
+
+def add_engine_options(p) -> None:
+    """``--workers``, ``--scheduler`` and ``--quiet`` (``batch`` and ``assign-batch``)."""
     p.add_argument(
         "--workers", type=int, default=None, help="worker processes (default: the core count)"
     )
@@ -65,12 +75,7 @@ def register(sub) -> None:
         help="Dask scheduler tcp://HOST:PORT, or 'local' for a LocalCluster "
         "(default: a local process pool)",
     )
-    p.add_argument(
-        "--keep-paths", action="store_true", help="store every field's joint paths (compressed)"
-    )
     p.add_argument("--quiet", action="store_true", help="no progress bar, no final line")
-    add_force_option(p)
-    p.set_defaults(func=_batch)
 
 
 def spec_from_args(args: argparse.Namespace) -> BatchSpec:
@@ -92,8 +97,6 @@ def spec_from_args(args: argparse.Namespace) -> BatchSpec:
         if not targets:
             raise InputError("--fields: required without --targets-dir")
         fields = len(targets)
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers: must be >= 1, got {args.workers}")
     return BatchSpec(
         layout=layout_to_dict(layout),
         fields=fields,
@@ -106,14 +109,24 @@ def spec_from_args(args: argparse.Namespace) -> BatchSpec:
 
 
 def _batch(args: argparse.Namespace) -> int:
+    spec = spec_from_args(args)
+    return run_spec(spec, args, [resolve_layout_path(args.layout), *spec.targets])
+
+
+def run_spec(spec: BatchSpec, args: argparse.Namespace, inputs: list) -> int:
+    """Run (or resume) ``spec`` into ``args.out`` with the engine options of ``args``.
+
+    ``args`` carries ``out``, ``workers``, ``scheduler``, ``quiet`` and ``force``;
+    ``inputs`` are the command's input files (never overwritten). Shared by
+    ``batch`` and ``assign-batch``.
+    """
     from astrobot_mnf import progress
     from astrobot_mnf.batch.runner import Terminated
 
-    spec = spec_from_args(args)
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers: must be >= 1, got {args.workers}")
     # a non-batch file is refused by the writer, with or without --force
-    check_output(
-        args.out, "--out", HDF5_SUFFIXES, [resolve_layout_path(args.layout), *spec.targets]
-    )
+    check_output(args.out, "--out", HDF5_SUFFIXES, inputs)
     progress.configure_stderr(quiet=args.quiet)
     try:
         outcome = run_batch(
@@ -123,7 +136,7 @@ def _batch(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             quiet=args.quiet,
             command_line=shlex.join(["astrobot-mnf", *sys.argv[1:]]),
-            force=args.force,
+            force=getattr(args, "force", False),
         )
     except Terminated:
         sys.stderr.write(f"astrobot-mnf: terminated; {args.out} keeps the finished fields\n")

@@ -24,6 +24,7 @@ COMMANDS = {
     "layout": "generate, inspect, import and export layouts",
     "targets": "make random target fields, check target files",
     "assign": "assign catalog targets to robots (ILP or greedy) and plan the assignment",
+    "assign-batch": "assignment statistics over many random catalogs (density x method)",
     "batch": "plan many fields (random or given) and parameter sweeps",
     "report": "figures and summary of a batch file",
     "paper": "reproduce the seed paper's simulations",
@@ -54,7 +55,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in available_commands():
         if command is None or name == command:
-            importlib.import_module(f"astrobot_mnf.cli.{name}_cmd").register(sub)
+            importlib.import_module(command_module(name)).register(sub)
             _add_verbosity(sub.choices[name])
         else:
             sub.add_parser(name, help=COMMANDS[name], add_help=False)
@@ -84,12 +85,17 @@ def _add_verbosity(parser: argparse.ArgumentParser) -> None:
         )
 
 
+def command_module(name: str) -> str:
+    """The module of subcommand ``name`` (``assign-batch`` lives in ``assign_batch_cmd``)."""
+    return f"astrobot_mnf.cli.{name.replace('-', '_')}_cmd"
+
+
 def available_commands() -> list[str]:
     """Subcommand modules present in this installation."""
     return [
         name
         for name in COMMAND_MODULES
-        if importlib.util.find_spec(f"astrobot_mnf.cli.{name}_cmd") is not None
+        if importlib.util.find_spec(command_module(name)) is not None
     ]
 
 

@@ -18,9 +18,11 @@ def register(sub) -> None:
         "reasons and blocking neighbours, the command that plans each alone), "
         "completeness per field and versus each swept setting, per-robot start and "
         "moving times, completeness versus time and failure reasons: PNG figures plus "
-        "report.md, a self-contained report.html and report.json.",
+        "report.md, a self-contained report.html and report.json. For a file of "
+        "'astrobot-mnf assign-batch': assigned fraction, weight, gap, planned "
+        "completeness and wall time versus catalog density, ILP against greedy.",
     )
-    p.add_argument("batch", help="batch HDF5 file written by 'astrobot-mnf batch'")
+    p.add_argument("batch", help="batch HDF5 file of 'astrobot-mnf batch' or 'assign-batch'")
     p.add_argument(
         "-o",
         "--outdir",
@@ -42,6 +44,14 @@ def _report(args: argparse.Namespace) -> int:
         report = make_report(path, outdir)
     except OSError as exc:  # the directory was checked; this is a full disk or a race
         raise InputError(f"cannot write: {exc.strerror or exc}", str(outdir)) from None
+    if report.get("kind") == "assignment":
+        p = report["paired"]
+        print(
+            f"{outdir}: {len(report['figures'])} figures, report.md, report.html, report.json "
+            f"({report['fields_finished']} catalogs, {len(report['groups'])} density x method "
+            f"groups, ILP >= greedy on {p['ilp_ge_greedy']} of {p['pairs']} pairs)"
+        )
+        return 0
     c = report["completeness"]
     print(
         f"{outdir}: {len(report['figures'])} figures, report.md, report.html, report.json "

@@ -14,6 +14,12 @@ one self-contained HTML page and JSON.
   fields (seed or targets file, failed robots with reasons and blocking neighbours,
   the command that plans that field alone) and the figures.
 
+An assignment batch (``astrobot-mnf assign-batch``) gets its own page instead: the
+density x method table (robots with a target, weight, gap, planned completeness,
+collisions, rounds, wall time), ILP against greedy on the same catalogs, idle robots
+by reason, ``assigned_fraction.png`` and ``assignment_quality.png``
+(:mod:`.report_assignment`).
+
 The pieces: :mod:`.report_data` (numbers), :mod:`.report_repro` (reproduce commands),
 :mod:`.report_figures`, :mod:`.report_md`, :mod:`.report_html`.
 """
@@ -134,7 +140,8 @@ def make_report(batch_path, outdir) -> dict:
     outdir : str or Path
         Created if needed; receives the PNG figures, ``report.md``, ``report.html``,
         ``report.json`` and, when the batch's layout is not a bundled one, the
-        ``layout.json`` the reproduce commands name.
+        ``layout.json`` the reproduce commands name (an assignment batch: its page,
+        see the module notes).
 
     Returns
     -------
@@ -152,16 +159,14 @@ def make_report(batch_path, outdir) -> dict:
         raise InputError(f"{batch_path}: no finished field to report on")
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
+    if batch.kind == "assignment":
+        return _assignment_report(batch, batch_path, out)
     layout_arg = layout_argument(batch.attrs.get("layout", {}), out)
     facts = collect(batch, layout_arg)
     tm = facts.timing
     report = {
-        "batch": str(batch_path),
-        "command_line": str(batch.attrs.get("command_line", "")),
+        **_header(batch, batch_path),
         "layout": layout_arg,
-        "fields_finished": int(len(s["job"])),
-        "fields_total": int(batch.attrs.get("n_jobs", len(s["job"]))),
-        "package_version": str(batch.attrs.get("package_version", "")),
         "completeness": stats(s["completeness"]),
         "fields_complete": int((s["completeness"] >= 1.0).sum()),
         "fields_incomplete": len(facts.incomplete),
@@ -181,10 +186,44 @@ def make_report(batch_path, outdir) -> dict:
         "incomplete": facts.incomplete,
     }
     report["figures"] = _figures(batch, facts, out)
+    return _write(report, out, markdown_report, html_report)
+
+
+def _write(report: dict, out: Path, markdown, html) -> dict:
     (out / "report.json").write_text(json.dumps(report, indent=2, default=_jsonable) + "\n")
-    (out / "report.md").write_text(markdown_report(report))
-    (out / "report.html").write_text(html_report(report, out))
+    (out / "report.md").write_text(markdown(report))
+    (out / "report.html").write_text(html(report, out))
     return report
+
+
+def _header(batch, batch_path) -> dict:
+    s = batch.summary
+    return {
+        "batch": str(batch_path),
+        "command_line": str(batch.attrs.get("command_line", "")),
+        "fields_finished": int(len(s["job"])),
+        "fields_total": int(batch.attrs.get("n_jobs", len(s["job"]))),
+        "package_version": str(batch.attrs.get("package_version", "")),
+    }
+
+
+def _assignment_report(batch, batch_path, out: Path) -> dict:
+    """The report of an assignment batch (``assign-batch``): tables and two figures."""
+    from astrobot_mnf.viz.report_assignment import assignment_facts
+    from astrobot_mnf.viz.report_html import assignment_html
+    from astrobot_mnf.viz.report_md import assignment_markdown
+
+    report = {**_header(batch, batch_path), **assignment_facts(batch)}
+    report["layout"] = str(batch.attrs.get("layout", {}).get("name") or "layout")
+    s = batch.summary
+    figs = [
+        ("assigned_fraction.png", rf.assigned_fraction_figure(s, report["paired"]["ratio"])),
+        ("assignment_quality.png", rf.assignment_quality_figure(s)),
+    ]
+    for fname, fig in figs:
+        rf.save(fig, out / fname)
+    report["figures"] = [f for f, _ in figs]
+    return _write(report, out, assignment_markdown, assignment_html)
 
 
 def _jsonable(x):

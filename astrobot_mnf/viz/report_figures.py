@@ -193,3 +193,88 @@ def failures_figure(failures: dict) -> Figure:
     ax.set_xlabel("robots (summed over fields)")
     ax.set_title("Failure reasons")
     return fig
+
+
+_METHOD_STYLE = {"ilp": ("o-", "tab:blue"), "greedy": ("s--", "tab:orange")}
+
+
+def _by_method(summary: dict, key: str, scale: float = 1.0):
+    """Per method: densities, per-density mean, and every (density, value) point."""
+    dens = np.asarray(summary["param_density"], dtype=float)
+    meth = np.asarray(summary["param_method"]).astype(str)
+    vals = scale * np.asarray(summary[key], dtype=float)
+    for m in dict.fromkeys(meth.tolist()):
+        sel = (meth == m) & np.isfinite(vals)
+        d = np.unique(dens[sel])
+        mean = np.array([vals[sel & (dens == x)].mean() for x in d])
+        yield m, d, mean, dens[sel], vals[sel]
+
+
+def _density_axis(ax, ylabel: str, summary: dict) -> None:
+    """Log density axis ticked at the batch's densities, labelled plainly (0.5, 2, 10)."""
+    ax.set_xscale("log")
+    ax.xaxis.set_major_locator(FixedLocator(np.unique(summary["param_density"])))
+    ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
+    ax.xaxis.set_minor_locator(NullLocator())
+    ax.set_xlabel("catalog targets per robot")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+
+
+def _method_lines(ax, summary: dict, key: str, scale: float = 1.0) -> None:
+    """Mean per density (line) and every catalog (small points), one colour per method."""
+    for m, d, mean, x, y in _by_method(summary, key, scale):
+        style, color = _METHOD_STYLE.get(m, ("^-", "tab:green"))
+        ax.scatter(x, y, s=8, color=color, alpha=0.5, clip_on=False)
+        ax.plot(d, mean, style, color=color, label=m)
+    if ax.lines:
+        ax.legend(loc="best", fontsize=8)
+
+
+def assigned_fraction_figure(summary: dict, ratios: list) -> Figure:
+    """Robots with a target vs density per method, and greedy/ILP weight on paired catalogs.
+
+    ``ratios`` is ``[{"density", "min", "median", "max", ...}, ...]`` (the report's
+    ``paired["ratio"]``).
+    """
+    fig = Figure(figsize=(11, 4))
+    a1, a2 = fig.subplots(1, 2)
+    _method_lines(a1, summary, "assigned_fraction", 100.0)
+    _density_axis(a1, "robots with a target (%)", summary)
+    a1.set_ylim(0, 100)
+    a1.set_title("Assigned fraction versus catalog density")
+    if ratios:
+        d = np.array([r["density"] for r in ratios])
+        med = np.array([r["median"] for r in ratios])
+        lo = med - np.array([r["min"] for r in ratios])
+        hi = np.array([r["max"] for r in ratios]) - med
+        a2.errorbar(d, med, yerr=[lo, hi], fmt="o-", capsize=3, color=MEAN)
+        a2.axhline(1.0, color="0.5", lw=0.8)
+    else:
+        a2.text(0.5, 0.5, "needs both methods", ha="center", transform=a2.transAxes)
+    _density_axis(a2, "greedy weight / ILP weight", summary)
+    a2.set_title("Greedy against ILP, same catalogs (median, min-max)")
+    return fig
+
+
+def assignment_quality_figure(summary: dict) -> Figure:
+    """Per method vs density: gap to the upper bound, planned completeness, wall time."""
+    fig = Figure(figsize=(13, 3.8))
+    a1, a2, a3 = fig.subplots(1, 3)
+    _method_lines(a1, summary, "gap", 100.0)
+    _density_axis(a1, "gap to the upper bound (%)", summary)
+    a1.set_ylim(bottom=0)
+    a1.set_title("Weight against its upper bound")
+    pct = 100 * np.asarray(summary["planned_completeness"], dtype=float)
+    if np.isfinite(pct).any():
+        _method_lines(a2, summary, "planned_completeness", 100.0)
+        _percent_axis(a2, pct)
+    else:
+        a2.text(0.5, 0.5, "not planned (--no-plan)", ha="center", transform=a2.transAxes)
+    _density_axis(a2, "planned completeness (%)", summary)
+    a2.set_title("The assignment, planned")
+    _method_lines(a3, summary, "wall_s")
+    _density_axis(a3, "wall time per catalog (s)", summary)
+    a3.set_yscale("log")
+    a3.set_title("Build + solve + plan")
+    return fig

@@ -121,8 +121,47 @@ def html_report(r: dict, outdir) -> str:
         failures,
         figs.get("failures.png", ""),
     ]
+    return _page(f"Batch report: {r['batch']}", body)
+
+
+def _page(title: str, body: list) -> str:
     return (
         "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
-        f"<title>Batch report: {escape(r['batch'])}</title><style>{_CSS}</style></head>"
+        f"<title>{escape(title)}</title><style>{_CSS}</style></head>"
         "<body>\n" + "\n".join(b for b in body if b) + "\n</body></html>\n"
     )
+
+
+def assignment_html(r: dict, outdir) -> str:
+    """The report of an assignment batch as one self-contained HTML page.
+
+    Parameters
+    ----------
+    r : dict
+        The report dictionary of an assignment batch (``make_report``).
+    outdir : str or Path
+        Where the figures were written.
+    """
+    from astrobot_mnf.viz.report_assignment import (
+        GROUP_HEADER,
+        group_cells,
+        idle_rows,
+        paired_text,
+    )
+    from astrobot_mnf.viz.report_md import assignment_intro
+
+    out = Path(outdir)
+    title = f"Assignment batch report: {r['batch']}"
+    made = f"<p class='note'>Made by <code>{escape(r['command_line'])}</code></p>"
+    body = [
+        f"<h1>{escape(title)}</h1>",
+        f"<p>{escape(assignment_intro(r))}</p>",
+        made if r["command_line"] else "",
+        _table(GROUP_HEADER, [group_cells(g) for g in r["groups"]]),
+        f"<p>{escape(paired_text(r))} Collisions in the planned assignments: "
+        f"{r['collisions']}; idle robots without an explanation: {r['unexplained_idle']}.</p>",
+        *[_img(out / f) for f in r["figures"]],
+        "<h2>Idle robots and why</h2>",
+        _table(("targets / robot", "method", "idle robots (summed)"), idle_rows(r)),
+    ]
+    return _page(title, body)

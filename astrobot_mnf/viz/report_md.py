@@ -142,3 +142,44 @@ def markdown_report(r: dict) -> str:
         lines.append("")
     lines += ["## Figures", ""] + [f"![{f[:-4]}]({f})" for f in r["figures"]] + [""]
     return "\n".join(lines)
+
+
+def _md_table(header, rows) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return lines + ["| " + " | ".join(map(str, row)) + " |" for row in rows] + [""]
+
+
+def assignment_intro(r: dict) -> str:
+    """The first paragraph of an assignment batch's report."""
+    return (
+        f"{r['fields_finished']} of {r['fields_total']} catalogs assigned "
+        f"(astrobot-mnf {r['package_version']}); layout {r['layout']}, {r['robots']} robots. "
+        "Each catalog is uniform over the focal plane with integer weights 1-3, drawn "
+        "from its field seed; the ILP and greedy rows of one density share their catalogs."
+    )
+
+
+def assignment_markdown(r: dict) -> str:
+    """The report of an assignment batch as Markdown (figures referenced by file name)."""
+    from astrobot_mnf.viz.report_assignment import (
+        GROUP_HEADER,
+        group_cells,
+        idle_rows,
+        paired_text,
+    )
+
+    lines = [f"# Assignment batch report: {r['batch']}", "", assignment_intro(r), ""]
+    if r["command_line"]:
+        lines += [f"Made by `{r['command_line']}`.", ""]
+    lines += _md_table(GROUP_HEADER, [group_cells(g) for g in r["groups"]])
+    lines += [
+        paired_text(r),
+        f"Collisions in the planned assignments: {r['collisions']}; robots idle "
+        f"without an explanation: {r['unexplained_idle']}.",
+        "",
+        "## Idle robots and why",
+        "",
+    ]
+    lines += _md_table(("targets / robot", "method", "idle robots (summed)"), idle_rows(r))
+    lines += ["## Figures", ""] + [f"![{f[:-4]}]({f})" for f in r["figures"]] + [""]
+    return "\n".join(lines)
