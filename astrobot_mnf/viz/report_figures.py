@@ -9,7 +9,14 @@ from __future__ import annotations
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.ticker import FixedLocator, FormatStrFormatter, MaxNLocator, NullLocator
+from matplotlib.ticker import (
+    FixedLocator,
+    FormatStrFormatter,
+    LogLocator,
+    MaxNLocator,
+    NullFormatter,
+    NullLocator,
+)
 
 GOOD, BAD, MEAN = "0.6", "tab:red", "tab:blue"
 
@@ -198,15 +205,15 @@ def failures_figure(failures: dict) -> Figure:
 _METHOD_STYLE = {"ilp": ("o-", "tab:blue"), "greedy": ("s--", "tab:orange")}
 
 
-def _by_method(summary: dict, key: str, scale: float = 1.0):
-    """Per method: densities, per-density mean, and every (density, value) point."""
+def _by_method(summary: dict, key: str, scale: float = 1.0, agg=np.mean):
+    """Per method: densities, per-density ``agg`` (mean), and every (density, value) point."""
     dens = np.asarray(summary["param_density"], dtype=float)
     meth = np.asarray(summary["param_method"]).astype(str)
     vals = scale * np.asarray(summary[key], dtype=float)
     for m in dict.fromkeys(meth.tolist()):
         sel = (meth == m) & np.isfinite(vals)
         d = np.unique(dens[sel])
-        mean = np.array([vals[sel & (dens == x)].mean() for x in d])
+        mean = np.array([agg(vals[sel & (dens == x)]) for x in d])
         yield m, d, mean, dens[sel], vals[sel]
 
 
@@ -221,9 +228,9 @@ def _density_axis(ax, ylabel: str, summary: dict) -> None:
     ax.grid(alpha=0.3)
 
 
-def _method_lines(ax, summary: dict, key: str, scale: float = 1.0) -> None:
-    """Mean per density (line) and every catalog (small points), one colour per method."""
-    for m, d, mean, x, y in _by_method(summary, key, scale):
+def _method_lines(ax, summary: dict, key: str, scale: float = 1.0, agg=np.mean) -> None:
+    """``agg`` per density (line) and every catalog (small points), one colour per method."""
+    for m, d, mean, x, y in _by_method(summary, key, scale, agg):
         style, color = _METHOD_STYLE.get(m, ("^-", "tab:green"))
         ax.scatter(x, y, s=8, color=color, alpha=0.5, clip_on=False)
         ax.plot(d, mean, style, color=color, label=m)
@@ -242,7 +249,7 @@ def assigned_fraction_figure(summary: dict, ratios: list) -> Figure:
     _method_lines(a1, summary, "assigned_fraction", 100.0)
     _density_axis(a1, "robots with a target (%)", summary)
     a1.set_ylim(0, 100)
-    a1.set_title("Assigned fraction versus catalog density")
+    a1.set_title("Assigned fraction versus catalog density (mean, every catalog)")
     if ratios:
         d = np.array([r["density"] for r in ratios])
         med = np.array([r["median"] for r in ratios])
@@ -273,8 +280,11 @@ def assignment_quality_figure(summary: dict) -> Figure:
         a2.text(0.5, 0.5, "not planned (--no-plan)", ha="center", transform=a2.transAxes)
     _density_axis(a2, "planned completeness (%)", summary)
     a2.set_title("The assignment, planned")
-    _method_lines(a3, summary, "wall_s")
+    _method_lines(a3, summary, "wall_s", agg=np.median)
     _density_axis(a3, "wall time per catalog (s)", summary)
     a3.set_yscale("log")
-    a3.set_title("Build + solve + plan")
+    a3.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    a3.yaxis.set_major_formatter(FormatStrFormatter("%g"))
+    a3.yaxis.set_minor_formatter(NullFormatter())
+    a3.set_title("Build + solve + plan (median, every catalog)")
     return fig
