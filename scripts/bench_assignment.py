@@ -2,20 +2,22 @@
 
 Usage::
 
-    python scripts/bench_assignment.py acceptance --json acc.json --h5 acc.h5
-    python scripts/bench_assignment.py density --seeds 3 --json dens.json --h5 dens.h5 \\
-        --png density.png
+    python scripts/bench_assignment.py acceptance --json acc.json
+    python scripts/bench_assignment.py density --seeds 3 --h5 dens.h5 --json dens.json \\
+        --report dens_report
     python scripts/bench_assignment.py large --layout /tmp/desi-5000.json --targets 100000
     python scripts/bench_assignment.py loop --json loop.json
 
 ``acceptance``: sdss-v-like, uniform catalogs of 500 / 1,500 / 5,000 targets with
-weights 1-3, 5 seeds each, ILP and greedy on the same build, both planned.
-``density``: catalog sizes from 0.25x to 10x the robot count, ILP and greedy,
-not planned unless ``--plan``. ``large``: candidate search (and optionally the
+weights 1-3, 5 seeds each, ILP and greedy on the same build (one problem, both
+methods), both planned. ``density``: catalog sizes from 0.25x to 10x the robot
+count, ILP and greedy, not planned unless ``--plan``: an assignment batch
+(``astrobot-mnf assign-batch``, the batch engine and file; resumable), with its
+report page under ``--report``. ``large``: candidate search (and optionally the
 whole assignment) of one big catalog. ``loop``: the plannability loop with a
 deliberately weakened planner (no retries, no escapes) on moons-like and
 sdss-v-like catalogs of 4x the robots, so that the first plan fails somewhere.
-Prints a table; writes JSON/HDF5/PNG.
+Prints a table; writes JSON.
 """
 
 from __future__ import annotations
@@ -29,47 +31,27 @@ import time
 import numpy as np
 
 from astrobot_mnf.assignment import AssignConfig, assign_catalog, build_problem, random_catalog
+from astrobot_mnf.assignment.batch_job import summary_row
 from astrobot_mnf.assignment.candidates import find_candidates
-from astrobot_mnf.assignment.stats_file import density_figure, write_stats
 from astrobot_mnf.cli.common import read_layout
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.coordination import RunConfig
 
+DENSITIES = (0.25, 0.5, 1, 2, 3, 5, 10)
+
 
 def record(model, catalog, method, seed, plan, time_limit, problem, build_s) -> dict:
-    """One assignment run as a flat record."""
+    """One assignment run as a flat record (the batch summary row plus its catalog)."""
     cfg = AssignConfig(method=method, time_limit_s=time_limit, plan=plan)
     res = assign_catalog(model, catalog, cfg, RunConfig(seed=seed), problem=problem)
-    s = res.summary()
-    online = int((~model.arrays.offline).sum())
-    plan_s = sum(h["plan_wall_s"] for h in s["rounds_detail"])
+    row = summary_row(res, build_s)
     return {
-        "targets": s["catalog"],
-        "density": s["catalog"] / model.n_robots,
+        "targets": row["catalog"],
+        "density": row["catalog"] / model.n_robots,
         "seed": seed,
         "method": method,
-        "status": s["status"],
-        "reachable": s["reachable"],
-        "candidates": s["usable_candidates"],
-        "conflicts": s["conflicts"],
-        "assigned": s["assigned"],
-        "assigned_fraction": s["assigned"] / online,
-        "weight": s["weight"],
-        "solver_weight": s["solver_weight"],
-        "upper_bound": s["weight_upper_bound"],
-        "gap": s["gap"],
-        "solver_gap": s["solver_gap"],
-        "planned_completeness": s["planned_completeness"],
-        "collisions": s["collisions"],
-        "rounds": s["rounds"],
-        "given_up": len(s["given_up"]),
-        "idle": s["idle"],
-        "unexplained_idle": s["idle"].get("unexplained", 0),
-        "build_s": build_s,
-        "solve_s": s["timings"]["solve_s"],
-        "assign_s": build_s + s["timings"]["solve_s"],
-        "plan_s": plan_s,
-        "wall_s": build_s + s["wall_s"],
+        **row,
+        "assign_s": build_s + row["solve_s"],
     }
 
 
@@ -93,9 +75,9 @@ def _line(r) -> str:
     comp = "-" if comp is None else f"{comp:.3f}"
     return (
         f"{r['targets']:>6} {r['seed']:>3} {r['method']:<6} {r['status']:<19} "
-        f"{r['assigned']:>5} {r['weight']:>7.0f} {r['upper_bound']:>8.1f} {r['gap']:>7.2%} "
-        f"{comp:>6} {r['collisions'] if r['collisions'] is not None else '-':>3} "
-        f"{r['rounds']:>2} {r['unexplained_idle']:>3} {r['assign_s']:>6.2f} {r['plan_s']:>6.2f}"
+        f"{r['assigned']:>5} {r['weight']:>7.0f} {r['weight_upper_bound']:>8.1f} {r['gap']:>7.2%} "
+        f"{comp:>6} {r['collisions'] if r['collisions'] >= 0 else '-':>3} "
+        f"{r['rounds']:>2} {r['idle_unexplained']:>3} {r['assign_s']:>6.2f} {r['plan_s']:>6.2f}"
     )
 
 
@@ -120,8 +102,8 @@ def summarise(rows) -> dict:
                 "max_gap": float(max(r["gap"] for r in sel)),
                 "median_assigned": float(np.median([r["assigned"] for r in sel])),
                 "all_planned_100": all(r["planned_completeness"] in (1.0, None) for r in sel),
-                "collisions": int(sum(r["collisions"] or 0 for r in sel)),
-                "unexplained_idle": int(sum(r["unexplained_idle"] for r in sel)),
+                "collisions": int(sum(max(r["collisions"], 0) for r in sel)),
+                "unexplained_idle": int(sum(r["idle_unexplained"] for r in sel)),
             }
     pairs = {}
     for r in rows:
@@ -193,8 +175,9 @@ def main(argv=None) -> int:
     ap.add_argument("--targets", type=int, default=100_000, help="large: catalog size")
     ap.add_argument("--full", action="store_true", help="large: also conflicts and solvers")
     ap.add_argument("--json")
-    ap.add_argument("--h5")
-    ap.add_argument("--png")
+    ap.add_argument("--h5", help="density: the assignment batch file (resumed if it exists)")
+    ap.add_argument("--report", metavar="DIR", help="density: write the batch report here")
+    ap.add_argument("--workers", type=int, default=1, help="density: worker processes")
     args = ap.parse_args(argv)
     meta = {
         "command": " ".join(["python", *sys.argv]),
@@ -213,24 +196,55 @@ def main(argv=None) -> int:
             with open(args.json, "w") as f:
                 json.dump({"meta": meta, "loop": out}, f, indent=1)
         return 0
-    model = CollisionModel(read_layout(args.layout))
     if args.mode == "acceptance":
-        sizes, seeds, plan = (500, 1500, 5000), range(args.seeds or 5), True
+        model = CollisionModel(read_layout(args.layout))
+        print(HEADER)
+        rows = run_catalogs(
+            model, (500, 1500, 5000), list(range(args.seeds or 5)), True, args.time_limit
+        )
     else:
-        sizes = [int(round(f * model.n_robots)) for f in (0.25, 0.5, 1, 2, 3, 5, 10)]
-        seeds, plan = range(args.seeds or 3), args.plan
-    print(HEADER)
-    rows = run_catalogs(model, sizes, list(seeds), plan, args.time_limit)
+        rows = density(args)
     summary = summarise(rows)
     print(json.dumps(summary, indent=1))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"meta": meta, "summary": summary, "runs": rows}, f, indent=1)
-    if args.h5:
-        write_stats(args.h5, rows, meta)
-    if args.png:
-        density_figure(rows, args.png)
     return 0
+
+
+def density(args) -> list[dict]:
+    """The density sweep as an assignment batch (resumable ``--h5``), its rows and report."""
+    from astrobot_mnf.assignment.batch_job import make_spec
+    from astrobot_mnf.batch import load_batch, run_batch
+
+    if not args.h5:
+        sys.exit("density: --h5 FILE (the batch file) is required")
+    spec = make_spec(
+        read_layout(args.layout),
+        DENSITIES,
+        ("ilp", "greedy"),
+        args.seeds or 3,
+        time_limit_s=args.time_limit,
+        plan=args.plan,
+    )
+    run_batch(spec, args.h5, workers=args.workers, command_line=" ".join(["python", *sys.argv]))
+    if args.report:
+        from astrobot_mnf.viz.report import make_report
+
+        make_report(args.h5, args.report)
+    s = load_batch(args.h5).summary
+    rows = []
+    for i in range(len(s["job"])):
+        r = {k: v[i].item() for k, v in s.items()}
+        r.update(targets=r["catalog"], method=r["param_method"], density=r["param_density"])
+        r["assign_s"] = r["build_s"] + r["solve_s"]
+        if r["planned_completeness"] != r["planned_completeness"]:  # NaN: not planned
+            r["planned_completeness"] = None
+        rows.append(r)
+    print(HEADER)
+    for r in rows:
+        print(_line(r))
+    return rows
 
 
 if __name__ == "__main__":

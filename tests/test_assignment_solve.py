@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-import json
 
 import numpy as np
 import pytest
@@ -252,31 +251,3 @@ def test_exact_on_a_dense_catalog_proves_optimality_by_a_bound(demo):
     sol = solve_exact(p)
     assert sol.status in ("optimal_robot_bound", "optimal_restricted", "optimal_lp_bound")
     assert sol.weight == pytest.approx(solve_ilp(p).weight) and sol.gap == 0.0
-
-
-def test_stats_file_round_trip_and_figure(tmp_path):
-    from astrobot_mnf.assignment.stats_file import density_figure, read_stats, write_stats
-
-    rows = [
-        {
-            "density": d,
-            "seed": s,
-            "method": m,
-            "assigned_fraction": 0.5 + d / 40,
-            "weight": w,
-            "status": "optimal",
-            "idle": {"targets_taken": 2},
-            "planned_completeness": None,
-        }
-        for d in (0.5, 1.0, 10.0)
-        for s in (0, 1)
-        for m, w in (("ilp", 10.0), ("greedy", 9.0))
-    ]
-    write_stats(tmp_path / "s.h5", rows, {"command": "test", "layout": "demo-19"})
-    back, meta = read_stats(tmp_path / "s.h5")
-    assert meta["format"] == "astrobot-mnf-assignment-stats" and meta["layout"] == "demo-19"
-    assert len(back) == len(rows) and back[3]["method"] == rows[3]["method"]
-    assert back[0]["weight"] == 10.0 and np.isnan(back[0]["planned_completeness"])
-    assert json.loads(back[0]["idle"]) == {"targets_taken": 2}
-    fig = density_figure(rows, tmp_path / "d.png")
-    assert (tmp_path / "d.png").stat().st_size > 5_000 and len(fig.axes) == 2
