@@ -13,12 +13,6 @@ API; they are imported on first use, so ``import astrobot_mnf`` stays cheap.
 """
 
 from importlib import import_module
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("astrobot-mnf")
-except PackageNotFoundError:  # running from a source tree without installation
-    __version__ = "0.0.0+unknown"
 
 #: public name -> module that defines it
 _API = {
@@ -40,7 +34,20 @@ _API = {
 __all__ = ["__version__", *_API]
 
 
+def _version() -> str:
+    # importlib.metadata costs 40 ms to import; only --version and file metadata ask
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("astrobot-mnf")
+    except PackageNotFoundError:  # running from a source tree without installation
+        return "0.0.0+unknown"
+
+
 def __getattr__(name: str):
+    if name == "__version__":
+        globals()["__version__"] = value = _version()
+        return value
     if name in _API:
         value = getattr(import_module(_API[name]), name)
         globals()[name] = value

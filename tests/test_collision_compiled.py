@@ -227,4 +227,31 @@ def test_read_only_and_strided_inputs(models):
 
 
 def test_warm_up_returns_its_time():
-    assert 0.0 <= C.warm_up() < 600.0
+    from astrobot_mnf.collision.warmup import warm_up
+
+    assert 0.0 <= warm_up() < 600.0
+
+
+BLAS_PROBE_SCRIPT = """
+import sys
+import numpy as np
+from astrobot_mnf.collision.warmup import warm_up
+warm_up()
+skipped = "scipy.linalg" not in sys.modules
+import scipy.linalg  # the probe's block is lifted afterwards
+from numba import njit
+dot = njit(lambda a, b: np.dot(a, b))  # other jitted code still has BLAS
+ok = abs(dot(np.ones(3), np.arange(3.0)) - 3.0) < 1e-12
+print(skipped, ok, scipy.linalg.norm(np.ones(4)))
+"""
+
+
+def test_first_kernel_load_skips_the_blas_probe_without_side_effects():
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-c", BLAS_PROBE_SCRIPT], capture_output=True, text=True, timeout=300
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["True", "True", "2.0"]

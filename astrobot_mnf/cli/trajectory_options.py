@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from astrobot_mnf.trajectories import TOLERANCE_DEG
+from astrobot_mnf.trajectories.simplify import TOLERANCE_DEG
 
 
 def add_trajectory_options(p: argparse.ArgumentParser) -> None:

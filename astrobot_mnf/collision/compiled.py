@@ -146,23 +146,6 @@ def compiled_pair_clearances(
     return PairClearances(rr, g_i, g_j, rf, g_f, bd, g_b)
 
 
-def warm_up() -> float:
-    """Compile (or load from the on-disk cache) the kernel now; returns the seconds taken.
-
-    Meant for an install step or a worker's start-up, so that the first planning step
-    does not pay the compile time (seconds, once per install) or the load time.
-    """
-    import time
-
-    from astrobot_mnf.layout.hexgrid import preset_layout
-
-    t0 = time.perf_counter()
-    model = CollisionModel(preset_layout("demo-19"))
-    rows = (np.arange(len(model.rr_pairs)), np.arange(len(model.rf_pairs)), np.arange(2))
-    compiled_pair_clearances(model, model.prepare(model.arrays.fold), *rows, gradients=True)
-    return time.perf_counter() - t0
-
-
 # -- scalar geometry ----------------------------------------------------------
 @njit(cache=True, error_model="numpy")
 def _point_segment(px, py, ax, ay, bx, by):

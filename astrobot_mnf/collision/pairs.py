@@ -51,7 +51,8 @@ def _compiled_kernel():
             "loading the compiled kernels (the first run after installing compiles them)"
         )
         try:  # imported on first use: numba costs a few tenths of a second to import
-            from astrobot_mnf.collision.compiled import compiled_pair_clearances, warm_up
+            from astrobot_mnf.collision.compiled import compiled_pair_clearances
+            from astrobot_mnf.collision.warmup import warm_up
         except ImportError:
             _compiled = False
         else:

@@ -7,18 +7,27 @@ the motion (:mod:`.shortcut`) and simplifying it within a joint-angle tolerance
 (:mod:`.sampling`). See ``docs/trajectories.md``.
 """
 
-from astrobot_mnf.trajectories.build import TOLERANCE_DEG, build_trajectories
-from astrobot_mnf.trajectories.export import (
-    Trajectories,
-    read_json,
-    read_trajectories,
-    write_json,
-    write_trajectories,
-)
-from astrobot_mnf.trajectories.sampling import sample_knots, union_times
-from astrobot_mnf.trajectories.shortcut import ShortenConfig, shorten
-from astrobot_mnf.trajectories.simplify import rdp, simplify_field
-from astrobot_mnf.trajectories.timing import check_timing, lower_bound_s
+from importlib import import_module
+
+#: public name -> submodule that defines it (imported on first use, so the CLI can
+#: read ``TOLERANCE_DEG`` without loading the shortening and verification code)
+_NAMES = {
+    "TOLERANCE_DEG": "simplify",
+    "build_trajectories": "build",
+    "Trajectories": "export",
+    "read_json": "export",
+    "read_trajectories": "export",
+    "write_json": "export",
+    "write_trajectories": "export",
+    "sample_knots": "sampling",
+    "union_times": "sampling",
+    "ShortenConfig": "shortcut",
+    "shorten": "shortcut",
+    "rdp": "simplify",
+    "simplify_field": "simplify",
+    "check_timing": "timing",
+    "lower_bound_s": "timing",
+}
 
 __all__ = [
     "TOLERANCE_DEG",
@@ -37,3 +46,15 @@ __all__ = [
     "write_json",
     "write_trajectories",
 ]
+
+
+def __getattr__(name: str):
+    if name in _NAMES:
+        value = getattr(import_module(f"{__name__}.{_NAMES[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(__all__)

@@ -18,12 +18,10 @@ from astrobot_mnf.errors import InputError
 from astrobot_mnf.trajectories.export import Trajectories
 from astrobot_mnf.trajectories.sampling import sample_knots
 from astrobot_mnf.trajectories.shortcut import ShortenConfig, shorten
-from astrobot_mnf.trajectories.simplify import simplify_field
+from astrobot_mnf.trajectories.simplify import TOLERANCE_DEG, simplify_field
 from astrobot_mnf.trajectories.timing import check_timing, lower_bound_s
 from astrobot_mnf.validation import positive
 
-#: Default joint-angle tolerance of the simplification (deg).
-TOLERANCE_DEG = 0.1
 #: Rounds of tightening the tolerance of colliding robots before giving up.
 REPAIR_ROUNDS = 4
 

@@ -19,6 +19,9 @@ import numpy as np
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.validation import positive
 
+#: Default joint-angle tolerance of the simplification (deg).
+TOLERANCE_DEG = 0.1
+
 
 def _corners(t: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Indices of the samples where the slope changes (ends included)."""
