@@ -33,11 +33,6 @@ def test_table1_first_column_completes():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    reason="issue 12 is open: on some seeds an agent makes one contact step or MNF completeness "
-    "is below 0.99 (see docs/paper-reproduction.md, status); this test is the acceptance bar",
-    strict=False,
-)
 @pytest.mark.parametrize("column", range(4))
 def test_table1_columns_complete(column):
     got = [c for s in range(3) for c in _check(sc.TABLE1[column], 1000 * (column + 1) + s)]
@@ -45,11 +40,6 @@ def test_table1_columns_complete(column):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    reason="issue 12 is open: on some seeds an agent makes one contact step or MNF completeness "
-    "is below 0.99 (see docs/paper-reproduction.md, status); this test is the acceptance bar",
-    strict=False,
-)
 def test_table2_swarm_completes_for_every_coalition_count():
     got = [
         c
