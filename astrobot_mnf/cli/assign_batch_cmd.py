@@ -36,15 +36,10 @@ def register(sub) -> None:
         "--fields", type=int, default=3, help="catalogs per density and method (default 3)"
     )
     p.add_argument("--seed", type=int, default=0, help="batch seed (default 0)")
-    p.add_argument(
-        "--time-limit", type=float, default=10.0, help="ILP time limit per solve, s (default 10)"
-    )
-    p.add_argument(
-        "--max-rounds", type=int, default=4, help="plans before giving up what failed (default 4)"
-    )
-    p.add_argument("--no-plan", action="store_true", help="assign only: skip the plannability loop")
+    from astrobot_mnf.cli.assign_cmd import add_solve_options
     from astrobot_mnf.cli.batch_cmd import add_engine_options
 
+    add_solve_options(p)
     add_engine_options(p)
     p.set_defaults(func=_assign_batch)
 

@@ -22,15 +22,20 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--plot", metavar="PNG", help="draw the assignment to this PNG")
     p.add_argument("--method", choices=("ilp", "greedy"), default="ilp")
+    p.add_argument("--seed", type=int, default=0, help="planner seed (default 0)")
+    add_solve_options(p)
+    p.set_defaults(func=_assign)
+
+
+def add_solve_options(p) -> None:
+    """``--time-limit``, ``--max-rounds``, ``--no-plan`` (``assign`` and ``assign-batch``)."""
     p.add_argument(
         "--time-limit", type=float, default=10.0, help="ILP time limit per solve, s (default 10)"
     )
-    p.add_argument("--seed", type=int, default=0, help="planner seed (default 0)")
     p.add_argument(
         "--max-rounds", type=int, default=4, help="plans before giving up what failed (default 4)"
     )
     p.add_argument("--no-plan", action="store_true", help="assign only: skip the plannability loop")
-    p.set_defaults(func=_assign)
 
 
 def _assign(args: argparse.Namespace) -> int:
