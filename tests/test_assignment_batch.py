@@ -199,6 +199,7 @@ def test_report_of_an_unplanned_batch_says_so(demo_layout, tmp_path):
     run_batch(spec, tmp_path / "u.h5", workers=1, quiet=True)
     s = load_batch(tmp_path / "u.h5").summary
     assert np.isnan(s["planned_completeness"]).all() and (s["collisions"] == -1).all()
+    assert load_batch(tmp_path / "u.h5").failures() == {}
     r = make_report(tmp_path / "u.h5", tmp_path / "rep")
     assert r["paired"]["pairs"] == 0 and r["groups"][0]["planned"] == 0
     assert "not planned" in (tmp_path / "rep" / "report.md").read_text()

@@ -347,7 +347,10 @@ class Batch:
         counts: dict = {}
         with h5py.File(self.path, "r") as f:
             for job in self.summary["job"]:
-                fail = f["fields"][f"{int(job):06d}"]["failure"].asstr()[()]
+                g = f["fields"][f"{int(job):06d}"]
+                if "failure" not in g:  # an assignment job that was not planned
+                    continue
+                fail = g["failure"].asstr()[()]
                 for reason, n in zip(*np.unique(fail[fail != ""], return_counts=True), strict=True):
                     counts[str(reason)] = counts.get(str(reason), 0) + int(n)
         return dict(sorted(counts.items(), key=lambda kv: -kv[1]))
