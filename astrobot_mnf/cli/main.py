@@ -13,7 +13,6 @@ import importlib
 import importlib.util
 import sys
 
-from astrobot_mnf import __version__
 from astrobot_mnf.errors import InputError
 
 #: Subcommand modules, in the order ``--help`` lists them, with their one-line help.
@@ -41,6 +40,22 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
+class _Version(argparse.Action):
+    """``--version``, reading the installed version only when asked (importlib.metadata
+    costs 40 ms to import, a tenth of a run's start)."""
+
+    def __init__(
+        self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None
+    ):
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        import astrobot_mnf
+
+        sys.stdout.write(f"astrobot-mnf {astrobot_mnf.__version__}\n")
+        parser.exit()
+
+
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The argument parser; ``command`` names the one subcommand whose module is loaded.
 
@@ -51,7 +66,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         description="Coordinate robotic fiber positioners with meta navigation functions. "
         "'astrobot-mnf LAYOUT.json [options]' is short for 'astrobot-mnf run ...'.",
     )
-    parser.add_argument("--version", action="version", version=f"astrobot-mnf {__version__}")
+    parser.add_argument("--version", action=_Version, help="show the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in available_commands():
         if command is None or name == command:
