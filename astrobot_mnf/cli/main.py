@@ -27,6 +27,7 @@ COMMANDS = {
     "batch": "plan many fields (random or given) and parameter sweeps",
     "report": "figures and summary of a batch file",
     "paper": "reproduce the seed paper's simulations",
+    "build-kernels": "build the compiled kernels ahead of time (faster start, no numba)",
 }
 COMMAND_MODULES = tuple(COMMANDS)
 EXIT_BAD_INPUT = 2

@@ -4,21 +4,22 @@ The guard and the scene evaluate only the pairs that involve a moving robot;
 robots that have stopped cost nothing.
 
 :func:`pair_clearances` runs the compiled kernel
-(:mod:`astrobot_mnf.collision.compiled`) when numba is importable and the
-environment variable ``ASTROBOT_MNF_KERNEL`` is not ``numpy``;
+(:mod:`astrobot_mnf.collision.compiled`: its ahead-of-time build, else numba's JIT, see
+:mod:`astrobot_mnf.native`) when one is available and the environment variable
+``ASTROBOT_MNF_KERNEL`` is not ``numpy``;
 :func:`numpy_pair_clearances` is the reference implementation it is tested against.
 """
 
 from __future__ import annotations
 
 import logging
-import os
 from typing import NamedTuple
 
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.collision.model import Geometry
+from astrobot_mnf.native.kernels import KERNEL_ENV, kernel_mode  # noqa: F401 (re-exported)
 
 
 class PairClearances(NamedTuple):
@@ -37,27 +38,27 @@ def _take(g: Geometry, idx: np.ndarray) -> Geometry:
     return Geometry(g.seg[idx], g.base[idx], g.elbow[idx])
 
 
-#: Environment variable that selects the kernel: ``numpy`` forces the reference.
-KERNEL_ENV = "ASTROBOT_MNF_KERNEL"
-_compiled = None  # the compiled function once imported, False if numba is missing
+_compiled = None  # the compiled function once loaded, False if no compiled kernel exists
 
 
 def _compiled_kernel():
     global _compiled
     if _compiled is None:
-        # a stage line, shown only if this lasts: numba compiles the kernels on the
-        # first run after an install (tens of seconds) and loads them from its cache later
+        # a stage line, shown only if this lasts: without an ahead-of-time build numba
+        # compiles the kernels on the first run after an install (tens of seconds) and
+        # loads them from its cache later; an AOT build loads in milliseconds
         logging.getLogger("astrobot_mnf").info(
             "loading the compiled kernels (the first run after installing compiles them)"
         )
-        try:  # imported on first use: numba costs a few tenths of a second to import
-            from astrobot_mnf.collision.compiled import compiled_pair_clearances
-            from astrobot_mnf.collision.warmup import warm_up
-        except ImportError:
+        from astrobot_mnf.collision.compiled import compiled_pair_clearances
+        from astrobot_mnf.collision.warmup import warm_up
+
+        try:  # resolves to the AOT extension, or imports numba for the JIT
+            warm_up()
+        except ImportError:  # no AOT build and no numba: the numpy reference
             _compiled = False
         else:
             _compiled = compiled_pair_clearances
-            warm_up()
     return _compiled
 
 
@@ -82,9 +83,10 @@ def pair_clearances(
 
 
 def compiled_enabled() -> bool:
-    """Whether the compiled kernels run: numba is importable and ``ASTROBOT_MNF_KERNEL``
-    is not ``numpy`` (read on every call, so tests can switch per run)."""
-    return os.environ.get(KERNEL_ENV, "").lower() != "numpy" and bool(_compiled_kernel())
+    """Whether the compiled kernels run: an AOT build or numba exists and
+    ``ASTROBOT_MNF_KERNEL`` is not ``numpy`` (read on every call, so tests can switch per
+    run; a bad value raises :class:`~astrobot_mnf.errors.InputError`)."""
+    return kernel_mode() != "numpy" and bool(_compiled_kernel())
 
 
 def numpy_pair_clearances(

@@ -12,7 +12,8 @@ in one compiled pass (numba), used when the compiled kernels are enabled.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from astrobot_mnf.native import kernel
 
 
 def propose(q, grad, precond, lower, upper, goals, step_max, moving, escaping, esc_dir):
@@ -46,7 +47,12 @@ def propose(q, grad, precond, lower, upper, goals, step_max, moving, escaping, e
     return np.where(moving[:, None], np.clip(q + d, lower, upper), q)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(
+    args=(
+        "f8[:, ::1] f8[:, ::1] f8[::1] f8[:, ::1] f8[:, ::1] f8[:, ::1] f8 b1[::1] "
+        "b1[::1] f8[:, ::1]"
+    )
+)
 def propose_compiled(q, grad, precond, lower, upper, goals, step_max, moving, escaping, esc_dir):
     """:func:`propose` in one compiled pass (the same result bit for bit)."""
     n = q.shape[0]

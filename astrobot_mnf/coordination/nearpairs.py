@@ -12,7 +12,8 @@ selection in one compiled pass (numba), used when the compiled kernels are enabl
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from astrobot_mnf.native import kernel
 
 
 def near_pairs(model, moving, step, reach, cache, margin):
@@ -68,7 +69,9 @@ def near_pairs_compiled(model, moving, step, reach, cache, margin):
     return rr, rf, bd
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(
+    args=("b1[::1] f8[:, ::1] f8[:, ::1] intp[:, ::1] intp[:, ::1] f8[::1] f8[::1] f8[::1] f8 b1")
+)
 def _near(moving, step, reach, rr_pairs, rf_pairs, c_rr, c_rf, c_bd, margin, has_bd):
     n = moving.size
     b = np.empty(n)

@@ -16,7 +16,8 @@ The numpy path stays the reference (``ASTROBOT_MNF_KERNEL=numpy`` selects it).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from astrobot_mnf.native import kernel
 
 
 class CompiledMNFGradient:
@@ -80,7 +81,7 @@ def _terms(c: np.ndarray, scale: float, d_floor: float):
     return d**-2, -2.0 * d**-3
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _accumulate(table, rows, col, value, slope, g, scale, total, grad):
     # one bincount pass over the measured pairs, in their order; robot = table[row, col]
     for k in range(rows.size):
@@ -90,7 +91,14 @@ def _accumulate(table, rows, col, value, slope, g, scale, total, grad):
         grad[a, 1] += slope[k] * (g[k, 1] / scale)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(
+    args=(
+        "f8[:, ::1] f8[::1] f8[::1] f8[::1] f8[::1] f8[::1] f8[::1] intp[:, ::1] "
+        "intp[::1] f8[::1] f8[::1] f8[:, ::1] f8[:, ::1] intp[:, ::1] intp[::1] f8[::1] "
+        "f8[::1] f8[:, ::1] intp[:, ::1] intp[::1] f8[::1] f8[::1] f8[:, ::1] f8 f8 f8 "
+        "f8 f8"
+    )
+)
 def _gradient(
     e, en, peer, ia, radial, eia, radius, rr_pairs, rr, v_rr, s_rr, g_i, g_j,
     rf_pairs, rf, v_rf, s_rf, g_rf, bd_rows, bd, v_bd, s_bd, g_bd, scale, l1, l2, l3, beta,
