@@ -8,7 +8,9 @@ Every measurement runs in a fresh process (so peak RSS is that run's own):
    (``ASTROBOT_MNF_KERNEL=numpy``), interleaved; steps, reached sets and min clearance
    must agree; CPU and wall per field of both.
 2. ``start``: ``astrobot-mnf --help`` and ``astrobot-mnf sdss-v-like --seed 1 --json``
-   as whole processes (warm numba cache), median of ``--repeat``.
+   as whole processes (warm caches), the latter with the ahead-of-time kernels
+   (``ASTROBOT_MNF_KERNEL=aot``, run ``astrobot-mnf build-kernels`` first) and with
+   numba's JIT, interleaved; median and best of ``--repeat``, CPU time too.
 3. ``scale``: one field each of sdss-v-like, desi-5000 (and ``--big`` layouts):
    planning + verification wall (``wall_s``), CPU, microseconds per robot-step, peak RSS.
 
@@ -22,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -90,27 +93,52 @@ def reference(rows: list) -> None:
             )
 
 
+def _process(args: list, kernel: str | None) -> tuple[float, float, str]:
+    """Wall and CPU (user + system) seconds of one whole ``astrobot-mnf`` process."""
+    env = dict(os.environ)
+    if kernel is not None:
+        env["ASTROBOT_MNF_KERNEL"] = kernel
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run(
+        [sys.executable, "-m", "astrobot_mnf", *args], capture_output=True, text=True, env=env
+    )
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode:
+        raise SystemExit(proc.stderr)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, proc.stdout
+
+
 def start(rows: list, repeat: int) -> None:
-    """Whole-process wall of --help and of one sdss-v-like field (warm cache)."""
-    exe = [sys.executable, "-m", "astrobot_mnf"]
-    for label, args in (
-        ("--help", ["--help"]),
-        ("sdss-v-like field", ["sdss-v-like", "--seed", "1", "--json"]),
-    ):
-        walls, inner = [], []
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            proc = subprocess.run([*exe, *args], capture_output=True, text=True)
-            walls.append(time.perf_counter() - t0)
-            if args[0] != "--help":
-                inner.append(json.loads(proc.stdout)["wall_s"])
-        row = {"kind": "start", "what": label, "process_wall_s": statistics.median(walls)}
-        if inner:
-            row["planning_wall_s"] = statistics.median(inner)
+    """Whole-process wall and CPU of --help and of one sdss-v-like field (warm caches):
+    the ahead-of-time kernels against numba's JIT, interleaved (``build-kernels`` first)."""
+    cases = [("--help", ["--help"], None)] + [
+        (f"sdss-v-like field, {k}", ["sdss-v-like", "--seed", "1", "--json"], k)
+        for k in ("aot", "jit")
+    ]
+    got: dict = {label: [] for label, _, _ in cases}
+    for _ in range(repeat):
+        for label, args, kernel in cases:
+            got[label].append(_process(args, kernel))
+    for label, args, _ in cases:
+        runs = got[label]
+        walls, cpus = [r[0] for r in runs], [r[1] for r in runs]
+        row = {
+            "kind": "start",
+            "what": label,
+            "process_wall_s": statistics.median(walls),
+            "process_wall_best_s": min(walls),
+            "process_cpu_best_s": min(cpus),
+        }
+        if args[0] != "--help":
+            row["planning_wall_s"] = statistics.median(json.loads(r[2])["wall_s"] for r in runs)
         rows.append(row)
         print(
-            f"process {label:20} {row['process_wall_s']:.3f} s"
-            + (f" (planning + verification {row['planning_wall_s']:.3f} s)" if inner else "")
+            f"process {label:26} wall median {row['process_wall_s']:.3f} s, best "
+            f"{row['process_wall_best_s']:.3f} s, CPU best {row['process_cpu_best_s']:.3f} s"
+            + (f" (planning + verification {row['planning_wall_s']:.3f} s)" if len(row) > 5 else "")
         )
 
 
