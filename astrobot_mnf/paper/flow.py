@@ -23,7 +23,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from astrobot_mnf.coordination.gradient import check_fraction, safe_arrivals, start
+from astrobot_mnf.coordination.gradient import (
+    check_fraction,
+    limit_to_clearance,
+    safe_arrivals,
+    start,
+)
 from astrobot_mnf.validation import integer, positive
 
 
@@ -54,10 +59,11 @@ class FlowConfig:
     deadlock_time_fraction : float
         See ``deadlock_threshold`` (> 0).
     clearance_fraction : float or None
-        If set (in (0, 1)), a step is also short enough that no agent moves more
-        than this fraction of its nearest clearance (the step stays shared by all
-        agents, so flow time stays the true time); below 1/2 no pair can reach
-        contact in one Euler step.
+        If set (in (0, 1)), an agent whose Euler step would be longer than this
+        fraction of its nearest clearance moves only that far (a speed saturation
+        near contact; every other agent follows the flow); below 1/2 no pair can
+        reach contact in one step. Shortening the shared step instead lets one
+        agent squeezed between two objects freeze the flow's clock for everyone.
     """
 
     gain: float = 1.0
@@ -146,14 +152,10 @@ def gradient_flow(scene, potential, config: FlowConfig, q0: np.ndarray) -> FlowR
         reversed_ = np.any(np.einsum("ij,ij->i", vel, last_vel) < 0)
         scale = max(scale * 0.5, 1e-4) if reversed_ else min(1.0, scale * 1.25)
         last_vel = vel
-        speed = np.linalg.norm(vel, axis=1)
-        vmax = float(np.max(speed))
+        vmax = float(np.max(np.linalg.norm(vel, axis=1)))
         dt = config.dt_max if vmax <= 0 else min(config.dt_max, scale * config.s_max / vmax)
-        if config.clearance_fraction is not None and vmax > 0:
-            room = config.clearance_fraction * np.maximum(scene.nearest_clearance(dist), 0.0)
-            fast = speed > 0
-            dt = min(dt, float(np.min(room[fast] / speed[fast])))
-        q = np.clip(q + dt * vel, scene.lower, scene.upper)
+        move = limit_to_clearance(scene, dist, dt * vel, config.clearance_fraction)
+        q = np.clip(q + move, scene.lower, scene.upper)
         t += dt
         err = np.linalg.norm(q - targets, axis=1)
         arrive = moving & (err <= config.tolerance)

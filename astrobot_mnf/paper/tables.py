@@ -117,6 +117,7 @@ def method_settings() -> dict:
     """
     return {
         "clearance_fraction": sc.CLEARANCE_FRACTION,
+        "flow_clearance_rule": "per-agent",
         "contact_clearance": sc.CONTACT_CLEARANCE,
         "cp_spacing": sc.CP_SPACING,
     }
