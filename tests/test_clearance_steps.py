@@ -104,3 +104,15 @@ def test_bad_fraction_names_the_field(bad):
         CoordinatorConfig(clearance_fraction=bad)
     with pytest.raises(InputError, match="clearance_fraction"):
         FlowConfig(clearance_fraction=bad)
+
+
+def test_a_squeezed_pair_does_not_stop_the_flow_clock_for_the_others():
+    # Agents 0 and 1 push head-on into each other (blind potential) and stall face to
+    # face; agent 2, far away, must still follow the flow dq/dt = -(q - t), whose
+    # error decays as exp(-t): it arrives at flow time ln(|e0| / tolerance).
+    scene = PointScene([[4.0, 1.0], [1.0, 1.0], [8.0, 6.0]], np.zeros((0, 2)), (10.0, 8.0), 0.2)
+    q0 = np.array([[1.0, 1.0], [4.0, 1.0], [5.0, 6.0]])
+    cfg = FlowConfig(s_max=0.02, max_steps=5000, deadlock_window=200, clearance_fraction=0.4)
+    run = gradient_flow(scene, Attraction(scene.targets), cfg, q0)
+    assert run.collisions == 0 and not run.reached[:2].any() and run.reached[2]
+    assert run.times[2] == pytest.approx(np.log(3.0 / cfg.tolerance), rel=0.05)
