@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 
 from astrobot_mnf.coordination.gradient import (
+    CONTACT_EPS,
     CoordinatorConfig,
+    clearance_room,
     coordinate,
     limit_to_clearance,
     safe_arrivals,
@@ -116,3 +118,22 @@ def test_a_squeezed_pair_does_not_stop_the_flow_clock_for_the_others():
     run = gradient_flow(scene, Attraction(scene.targets), cfg, q0)
     assert run.collisions == 0 and not run.reached[:2].any() and run.reached[2]
     assert run.times[2] == pytest.approx(np.log(3.0 / cfg.tolerance), rel=0.05)
+
+
+def test_a_pair_pushing_for_hundreds_of_steps_never_reaches_round_off_contact():
+    # Each step closes the gap of two agents pushing head-on by 5x; without the
+    # CONTACT_EPS stop the gap reaches round-off (reads as contact) in ~20 steps.
+    scene, q0 = head_on()
+    cfg = CoordinatorConfig(
+        max_step=0.3, max_steps=400, deadlock_window=1000, clearance_fraction=0.4
+    )
+    run = coordinate(scene, Attraction(scene.targets), cfg, q0)
+    assert run.steps == 400 and run.collisions == 0
+    assert min_gap(scene, run.paths) > 0.1 * CONTACT_EPS
+
+
+def test_clearance_room_stops_at_contact_eps():
+    near = np.array([1.0, 2 * CONTACT_EPS, CONTACT_EPS, 0.0, -1.0, np.inf])
+    np.testing.assert_array_equal(
+        clearance_room(near, 0.5), [0.5, CONTACT_EPS, 0.0, 0.0, 0.0, np.inf]
+    )

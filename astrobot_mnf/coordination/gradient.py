@@ -91,6 +91,19 @@ def check_fraction(value) -> None:
         raise InputError(f"clearance_fraction: expected None or a number in (0, 1), got {value!r}")
 
 
+#: Below this clearance an agent under a clearance limit does not move at all. In exact
+#: arithmetic the limit alone keeps every clearance positive; in floating point a pair
+#: that keeps pushing shrinks its gap by 5x per step and reaches round-off (about 1e-16
+#: of a centre distance near 0.4) in some twenty steps, which reads as contact.
+CONTACT_EPS = 1e-9
+
+
+def clearance_room(near: np.ndarray, fraction: float) -> np.ndarray:
+    """How far each agent may move: ``fraction`` of its nearest clearance, 0 at or below
+    :data:`CONTACT_EPS`."""
+    return np.where(near > CONTACT_EPS, fraction * near, 0.0)
+
+
 def limit_to_clearance(scene: Scene, dist, step: np.ndarray, fraction) -> np.ndarray:
     """Shorten each row of ``step`` to at most ``fraction`` of that agent's nearest clearance.
 
@@ -98,7 +111,7 @@ def limit_to_clearance(scene: Scene, dist, step: np.ndarray, fraction) -> np.nda
     """
     if fraction is None:
         return step
-    room = fraction * np.maximum(scene.nearest_clearance(dist), 0.0)
+    room = clearance_room(scene.nearest_clearance(dist), fraction)
     length = np.linalg.norm(step, axis=1)
     scale = np.where(length > room, room / np.maximum(length, 1e-300), 1.0)
     return step * scale[:, None]
@@ -113,7 +126,7 @@ def safe_arrivals(scene: Scene, q, targets, arrive, fraction) -> np.ndarray:
     """
     if fraction is None or not arrive.any():
         return arrive
-    room = fraction * np.maximum(scene.nearest_clearance(scene.distances(q)), 0.0)
+    room = clearance_room(scene.nearest_clearance(scene.distances(q)), fraction)
     return arrive & (np.linalg.norm(q - targets, axis=1) <= room)
 
 

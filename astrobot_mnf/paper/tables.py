@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from astrobot_mnf.coordination.gradient import CONTACT_EPS
 from astrobot_mnf.paper import scenarios as sc
 from astrobot_mnf.paper.engine import load, run_seeds
 from astrobot_mnf.paper.metrics import mean_ci
@@ -118,6 +119,7 @@ def method_settings() -> dict:
     return {
         "clearance_fraction": sc.CLEARANCE_FRACTION,
         "flow_clearance_rule": "per-agent",
+        "contact_eps": CONTACT_EPS,
         "contact_clearance": sc.CONTACT_CLEARANCE,
         "cp_spacing": sc.CP_SPACING,
     }
