@@ -184,17 +184,11 @@ def main(argv=None) -> int:
         "layout": args.layout,
         "machine": platform.platform(),
     }
-    if args.mode == "large":
-        out = large(args)
+    if args.mode in ("large", "loop"):
+        out = {"large": large, "loop": loop}[args.mode](args)
         if args.json:
             with open(args.json, "w") as f:
-                json.dump({"meta": meta, "large": out}, f, indent=1)
-        return 0
-    if args.mode == "loop":
-        out = loop(args)
-        if args.json:
-            with open(args.json, "w") as f:
-                json.dump({"meta": meta, "loop": out}, f, indent=1)
+                json.dump({"meta": meta, args.mode: out}, f, indent=1)
         return 0
     if args.mode == "acceptance":
         model = CollisionModel(read_layout(args.layout))

@@ -60,16 +60,16 @@ def _task(table: int, seed: int, options: dict, path: str) -> int:
     return seed
 
 
-def _current(path: Path, options: dict | None) -> bool:
-    """Whether the seed file at ``path`` exists and was made with ``options``."""
+def _read_current(path: Path, options: dict | None) -> dict | None:
+    """The seed file at ``path`` if it exists and was made with ``options`` (any options
+    when None), else None (missing, unreadable or stale: run it again)."""
     if not path.exists():
-        return False
-    if options is None:
-        return True
+        return None
     try:
-        return json.loads(path.read_text()).get("options") == options
+        data = json.loads(path.read_text())
     except (OSError, ValueError):
-        return False  # unreadable: run it again
+        return None
+    return data if options is None or data.get("options") == options else None
 
 
 def pending(table: int, seeds, out, options: dict | None = None) -> list[int]:
@@ -77,7 +77,7 @@ def pending(table: int, seeds, out, options: dict | None = None) -> list[int]:
 
     ``options=None`` accepts any existing file.
     """
-    return [s for s in seeds if not _current(seed_path(out, table, s), options)]
+    return [s for s in seeds if _read_current(seed_path(out, table, s), options) is None]
 
 
 def run_seeds(
@@ -150,9 +150,5 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
 
 def load(table: int, seeds, out, options: dict | None = None) -> list[dict]:
     """The result files of ``seeds`` that exist (made with ``options``), in seed order."""
-    rows = []
-    for s in seeds:
-        p = seed_path(out, table, s)
-        if _current(p, options):
-            rows.append(json.loads(p.read_text()))
-    return rows
+    rows = (_read_current(seed_path(out, table, s), options) for s in seeds)
+    return [r for r in rows if r is not None]
