@@ -87,10 +87,20 @@ def nearest_distance(points: np.ndarray) -> np.ndarray:
 
 
 def _sorted_unique(pair: np.ndarray) -> np.ndarray:
+    """Rows of ``pair`` (non-negative ints) sorted lexicographically, duplicates dropped.
+
+    Duplicates come only from coincident cells. One integer key per row instead of
+    ``np.unique(axis=0)``, which imports numpy.ma (a tenth of numpy's import).
+    """
     if not len(pair):
         return np.zeros((0, 2), np.intp)
-    pair = np.unique(pair, axis=0)  # sorted rows; duplicates only from coincident cells
-    return pair.astype(np.intp)
+    pair = pair.astype(np.int64)
+    key = pair[:, 0] * (int(pair[:, 1].max()) + 1) + pair[:, 1]
+    order = np.argsort(key, kind="stable")
+    key = key[order]
+    first = np.ones(len(key), dtype=bool)
+    first[1:] = key[1:] != key[:-1]
+    return pair[order[first]].astype(np.intp)
 
 
 def _candidates(a, b, radius, offsets, same):

@@ -133,6 +133,14 @@ def test_offline_robots_use_parked_angles_and_zero_gradients():
     ref = m.clearances(np.array([[0.0, 1.0], m.arrays.parked[1]]))
     assert c.rr[0] == ref.rr[0]
     assert np.all(c.rr_grad_j == 0) and np.any(c.rr_grad_i != 0)
+    # prepare parks the offline robot without touching the caller's array, and passes the
+    # angles of an all-online layout through unchanged
+    before = a.copy()
+    np.testing.assert_array_equal(m.prepare(a), [[0.0, 1.0], m.arrays.parked[1]])
+    np.testing.assert_array_equal(a, before)
+    online = CollisionModel(Layout(robots=(r0, g.to_robot(1, 22.4, 0.0))))
+    np.testing.assert_array_equal(online.prepare(a), a)
+    assert online.colliding(a).rr.tolist() == (online.clearances(a).rr < 0).tolist()
 
 
 def test_bad_input_raises(sdss):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 
 import pytest
 
@@ -52,6 +53,23 @@ def test_per_robot_override(demo_layout):
     assert lay.robots[3].beta_len == 14.0
     assert lay.robots[0].beta_len == 15.0
     assert lay.robots[4].offline and lay.arrays.offline.sum() == 1
+
+
+def test_defaults_are_read_once_and_overrides_stay_per_robot(demo_layout):
+    # values from robot_defaults are parsed once and shared; a robot's own value is its own
+    doc = layout_to_dict(demo_layout)
+    doc["robots"][2]["beta_collision"] = {"start": 0.0, "end": 12.0, "radius": 1.5}
+    doc["robots"][6]["fold"] = [10.0, 170.0]
+    lay = layout_from_dict(doc)
+    caps = [r.beta_collision for r in lay.robots]
+    assert caps[2].end == 12.0 and caps[2].radius == 1.5
+    assert all(c is caps[0] for k, c in enumerate(caps) if k != 2)
+    assert lay.robots[6].fold == pytest.approx((math.radians(10.0), math.radians(170.0)))
+    assert lay.robots[5].fold == lay.robots[7].fold != lay.robots[6].fold
+    # a bad override is reported at the robot, after good defaults were shared
+    doc["robots"][8]["beta_collision"] = {"start": 0.0, "end": -1.0, "radius": 1.5}
+    with pytest.raises(LayoutError, match=r"\$\.robots\[8\]\.beta_collision\.end"):
+        layout_from_dict(doc)
 
 
 def test_schema_accepts_presets():

@@ -52,3 +52,14 @@ def test_far_apart_clusters_and_degenerate_radius():
     np.testing.assert_array_equal(close_pairs(pts, 1.0), [[0, 1], [2, 3]])
     assert close_pairs(pts, 0.0).shape == (0, 2)
     assert cross_pairs(pts, np.zeros((0, 2)), 1.0).shape == (0, 2)
+
+
+@settings(max_examples=100, deadline=None)
+@given(rows=st.lists(st.tuples(st.integers(0, 50), st.integers(0, 50)), min_size=1, max_size=80))
+def test_sorted_unique_equals_numpy_unique_rows(rows):
+    from astrobot_mnf.spatial import _sorted_unique
+
+    pair = np.array(rows, dtype=np.intp)
+    got = _sorted_unique(pair)
+    assert got.dtype == np.intp
+    np.testing.assert_array_equal(got, np.unique(pair, axis=0))

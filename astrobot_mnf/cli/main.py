@@ -14,6 +14,9 @@ import importlib.util
 import sys
 
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.threads import limit_threads
+
+limit_threads()  # before any subcommand imports numpy
 
 #: Subcommand modules, in the order ``--help`` lists them, with their one-line help.
 #: Only the module of the command being run is imported (``--help`` imports none), so

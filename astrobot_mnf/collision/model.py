@@ -99,6 +99,7 @@ class CollisionModel:
         self.cap_span = np.stack([arr.alpha_capsule[:, :2], arr.beta_capsule[:, :2]], axis=1)
         self.radius = np.stack([arr.alpha_capsule[:, 2], arr.beta_capsule[:, 2]], axis=1) + buffer
         self.online = ~arr.offline
+        self._all_online = bool(self.online.all())
         self.fiducial_xy, self.fiducial_radius = layout.fiducial_arrays
         self.field_radius = layout.field_radius
         bs = np.abs(arr.beta_capsule[:, :2]).max(1)
@@ -150,6 +151,8 @@ class CollisionModel:
         if not np.isfinite(ang).all():
             bad = int(np.argwhere(~np.isfinite(ang))[0, 0])
             raise InputError(f"angles: non-finite value for robot index {bad}")
+        if self._all_online:  # nothing to park (the common case): no copy
+            return ang
         return np.where(self.online[:, None], ang, self.arrays.parked)
 
     # -- geometry ------------------------------------------------------------
@@ -269,9 +272,15 @@ class CollisionModel:
         return Clearances(rr, wi, wj, gri, grj, rf, wf, grf, bd, gbd)
 
     def colliding(self, angles) -> CollisionMasks:
-        """Masks of pairs (and robots vs the boundary) with clearance < 0."""
-        c = self.clearances(angles, gradients=False)
-        bd = c.boundary < 0 if c.boundary is not None else np.zeros(self.n_robots, bool)
+        """Masks of pairs (and robots vs the boundary) with clearance < 0.
+
+        Through the compiled kernel when it is enabled (the same values as
+        :meth:`clearances`; see :func:`~astrobot_mnf.collision.pairs.all_clearances`).
+        """
+        from astrobot_mnf.collision.pairs import all_clearances  # pairs imports this module
+
+        c = all_clearances(self, angles)
+        bd = c.bd < 0 if c.bd is not None else np.zeros(self.n_robots, bool)
         return CollisionMasks(c.rr < 0, c.rf < 0, bd)
 
     def robots_in_collision(self, angles) -> np.ndarray:

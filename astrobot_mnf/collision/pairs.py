@@ -52,8 +52,12 @@ def _compiled_kernel():
         )
         from astrobot_mnf.collision.compiled import compiled_pair_clearances
         from astrobot_mnf.collision.warmup import warm_up
+        from astrobot_mnf.native.kernels import aot_loaded
 
-        try:  # resolves to the AOT extension, or imports numba for the JIT
+        if aot_loaded("astrobot_mnf.collision.compiled"):
+            _compiled = compiled_pair_clearances  # nothing to compile or load: no warm-up
+            return _compiled
+        try:  # imports numba for the JIT and compiles or loads its cache
             warm_up()
         except ImportError:  # no AOT build and no numba: the numpy reference
             _compiled = False

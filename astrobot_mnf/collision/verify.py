@@ -165,7 +165,9 @@ def verify(
     scr = _Screen(model, traj, kinds)
     checker = _Checker(model, traj)
     collisions: list[Collision] = []
-    coarse = np.unique(np.r_[np.arange(0, T, stride), T - 1])
+    coarse = np.arange(0, T, stride)  # every stride-th sample, and the last
+    if coarse[-1] != T - 1:
+        coarse = np.append(coarse, T - 1)
     c0 = scr.sample(scr.prepared(0, 0)[0])
     min_c = _min(c0)
     for t0, t1 in zip(coarse[:-1].tolist(), coarse[1:].tolist(), strict=True):

@@ -113,8 +113,9 @@ def descend(
         )  # fmt: skip
         q, level = guard(q, prop, moving)
         fallbacks += np.bincount(level[moving], minlength=len(FALLBACKS))
-        err = np.linalg.norm(q - goals, axis=1)
-        reached |= moving & np.all(q == goals, axis=1)
+        e = q - goals
+        err = np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1])  # = norm(axis=1), bit for bit
+        reached |= moving & (e[:, 0] == 0) & (e[:, 1] == 0)
         # progress means gaining 1 % of a step on the best so far: robots creeping
         # by the guard's shortest moves are stuck, not converging
         better = err < best - 0.01 * step_max

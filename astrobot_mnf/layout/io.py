@@ -137,7 +137,8 @@ def layout_from_dict(doc: Any) -> Layout:
         raise LayoutError(f"$.robots: expected a list, got {_kind(robots_raw)}")
     if not robots_raw:
         raise LayoutError("$.robots: empty list (a layout needs at least one robot)")
-    robots = [_robot(entry, defaults, f"$.robots[{k}]") for k, entry in enumerate(robots_raw)]
+    memo: dict = {}  # values taken from robot_defaults, read once for all robots
+    robots = [_robot(entry, defaults, f"$.robots[{k}]", memo) for k, entry in enumerate(robots_raw)]
 
     fid_raw = doc.get("fiducials", [])
     if not isinstance(fid_raw, list):
@@ -157,7 +158,7 @@ def layout_from_dict(doc: Any) -> Layout:
         raise LayoutError(f"$.{exc.detail}") from None
 
 
-def _robot(entry: Any, defaults: dict, path: str) -> Robot:
+def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> Robot:
     if not isinstance(entry, dict):
         raise LayoutError(f"{path}: expected an object, got {_kind(entry)}")
     _unknown(entry, _ROBOT_KEYS, path)
@@ -178,17 +179,26 @@ def _robot(entry: Any, defaults: dict, path: str) -> Robot:
     offline = merged["offline"]
     if not isinstance(offline, bool):
         raise LayoutError(f"{where('offline')}: expected true or false, got {offline!r}")
-    nums = {
-        k: _num(merged[k], where(k)) for k in ("x", "y", "orientation", "alpha_len", "beta_len")
-    }
-    pairs = {k: _deg_pair(merged[k], where(k)) for k in ("alpha_limits", "beta_limits", "fold")}
+    memo = {} if memo is None else memo
+
+    def read(key, parse):
+        # a value of the robot's own is read here; one from the defaults (the same for
+        # every robot, with the same error path) is read once and shared
+        if key in entry:
+            return parse(entry[key], f"{path}.{key}")
+        if key not in memo:
+            memo[key] = parse(merged[key], where(key))
+        return memo[key]
+
+    nums = {k: read(k, _num) for k in ("x", "y", "orientation", "alpha_len", "beta_len")}
+    pairs = {k: read(k, _deg_pair) for k in ("alpha_limits", "beta_limits", "fold")}
     for key in ("alpha_limits", "beta_limits"):
         lo, hi = merged[key]
         if hi <= lo:
             raise LayoutError(f"{where(key)}: empty joint range [{lo!r}, {hi!r}] (need min < max)")
     off_angles = merged["offline_angles"]
     if off_angles is not None:
-        off_angles = _deg_pair(off_angles, where("offline_angles"))
+        off_angles = read("offline_angles", _deg_pair)
     for key in ("fold", "offline_angles"):
         if merged[key] is None:
             continue
@@ -198,11 +208,11 @@ def _robot(entry: Any, defaults: dict, path: str) -> Robot:
                 f"{where(key)}: ({a!r}, {b!r}) deg is outside the joint limits "
                 f"alpha {lim_a!r}, beta {lim_b!r}"
             )
-    beta_cap = _capsule(merged["beta_collision"], where("beta_collision"))
+    beta_cap = read("beta_collision", _capsule)
     alpha_cap = merged["alpha_collision"]
     if alpha_cap is not None:
-        alpha_cap = _capsule(alpha_cap, where("alpha_collision"))
-    fibers = _fibers(merged["fibers"], where("fibers"))
+        alpha_cap = read("alpha_collision", _capsule)
+    fibers = read("fibers", _fibers)
     try:
         return Robot(
             id=rid,

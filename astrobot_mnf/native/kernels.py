@@ -234,6 +234,15 @@ def _constants(module: str) -> dict:
     return {n: g[n] for n in names if isinstance(g.get(n), bool | int | float)}
 
 
+def aot_loaded(module: str) -> bool:
+    """Whether calls to ``module``'s entry points go to its AOT extension (loading it).
+
+    True when ``ASTROBOT_MNF_KERNEL`` allows the AOT build (auto or aot) and a build
+    for the module's current source exists.
+    """
+    return kernel_mode() in ("auto", "aot") and load_extension(module) is not None
+
+
 def load_extension(module: str):
     """The AOT extension of ``module`` for its current source, or None (absent or stale)."""
     if module in _EXTENSIONS:

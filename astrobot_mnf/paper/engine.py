@@ -20,9 +20,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
 from astrobot_mnf.errors import InputError
-
-#: Thread limits for the workers (numpy would otherwise oversubscribe the cores).
-THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+from astrobot_mnf.threads import limit_threads
 
 
 def seed_path(out: str | Path, table: int, seed: int) -> Path:
@@ -39,8 +37,7 @@ def _write_atomic(path: Path, data: dict) -> None:
 
 def _watch_parent(parent: int) -> None:
     """Worker initializer: exit as soon as the parent process is gone."""
-    for var in THREAD_VARS:
-        os.environ.setdefault(var, "1")
+    limit_threads()  # numpy would otherwise oversubscribe the cores
 
     def watch():
         while True:

@@ -67,7 +67,9 @@ class AstrobotScene(Scene):
         so the same :class:`~astrobot_mnf.collision.pairs.PairSet` object is kept.
         """
         live = np.asarray(live, dtype=bool)
-        if getattr(self, "live", None) is not None and np.array_equal(live, self.live):
+        old = getattr(self, "live", None)
+        # called every step: a byte comparison is a fraction of np.array_equal's cost
+        if old is not None and old.shape == live.shape and old.tobytes() == live.tobytes():
             return
         self.live = live.copy()
         self.live_pairs = live_pairs(self.model, self.live)
