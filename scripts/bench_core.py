@@ -10,7 +10,10 @@ Every measurement runs in a fresh process (so peak RSS is that run's own):
 2. ``start``: ``astrobot-mnf --help`` and ``astrobot-mnf sdss-v-like --seed 1 --json``
    as whole processes (warm caches), the latter with the ahead-of-time kernels
    (``ASTROBOT_MNF_KERNEL=aot``, run ``astrobot-mnf build-kernels`` first) and with
-   numba's JIT, interleaved; median and best of ``--repeat``, CPU time too.
+   numba's JIT, interleaved; median and best of ``--repeat``, CPU time too. With
+   ``--baseline DIR`` (a checkout of another commit, e.g. ``git worktree add DIR REV``)
+   the field also runs from that tree's sources in the same rounds, so the two
+   commits are compared on the same machine state.
 3. ``scale``: one field each of sdss-v-like, desi-5000 (and ``--big`` layouts):
    planning + verification wall (``wall_s``), CPU, microseconds per robot-step, peak RSS.
 
@@ -28,6 +31,7 @@ import resource
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -93,15 +97,24 @@ def reference(rows: list) -> None:
             )
 
 
-def _process(args: list, kernel: str | None) -> tuple[float, float, str]:
-    """Wall and CPU (user + system) seconds of one whole ``astrobot-mnf`` process."""
+def _process(args: list, kernel: str | None, tree: str | None = None):
+    """Wall and CPU (user + system) seconds of one whole ``astrobot-mnf`` process
+    (importing the package from ``tree`` when given), and its stdout."""
     env = dict(os.environ)
     if kernel is not None:
         env["ASTROBOT_MNF_KERNEL"] = kernel
+    if tree is not None:
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, (tree, env.get("PYTHONPATH"))))
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run(
-        [sys.executable, "-m", "astrobot_mnf", *args], capture_output=True, text=True, env=env
+        [sys.executable, "-m", "astrobot_mnf", *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        # not the repository: "python -m" puts the working directory first on sys.path,
+        # ahead of PYTHONPATH, so a baseline tree would import this checkout instead
+        cwd=tempfile.gettempdir(),
     )
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -111,18 +124,21 @@ def _process(args: list, kernel: str | None) -> tuple[float, float, str]:
     return wall, cpu, proc.stdout
 
 
-def start(rows: list, repeat: int) -> None:
+def start(rows: list, repeat: int, baseline: str | None = None) -> None:
     """Whole-process wall and CPU of --help and of one sdss-v-like field (warm caches):
-    the ahead-of-time kernels against numba's JIT, interleaved (``build-kernels`` first)."""
-    cases = [("--help", ["--help"], None)] + [
-        (f"sdss-v-like field, {k}", ["sdss-v-like", "--seed", "1", "--json"], k)
-        for k in ("aot", "jit")
+    the ahead-of-time kernels against numba's JIT, interleaved (``build-kernels`` first),
+    and the AOT field from the ``baseline`` tree when given (its kernels auto-selected)."""
+    field = ["sdss-v-like", "--seed", "1", "--json"]
+    cases = [("--help", ["--help"], None, None)] + [
+        (f"sdss-v-like field, {k}", field, k, None) for k in ("aot", "jit")
     ]
-    got: dict = {label: [] for label, _, _ in cases}
+    if baseline is not None:
+        cases.append(("sdss-v-like field, baseline", field, None, baseline))
+    got: dict = {case[0]: [] for case in cases}
     for _ in range(repeat):
-        for label, args, kernel in cases:
-            got[label].append(_process(args, kernel))
-    for label, args, _ in cases:
+        for label, args, kernel, tree in cases:
+            got[label].append(_process(args, kernel, tree))
+    for label, args, _, _ in cases:
         runs = got[label]
         walls, cpus = [r[0] for r in runs], [r[1] for r in runs]
         row = {
@@ -171,6 +187,7 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--only", choices=("reference", "start", "scale"))
     ap.add_argument("--big", nargs="*", default=[], help="more layout files for the scale table")
+    ap.add_argument("--baseline", help="a checkout of another commit to time the start against")
     args = ap.parse_args()
     desi = Path("/tmp/astrobot-bench/desi-5000.json")
     if not desi.exists():
@@ -193,7 +210,7 @@ def main() -> int:
     if args.only in (None, "reference"):
         reference(rows)
     if args.only in (None, "start"):
-        start(rows, args.repeat)
+        start(rows, args.repeat, args.baseline)
     if args.only in (None, "scale"):
         scale(rows, ["sdss-v-like", str(desi), *args.big])
     if args.json:

@@ -9,8 +9,9 @@ import astrobot_mnf as am
 from astrobot_mnf.collision.pairs import ClearanceCache
 from astrobot_mnf.coordination import RunConfig, run_random_field
 from astrobot_mnf.coordination.direction import propose, propose_compiled
+from astrobot_mnf.coordination.guard import FALLBACKS, MARGIN, STAY, MotionGuard
 from astrobot_mnf.coordination.guarded import make_potential
-from astrobot_mnf.coordination.nearpairs import near_pairs, near_pairs_compiled
+from astrobot_mnf.coordination.nearpairs import near_pairs
 from astrobot_mnf.potentials.compiled import CompiledMNFGradient
 from astrobot_mnf.scenes.astrobots import AstrobotScene
 from astrobot_mnf.targets import assign_targets
@@ -62,22 +63,32 @@ def test_proposed_moves_are_bit_identical(field):
         np.testing.assert_array_equal(propose_compiled(*args), propose(*args))
 
 
-def test_guard_fast_path_selects_the_same_pairs(field):
+def test_compiled_guard_equals_the_numpy_guard(field):
     model, goal = field
     rng = np.random.default_rng(2)
     cache = ClearanceCache(model)
+    compiled = MotionGuard(model, cache)
+    reference = MotionGuard(model, cache)
+    compiled._compiled = True  # guard_kernel.py, whatever ASTROBOT_MNF_KERNEL says
+    reference._compiled = False  # the numpy reference (near_pairs, then _settle)
     reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)
-    selected = 0
-    for _ in range(10):
+    levels = np.zeros(len(FALLBACKS), int)
+    near = 0
+    for k in range(16):
         q, moving = _between(model, goal, rng)
         cache.refresh(q)
-        step = rng.normal(size=q.shape) * 0.05
-        ref = near_pairs(model, moving, step, reach, cache, 1e-3)
-        got = near_pairs_compiled(model, moving, step, reach, cache, 1e-3)
-        for a, b in zip(got, ref, strict=True):
-            np.testing.assert_array_equal(a, b)
-        selected += len(ref[0])
-    assert selected > 0  # the cases exercise the selection, not only empty sets
+        # from tiny steps (nothing near: the fast path) to large ones (deep fallbacks,
+        # starved pairs)
+        step = rng.normal(size=q.shape) * [1e-4, 1e-2, 0.05, 0.3][k % 4]
+        prop = np.where(moving[:, None], q + step, q)
+        got_q, got_level = compiled(q, prop, moving)
+        ref_q, ref_level = reference(q, prop, moving)
+        np.testing.assert_array_equal(got_q, ref_q)
+        np.testing.assert_array_equal(got_level, ref_level)
+        levels += np.bincount(ref_level[moving], minlength=len(FALLBACKS))
+        near += len(near_pairs(model, moving, prop - q, reach, cache, MARGIN)[0])
+    # the cases exercise the fast path, the fallbacks and standing still
+    assert near > 0 and levels[0] > 0 and levels[1:STAY].sum() > 0 and levels[STAY] > 0
 
 
 def test_whole_field_equals_the_numpy_reference(monkeypatch):

@@ -122,6 +122,79 @@ def test_absent_or_stale_build_falls_back_to_the_jit(toy, monkeypatch):
     assert type(mod._twice).__name__ == "CPUDispatcher"  # helpers too (jitted code calls them)
 
 
+DEP = """
+from astrobot_mnf.native import kernel
+
+SCALE = {scale}
+
+
+@kernel
+def _scaled(x):
+    return x * SCALE
+"""
+
+USER = """
+from astrobot_mnf.native import kernel
+from {dep} import _scaled
+
+
+@kernel(args="f8[::1] f8[::1]")
+def fill(a, out):
+    for i in range(a.size):
+        out[i] = _scaled(a[i]) + 1.0
+"""
+
+
+@pytest.fixture
+def two_modules(tmp_path, monkeypatch):
+    """A helper module and a module whose kernel calls its helper; ``load(scale)`` writes
+    the helper's source and imports both afresh, as a new process would."""
+    tag = abs(hash(str(tmp_path))) % 10**8
+    dep, user = f"toydep_{tag}", f"toyuser_{tag}"
+    (tmp_path / f"{user}.py").write_text(USER.format(dep=dep))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv(K.DIR_ENV, str(tmp_path / "builds"))
+    monkeypatch.setenv(K.KERNEL_ENV, "jit")
+
+    def forget():
+        for name in (dep, user):
+            K.REGISTRY.pop(name, None)
+            K._EXTENSIONS.pop(name, None)
+            K._FOREIGN.pop(name, None)
+            sys.modules.pop(name, None)
+
+    def load(scale):
+        forget()
+        path = tmp_path / f"{dep}.py"
+        path.write_text(DEP.format(scale=scale))
+        st = os.stat(path)  # a later second: numba's stamp of the edited file must differ
+        os.utime(path, (st.st_atime, st.st_mtime + scale))
+        importlib.invalidate_caches()
+        return importlib.import_module(dep), importlib.import_module(user)
+
+    yield load
+    forget()
+
+
+def test_a_helper_of_another_module_is_linked_keyed_and_never_stale(two_modules):
+    pytest.importorskip("numba")
+    dep, user = two_modules(2.0)
+    assert K.foreign_helpers(user.__name__) == {"_scaled": dep._scaled}
+    key = K.build_key(user.__name__)
+    out = np.empty(3)
+    user.fill(np.arange(3.0), out)
+    np.testing.assert_array_equal(out, [1.0, 3.0, 5.0])
+    assert type(user._scaled).__name__ == "CPUDispatcher"  # bound to the helper's dispatcher
+    K.reset()
+    assert user._scaled is dep._scaled  # reset restores the foreign binding too
+    # the helper's file changes, this module's file does not: its key and its results follow
+    # (numba's own cache would have served the code compiled with the old helper)
+    dep, user = two_modules(3.0)
+    assert K.build_key(user.__name__) != key
+    user.fill(np.arange(3.0), out)
+    np.testing.assert_array_equal(out, [1.0, 4.0, 7.0])
+
+
 def test_checked_call_converts_arrays_the_aot_function_would_misread():
     seen = []
     k = K.Kernel.__new__(K.Kernel)

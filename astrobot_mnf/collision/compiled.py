@@ -358,6 +358,18 @@ def _all_pairs(
     ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
     ang, rr_idx, rf_idx, bd_idx, grad, rr, g_i, g_j, rf, g_f, bd, g_b,
 ):  # fmt: skip
+    _eval_rows(
+        ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
+        ang, rr_idx, rf_idx, bd_idx, grad, rr, g_i, g_j, rf, g_f, bd, g_b,
+    )  # fmt: skip
+
+
+@kernel
+def _eval_rows(
+    ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
+    ang, rr_idx, rf_idx, bd_idx, grad, rr, g_i, g_j, rf, g_f, bd, g_b,
+):  # fmt: skip
+    # the body of _all_pairs, a helper so that other kernels (the guard's) can call it
     # geometry of the robots the rows involve, each placed once (O(rows), not O(N))
     n = len(ori)
     need = np.zeros(n, dtype=np.bool_)

@@ -27,7 +27,7 @@ import numpy as np
 
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.collision.pairs import ClearanceCache, compiled_enabled, pair_clearances
-from astrobot_mnf.coordination.nearpairs import near_pairs, near_pairs_compiled
+from astrobot_mnf.coordination.nearpairs import near_pairs
 
 #: Clearance (mm) the guard keeps at and between samples.
 MARGIN = 1e-3
@@ -92,9 +92,8 @@ class MotionGuard:
     def __init__(self, model: CollisionModel, clearances, margin: float = MARGIN):
         self.model = model
         self.clearances = clearances
-        # the compiled fast path reads the cache's arrays; any other callable gets numpy
-        fast = isinstance(clearances, ClearanceCache) and compiled_enabled()
-        self._near = near_pairs_compiled if fast else near_pairs
+        # the compiled guard reads the cache's arrays; any other callable gets numpy
+        self._compiled = isinstance(clearances, ClearanceCache) and compiled_enabled()
         self.margin = float(margin)
         self.reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)
         self.has_bd = model.field_radius is not None
@@ -120,6 +119,13 @@ class MotionGuard:
         level : ndarray of int, shape (N,)
             Index into :data:`FALLBACKS` of the move each robot made (``STAY``: none).
         """
+        if self._compiled:  # the same result, in one compiled call (guard_kernel.py)
+            from astrobot_mnf.coordination.guard_kernel import compiled_guard_step
+
+            return compiled_guard_step(
+                self.model, q_old, q_prop, moving, self.reach, self.clearances, self.margin,
+                FALLBACKS,
+            )  # fmt: skip
         m = self.model
         n = m.n_robots
         c_old = self.clearances
@@ -127,7 +133,7 @@ class MotionGuard:
         # Pairs farther apart than both robots can move are safe for every fallback
         # (fallbacks only shorten moves): c1 >= c0 - B, so c0 - B > margin gives
         # c1 > margin and c0 + c1 - B > 2 margin. Only the near pairs are evaluated.
-        rr_all, rf_all, bd_near = self._near(m, moving, step, self.reach, c_old, self.margin)
+        rr_all, rf_all, bd_near = near_pairs(m, moving, step, self.reach, c_old, self.margin)
         if not (rr_all.size or rf_all.size or bd_near.any()):
             # nothing near: every proposed move stands (the same arithmetic as cands[0])
             level = np.where(moving, 0, STAY)

@@ -5,15 +5,13 @@ moves by more than the margin cannot violate the guard's test for the move or an
 of its fallbacks (see ``guard.py``). Most steps of a field have no other pair at all,
 and then the proposed moves are accepted without evaluating anything.
 
-:func:`near_pairs` is the numpy reference, :func:`near_pairs_compiled` the same
-selection in one compiled pass (numba), used when the compiled kernels are enabled.
+:func:`near_pairs` is the numpy reference; the compiled guard
+(:mod:`astrobot_mnf.coordination.guard_kernel`) makes the same selection in its first pass.
 """
 
 from __future__ import annotations
 
 import numpy as np
-
-from astrobot_mnf.native import kernel
 
 
 def near_pairs(model, moving, step, reach, cache, margin):
@@ -50,49 +48,3 @@ def near_pairs(model, moving, step, reach, cache, margin):
     rf = rf_all[c0_rf - b_max[model.rf_pairs[rf_all, 0]] <= margin]
     bd = (c0_bd - b_max <= margin) if model.field_radius is not None else np.zeros(n, bool)
     return rr, rf, bd
-
-
-def near_pairs_compiled(model, moving, step, reach, cache, margin):
-    """:func:`near_pairs` in one compiled pass (same result)."""
-    rr, rf, bd = _near(
-        moving,
-        step,
-        reach,
-        model.rr_pairs,
-        model.rf_pairs,
-        cache.rr,
-        cache.rf,
-        cache.bd,
-        float(margin),
-        model.field_radius is not None,
-    )
-    return rr, rf, bd
-
-
-@kernel(
-    args=("b1[::1] f8[:, ::1] f8[:, ::1] intp[:, ::1] intp[:, ::1] f8[::1] f8[::1] f8[::1] f8 b1")
-)
-def _near(moving, step, reach, rr_pairs, rf_pairs, c_rr, c_rf, c_bd, margin, has_bd):
-    n = moving.size
-    b = np.empty(n)
-    for a in range(n):
-        b[a] = abs(step[a, 0]) * reach[a, 0] + abs(step[a, 1]) * reach[a, 1]
-    rr = np.empty(rr_pairs.shape[0], np.intp)
-    k = 0
-    for p in range(rr_pairs.shape[0]):
-        i, j = rr_pairs[p, 0], rr_pairs[p, 1]
-        if (moving[i] or moving[j]) and c_rr[p] - b[i] - b[j] <= margin:
-            rr[k] = p
-            k += 1
-    rf = np.empty(rf_pairs.shape[0], np.intp)
-    m = 0
-    for p in range(rf_pairs.shape[0]):
-        i = rf_pairs[p, 0]
-        if moving[i] and c_rf[p] - b[i] <= margin:
-            rf[m] = p
-            m += 1
-    bd = np.zeros(n, np.bool_)
-    if has_bd:
-        for a in range(n):
-            bd[a] = c_bd[a] - b[a] <= margin
-    return rr[:k], rf[:m], bd

@@ -27,6 +27,7 @@ from astrobot_mnf.native.kernels import (
     REGISTRY,
     extension_name,
     extension_path,
+    foreign_helpers,
     jit_module,
     kernel_dir,
 )
@@ -35,7 +36,7 @@ from astrobot_mnf.native.kernels import (
 KERNEL_MODULES = (
     "astrobot_mnf.collision.compiled",
     "astrobot_mnf.coordination.direction",
-    "astrobot_mnf.coordination.nearpairs",
+    "astrobot_mnf.coordination.guard_kernel",
     "astrobot_mnf.potentials.compiled",
 )
 
@@ -101,7 +102,7 @@ def build_module(module: str, path: str) -> None:
     if not compiler_available():
         raise BuildError("cannot build the AOT kernels: no C compiler found")
     mod = sys.modules[module]
-    saved = {k.name: getattr(mod, k.name) for k in REGISTRY[module]}
+    saved = _kernel_state(module)
     # uncached dispatchers: pycc links the helpers' LLVM IR, which a cache load lacks
     disp = jit_module(module, cache=False)
     try:
@@ -122,11 +123,24 @@ def build_module(module: str, path: str) -> None:
         os.replace(built, path)  # atomic: a concurrent reader sees the whole file or none
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-        for name, value in saved.items():
-            setattr(mod, name, value)
-        for k in REGISTRY[module]:
-            if k._impl is disp[k.name]:
-                k._impl = None
+        _restore(saved)
+
+
+def _kernel_state(module: str) -> list:
+    """What building ``module`` changes: the module globals and resolutions of its own
+    kernels, of the modules whose helpers it calls, and its bindings of those helpers."""
+    mods = [module, *sorted({k.module for k in foreign_helpers(module).values()})]
+    state = [(sys.modules[m], k.name, getattr(sys.modules[m], k.name), k, k._impl)
+             for m in mods for k in REGISTRY[m]]  # fmt: skip
+    state += [(sys.modules[module], n, h, None, None) for n, h in foreign_helpers(module).items()]
+    return state
+
+
+def _restore(state: list) -> None:
+    for mod, name, value, k, impl in state:
+        setattr(mod, name, value)
+        if k is not None:
+            k._impl = impl
 
 
 def _signature(dispatcher, args):

@@ -15,11 +15,16 @@ it resolves, once per process, to
 else JIT; ``aot``: the AOT extension or an error; ``jit``: numba's JIT; ``numpy``:
 the callers use their numpy references (a direct call of a kernel then JIT-compiles).
 
+A kernel may call a helper kernel of another module (imported by name, ``from
+astrobot_mnf.collision.compiled import _place``): that module is jitted first and the
+name is bound to its dispatcher; the AOT build compiles the helper's code into this
+module's extension.
+
 An extension is keyed by a hash of its module's source file, the values of the global
 constants its kernels read (they are frozen into the compiled code, and some live in
-other files), and the numba, numpy and Python versions; a build for any other key is
-ignored. Builds live in ``$ASTROBOT_MNF_KERNEL_DIR``, else
-``$XDG_CACHE_HOME/astrobot-mnf/kernels`` (``~/.cache/...``).
+other files), the keys of the modules whose helpers it calls, and the numba, numpy and
+Python versions; a build for any other key is ignored. Builds live in
+``$ASTROBOT_MNF_KERNEL_DIR``, else ``$XDG_CACHE_HOME/astrobot-mnf/kernels`` (``~/.cache/...``).
 """
 
 from __future__ import annotations
@@ -151,10 +156,24 @@ def jit_module(module: str, cache: bool = True) -> dict:
     from astrobot_mnf.collision.warmup import without_blas_probe
 
     mod = sys.modules[module]
+    by_module: dict[str, list] = {}
+    for name, helper in foreign_helpers(module).items():
+        by_module.setdefault(helper.module, []).append((name, helper))
+    for dep, helpers in sorted(by_module.items()):
+        # a helper of another module: its own module's dispatcher (uncached ones for a
+        # build, which must link the helper's code)
+        if cache and all(h._impl is not None for _, h in helpers):
+            impls = {h.name: h._impl for _, h in helpers}  # that module is jitted already
+        else:
+            impls = jit_module(dep, cache)
+        for name, helper in helpers:
+            setattr(mod, name, impls[helper.name])
     out = {}
     with without_blas_probe():
         for k in REGISTRY[module]:
             out[k.name] = njit(cache=cache, **JIT_OPTIONS)(k.py_func)
+    if cache and by_module:
+        _drop_stale_cache(module, out)
     for k in REGISTRY[module]:
         # an entry point already on its AOT function stays there (entry points call
         # helpers only, never another entry point, so jitted code never sees it)
@@ -164,13 +183,72 @@ def jit_module(module: str, cache: bool = True) -> dict:
     return out
 
 
+def _drop_stale_cache(module: str, dispatchers: dict) -> None:
+    """Clear numba's on-disk cache of ``module`` when a helper it calls has changed.
+
+    numba checks a cached function against its own source file only, so an edit of a
+    helper in another file would leave this module's cached code stale. Our build key
+    covers those files (:func:`build_key`); it is kept in a stamp file beside numba's
+    cache, and a different key empties the cache index of every kernel of the module,
+    which then compiles again.
+    """
+    key = build_key(module)
+    caches = [d._cache for d in dispatchers.values()]
+    stamp = os.path.join(caches[0]._cache_path, f"{module}.deps-key")
+    try:
+        with open(stamp) as f:
+            if f.read() == key:
+                return
+    except OSError:
+        pass
+    for c in caches:
+        c.flush()
+    try:
+        with open(stamp, "w") as f:
+            f.write(key)
+    except OSError:  # an unwritable cache directory: numba then compiles in memory
+        pass
+
+
 def reset() -> None:
     """Forget every resolution (tests): kernels resolve again on their next call."""
     for module, kernels in REGISTRY.items():
         for k in kernels:
             k._impl = None
             setattr(sys.modules[module], k.name, k)
+    for module, helpers in _FOREIGN.items():
+        for name, helper in helpers.items():
+            setattr(sys.modules[module], name, helper)
     _EXTENSIONS.clear()
+
+
+_FOREIGN: dict[str, dict[str, Kernel]] = {}  # module -> {global name: other module's kernel}
+
+
+def foreign_helpers(module: str) -> dict[str, Kernel]:
+    """Kernels of other modules that the kernels of ``module`` call, by global name.
+
+    Read once per module, while its globals still hold the :class:`Kernel` objects
+    (jitting rebinds them to dispatchers).
+    """
+    if module not in _FOREIGN:
+        g = vars(sys.modules[module])
+        _FOREIGN[module] = {
+            n: g[n]
+            for n in sorted(_code_names(module))
+            if isinstance(g.get(n), Kernel) and g[n].module != module
+        }
+    return _FOREIGN[module]
+
+
+def _code_names(module: str) -> set:
+    """Every global name the code of ``module``'s kernels refers to."""
+    names, stack = set(), [k.py_func.__code__ for k in REGISTRY.get(module, ())]
+    while stack:
+        code = stack.pop()
+        names.update(code.co_names)
+        stack.extend(c for c in code.co_consts if isinstance(c, types.CodeType))
+    return names
 
 
 # -- AOT extensions -------------------------------------------------------------
@@ -216,6 +294,8 @@ def build_key(module: str) -> str:
         h.update(f.read())
     for name, value in sorted(_constants(module).items()):
         h.update(f"{name}={value!r};".encode())
+    for dep in sorted({k.module for k in foreign_helpers(module).values()}):
+        h.update(f"{dep}={build_key(dep)};".encode())  # its helpers are compiled in
     h.update(f"numba={numba_version()};numpy={np.__version__};".encode())
     h.update(f"python={sys.implementation.cache_tag};{sys.platform};".encode())
     h.update(importlib.machinery.EXTENSION_SUFFIXES[0].encode())
@@ -224,14 +304,8 @@ def build_key(module: str) -> str:
 
 def _constants(module: str) -> dict:
     """Global numbers the module's kernels read (frozen into the compiled code)."""
-    mod, names = sys.modules[module], set()
-    stack = [k.py_func.__code__ for k in REGISTRY.get(module, ())]
-    while stack:
-        code = stack.pop()
-        names.update(code.co_names)
-        stack.extend(c for c in code.co_consts if isinstance(c, types.CodeType))
-    g = vars(mod)
-    return {n: g[n] for n in names if isinstance(g.get(n), bool | int | float)}
+    g = vars(sys.modules[module])
+    return {n: g[n] for n in _code_names(module) if isinstance(g.get(n), bool | int | float)}
 
 
 def aot_loaded(module: str) -> bool:
