@@ -92,6 +92,61 @@ def _near_rows(moving, step, reach, rr_pairs, rf_pairs, c_rr, c_rf, c_bd, margin
 
 
 @kernel
+def _place_candidates(level, q_old, step, fb, reach, q_try, mov, bound):
+    # each robot's candidate q_old + fallback * step, whether it moves, its motion bound
+    for a in range(q_old.shape[0]):
+        lv = level[a]
+        q_try[a, 0] = q_old[a, 0] + fb[lv, 0] * step[a, 0]
+        q_try[a, 1] = q_old[a, 1] + fb[lv, 1] * step[a, 1]
+        d0, d1 = abs(q_try[a, 0] - q_old[a, 0]), abs(q_try[a, 1] - q_old[a, 1])
+        mov[a] = d0 != 0 or d1 != 0
+        bound[a] = d0 * reach[a, 0] + d1 * reach[a, 1]
+
+
+@kernel
+def _dirty_rows(dirty, rr_all, rf_all, bd_near, rr_pairs, rf_pairs, rr_sel, rr_pos, rf_sel,
+                rf_pos, bd_sel):  # fmt: skip
+    # the near rows with a robot whose candidate changed (and their positions in rr_all,
+    # rf_all), and the near boundary robots among those robots
+    kr = 0
+    for t in range(rr_all.size):
+        p = rr_all[t]
+        if dirty[rr_pairs[p, 0]] or dirty[rr_pairs[p, 1]]:
+            rr_sel[kr], rr_pos[kr] = p, t
+            kr += 1
+    kf = 0
+    for t in range(rf_all.size):
+        p = rf_all[t]
+        if dirty[rf_pairs[p, 0]]:
+            rf_sel[kf], rf_pos[kf] = p, t
+            kf += 1
+    kb = 0
+    for a in range(dirty.size):
+        if dirty[a] and bd_near[a]:
+            bd_sel[kb] = a
+            kb += 1
+    return kr, kf, kb
+
+
+@kernel
+def _skip_still(level, bump, q_old, step, fb, stay):
+    # bumped robots skip the fallbacks that would not move them at all
+    for _ in range(fb.shape[0]):
+        skipped = False
+        for a in range(level.size):
+            lv = level[a]
+            if bump[a] and lv < stay:
+                if (
+                    q_old[a, 0] + fb[lv, 0] * step[a, 0] == q_old[a, 0]
+                    and q_old[a, 1] + fb[lv, 1] * step[a, 1] == q_old[a, 1]
+                ):
+                    level[a] = lv + 1
+                    skipped = True
+        if not skipped:
+            return
+
+
+@kernel
 def _settle(
     level, dirty, q_old, step, fb, reach, rr_all, rf_all, bd_near, c_rr, c_rf, c_bd, margin,
     ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
@@ -104,42 +159,19 @@ def _settle(
     # bad flags persist across rounds: a pair is evaluated again only when one of its
     # robots changed its candidate (flags over the near rows, indexed like rr_all / rf_all)
     bad_rr, bad_rf, bad_bd = np.zeros(nr, np.bool_), np.zeros(nf, np.bool_), np.zeros(n, np.bool_)
-    q_try, mov, bound, bump = (
-        np.empty((n, 2)),
-        np.empty(n, np.bool_),
-        np.empty(n),
-        np.empty(n, np.bool_),
-    )
+    q_try, bound = np.empty((n, 2)), np.empty(n)
+    mov, bump = np.empty(n, np.bool_), np.empty(n, np.bool_)
     rr_sel, rr_pos = np.empty(nr, np.intp), np.empty(nr, np.intp)
     rf_sel, rf_pos = np.empty(nf, np.intp), np.empty(nf, np.intp)
     bd_sel = np.empty(n, np.intp)
     c1_rr, c1_rf, c1_bd = np.empty(nr), np.empty(nf), np.empty(n)
     no_grad = np.empty((0, 2))
     for _ in range(n_lv * n + 1):
-        for a in range(n):
-            lv = level[a]
-            q_try[a, 0] = q_old[a, 0] + fb[lv, 0] * step[a, 0]
-            q_try[a, 1] = q_old[a, 1] + fb[lv, 1] * step[a, 1]
-            d0, d1 = abs(q_try[a, 0] - q_old[a, 0]), abs(q_try[a, 1] - q_old[a, 1])
-            mov[a] = d0 != 0 or d1 != 0
-            bound[a] = d0 * reach[a, 0] + d1 * reach[a, 1]
-        kr = 0
-        for t in range(nr):
-            p = rr_all[t]
-            if dirty[rr_pairs[p, 0]] or dirty[rr_pairs[p, 1]]:
-                rr_sel[kr], rr_pos[kr] = p, t
-                kr += 1
-        kf = 0
-        for t in range(nf):
-            p = rf_all[t]
-            if dirty[rf_pairs[p, 0]]:
-                rf_sel[kf], rf_pos[kf] = p, t
-                kf += 1
-        kb = 0
-        for a in range(n):
-            if dirty[a] and bd_near[a]:
-                bd_sel[kb] = a
-                kb += 1
+        _place_candidates(level, q_old, step, fb, reach, q_try, mov, bound)
+        kr, kf, kb = _dirty_rows(
+            dirty, rr_all, rf_all, bd_near, rr_pairs, rf_pairs, rr_sel, rr_pos, rf_sel, rf_pos,
+            bd_sel,
+        )  # fmt: skip
         _eval_rows(
             ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
             q_try, rr_sel[:kr], rf_sel[:kf], bd_sel[:kb], False, c1_rr[:kr], no_grad, no_grad,
@@ -175,19 +207,7 @@ def _settle(
                 any_bump = True
         if not any_bump:
             return level
-        for _ in range(n_lv):  # skip fallbacks that do not move
-            skipped = False
-            for a in range(n):
-                lv = level[a]
-                if bump[a] and lv < stay:
-                    if (
-                        q_old[a, 0] + fb[lv, 0] * step[a, 0] == q_old[a, 0]
-                        and q_old[a, 1] + fb[lv, 1] * step[a, 1] == q_old[a, 1]
-                    ):
-                        level[a] = lv + 1
-                        skipped = True
-            if not skipped:
-                break
+        _skip_still(level, bump, q_old, step, fb, stay)
         for a in range(n):
             dirty[a] = bump[a]
     return np.full(n, stay, np.intp)
