@@ -195,6 +195,17 @@ def test_a_helper_of_another_module_is_linked_keyed_and_never_stale(two_modules)
     np.testing.assert_array_equal(out, [1.0, 4.0, 7.0])
 
 
+def test_without_a_readable_numba_cache_a_helper_user_compiles_in_memory(two_modules, monkeypatch):
+    pytest.importorskip("numba")
+    dep, user = two_modules(2.0)
+    monkeypatch.setattr(K, "_drop_stale_cache", lambda module, dispatchers: False)
+    disp = K.jit_module(user.__name__)
+    assert type(disp["fill"]._cache).__name__ == "NullCache"  # never a stale disk entry
+    out = np.empty(2)
+    user.fill(np.arange(2.0), out)
+    np.testing.assert_array_equal(out, [1.0, 3.0])
+
+
 def test_checked_call_converts_arrays_the_aot_function_would_misread():
     seen = []
     k = K.Kernel.__new__(K.Kernel)

@@ -127,7 +127,6 @@ def run_spec(spec: BatchSpec, args: argparse.Namespace, inputs: list) -> int:
         raise InputError(f"--workers: must be >= 1, got {args.workers}")
     # a non-batch file is refused by the writer, with or without --force
     check_output(args.out, "--out", HDF5_SUFFIXES, inputs)
-    progress.configure_stderr(quiet=args.quiet)
     try:
         outcome = run_batch(
             spec,

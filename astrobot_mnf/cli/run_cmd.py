@@ -122,7 +122,6 @@ def _run_field(args: argparse.Namespace) -> int:
     force = bool(getattr(args, "force", False))
     preflight.check_run_outputs(args)  # before planning, not after it
     check_trajectory_options(args, preflight.run_inputs(args))
-    progress.configure_stderr()
     progress.stage("validating the layout")
     layout = read_layout(args.layout)
     model = CollisionModel(layout, buffer=config.buffer_mm)

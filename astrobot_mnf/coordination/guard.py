@@ -94,6 +94,9 @@ class MotionGuard:
         self.clearances = clearances
         # the compiled guard reads the cache's arrays; any other callable gets numpy
         self._compiled = isinstance(clearances, ClearanceCache) and compiled_enabled()
+        from astrobot_mnf.coordination.guard_kernel import compiled_guard_step  # no numba
+
+        self._compiled_step = compiled_guard_step
         self.margin = float(margin)
         self.reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)
         self.has_bd = model.field_radius is not None
@@ -120,9 +123,7 @@ class MotionGuard:
             Index into :data:`FALLBACKS` of the move each robot made (``STAY``: none).
         """
         if self._compiled:  # the same result, in one compiled call (guard_kernel.py)
-            from astrobot_mnf.coordination.guard_kernel import compiled_guard_step
-
-            return compiled_guard_step(
+            return self._compiled_step(
                 self.model, q_old, q_prop, moving, self.reach, self.clearances, self.margin,
                 FALLBACKS,
             )  # fmt: skip

@@ -103,9 +103,10 @@ def build_module(module: str, path: str) -> None:
         raise BuildError("cannot build the AOT kernels: no C compiler found")
     mod = sys.modules[module]
     saved = _kernel_state(module)
-    # uncached dispatchers: pycc links the helpers' LLVM IR, which a cache load lacks
-    disp = jit_module(module, cache=False)
+    tmp = None
     try:
+        # uncached dispatchers: pycc links the helpers' LLVM IR, which a cache load lacks
+        disp = jit_module(module, cache=False)
         os.makedirs(os.path.dirname(path), exist_ok=True)
         tmp = tempfile.mkdtemp(prefix=".build-", dir=os.path.dirname(path))
         cc = CC(extension_name(module), source_module=mod)
@@ -122,7 +123,8 @@ def build_module(module: str, path: str) -> None:
         built = os.path.join(tmp, os.path.basename(path))
         os.replace(built, path)  # atomic: a concurrent reader sees the whole file or none
     finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
         _restore(saved)
 
 

@@ -172,8 +172,8 @@ def jit_module(module: str, cache: bool = True) -> dict:
     with without_blas_probe():
         for k in REGISTRY[module]:
             out[k.name] = njit(cache=cache, **JIT_OPTIONS)(k.py_func)
-    if cache and by_module:
-        _drop_stale_cache(module, out)
+    if cache and by_module and not _drop_stale_cache(module, out):
+        return jit_module(module, cache=False)  # numba's cache cannot be checked: none
     for k in REGISTRY[module]:
         # an entry point already on its AOT function stays there (entry points call
         # helpers only, never another entry point, so jitted code never sees it)
@@ -183,22 +183,26 @@ def jit_module(module: str, cache: bool = True) -> dict:
     return out
 
 
-def _drop_stale_cache(module: str, dispatchers: dict) -> None:
+def _drop_stale_cache(module: str, dispatchers: dict) -> bool:
     """Clear numba's on-disk cache of ``module`` when a helper it calls has changed.
 
     numba checks a cached function against its own source file only, so an edit of a
     helper in another file would leave this module's cached code stale. Our build key
     covers those files (:func:`build_key`); it is kept in a stamp file beside numba's
     cache, and a different key empties the cache index of every kernel of the module,
-    which then compiles again.
+    which then compiles again. Returns False when numba's cache location cannot be read
+    (its internals changed): the caller then does without the on-disk cache.
     """
     key = build_key(module)
-    caches = [d._cache for d in dispatchers.values()]
-    stamp = os.path.join(caches[0]._cache_path, f"{module}.deps-key")
+    try:
+        caches = [d._cache for d in dispatchers.values()]
+        stamp = os.path.join(caches[0]._cache_path, f"{module}.deps-key")
+    except AttributeError:
+        return False
     try:
         with open(stamp) as f:
             if f.read() == key:
-                return
+                return True
     except OSError:
         pass
     for c in caches:
@@ -208,6 +212,7 @@ def _drop_stale_cache(module: str, dispatchers: dict) -> None:
             f.write(key)
     except OSError:  # an unwritable cache directory: numba then compiles in memory
         pass
+    return True
 
 
 def reset() -> None:
