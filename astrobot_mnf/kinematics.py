@@ -14,6 +14,7 @@ import dataclasses
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout.model import RobotArrays
 
@@ -21,11 +22,13 @@ ALPHA_ARM, BETA_ARM = 0, 1
 
 
 def _unit(theta: np.ndarray) -> np.ndarray:
-    return np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+    s, c = nm.sincos(theta)
+    return np.stack([c, s], axis=-1)
 
 
 def _perp(theta: np.ndarray) -> np.ndarray:
-    return np.stack([-np.sin(theta), np.cos(theta)], axis=-1)
+    s, c = nm.sincos(theta)
+    return np.stack([-s, c], axis=-1)
 
 
 def arm_frame(
@@ -175,11 +178,12 @@ def inverse(
     r = np.sqrt(r2)
     reach = (r <= a + b + tol) & (r >= np.abs(a - b) - tol)
     cosb = np.clip((r2 - a * a - b * b) / (2 * a * b), -1.0, 1.0)
-    beta_pos = np.arccos(cosb)
-    phi = np.arctan2(d[:, 1], d[:, 0]) - arr.orientation
+    beta_pos = nm.arccos(cosb)
+    phi = nm.arctan2(d[:, 1], d[:, 0]) - arr.orientation
 
     def solve(beta):
-        alpha = phi - np.arctan2(b * np.sin(beta), a + b * np.cos(beta))
+        sb, cb = nm.sincos(beta)
+        alpha = phi - nm.arctan2(b * sb, a + b * cb)
         return np.stack([wrap_into_limits(arr, alpha), beta], axis=1)
 
     if branch in (1, -1):
@@ -205,7 +209,7 @@ def patrol_radii(arr: RobotArrays) -> tuple[np.ndarray, np.ndarray]:
     a, b = arr.alpha_len, arr.beta_len
     lo, hi = arr.beta_limits[:, 0], arr.beta_limits[:, 1]
     cands = np.stack([lo, hi], axis=1)
-    rad = np.sqrt(a[:, None] ** 2 + b[:, None] ** 2 + 2 * (a * b)[:, None] * np.cos(cands))
+    rad = np.sqrt(a[:, None] ** 2 + b[:, None] ** 2 + 2 * (a * b)[:, None] * nm.cos(cands))
     rmin, rmax = rad.min(1), rad.max(1)
     # beta = 0 (mod 2 pi) inside the range gives the outer edge, pi the inner one
     k0 = np.ceil(lo / (2 * np.pi)) * 2 * np.pi
@@ -275,10 +279,10 @@ def inverse_fiber(
     """
     n = len(arr.ids)
     off = np.broadcast_to(np.asarray(offset, float), (n, 2))
-    length = np.hypot(off[:, 0], off[:, 1])
+    length = nm.hypot(off[:, 0], off[:, 1])
     if not np.all(length > 0):
         raise InputError("offset: a fiber offset of (0, 0) lies on the beta rotation axis")
-    shift = np.arctan2(off[:, 1], off[:, 0])
+    shift = nm.arctan2(off[:, 1], off[:, 0])
     virtual = dataclasses.replace(arr, beta_len=length)
 
     def solve(sign):

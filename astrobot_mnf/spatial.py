@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
+
 #: Half of the 3 x 3 cell neighbourhood: each unordered cell pair once.
 _HALF = ((0, 0), (1, 0), (-1, 1), (0, 1), (1, 1))
 _FULL = tuple((dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1))
@@ -78,7 +80,7 @@ def nearest_distance(points: np.ndarray) -> np.ndarray:
     while True:
         p = close_pairs(pts, r)
         if len(p):
-            d = np.hypot(*(pts[p[:, 0]] - pts[p[:, 1]]).T)
+            d = nm.hypot(*(pts[p[:, 0]] - pts[p[:, 1]]).T)
             np.minimum.at(out, p[:, 0], d)
             np.minimum.at(out, p[:, 1], d)
         if np.isfinite(out).all() or r > 2 * span + 1:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.assignment.catalog import Catalog, CatalogError
 from astrobot_mnf.assignment.fibers import DEFAULT_FIBER, FiberSet, layout_fibers, solve_ik
 
@@ -114,7 +115,7 @@ def find_candidates(model, catalog: Catalog, fibers: FiberSet | None = None) -> 
         tree = cKDTree(catalog.xy)
         for f in range(len(fibers.names)):
             off = fibers.offsets[f]
-            outer = arr.alpha_len + np.hypot(off[:, 0], off[:, 1]) + 1e-9
+            outer = arr.alpha_len + nm.hypot(off[:, 0], off[:, 1]) + 1e-9
             carriers = online[np.isfinite(outer[online])]
             if not carriers.size:
                 continue

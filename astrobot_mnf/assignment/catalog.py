@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.validation import parse_json as strict_json
 from astrobot_mnf.validation import read_text, target_list_document
@@ -296,11 +297,12 @@ def random_catalog(
     arr = layout.arrays
     if radius is None:
         _, rmax = kin.patrol_radii(arr)
-        radius = float(np.max(np.hypot(arr.base[:, 0], arr.base[:, 1]) + rmax))
+        radius = float(np.max(nm.hypot(arr.base[:, 0], arr.base[:, 1]) + rmax))
         if layout.field_radius is not None:
             radius = min(radius, float(layout.field_radius))
     r = radius * np.sqrt(rng.uniform(size=n))
     t = rng.uniform(0, 2 * np.pi, n)
-    xy = np.stack([r * np.cos(t), r * np.sin(t)], axis=1)
+    st, ct = nm.sincos(t)
+    xy = np.stack([r * ct, r * st], axis=1)
     w = rng.integers(weights[0], weights[1] + 1, n).astype(float)
     return Catalog.from_arrays([f"t{k}" for k in range(n)], xy, w, name=f"random n={n} seed={seed}")

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
+
 DEFAULT_FIBER = ""
 
 
@@ -82,22 +84,23 @@ def solve_ik(arr, robots: np.ndarray, xy: np.ndarray, offset: np.ndarray, tol: f
         The branch reaches ``xy`` within the joint limits.
     """
     a = arr.alpha_len[robots]
-    b = np.hypot(offset[:, 0], offset[:, 1])  # effective beta arm: elbow to fiber
-    delta = np.arctan2(offset[:, 1], offset[:, 0])  # fiber direction off the arm axis
+    b = nm.hypot(offset[:, 0], offset[:, 1])  # effective beta arm: elbow to fiber
+    delta = nm.arctan2(offset[:, 1], offset[:, 0])  # fiber direction off the arm axis
     d = xy - arr.base[robots]
     r2 = np.einsum("ij,ij->i", d, d)
     r = np.sqrt(r2)
     reach = (r <= a + b + tol) & (r >= np.abs(a - b) - tol)
     cosb = np.clip((r2 - a * a - b * b) / (2 * a * b), -1.0, 1.0)
-    bp = np.arccos(cosb)
-    phi = np.arctan2(d[:, 1], d[:, 0]) - arr.orientation[robots]
+    bp = nm.arccos(cosb)
+    phi = nm.arctan2(d[:, 1], d[:, 0]) - arr.orientation[robots]
     alo, ahi = arr.alpha_limits[robots, 0], arr.alpha_limits[robots, 1]
     blo, bhi = arr.beta_limits[robots, 0], arr.beta_limits[robots, 1]
     angles = np.empty((len(robots), 2, 2))
     ok = np.empty((len(robots), 2), dtype=bool)
     for k, sign in enumerate((1.0, -1.0)):
         beff = sign * bp
-        alpha = phi - np.arctan2(b * np.sin(beff), a + b * np.cos(beff))
+        sb, cb = nm.sincos(beff)
+        alpha = phi - nm.arctan2(b * sb, a + b * cb)
         alpha = _wrap(alpha, alo, ahi)
         beta = _wrap(beff - delta, blo, bhi)
         angles[:, k, 0], angles[:, k, 1] = alpha, beta

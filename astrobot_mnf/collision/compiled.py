@@ -28,6 +28,7 @@ import numpy as np
 from astrobot_mnf.collision.model import ALPHA_SLOT, BETA_SLOT, NORMAL_EPS, CollisionModel
 from astrobot_mnf.collision.segments import NEAR_PARALLEL
 from astrobot_mnf.native import kernel
+from astrobot_mnf.numerics import sincos_scalar as _sincos
 
 # per-robot geometry row: elbow (2), alpha segment ends (4), beta segment ends (4)
 _EX, _AX, _BX = 0, 2, 6
@@ -228,8 +229,8 @@ def _place(robots, ori, base, alen, span, ang, geo):
     for r in robots:
         ta = ori[r] + ang[r, 0]
         tb = ta + ang[r, 1]
-        uax, uay = math.cos(ta), math.sin(ta)
-        ubx, uby = math.cos(tb), math.sin(tb)
+        uay, uax = _sincos(ta)
+        uby, ubx = _sincos(tb)
         bx, by = base[r, 0], base[r, 1]
         ex, ey = bx + alen[r] * uax, by + alen[r] * uay
         geo[r, _EX], geo[r, _EX + 1] = ex, ey
@@ -335,7 +336,7 @@ def _bd_loop(base, span, radius, field_r, geo, bd_idx, grad, out, g_b):
             o = _seg_off(s)
             for e in range(2):
                 x, y = geo[r, o + 2 * e], geo[r, o + 2 * e + 1]
-                nrm = math.hypot(x, y)
+                nrm = math.sqrt(x * x + y * y)  # numerics.hypot
                 ext = nrm + radius[r, s]
                 if ext > best:
                     best, bn, bx, by, bs = ext, nrm, x, y, s

@@ -21,6 +21,7 @@ from __future__ import annotations
 import fcl
 import numpy as np
 
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.collision.clearance import Clearances
 from astrobot_mnf.collision.model import ALPHA_SLOT, BETA_SLOT, NORMAL_EPS, CollisionModel
 from astrobot_mnf.errors import InputError
@@ -89,7 +90,7 @@ class FCLBackend:
                 p0, p1 = g.seg[k, slot]
                 d = p1 - p0
                 tf = fcl.Transform(
-                    _rotation(d / np.hypot(*d)),
+                    _rotation(d / nm.hypot(*d)),
                     np.array([(p0[0] + p1[0]) / 2, (p0[1] + p1[1]) / 2, 0.0]),
                 )
                 objs[0].setTransform(tf)

@@ -22,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from astrobot_mnf import kinematics as kin
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.collision.clearance import Clearances
 from astrobot_mnf.collision.segments import point_segment, segment_segment
 from astrobot_mnf.errors import InputError
@@ -223,7 +224,7 @@ class CollisionModel:
         ends = g.seg.reshape(len(idx), 4, 2)
         slot = np.repeat(np.array([ALPHA_SLOT, BETA_SLOT]), 2)
         rad = np.repeat(self.radius[idx], 2, axis=1)
-        norm = np.hypot(ends[..., 0], ends[..., 1])
+        norm = nm.hypot(ends[..., 0], ends[..., 1])
         ext = np.where(np.isnan(norm), -np.inf, norm + rad)
         k = np.argmax(ext, axis=1)
         row = np.arange(len(idx))

@@ -21,6 +21,7 @@ whose robots changed their candidate move are evaluated again.
 
 from __future__ import annotations
 
+import math
 from typing import Protocol
 
 import numpy as np
@@ -47,7 +48,7 @@ FALLBACKS = np.array(
     ]
     # then ever shorter moves, down to 2^-20 of a step: a pair that
     # starts c0 apart needs steps of about c0 / B to pass the bound
-    + [(2.0**-k, 2.0**-k) for k in range(6, 21, 2)]
+    + [(math.ldexp(1.0, -k), math.ldexp(1.0, -k)) for k in range(6, 21, 2)]
     + [(0.0, 0.0)]
 )
 STAY = len(FALLBACKS) - 1

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.collision.pairs import ClearanceCache, compiled_enabled
 from astrobot_mnf.coordination.config import RunConfig
@@ -187,7 +188,8 @@ class _Escapes:
         if not start.size:
             return
         theta = self.rng.uniform(0.0, 2 * np.pi, start.size)
-        u = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+        st, ct = nm.sincos(theta)
+        u = np.stack([ct, st], axis=1)
         if cfg.escape_single_joint:
             # the first two escapes move one joint straight to its goal: beta, then
             # alpha (a robot whose descent mixes both often slides into a
@@ -197,7 +199,7 @@ class _Escapes:
             u[first] = np.stack([np.zeros(first.sum()), rem[first, 1]], axis=1)
             u[second] = np.stack([rem[second, 0], np.zeros(second.sum())], axis=1)
             dead_end = ~np.any(u != 0, axis=1)  # that joint is already there
-            u[dead_end] = np.stack([np.cos(theta[dead_end]), np.sin(theta[dead_end])], 1)
+            u[dead_end] = np.stack([ct[dead_end], st[dead_end]], 1)
         self.dir[start] = u * (self.step_max / np.abs(u).max(axis=1))[:, None]
         self.left[start] = cfg.perturb_steps
         self.count[start] += 1

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout.checks import check_start
 from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot, min_base_distance
@@ -159,7 +160,7 @@ def hex_sites(rings: int) -> np.ndarray:
     qr = np.stack([q[keep], r[keep]], axis=1)
     ring = np.maximum(np.maximum(np.abs(qr[:, 0]), np.abs(qr[:, 1])), np.abs(qr.sum(1)))
     xy = axial_to_xy(qr, 1.0, 0.0)
-    ang = np.mod(np.arctan2(xy[:, 1], xy[:, 0]), 2 * np.pi)
+    ang = np.mod(nm.arctan2(xy[:, 1], xy[:, 0]), 2 * np.pi)
     order = np.lexsort((ang, ring))
     return qr[order]
 
@@ -168,7 +169,7 @@ def axial_to_xy(qr: np.ndarray, pitch: float, rotation_deg: float) -> np.ndarray
     """Positions (mm) of axial lattice sites."""
     x = pitch * (qr[:, 0] + 0.5 * qr[:, 1])
     y = pitch * (math.sqrt(3) / 2) * qr[:, 1]
-    c, s = math.cos(math.radians(rotation_deg)), math.sin(math.radians(rotation_deg))
+    s, c = (float(v) for v in nm.sincos(math.radians(rotation_deg)))
     return np.stack([c * x - s * y, s * x + c * y], axis=1)
 
 
@@ -199,7 +200,7 @@ def generate_hex(spec: HexSpec, name: str = "", description: str = "") -> Layout
         rings = int(math.ceil(spec.diameter / 2 / (spec.pitch * math.sqrt(3) / 2))) + 1
     qr = hex_sites(rings)
     xy = axial_to_xy(qr, spec.pitch, spec.rotation)
-    rad = np.hypot(xy[:, 0], xy[:, 1])
+    rad = nm.hypot(xy[:, 0], xy[:, 1])
     keep = np.ones(len(qr), bool)
     limit = spec.diameter / 2 if spec.diameter is not None else None
     if spec.clip_radius is not None:
@@ -207,7 +208,7 @@ def generate_hex(spec: HexSpec, name: str = "", description: str = "") -> Layout
     if limit is not None:
         keep &= rad <= limit + 1e-9
     if spec.sector is not None:
-        ang = np.mod(np.degrees(np.arctan2(xy[:, 1], xy[:, 0])), 360.0)
+        ang = np.mod(np.degrees(nm.arctan2(xy[:, 1], xy[:, 0])), 360.0)
         lo, hi = np.mod(spec.sector[0], 360.0), np.mod(spec.sector[1], 360.0)
         keep &= ((ang >= lo) & (ang < hi)) if lo < hi else ((ang >= lo) | (ang < hi))
     is_fid = np.zeros(len(qr), bool)

@@ -251,7 +251,7 @@ def _fibers(raw: Any, path: str) -> tuple:
         if not isinstance(xy, list) or len(xy) != 2:
             raise LayoutError(f"{path}.{name}: expected [x, y] in mm, got {xy!r}")
         fx, fy = (_num(v, f"{path}.{name}[{k}]") for k, v in enumerate(xy))
-        if math.hypot(fx, fy) <= 0:
+        if fx == 0 and fy == 0:
             raise LayoutError(f"{path}.{name}: offset [0, 0] lies on the beta rotation axis")
         out.append((name, fx, fy))
     return tuple(out)

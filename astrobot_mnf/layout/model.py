@@ -27,6 +27,7 @@ from functools import cached_property
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import LayoutError
 from astrobot_mnf.layout.parts import TWO_PI, Capsule, Fiducial, Robot, _finite  # noqa: F401
 from astrobot_mnf.spatial import close_pairs, cross_pairs, nearest_distance
@@ -126,7 +127,7 @@ class Layout:
         if len(self.robots) > 1:
             reach = float(min_base_distance(arr.alpha_len.max(), arr.alpha_len.max()))
             for i, j in close_pairs(arr.base, reach).tolist():
-                d = float(np.hypot(*(arr.base[i] - arr.base[j])))
+                d = float(nm.hypot(*(arr.base[i] - arr.base[j])))
                 need = min_base_distance(arr.alpha_len[i], arr.alpha_len[j])
                 if d < need:
                     raise LayoutError(
@@ -139,7 +140,7 @@ class Layout:
             frad = np.array([f.radius for f in self.fiducials])
             reach = float(frad.max() + arr.alpha_len.max())
             for i, k in cross_pairs(arr.base, fxy, reach).tolist():
-                d = float(np.hypot(*(arr.base[i] - fxy[k])))
+                d = float(nm.hypot(*(arr.base[i] - fxy[k])))
                 if d < frad[k] + arr.alpha_len[i]:
                     raise LayoutError(
                         f"robots[{i}]: base overlaps fiducial {self.fiducials[k].id} "

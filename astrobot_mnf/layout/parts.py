@@ -207,7 +207,7 @@ def _check_fibers(value) -> tuple[tuple[str, float, float], ...]:
         seen.add(fname)
         _finite(fx, "fibers")
         _finite(fy, "fibers")
-        if math.hypot(fx, fy) <= 0:
+        if fx == 0 and fy == 0:
             raise LayoutError(
                 f"fibers: fiber {fname!r} lies on the beta rotation axis (offset 0, 0)"
             )

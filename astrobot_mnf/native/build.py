@@ -38,6 +38,7 @@ KERNEL_MODULES = (
     "astrobot_mnf.coordination.direction",
     "astrobot_mnf.coordination.guard_kernel",
     "astrobot_mnf.potentials.compiled",
+    "astrobot_mnf.numerics",
 )
 
 

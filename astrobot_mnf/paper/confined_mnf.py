@@ -29,6 +29,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.potentials import MNF
 from astrobot_mnf.potentials.confinement import (
@@ -142,7 +143,7 @@ class ConfinedMNF(MNF):
         on the full grid (``solve_alpha_dagger(coarse=...)``).
         """
         grid, coarse_grid = grids
-        err = float(np.linalg.norm(q0[i] - self.targets[i])) + 2.0
+        err = float(nm.norm(q0[i] - self.targets[i])) + 2.0
         row = []
         for k, level in enumerate(self.levels[i]):
             # Worst attraction while this level is in use: the next level up (S_i(0) on top).

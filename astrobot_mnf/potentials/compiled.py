@@ -18,6 +18,8 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf.native import kernel
+from astrobot_mnf.numerics import power_into
+from astrobot_mnf.potentials.confined import inverse_square, radial_terms
 
 
 class CompiledMNFGradient:
@@ -39,7 +41,8 @@ class CompiledMNFGradient:
     def __init__(self, mnf, scale: float):
         self.mnf, self.scale = mnf, float(scale)
         self.model = mnf.scene.model
-        self.ia = 1.0 / np.asarray(mnf.alpha, dtype=float)
+        n = self.model.n_robots
+        self.ia = np.ascontiguousarray(np.broadcast_to(1.0 / np.asarray(mnf.alpha, float), (n,)))
         self.rr_pairs = np.ascontiguousarray(self.model.rr_pairs, dtype=np.intp)
         self.rf_pairs = np.ascontiguousarray(self.model.rf_pairs, dtype=np.intp)
         self.bd_rows = np.arange(self.model.n_robots, dtype=np.intp)[:, None]
@@ -52,17 +55,16 @@ class CompiledMNFGradient:
         en2 = e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1]  # what einsum("ij,ij->i") computes
         peer = mnf.association.peer_sum(en2)
         bd = c.bd is not None
-        # powers stay in numpy: its pow differs from libm's in the last bit for some
-        # arguments, and the compiled path must reproduce the reference exactly
         v_rr, s_rr = _terms(c.rr, scale, prm.d_floor)
         v_rf, s_rf = _terms(c.rf, scale, prm.d_floor)
         v_bd, s_bd = _terms(c.bd if bd else _EMPTY, scale, prm.d_floor)
         en = np.sqrt(en2)
         ia = self.ia
-        safe = np.where(en > 0, en, 1.0)  # radial is 0 at the target (psi_gradient)
-        radial = np.where(en > 0, ia * safe ** (ia - 2.0), 0.0)
+        eia = np.empty_like(en)
+        power_into(en, ia, eia)  # numerics.power, compiled: the same bits
+        radial = radial_terms(en, ia, eia)
         return _gradient(
-            e, en, peer, ia, radial, en**ia, mnf.radius,
+            e, en, peer, ia, radial, eia, mnf.radius,
             self.rr_pairs, p.rr, v_rr, s_rr, c.rr_grad_i, c.rr_grad_j,
             self.rf_pairs, p.rf, v_rf, s_rf, c.rf_grad,
             self.bd_rows, p.bd if bd else _NO_ROWS, v_bd, s_bd, c.bd_grad if bd else _NO_GRAD,
@@ -77,8 +79,7 @@ _NO_GRAD = np.zeros((0, 2))
 
 def _terms(c: np.ndarray, scale: float, d_floor: float):
     """Value 1/d^2 and slope -2/d^3 of each measured clearance, as the reference has them."""
-    d = np.maximum(c / scale, d_floor)
-    return d**-2, -2.0 * d**-3
+    return inverse_square(np.maximum(c / scale, d_floor))
 
 
 @kernel

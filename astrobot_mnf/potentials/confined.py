@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.potentials.params import MNFParams
 from astrobot_mnf.potentials.sums import per_agent_sums
 from astrobot_mnf.scenes.base import SceneDistances
@@ -41,11 +42,25 @@ def repulsion_sums(
     rgrad : ndarray, shape (N, 2)
         Gradient of ``rsum[i]`` w.r.t. q_i.
     """
-    dp = np.maximum(dist.pair, d_floor)
-    do = np.maximum(dist.obstacle, d_floor)
-    return per_agent_sums(
-        n, pairs, obstacle_pairs, dist, dp**-2, do**-2, -2.0 * dp**-3, -2.0 * do**-3
-    )
+    vp, sp = inverse_square(np.maximum(dist.pair, d_floor))
+    vo, so = inverse_square(np.maximum(dist.obstacle, d_floor))
+    return per_agent_sums(n, pairs, obstacle_pairs, dist, vp, vo, sp, so)
+
+
+def inverse_square(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(1/d^2, -2/d^3)``: the repulsion term of one clearance and its slope.
+
+    Written with divisions, not ``d**-2``: numpy's ``power`` depends on the CPU
+    (:mod:`astrobot_mnf.numerics`).
+    """
+    inv2 = 1.0 / (d * d)
+    return inv2, -2.0 * inv2 / d
+
+
+def radial_terms(en: np.ndarray, ia, eia: np.ndarray) -> np.ndarray:
+    """``ia |e|^(ia - 2)`` from ``eia = |e|^ia``; 0 at ``e = 0`` (see :func:`psi_gradient`)."""
+    safe = np.where(en > 0, en, 1.0)
+    return np.where(en > 0, ia * eia / (safe * safe), 0.0)
 
 
 def psi_value(
@@ -69,7 +84,9 @@ def psi_value(
     en2 = np.einsum("...k,...k->...", e, e)
     en = np.sqrt(en2)
     return (
-        p.lambda1 * en2 + (p.lambda2 / alpha) * en ** (1.0 / alpha) * rsum + p.lambda3 * en2 * peer
+        p.lambda1 * en2
+        + (p.lambda2 / alpha) * nm.power(en, 1.0 / alpha) * rsum
+        + p.lambda3 * en2 * peer
     )
 
 
@@ -90,9 +107,9 @@ def psi_gradient(
     alpha = np.asarray(alpha, dtype=float)
     en = np.sqrt(np.einsum("...k,...k->...", e, e))
     ia = 1.0 / alpha
-    with np.errstate(divide="ignore", invalid="ignore"):
-        radial = np.where(en > 0, ia * en ** (ia - 2.0), 0.0)
+    eia = nm.power(en, ia)
+    radial = radial_terms(en, ia, eia)
     rep = (p.lambda2 * ia)[..., None] if np.ndim(ia) else p.lambda2 * ia
     gradient = (2.0 * (p.lambda1 + p.lambda3 * peer))[..., None] * e
-    gradient = gradient + rep * ((radial * rsum)[..., None] * e + (en**ia)[..., None] * rgrad)
+    gradient = gradient + rep * ((radial * rsum)[..., None] * e + eia[..., None] * rgrad)
     return gradient

@@ -28,7 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from astrobot_mnf.potentials.confined import psi_gradient, psi_value
+from astrobot_mnf import numerics as nm
+from astrobot_mnf.potentials.confined import inverse_square, psi_gradient, psi_value
 from astrobot_mnf.potentials.params import MNFParams
 from astrobot_mnf.scenes.base import Scene
 
@@ -65,8 +66,9 @@ class AgentField:
         """Error, repulsion sum and its gradient, and a free-space mask at (K, 2) points."""
         d, g = self.scene.probe(self.agent, qi, self.env)
         dd = np.maximum(d, self.params.d_floor)
-        rsum = np.sum(dd**-2, axis=1)
-        rgrad = np.einsum("kn,knc->kc", -2.0 * dd**-3, g)
+        value, slope = inverse_square(dd)
+        rsum = np.sum(value, axis=1)
+        rgrad = np.einsum("kn,knc->kc", slope, g)
         free = np.all(d > 0, axis=1)
         return qi - self.scene.targets[self.agent], rsum, rgrad, free
 
@@ -89,7 +91,7 @@ def agent_field(
     """
     t = scene.targets[i]
     r = float(scene.confinement_radius()[i])
-    h = max(float(np.linalg.norm(q0[i] - t)), 3.0 * min(r, 1e6)) + margin
+    h = max(float(nm.norm(q0[i] - t)), 3.0 * min(r, 1e6)) + margin
     lo = np.maximum(t - h, scene.lower[i])
     hi = np.minimum(t + h, scene.upper[i])
     return AgentField(scene, i, np.asarray(scene.targets, float), float(peer), params, lo, hi)
@@ -279,10 +281,12 @@ def contact_cap(
         Hard upper bound.
     """
     e = max(float(error), 1e-9)
-    need = params.lambda2 / ((params.lambda1 + params.lambda3 * peer) * clearance**3)
+    need = params.lambda2 / (
+        (params.lambda1 + params.lambda3 * peer) * (clearance * clearance * clearance)
+    )
 
     def g(a: float) -> float:
-        return a * e ** (1.0 - 1.0 / a) - need
+        return a * float(nm.power(e, 1.0 - 1.0 / a)) - need
 
     if g(1.0) >= 0:
         return 1.0

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.potentials.params import DecentralizedNFParams, DNFParams
 from astrobot_mnf.potentials.sums import per_agent_sums
 from astrobot_mnf.scenes.base import Scene, SceneDistances
@@ -31,7 +32,7 @@ def sigma(d: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
     """Sensing bump and its derivative d(sigma)/dd."""
     x = np.clip(d / radius, 0.0, 1.0)
     s = x * x * (2.0 - x * x)
-    ds = np.where(d < radius, (4.0 * x - 4.0 * x**3) / radius, 0.0)
+    ds = np.where(d < radius, (4.0 * x - 4.0 * (x * x * x)) / radius, 0.0)
     return s, ds
 
 
@@ -64,21 +65,21 @@ class DNF:
         sp, dsp = sigma(np.maximum(dist.pair, p.d_floor), p.sensing_radius)
         so, dso = sigma(np.maximum(dist.obstacle, p.d_floor), p.sensing_radius)
         logg, dlog = per_agent_sums(
-            n, pairs, opairs, dist, np.log(sp), np.log(so), dsp / sp, dso / so
+            n, pairs, opairs, dist, nm.log(sp), nm.log(so), dsp / sp, dso / so
         )
-        return e, gamma, np.exp(logg), dlog
+        return e, gamma, nm.exp(logg), dlog
 
     def value(self, q: np.ndarray, dist: SceneDistances) -> np.ndarray:
         """phi_i for every agent, shape (N,), in [0, 1]."""
         _, gamma, g, _ = self._parts(q, dist)
         k = self.params.k
-        return gamma / (gamma**k + g) ** (1.0 / k)
+        return gamma / nm.power(nm.power(gamma, k) + g, 1.0 / k)
 
     def gradient(self, q: np.ndarray, dist: SceneDistances) -> np.ndarray:
         """Gradient of phi_i w.r.t. q_i, shape (N, 2)."""
         e, gamma, g, dlog = self._parts(q, dist)
         k = self.params.k
-        factor = g * (gamma**k + g) ** (-1.0 / k - 1.0)
+        factor = g * nm.power(nm.power(gamma, k) + g, -1.0 / k - 1.0)
         grad_gamma = 2.0 * e / self.scale
         return factor[:, None] * (grad_gamma - (gamma / k)[:, None] * dlog)
 
@@ -91,7 +92,7 @@ def cooperation(g: np.ndarray, height: float, width: float) -> tuple[np.ndarray,
     responsive: without it phi_i = 0 / G^(1/k) would ignore a neighbour closing in.
     """
     x = np.clip(g / width, 0.0, 1.0)
-    f = height * (1.0 - 3.0 * x**2 + 2.0 * x**3)
+    f = height * (1.0 - 3.0 * x**2 + 2.0 * (x * x * x))
     df = height * (-6.0 * x + 6.0 * x**2) / width
     return f, df
 
@@ -143,7 +144,7 @@ class DecentralizedNF:
         so, dso = sigma(np.maximum(dist.obstacle, p.d_floor), p.sensing_radius)
         logg, dlog = per_agent_sums(
             n, self.scene.pairs, self.scene.obstacle_pairs, dist,
-            np.log(sp), np.log(so), dsp / sp, dso / so,
+            nm.log(sp), nm.log(so), dsp / sp, dso / so,
         )  # fmt: skip
         if p.walls:
             # Clearance to the low and high wall in each dimension, (N, 2) each.
@@ -151,9 +152,9 @@ class DecentralizedNF:
             high = np.maximum(self.upper - q - self.inset, p.d_floor)
             sl, dsl = sigma(low, p.sensing_radius)
             sh, dsh = sigma(high, p.sensing_radius)
-            logg = logg + np.sum(np.log(sl) + np.log(sh), axis=1)
+            logg = logg + np.sum(nm.log(sl) + nm.log(sh), axis=1)
             dlog = dlog + dsl / sl - dsh / sh
-        g = np.exp(logg)
+        g = nm.exp(logg)
         f, df = cooperation(g, p.f_height, p.f_width)
         return e, gamma + f, g, df, dlog
 
@@ -161,12 +162,12 @@ class DecentralizedNF:
         """phi_i for every agent, shape (N,), in [0, 1]."""
         _, u, g, _, _ = self._parts(q, dist)
         k = self.params.k
-        return u / (u**k + g) ** (1.0 / k)
+        return u / nm.power(nm.power(u, k) + g, 1.0 / k)
 
     def gradient(self, q: np.ndarray, dist: SceneDistances) -> np.ndarray:
         """Gradient of phi_i w.r.t. q_i, shape (N, 2)."""
         e, u, g, df, dlog = self._parts(q, dist)
         k = self.params.k
-        factor = g * (u**k + g) ** (-1.0 / k - 1.0)
+        factor = g * nm.power(nm.power(u, k) + g, -1.0 / k - 1.0)
         inner = 2.0 * e / self.scale + (df * g - u / k)[:, None] * dlog
         return factor[:, None] * inner

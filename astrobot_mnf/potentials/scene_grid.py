@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
+from astrobot_mnf.potentials.confined import inverse_square
 from astrobot_mnf.potentials.confinement import AgentField, CriticalPointFinder
 
 
@@ -52,7 +54,7 @@ class SceneGrid:
         for s in range(0, len(pts), chunk):  # chunks keep the (K, objects) block small
             px, py = pts[s : s + chunk, 0:1], pts[s : s + chunk, 1:2]
             d = np.sqrt((px - cx) ** 2 + (py - cy) ** 2) - self.radii
-            rsum[s : s + chunk] = np.sum(np.maximum(d, self.d_floor) ** -2, axis=1)
+            rsum[s : s + chunk] = np.sum(inverse_square(np.maximum(d, self.d_floor))[0], axis=1)
             contact[s : s + chunk] = np.count_nonzero(d <= 0, axis=1)
         self.shape = (len(self.xs), len(self.ys))
         self.rsum = rsum.reshape(self.shape)
@@ -85,8 +87,8 @@ class SceneGrid:
         iy = np.flatnonzero((self.ys >= lo[1] - 1e-12) & (self.ys <= hi[1] + 1e-12))
         sx, sy = slice(ix[0], ix[-1] + 1), slice(iy[0], iy[-1] + 1)
         pts = np.stack(np.meshgrid(self.xs[sx], self.ys[sy], indexing="ij"), axis=-1)
-        own = np.linalg.norm(pts - self.centres[i], axis=-1) - self.radii[i]
-        rsum = self.rsum[sx, sy] - np.maximum(own, self.d_floor) ** -2
+        own = nm.norm(pts - self.centres[i], axis=-1) - self.radii[i]
+        rsum = self.rsum[sx, sy] - inverse_square(np.maximum(own, self.d_floor))[0]
         free = (self.contact[sx, sy] - (own <= 0)) == 0
         edges = (ix[0] == 0, ix[-1] == len(self.xs) - 1, iy[0] == 0, iy[-1] == len(self.ys) - 1)
         return pts, rsum, free, edges
@@ -110,8 +112,7 @@ class GridCriticalPointFinder(CriticalPointFinder):
         self.spacing = grid.spacing
         e = self.points - field.scene.targets[field.agent]
         self.en2 = np.einsum("ij,ij->i", e, e)
-        with np.errstate(divide="ignore"):
-            self.log_en = 0.5 * np.log(self.en2)
+        self.log_en = 0.5 * nm.log(self.en2)
         self.rsum = rsum.reshape(-1)
         self.free = free.reshape(-1)
         # Padding: +inf beyond a scene boundary (a wall minimum counts), -inf beyond an
@@ -121,7 +122,7 @@ class GridCriticalPointFinder(CriticalPointFinder):
     def values(self, alpha: float) -> np.ndarray:
         """psi_i on the window grid at ``alpha`` (+inf inside objects), shape ``self.shape``."""
         p = self.field.params
-        rep = (p.lambda2 / alpha) * np.exp(self.log_en / alpha) * self.rsum
+        rep = (p.lambda2 / alpha) * nm.exp(self.log_en / alpha) * self.rsum
         v = (p.lambda1 + p.lambda3 * self.field.peer) * self.en2 + rep
         return np.where(self.free, v, np.inf).reshape(self.shape)
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.collision.pairs import (
     Measurement,
@@ -159,7 +160,7 @@ class AstrobotScene(Scene):
         np.minimum.at(cmin, self.model.rf_pairs[:, 0], c.rf)
         if c.bd is not None:
             cmin = np.minimum(cmin, c.bd)
-        lever = np.hypot(self.model.reach_alpha, self.model.reach_beta)
+        lever = nm.hypot(self.model.reach_alpha, self.model.reach_beta)
         # an isolated robot: bound r by a full turn so omega stays meaningful
         r = np.minimum(cmin / lever, 2 * np.pi)
         # robots that do not move never use r; a goal that touches something (a fold

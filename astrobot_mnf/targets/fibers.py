@@ -13,6 +13,7 @@ import dataclasses
 import numpy as np
 
 from astrobot_mnf import kinematics as kin
+from astrobot_mnf import numerics as nm
 
 
 def apply_fibers(layout, arr, targets, rows, slots, xy, ik, ok, geometric, rmin, rmax) -> set:
@@ -56,8 +57,8 @@ def apply_fibers(layout, arr, targets, rows, slots, xy, ik, ok, geometric, rmin,
         full = np.column_stack([arr.beta_len, np.zeros_like(arr.beta_len)])
         full[sel] = off[sel]
         ang, good = kin.inverse_fiber(arr, xy, full)
-        length = np.hypot(full[:, 0], full[:, 1])
-        shift = np.arctan2(full[:, 1], full[:, 0])
+        length = nm.hypot(full[:, 0], full[:, 1])
+        shift = nm.arctan2(full[:, 1], full[:, 0])
         # the fiber's annulus: a virtual beta arm of that length, limits turned by the shift
         virtual = dataclasses.replace(
             arr, beta_len=length, beta_limits=arr.beta_limits + shift[:, None]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf import kinematics as kin
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.targets.io import Targets
@@ -60,7 +61,7 @@ def random_targets(
         r = np.sqrt(rng.uniform(rmin[idx] ** 2, rmax[idx] ** 2))
         t = rng.uniform(0.0, 2 * np.pi, idx.size)
         xy = arr.base.copy()
-        xy[idx] = arr.base[idx] + r[:, None] * np.stack([np.cos(t), np.sin(t)], axis=1)
+        xy[idx] = arr.base[idx] + r[:, None] * np.stack(nm.sincos(t)[::-1], axis=1)
         ik, ok = kin.inverse(arr, xy)
         good = idx[ok[idx]]
         angles[good] = ik[good]

@@ -47,6 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import LayoutError
 from astrobot_mnf.layout.importers.table import Row, Table, read_table
 from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot
@@ -88,7 +89,7 @@ _GFA_ID_BASE = 1000
 
 def collision_end(buffer: float = ROBOT_BUFFER) -> float:
     """kaiju's default beta collision segment end (mm from the beta axis) for ``buffer``."""
-    return BETA_LEN - (math.hypot(buffer, TIP_FLAT / 2) - CORNER_PROTECTION)
+    return BETA_LEN - (float(nm.hypot(buffer, TIP_FLAT / 2)) - CORNER_PROTECTION)
 
 
 def gfa_discs(radius: float = GFA_BUFFER, spacing: float = 1.0) -> list[Fiducial]:
@@ -99,11 +100,11 @@ def gfa_discs(radius: float = GFA_BUFFER, spacing: float = 1.0) -> list[Fiducial
     by at most that minus ``radius`` (0.041 mm for 3 mm and 1 mm). GFA ``g``'s
     disc ``k`` has id ``1000 (g + 1) + k``.
     """
-    r = math.hypot(radius, spacing / 2)
+    r = float(nm.hypot(radius, spacing / 2))
     out = []
     for g, (p0, p1) in enumerate(GFA_SEGMENTS):
         p0, p1 = np.asarray(p0), np.asarray(p1)
-        n = int(math.ceil(float(np.hypot(*(p1 - p0))) / spacing)) + 1
+        n = int(math.ceil(float(nm.hypot(*(p1 - p0))) / spacing)) + 1
         for k, t in enumerate(np.linspace(0.0, 1.0, n)):
             x, y = p0 + t * (p1 - p0)
             out.append(Fiducial(id=_GFA_ID_BASE * (g + 1) + k, x=float(x), y=float(y), radius=r))
@@ -236,11 +237,12 @@ def _index_holes(rows: list[Row], source: str) -> dict[str, Row]:
 def _frame(h: Row) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     i, j, k = (np.array([h.num(f"{a}{c}") for c in "xyz"]) for a in "ijk")
     frame = np.stack([i, j, k])
-    if not np.allclose(frame @ frame.T, np.eye(3), atol=1e-6):
+    gram = np.sum(frame[:, None, :] * frame[None, :, :], axis=2)  # no BLAS: see numerics
+    if not np.allclose(gram, np.eye(3), atol=1e-6):
         raise LayoutError(
             f"line {h.line}: hole {h.text('holeID')}: i, j, k are not orthonormal", h.source
         )
-    if np.dot(np.cross(i, j), k) <= 0 or k[2] <= 0:
+    if np.sum(np.cross(i, j) * k) <= 0 or k[2] <= 0:
         raise LayoutError(
             f"line {h.line}: hole {h.text('holeID')}: left-handed or downward hole frame "
             "(alpha would turn clockwise in the wok x, y plane; not supported)",
@@ -268,7 +270,7 @@ def _robot(row: Row, by_hole: dict, capsule: Capsule, beta_limits, fold) -> tupl
     dx, dy = row.num("dx", 0.0), row.num("dy", 0.0)
     base = np.array([h.num("xWok"), h.num("yWok")]) + dx * i[:2] + dy * j[:2]
     base = base + POSITIONER_HEIGHT * k[:2]
-    orientation = math.atan2(i[1], i[0]) + math.radians(row.num("alphaOffset", 0.0))
+    orientation = float(nm.arctan2(i[1], i[0])) + math.radians(row.num("alphaOffset", 0.0))
     carried = ["metrology", "boss"] + (["apogee"] if "Apogee" in kind else [])
     fibers = tuple(
         (f, row.num(FIBER_COLUMNS[f][0]), row.num(FIBER_COLUMNS[f][1])) for f in sorted(carried)
@@ -281,7 +283,7 @@ def _robot(row: Row, by_hole: dict, capsule: Capsule, beta_limits, fold) -> tupl
             hole=hole_id,
             orientation=math.remainder(orientation, 2 * math.pi),
             alpha_len=row.num("alphaArmLen"),
-            beta_len=math.hypot(row.num("metX"), row.num("metY")),
+            beta_len=float(nm.hypot(row.num("metX"), row.num("metY"))),
             alpha_limits=(0.0, 2 * math.pi),
             beta_limits=beta_limits,
             fold=fold,
@@ -290,7 +292,7 @@ def _robot(row: Row, by_hole: dict, capsule: Capsule, beta_limits, fold) -> tupl
         )
     except LayoutError as exc:
         raise LayoutError(f"{where}: {exc.detail}", row.source) from None
-    return robot, math.degrees(math.acos(min(1.0, k[2])))
+    return robot, math.degrees(float(nm.arccos(min(1.0, k[2]))))
 
 
 def _fiducials(table: Table, site: str | None, radius: float) -> list[Fiducial]:
