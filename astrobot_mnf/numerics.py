@@ -18,7 +18,8 @@ dozen numpy passes over the array, which the per-step path affords.
 
 Array functions: :func:`sincos`, :func:`sin`, :func:`cos`, :func:`arctan2`,
 :func:`arccos`, :func:`exp`, :func:`log`, :func:`power`, :func:`hypot`, :func:`norm`.
-Kernels call :func:`sincos_scalar` (the same arithmetic on one float).
+The compiled kernels call the same arithmetic on one float, in
+:mod:`astrobot_mnf.numerics_compiled`.
 """
 
 from __future__ import annotations
@@ -27,8 +28,6 @@ import math
 from fractions import Fraction
 
 import numpy as np
-
-from astrobot_mnf.native import kernel
 
 # pi to 60 digits: the reduction constants below are derived from it in exact
 # rational arithmetic, so they do not depend on any float library either
@@ -228,78 +227,3 @@ def norm(v, axis: int = -1) -> np.ndarray:
     if v.shape[axis] != 2:
         return np.sqrt(np.sum(v * v, axis=axis))
     return np.sqrt(a * a + b * b)
-
-
-# -- one float, for the compiled kernels ----------------------------------------
-@kernel
-def sincos_scalar(x):
-    """``(sin x, cos x)`` of one float: :func:`sincos`'s arithmetic, for kernels."""
-    k = np.floor(x * TWO_OVER_PI + 0.5)
-    r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3
-    z = r * r
-    s = r + (r * z) * (
-        S0 + z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * (S6 + z * S7))))))
-    )
-    c = (1.0 - 0.5 * z) + (z * z) * (
-        C0 + z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * (C6 + z * C7))))))
-    )
-    q = k - 4.0 * np.floor(k * 0.25)
-    if q == 1.0 or q == 3.0:
-        s, c = c, s
-    if q >= 2.0:
-        s = -s
-    if q == 1.0 or q == 2.0:
-        c = -c
-    return s, c
-
-
-@kernel
-def exp_scalar(x):
-    """``e**x`` of one float: :func:`exp`'s arithmetic, for kernels."""
-    if x != x:
-        return x
-    xc = min(max(x, -746.0), 710.0)
-    k = np.floor(xc * INV_LN2 + 0.5)
-    r = (xc - k * LN2_HI) - k * LN2_LO
-    p = E0 + r * (E1 + r * (E2 + r * (E3 + r * (E4 + r * (E5 + r * (E6 + r * (E7 + r * (
-        E8 + r * (E9 + r * (E10 + r * E11))))))))))  # fmt: skip
-    er = 1.0 + (r + (r * r) * p)
-    half = np.floor(k * 0.5)
-    return math.ldexp(math.ldexp(er, int(half)), int(k - half))
-
-
-@kernel
-def log_scalar(x):
-    """Natural logarithm of one float: :func:`log`'s arithmetic, for kernels."""
-    if x == 0.0:
-        return -np.inf
-    if not (x > 0.0) or x == np.inf:
-        return x if x == np.inf else np.nan
-    m, ei = math.frexp(x)
-    if m < SQRT_HALF:
-        m = m * 2.0
-        ei -= 1
-    e = float(ei)
-    f = (m - 1.0) / (m + 1.0)
-    g = f * f
-    p = L0 + g * (L1 + g * (L2 + g * (L3 + g * (L4 + g * (L5 + g * (L6 + g * (L7 + g * (
-        L8 + g * L9))))))))  # fmt: skip
-    lm = 2.0 * f + (2.0 * f * g) * p
-    return (e * LN2_HI + lm) + e * LN2_LO
-
-
-@kernel
-def power_scalar(x, y):
-    """``x**y`` of one float pair: :func:`power`'s arithmetic, for kernels."""
-    if x > 0.0:
-        return exp_scalar(y * log_scalar(x))
-    if x == 0.0:
-        return 0.0 if y > 0.0 else (1.0 if y == 0.0 else np.inf)
-    return np.nan
-
-
-@kernel(args="f8[::1] f8[::1] f8[::1]")
-def power_into(x, y, out):
-    """``out[i] = x[i] ** y[i]`` (:func:`power`), compiled."""
-    for i in range(len(x)):
-        out[i] = power_scalar(x[i], y[i])

@@ -8,9 +8,9 @@ Every measurement runs in a fresh process (so peak RSS is that run's own):
    (``ASTROBOT_MNF_KERNEL=numpy``), interleaved; steps, reached sets and min clearance
    must agree; CPU and wall per field of both.
 2. ``start``: ``astrobot-mnf --help`` and ``astrobot-mnf sdss-v-like --seed 1 --json``
-   as whole processes (warm caches), the latter with the ahead-of-time kernels
-   (``ASTROBOT_MNF_KERNEL=aot``, run ``astrobot-mnf build-kernels`` first) and with
-   numba's JIT, interleaved; median and best of ``--repeat``, CPU time too. With
+   as whole processes (warm caches), the latter with the compiled kernels (numba's
+   cache, run ``astrobot-mnf build-kernels`` first) and with the numpy references
+   (``ASTROBOT_MNF_KERNEL=numpy``), interleaved; median and best of ``--repeat``, CPU time too. With
    ``--baseline DIR`` (a checkout of another commit, e.g. ``git worktree add DIR REV``)
    the field also runs from that tree's sources in the same rounds, so the two
    commits are compared on the same machine state.
@@ -126,11 +126,11 @@ def _process(args: list, kernel: str | None, tree: str | None = None):
 
 def start(rows: list, repeat: int, baseline: str | None = None) -> None:
     """Whole-process wall and CPU of --help and of one sdss-v-like field (warm caches):
-    the ahead-of-time kernels against numba's JIT, interleaved (``build-kernels`` first),
-    and the AOT field from the ``baseline`` tree when given (its kernels auto-selected)."""
+    the compiled kernels against the numpy references, interleaved (``build-kernels``
+    first), and the field from the ``baseline`` tree when given (its kernels auto-selected)."""
     field = ["sdss-v-like", "--seed", "1", "--json"]
     cases = [("--help", ["--help"], None, None)] + [
-        (f"sdss-v-like field, {k}", field, k, None) for k in ("aot", "jit")
+        (f"sdss-v-like field, {k}", field, k, None) for k in ("auto", "numpy")
     ]
     if baseline is not None:
         cases.append(("sdss-v-like field, baseline", field, None, baseline))

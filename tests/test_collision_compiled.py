@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 pytest.importorskip("numba")
 
+from astrobot_mnf import kernels
 from astrobot_mnf.collision import CollisionModel  # noqa: E402
 from astrobot_mnf.collision import compiled as C  # noqa: E402
 from astrobot_mnf.collision import pairs as P  # noqa: E402
@@ -116,18 +117,27 @@ def test_dispatch_and_numpy_override(models, monkeypatch):
     ang = m.prepare(random_angles(m.arrays, np.random.default_rng(0)))
     calls = []
     monkeypatch.setattr(P, "numpy_pair_clearances", lambda *a, **k: calls.append("np"))
-    monkeypatch.setenv(P.KERNEL_ENV, "numpy")
+    monkeypatch.setenv(kernels.KERNEL_ENV, "numpy")
     P.pair_clearances(m, ang, *_all(m))
     assert calls == ["np"]
-    monkeypatch.setenv(P.KERNEL_ENV, "compiled")
+    monkeypatch.setenv(kernels.KERNEL_ENV, "compiled")
     assert P.pair_clearances(m, ang, *_all(m)) is not None and calls == ["np"]
 
 
 def test_model_cache_follows_the_model(models):
     a, b = models["demo-19"], models["sdss-v-like"]
-    assert C.kernel_arrays(a) is C.kernel_arrays(a)
-    assert C.kernel_arrays(a).orientation.shape == (a.n_robots,)
-    assert C.kernel_arrays(b).rr_pairs.shape == b.rr_pairs.shape
+    ka, kb = C.kernel_arrays(a), C.kernel_arrays(b)
+    assert ka.orientation.shape == (a.n_robots,) and kb.rr_pairs.shape == b.rr_pairs.shape
+    np.testing.assert_array_equal(kb.base, b.arrays.base)
+    # another model, even of the same layout, gets its own entry (a hit is checked by
+    # identity, not only by id(), which a collected model's successor may reuse)
+    buffered = CollisionModel(a.layout, buffer=0.5)
+    kc = C.kernel_arrays(buffered)
+    assert kc is not ka and np.all(kc.radius[:, 1] == ka.radius[:, 1] + 0.5)
+    for _ in range(70):  # past the cache's size: it clears, and still answers per model
+        C.kernel_arrays(CollisionModel(a.layout))
+    np.testing.assert_array_equal(C.kernel_arrays(b).rr_pairs, b.rr_pairs)
+    assert np.all(C.kernel_arrays(buffered).radius[:, 1] == ka.radius[:, 1] + 0.5)
 
 
 def test_empty_selection(models):
@@ -226,17 +236,11 @@ def test_read_only_and_strided_inputs(models):
     _assert_same(ref, C.compiled_pair_clearances(m, ro, rr_ro, rf, bd, gradients=True))
 
 
-def test_warm_up_returns_its_time():
-    from astrobot_mnf.collision.warmup import warm_up
-
-    assert 0.0 <= warm_up() < 600.0
-
-
 BLAS_PROBE_SCRIPT = """
 import sys
 import numpy as np
-from astrobot_mnf.collision.warmup import warm_up
-warm_up()
+from astrobot_mnf import kernels
+assert kernels.compiled()
 skipped = "scipy.linalg" not in sys.modules
 import scipy.linalg  # the probe's block is lifted afterwards
 from numba import njit

@@ -8,8 +8,10 @@ import pytest
 import astrobot_mnf as am
 from astrobot_mnf.collision.pairs import ClearanceCache
 from astrobot_mnf.coordination import RunConfig, run_random_field
-from astrobot_mnf.coordination.direction import propose, propose_compiled
+from astrobot_mnf.coordination.direction import propose
+from astrobot_mnf.coordination.direction_compiled import propose_compiled
 from astrobot_mnf.coordination.guard import FALLBACKS, MARGIN, STAY, MotionGuard
+from astrobot_mnf.coordination.guard_compiled import compiled_guard_step
 from astrobot_mnf.coordination.guarded import make_potential
 from astrobot_mnf.coordination.nearpairs import near_pairs
 from astrobot_mnf.potentials.compiled import CompiledMNFGradient
@@ -69,8 +71,8 @@ def test_compiled_guard_equals_the_numpy_guard(field):
     cache = ClearanceCache(model)
     compiled = MotionGuard(model, cache)
     reference = MotionGuard(model, cache)
-    compiled._compiled = True  # guard_kernel.py, whatever ASTROBOT_MNF_KERNEL says
-    reference._compiled = False  # the numpy reference (near_pairs, then _settle)
+    compiled._compiled_step = compiled_guard_step  # whatever ASTROBOT_MNF_KERNEL says
+    reference._compiled_step = None  # the numpy reference (near_pairs, then _settle)
     reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)
     levels = np.zeros(len(FALLBACKS), int)
     near = 0

@@ -57,28 +57,32 @@ def test_exp_log_power_are_accurate_with_their_edge_cases():
     assert np.isnan(nm.power(-1.0, 0.5))
 
 
+def _scalar_sincos():
+    from astrobot_mnf import numerics_compiled as nc
+
+    return nc.sincos_scalar.py_func  # the Python form of the kernel: the same arithmetic
+
+
 @settings(max_examples=300, deadline=None)
 @given(st.floats(-1e4, 1e4, allow_nan=False))
 def test_sincos_keeps_the_identity_and_the_scalar_form_equals_the_array_form(x):
     s, c = nm.sincos(x)
     assert s * s + c * c == pytest.approx(1.0, abs=4e-16)
-    assert nm.sincos_scalar.py_func(x) == (float(s), float(c))
+    assert _scalar_sincos()(x) == (float(s), float(c))
 
 
 def test_compiled_forms_equal_the_array_forms_bit_for_bit():
     """The kernels' scalar arithmetic gives the numpy forms' bits (numba adds no FMA)."""
-    pytest.importorskip("numba")
-    from numba import njit
+    from astrobot_mnf import numerics_compiled as nc
 
     x = RNG.uniform(-30, 30, 20_000)
-    f = njit(nm.sincos_scalar.py_func)
-    got = np.array([f(v) for v in x])
+    got = np.array([nc.sincos_scalar(v) for v in x])
     s, c = nm.sincos(x)
     assert np.array_equal(got[:, 0], s) and np.array_equal(got[:, 1], c)
     b, y = RNG.uniform(0, 50, 20_000), RNG.uniform(-2, 2, 20_000)
     b[:3] = 0.0
     out = np.empty_like(b)
-    nm.power_into(b, y, out)
+    nc.power_into(b, y, out)
     assert np.array_equal(out, nm.power(b, y))
 
 

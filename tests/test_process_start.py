@@ -45,15 +45,19 @@ def test_help_imports_no_numerical_library():
     assert state["loaded"] == []
 
 
+@pytest.mark.parametrize("kernel", ["auto", "numpy"])
 @pytest.mark.parametrize("layout", ["demo-19", "sdss-v-like"])
-def test_run_command_imports_numpy_alone(layout):
-    state = _probe(layout, "--seed", "1", "--json")
+def test_run_command_imports_numpy_alone(layout, kernel):
+    state = _probe(
+        layout, "--seed", "1", "--json", env={**os.environ, "ASTROBOT_MNF_KERNEL": kernel}
+    )
     assert state["rc"] == 0
     if "numba" in state["loaded"]:
-        # the JIT (no AOT build): numba brings numpy.ma and scipy's top level, but the
-        # BLAS probe is skipped (scipy.linalg) and nothing else heavy comes in
+        # the compiled kernels: numba brings numpy.ma, scipy's top level and
+        # importlib.metadata, but the BLAS probe is skipped (scipy.linalg) and nothing
+        # else heavy comes in
         heavy = {"scipy.linalg", "scipy.spatial", "scipy.optimize", "matplotlib", "dask", "fcl"}
-        assert not (heavy | {"h5py"}) & set(state["loaded"])
+        assert kernel == "auto" and not (heavy | {"h5py"}) & set(state["loaded"])
         return
     # numpy.ma comes in through np.unique(axis=0) and 1-d np.unique: a tenth of numpy's import
     assert state["loaded"] == ["numpy"]

@@ -1,9 +1,9 @@
-"""``astrobot-mnf build-kernels``: the ahead-of-time build of the compiled kernels."""
+"""``astrobot-mnf build-kernels``: compile the per-step kernels into numba's cache now."""
 
 from __future__ import annotations
 
 import argparse
-import os
+import shutil
 import sys
 
 
@@ -11,27 +11,44 @@ def register(sub) -> None:
     """Add the ``build-kernels`` command."""
     p = sub.add_parser(
         "build-kernels",
-        help="build the compiled kernels ahead of time (faster start, no numba at run time)",
-        description="Compile the per-step kernels once with numba.pycc into C extensions "
-        "in the user cache (ASTROBOT_MNF_KERNEL_DIR, else $XDG_CACHE_HOME/astrobot-mnf/"
-        "kernels), keyed by their source, numba, numpy and Python versions. Later runs "
-        "load them and never import numba; without a build they use numba's JIT. Needs "
-        "a C compiler: without one this prints a note and exits 0 (the JIT stays).",
+        help="compile the per-step kernels now, so that the first run does not wait",
+        description="Compile every kernel module (numba, cache=True) into numba's on-disk "
+        "cache (ASTROBOT_MNF_CACHE_DIR, else $XDG_CACHE_HOME/astrobot-mnf/numba), in a "
+        "directory keyed by the kernels' source and the numba, numpy and Python versions. "
+        "Later runs load the cache. Without numba this prints a note and exits 0: the "
+        "numpy reference kernels run (slower, the same results).",
     )
-    p.add_argument("--force", action="store_true", help="rebuild even where a build exists")
-    p.add_argument("--strict", action="store_true", help="exit 1 when the build cannot be done")
+    p.add_argument("--force", action="store_true", help="drop this version's cache first")
+    p.add_argument("--strict", action="store_true", help="exit 1 when numba is not installed")
     p.set_defaults(func=_build)
 
 
 def _build(args: argparse.Namespace) -> int:
-    from astrobot_mnf.native.build import BuildError, build_all
+    import time
 
-    try:
-        done = build_all(force=args.force, log=lambda line: print(line, file=sys.stderr))
-    except BuildError as exc:
-        print(f"astrobot-mnf: {exc}; the kernels stay on numba's JIT", file=sys.stderr)
+    from astrobot_mnf import kernels
+
+    if not kernels._numba_installed():
+        print(
+            "astrobot-mnf: numba is not installed; the numpy reference kernels run instead",
+            file=sys.stderr,
+        )
         return 1 if args.strict else 0
-    built = sum(1 for _, s in done.values() if s > 0)
-    dirs = sorted({os.path.dirname(os.path.dirname(p)) for p, _ in done.values()})
-    print(f"kernels: {built} built, {len(done) - built} already built, in {', '.join(dirs)}")
+    directory = kernels.cache_dir()
+    if args.force:
+        shutil.rmtree(directory, ignore_errors=True)
+    from astrobot_mnf.collision import CollisionModel
+    from astrobot_mnf.coordination import RunConfig, run_random_field
+    from astrobot_mnf.layout import preset_layout
+
+    t0 = time.perf_counter()
+    names = kernels.load_all()
+    if kernels.compiled():
+        # one small planned and verified field calls every kernel with the types a run
+        # passes (each dispatcher compiles per argument types)
+        run_random_field(CollisionModel(preset_layout("demo-19")), 0, RunConfig())
+    print(
+        f"kernels: {len(names)} modules compiled or loaded in {time.perf_counter() - t0:.1f} s, "
+        f"cache {directory}"
+    )
     return 0

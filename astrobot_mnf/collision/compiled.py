@@ -27,8 +27,8 @@ import numpy as np
 
 from astrobot_mnf.collision.model import ALPHA_SLOT, BETA_SLOT, NORMAL_EPS, CollisionModel
 from astrobot_mnf.collision.segments import NEAR_PARALLEL
-from astrobot_mnf.native import kernel
-from astrobot_mnf.numerics import sincos_scalar as _sincos
+from astrobot_mnf.kernels import jit
+from astrobot_mnf.numerics_compiled import sincos_scalar as _sincos
 
 # per-robot geometry row: elbow (2), alpha segment ends (4), beta segment ends (4)
 _EX, _AX, _BX = 0, 2, 6
@@ -148,7 +148,7 @@ def compiled_pair_clearances(
 
 
 # -- scalar geometry ----------------------------------------------------------
-@kernel
+@jit
 def _point_segment(px, py, ax, ay, bx, by):
     """Distance and witness of point p to segment [a, b] (as ``segments.point_segment``)."""
     dx, dy = bx - ax, by - ay
@@ -160,12 +160,12 @@ def _point_segment(px, py, ax, ay, bx, by):
     return math.sqrt(ex * ex + ey * ey), wx, wy
 
 
-@kernel
+@jit
 def _orient(ox, oy, ux, uy, vx, vy):
     return (ux - ox) * (vy - oy) - (uy - oy) * (vx - ox)
 
 
-@kernel
+@jit
 def _refine(p0x, p0y, p1x, p1y, q0x, q0y, q1x, q1y):
     """Nearly parallel segments: best end-point candidate, or the crossing point."""
     d, wx, wy = _point_segment(p0x, p0y, q0x, q0y, q1x, q1y)
@@ -190,7 +190,7 @@ def _refine(p0x, p0y, p1x, p1y, q0x, q0y, q1x, q1y):
     return best, px, py, qx, qy
 
 
-@kernel
+@jit
 def _segment_segment(p0x, p0y, p1x, p1y, q0x, q0y, q1x, q1y):
     """Distance and witnesses of two segments (as ``segments.segment_segment``)."""
     d1x, d1y = p1x - p0x, p1y - p0y
@@ -223,7 +223,7 @@ def _segment_segment(p0x, p0y, p1x, p1y, q0x, q0y, q1x, q1y):
     return math.sqrt(ex * ex + ey * ey), wpx, wpy, wqx, wqy
 
 
-@kernel
+@jit
 def _place(robots, ori, base, alen, span, ang, geo):
     """Fill ``geo[r]`` (elbow, alpha and beta segment ends) of every robot r listed."""
     for r in robots:
@@ -241,7 +241,7 @@ def _place(robots, ori, base, alen, span, ang, geo):
             geo[r, _BX + 2 * k + 1] = ey + span[r, BETA_SLOT, k] * uby
 
 
-@kernel
+@jit
 def _grad(sign, nx, ny, wx, wy, bx, by, ex, ey, slot):
     # d|w - x|/dq along n for a point w fixed to the arm (see CollisionModel._grad):
     # alpha rotates w about the base b, beta about the elbow e (beta arm only).
@@ -252,7 +252,7 @@ def _grad(sign, nx, ny, wx, wy, bx, by, ex, ey, slot):
     return ga, sign * 0.0
 
 
-@kernel
+@jit
 def _unit(x, y, d):
     # the reference divides by d, or by inf (giving 0) where the normal is undefined
     if d > NORMAL_EPS:
@@ -260,13 +260,13 @@ def _unit(x, y, d):
     return 0.0, 0.0
 
 
-@kernel
+@jit
 def _seg_off(slot):
     return _AX if slot == ALPHA_SLOT else _BX
 
 
 # -- pair loops ---------------------------------------------------------------
-@kernel
+@jit
 def _rr_loop(base, span, radius, rr_pairs, use_alpha, geo, rr_idx, grad, out, g_i, g_j):
     s_lo = ALPHA_SLOT if use_alpha else BETA_SLOT
     for k in range(len(rr_idx)):
@@ -299,7 +299,7 @@ def _rr_loop(base, span, radius, rr_pairs, use_alpha, geo, rr_idx, grad, out, g_
             )
 
 
-@kernel
+@jit
 def _rf_loop(base, span, radius, rf_pairs, fxy, frad, use_alpha, geo, rf_idx, grad, out, g_f):
     s_lo = ALPHA_SLOT if use_alpha else BETA_SLOT
     for k in range(len(rf_idx)):
@@ -325,7 +325,7 @@ def _rf_loop(base, span, radius, rf_pairs, fxy, frad, use_alpha, geo, rf_idx, gr
             )
 
 
-@kernel
+@jit
 def _bd_loop(base, span, radius, field_r, geo, bd_idx, grad, out, g_b):
     for k in range(len(bd_idx)):
         r = bd_idx[k]
@@ -348,24 +348,7 @@ def _bd_loop(base, span, radius, field_r, geo, bd_idx, grad, out, g_b):
             )
 
 
-@kernel(
-    args=(
-        "f8[::1] f8[:, ::1] f8[::1] f8[:, :, ::1] f8[:, ::1] intp[:, ::1] intp[:, ::1] "
-        "f8[:, ::1] f8[::1] b1 f8 f8[:, ::1] intp[::1] intp[::1] intp[::1] b1 f8[::1] "
-        "f8[:, ::1] f8[:, ::1] f8[::1] f8[:, ::1] f8[::1] f8[:, ::1]"
-    )
-)
-def _all_pairs(
-    ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
-    ang, rr_idx, rf_idx, bd_idx, grad, rr, g_i, g_j, rf, g_f, bd, g_b,
-):  # fmt: skip
-    _eval_rows(
-        ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
-        ang, rr_idx, rf_idx, bd_idx, grad, rr, g_i, g_j, rf, g_f, bd, g_b,
-    )  # fmt: skip
-
-
-@kernel
+@jit
 def _eval_rows(
     ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
     ang, rr_idx, rf_idx, bd_idx, grad, rr, g_i, g_j, rf, g_f, bd, g_b,
@@ -393,3 +376,14 @@ def _eval_rows(
     _rf_loop(base, span, radius, rf_pairs, fxy, frad, use_alpha, geo, rf_idx, grad, rf, g_f)
     if not math.isnan(field_r):
         _bd_loop(base, span, radius, field_r, geo, bd_idx, grad, bd, g_b)
+
+
+@jit
+def _all_pairs(
+    ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
+    ang, rr_idx, rf_idx, bd_idx, grad, rr, g_i, g_j, rf, g_f, bd, g_b,
+):  # fmt: skip
+    _eval_rows(
+        ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
+        ang, rr_idx, rf_idx, bd_idx, grad, rr, g_i, g_j, rf, g_f, bd, g_b,
+    )  # fmt: skip

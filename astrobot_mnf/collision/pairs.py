@@ -3,23 +3,20 @@
 The guard and the scene evaluate only the pairs that involve a moving robot;
 robots that have stopped cost nothing.
 
-:func:`pair_clearances` runs the compiled kernel
-(:mod:`astrobot_mnf.collision.compiled`: its ahead-of-time build, else numba's JIT, see
-:mod:`astrobot_mnf.native`) when one is available and the environment variable
-``ASTROBOT_MNF_KERNEL`` is not ``numpy``;
-:func:`numpy_pair_clearances` is the reference implementation it is tested against.
+:func:`pair_clearances` runs the compiled kernel (:mod:`astrobot_mnf.collision.compiled`)
+when :func:`astrobot_mnf.kernels.compiled` says so, else :func:`numpy_pair_clearances`,
+the reference it is tested against (the same values).
 """
 
 from __future__ import annotations
 
-import logging
 from typing import NamedTuple
 
 import numpy as np
 
+from astrobot_mnf import kernels
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.collision.model import Geometry
-from astrobot_mnf.native.kernels import KERNEL_ENV, kernel_mode  # noqa: F401 (re-exported)
 
 
 class PairClearances(NamedTuple):
@@ -38,34 +35,6 @@ def _take(g: Geometry, idx: np.ndarray) -> Geometry:
     return Geometry(g.seg[idx], g.base[idx], g.elbow[idx])
 
 
-_compiled = None  # the compiled function once loaded, False if no compiled kernel exists
-
-
-def _compiled_kernel():
-    global _compiled
-    if _compiled is None:
-        # a stage line, shown only if this lasts: without an ahead-of-time build numba
-        # compiles the kernels on the first run after an install (tens of seconds) and
-        # loads them from its cache later; an AOT build loads in milliseconds
-        logging.getLogger("astrobot_mnf").info(
-            "loading the compiled kernels (the first run after installing compiles them)"
-        )
-        from astrobot_mnf.collision.compiled import compiled_pair_clearances
-        from astrobot_mnf.collision.warmup import warm_up
-        from astrobot_mnf.native.kernels import aot_loaded
-
-        if aot_loaded("astrobot_mnf.collision.compiled"):
-            _compiled = compiled_pair_clearances  # nothing to compile or load: no warm-up
-            return _compiled
-        try:  # imports numba for the JIT and compiles or loads its cache
-            warm_up()
-        except ImportError:  # no AOT build and no numba: the numpy reference
-            _compiled = False
-        else:
-            _compiled = compiled_pair_clearances
-    return _compiled
-
-
 def pair_clearances(
     model: CollisionModel,
     ang: np.ndarray,
@@ -78,19 +47,14 @@ def pair_clearances(
     boundary robots ``bd_idx`` at angles ``ang`` (N, 2), already ``model.prepare``-d.
 
     Gradients are w.r.t. each robot's own ``(alpha, beta)`` and are not zeroed for
-    offline robots. Dispatches to the compiled kernel unless ``ASTROBOT_MNF_KERNEL``
-    is ``numpy`` or numba is not installed.
+    offline robots. Runs the compiled kernel when :func:`astrobot_mnf.kernels.compiled`
+    says so.
     """
-    if compiled_enabled():
-        return _compiled(model, ang, rr_idx, rf_idx, bd_idx, gradients)
+    if kernels.compiled():
+        from astrobot_mnf.collision.compiled import compiled_pair_clearances
+
+        return compiled_pair_clearances(model, ang, rr_idx, rf_idx, bd_idx, gradients)
     return numpy_pair_clearances(model, ang, rr_idx, rf_idx, bd_idx, gradients)
-
-
-def compiled_enabled() -> bool:
-    """Whether the compiled kernels run: an AOT build or numba exists and
-    ``ASTROBOT_MNF_KERNEL`` is not ``numpy`` (read on every call, so tests can switch per
-    run; a bad value raises :class:`~astrobot_mnf.errors.InputError`)."""
-    return kernel_mode() != "numpy" and bool(_compiled_kernel())
 
 
 def numpy_pair_clearances(

@@ -5,15 +5,13 @@ that push a joint past its limit dropped, scaled so the faster joint moves one f
 step; robots in an escape manoeuvre take their escape move instead, and a robot within
 one step of its goal steps onto it. The proposal is clipped to the joint limits.
 
-:func:`propose` is the numpy reference; :func:`propose_compiled` the same arithmetic
-in one compiled pass (numba), used when the compiled kernels are enabled.
+:func:`propose` is the numpy reference; :func:`~astrobot_mnf.coordination.direction_compiled.
+propose_compiled` the same arithmetic in one compiled pass (numba).
 """
 
 from __future__ import annotations
 
 import numpy as np
-
-from astrobot_mnf.native import kernel
 
 
 def propose(q, grad, precond, lower, upper, goals, step_max, moving, escaping, esc_dir):
@@ -45,35 +43,3 @@ def propose(q, grad, precond, lower, upper, goals, step_max, moving, escaping, e
     near = moving & (np.abs(rem).max(axis=1) <= step_max)
     d[near] = rem[near]
     return np.where(moving[:, None], np.clip(q + d, lower, upper), q)
-
-
-@kernel(
-    args=(
-        "f8[:, ::1] f8[:, ::1] f8[::1] f8[:, ::1] f8[:, ::1] f8[:, ::1] f8 b1[::1] "
-        "b1[::1] f8[:, ::1]"
-    )
-)
-def propose_compiled(q, grad, precond, lower, upper, goals, step_max, moving, escaping, esc_dir):
-    """:func:`propose` in one compiled pass (the same result bit for bit)."""
-    n = q.shape[0]
-    out = q.copy()
-    d = np.empty(2)
-    for a in range(n):
-        if not moving[a]:
-            continue
-        for k in range(2):
-            v = -grad[a, k] * precond[k]
-            if (q[a, k] <= lower[a, k] and v < 0) or (q[a, k] >= upper[a, k] and v > 0):
-                v = 0.0
-            d[k] = v
-        size = max(abs(d[0]), abs(d[1]))
-        f = step_max / (size if size > 0 else np.inf)
-        d[0], d[1] = d[0] * f, d[1] * f
-        if escaping[a]:
-            d[0], d[1] = esc_dir[a, 0], esc_dir[a, 1]
-        r0, r1 = goals[a, 0] - q[a, 0], goals[a, 1] - q[a, 1]
-        if max(abs(r0), abs(r1)) <= step_max:
-            d[0], d[1] = r0, r1
-        for k in range(2):
-            out[a, k] = min(max(q[a, k] + d[k], lower[a, k]), upper[a, k])
-    return out

@@ -26,8 +26,9 @@ from typing import Protocol
 
 import numpy as np
 
+from astrobot_mnf import kernels
 from astrobot_mnf.collision import CollisionModel
-from astrobot_mnf.collision.pairs import ClearanceCache, compiled_enabled, pair_clearances
+from astrobot_mnf.collision.pairs import ClearanceCache, pair_clearances
 from astrobot_mnf.coordination.nearpairs import near_pairs
 
 #: Clearance (mm) the guard keeps at and between samples.
@@ -94,10 +95,11 @@ class MotionGuard:
         self.model = model
         self.clearances = clearances
         # the compiled guard reads the cache's arrays; any other callable gets numpy
-        self._compiled = isinstance(clearances, ClearanceCache) and compiled_enabled()
-        from astrobot_mnf.coordination.guard_kernel import compiled_guard_step  # no numba
+        self._compiled_step = None
+        if isinstance(clearances, ClearanceCache) and kernels.compiled():
+            from astrobot_mnf.coordination.guard_compiled import compiled_guard_step
 
-        self._compiled_step = compiled_guard_step
+            self._compiled_step = compiled_guard_step
         self.margin = float(margin)
         self.reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)
         self.has_bd = model.field_radius is not None
@@ -123,7 +125,7 @@ class MotionGuard:
         level : ndarray of int, shape (N,)
             Index into :data:`FALLBACKS` of the move each robot made (``STAY``: none).
         """
-        if self._compiled:  # the same result, in one compiled call (guard_kernel.py)
+        if self._compiled_step is not None:  # the same result in one call (guard_compiled.py)
             return self._compiled_step(
                 self.model, q_old, q_prop, moving, self.reach, self.clearances, self.margin,
                 FALLBACKS,

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from astrobot_mnf import kernels
 from astrobot_mnf import numerics as nm
 from astrobot_mnf.collision import CollisionModel
-from astrobot_mnf.collision.pairs import ClearanceCache, compiled_enabled
+from astrobot_mnf.collision.pairs import ClearanceCache
 from astrobot_mnf.coordination.config import RunConfig
-from astrobot_mnf.coordination.direction import propose, propose_compiled
+from astrobot_mnf.coordination.direction import propose
 from astrobot_mnf.coordination.guard import FALLBACKS, MotionGuard
 from astrobot_mnf.coordination.outcome import FieldOutcome
 from astrobot_mnf.potentials import DNF, MNF, Association, DNFParams, MNFParams
@@ -92,7 +93,7 @@ def descend(
     guard = MotionGuard(model, cache)
     step_max = config.max_step_rad
     precond = np.array([1.0, config.beta_weight])
-    step_move = propose_compiled if compiled_enabled() else propose
+    step_move = _step_move()
     q = np.array(q0, dtype=float)
     reached = ~active | np.all(q == goals, axis=1)
     esc = _Escapes(n, config, step_max, rng)
@@ -146,11 +147,20 @@ def potential_gradient(potential, scene: AstrobotScene):
     Both give the same values bit for bit (``potentials.compiled``); the compiled one
     skips the full pair arrays in which unmeasured pairs read as far.
     """
-    if isinstance(potential, MNF) and compiled_enabled():
+    if isinstance(potential, MNF) and kernels.compiled():
         from astrobot_mnf.potentials.compiled import CompiledMNFGradient
 
         return CompiledMNFGradient(potential, scene.scale)
     return lambda q, m: potential.gradient(q, scene.to_distances(m))
+
+
+def _step_move():
+    """Each step's proposed moves: compiled or the numpy reference (the same values)."""
+    if kernels.compiled():
+        from astrobot_mnf.coordination.direction_compiled import propose_compiled
+
+        return propose_compiled
+    return propose
 
 
 def last_move_step(path: np.ndarray, reached: np.ndarray) -> np.ndarray:

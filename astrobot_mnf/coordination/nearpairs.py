@@ -6,7 +6,7 @@ of its fallbacks (see ``guard.py``). Most steps of a field have no other pair at
 and then the proposed moves are accepted without evaluating anything.
 
 :func:`near_pairs` is the numpy reference; the compiled guard
-(:mod:`astrobot_mnf.coordination.guard_kernel`) makes the same selection in its first pass.
+(:mod:`astrobot_mnf.coordination.guard_compiled`) makes the same selection in its first pass.
 """
 
 from __future__ import annotations

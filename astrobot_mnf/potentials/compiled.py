@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from astrobot_mnf.native import kernel
-from astrobot_mnf.numerics import power_into
+from astrobot_mnf.kernels import jit
+from astrobot_mnf.numerics_compiled import power_into
 from astrobot_mnf.potentials.confined import inverse_square, radial_terms
 
 
@@ -42,7 +42,7 @@ class CompiledMNFGradient:
         self.mnf, self.scale = mnf, float(scale)
         self.model = mnf.scene.model
         n = self.model.n_robots
-        self.ia = np.ascontiguousarray(np.broadcast_to(1.0 / np.asarray(mnf.alpha, float), (n,)))
+        self.ia = np.array(np.broadcast_to(1.0 / np.asarray(mnf.alpha, float), (n,)))  # writeable
         self.rr_pairs = np.ascontiguousarray(self.model.rr_pairs, dtype=np.intp)
         self.rf_pairs = np.ascontiguousarray(self.model.rf_pairs, dtype=np.intp)
         self.bd_rows = np.arange(self.model.n_robots, dtype=np.intp)[:, None]
@@ -82,7 +82,7 @@ def _terms(c: np.ndarray, scale: float, d_floor: float):
     return inverse_square(np.maximum(c / scale, d_floor))
 
 
-@kernel
+@jit
 def _accumulate(table, rows, col, value, slope, g, scale, total, grad):
     # one bincount pass over the measured pairs, in their order; robot = table[row, col]
     for k in range(rows.size):
@@ -92,14 +92,7 @@ def _accumulate(table, rows, col, value, slope, g, scale, total, grad):
         grad[a, 1] += slope[k] * (g[k, 1] / scale)
 
 
-@kernel(
-    args=(
-        "f8[:, ::1] f8[::1] f8[::1] f8[::1] f8[::1] f8[::1] f8[::1] intp[:, ::1] "
-        "intp[::1] f8[::1] f8[::1] f8[:, ::1] f8[:, ::1] intp[:, ::1] intp[::1] f8[::1] "
-        "f8[::1] f8[:, ::1] intp[:, ::1] intp[::1] f8[::1] f8[::1] f8[:, ::1] f8 f8 f8 "
-        "f8 f8"
-    )
-)
+@jit
 def _gradient(
     e, en, peer, ia, radial, eia, radius, rr_pairs, rr, v_rr, s_rr, g_i, g_j,
     rf_pairs, rf, v_rf, s_rf, g_rf, bd_rows, bd, v_bd, s_bd, g_bd, scale, l1, l2, l3, beta,

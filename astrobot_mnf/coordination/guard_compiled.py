@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from astrobot_mnf.collision.compiled import _eval_rows, kernel_arrays
-from astrobot_mnf.native import kernel
+from astrobot_mnf.kernels import jit
 
 
 def compiled_guard_step(model, q_old, q_prop, moving, reach, cache, margin, fallbacks):
@@ -57,14 +57,14 @@ def compiled_guard_step(model, q_old, q_prop, moving, reach, cache, margin, fall
     )  # fmt: skip
 
 
-@kernel
+@jit
 def _bad(c0, c1, bound, margin):
     # a pair closer than the margin keeps a quarter of its clearance as margin (guard.py)
     m = min(margin, 0.25 * c0)
     return c1 <= m or c0 + c1 - bound <= 2 * m
 
 
-@kernel
+@jit
 def _near_rows(moving, step, reach, rr_pairs, rf_pairs, c_rr, c_rf, c_bd, margin, has_bd):
     n = moving.size
     b = np.empty(n)
@@ -91,7 +91,7 @@ def _near_rows(moving, step, reach, rr_pairs, rf_pairs, c_rr, c_rf, c_bd, margin
     return rr[:k], rf[:m], bd
 
 
-@kernel
+@jit
 def _place_candidates(level, q_old, step, fb, reach, q_try, mov, bound):
     # each robot's candidate q_old + fallback * step, whether it moves, its motion bound
     for a in range(q_old.shape[0]):
@@ -103,7 +103,7 @@ def _place_candidates(level, q_old, step, fb, reach, q_try, mov, bound):
         bound[a] = d0 * reach[a, 0] + d1 * reach[a, 1]
 
 
-@kernel
+@jit
 def _dirty_rows(dirty, rr_all, rf_all, bd_near, rr_pairs, rf_pairs, rr_sel, rr_pos, rf_sel,
                 rf_pos, bd_sel):  # fmt: skip
     # the near rows with a robot whose candidate changed (and their positions in rr_all,
@@ -128,7 +128,7 @@ def _dirty_rows(dirty, rr_all, rf_all, bd_near, rr_pairs, rf_pairs, rr_sel, rr_p
     return kr, kf, kb
 
 
-@kernel
+@jit
 def _skip_still(level, bump, q_old, step, fb, stay):
     # bumped robots skip the fallbacks that would not move them at all
     for _ in range(fb.shape[0]):
@@ -146,7 +146,7 @@ def _skip_still(level, bump, q_old, step, fb, stay):
             return
 
 
-@kernel
+@jit
 def _settle(
     level, dirty, q_old, step, fb, reach, rr_all, rf_all, bd_near, c_rr, c_rf, c_bd, margin,
     ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
@@ -213,13 +213,7 @@ def _settle(
     return np.full(n, stay, np.intp)
 
 
-@kernel(
-    args=(
-        "f8[:, ::1] f8[:, ::1] b1[::1] f8[:, ::1] f8[::1] f8[::1] f8[::1] f8 f8[:, ::1] "
-        "f8[::1] f8[:, ::1] f8[::1] f8[:, :, ::1] f8[:, ::1] intp[:, ::1] intp[:, ::1] "
-        "f8[:, ::1] f8[::1] b1 f8"
-    )
-)
+@jit
 def _guard_step(
     q_old, q_prop, moving, reach, c_rr, c_rf, c_bd, margin, fb,
     ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,

@@ -1,0 +1,155 @@
+"""The kernel backend (astrobot_mnf.kernels): one choice per process, discovered kernel
+modules, numba's cache keyed by their sources, the numpy fallback without numba."""
+
+from __future__ import annotations
+
+import ast
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from astrobot_mnf import kernels
+from astrobot_mnf.cli.main import main
+from astrobot_mnf.errors import InputError
+from tests.conftest import REPO
+
+PACKAGE = REPO / "astrobot_mnf"
+KERNEL_MODULES = [
+    "astrobot_mnf.collision.compiled",
+    "astrobot_mnf.coordination.direction_compiled",
+    "astrobot_mnf.coordination.guard_compiled",
+    "astrobot_mnf.numerics_compiled",
+    "astrobot_mnf.potentials.compiled",
+]
+# numba is absent for the process: find_spec fails, as on a machine without it
+NO_NUMBA = "import sys; sys.modules['numba'] = None\n"
+
+
+@pytest.fixture(autouse=True)
+def _fresh_decisions():
+    kernels.reset()
+    yield
+    kernels.reset()
+
+
+@pytest.mark.parametrize(
+    ("raw", "mode"),
+    [("", "auto"), ("compiled", "auto"), (" JIT ", "auto"), ("numba", "auto"), ("numpy", "numpy")],
+)
+def test_mode_reads_the_environment(monkeypatch, raw, mode):
+    monkeypatch.setenv(kernels.KERNEL_ENV, raw)
+    assert kernels.mode() == mode
+
+
+def test_a_bad_mode_is_named(monkeypatch):
+    monkeypatch.setenv(kernels.KERNEL_ENV, "aot")
+    with pytest.raises(InputError, match="ASTROBOT_MNF_KERNEL: expected auto, compiled or numpy"):
+        kernels.mode()
+
+
+def test_a_bad_mode_is_one_line_and_exit_2(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "astrobot_mnf.cli.main", "demo-19", "--seed", "1"],
+        capture_output=True, text=True, cwd=tmp_path, env={**_env(), kernels.KERNEL_ENV: "fast"},
+    )  # fmt: skip
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "ASTROBOT_MNF_KERNEL" in proc.stderr
+
+
+def test_numpy_mode_decides_without_numba(monkeypatch):
+    monkeypatch.setenv(kernels.KERNEL_ENV, "numpy")
+    assert kernels.compiled() is False
+
+
+def test_kernel_modules_are_discovered():
+    assert kernels.kernel_modules() == KERNEL_MODULES
+
+
+def test_every_jit_function_lives_in_a_discovered_module():
+    """A kernel outside a ``compiled`` / ``*_compiled`` module would escape the cache key."""
+    found = set()
+    for path in PACKAGE.rglob("*.py"):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.FunctionDef):
+                names = {d.id for d in node.decorator_list if isinstance(d, ast.Name)}
+                if "jit" in names:
+                    rel = path.relative_to(REPO).with_suffix("")
+                    found.add(".".join(rel.parts))
+    assert found == set(KERNEL_MODULES)
+
+
+def test_cache_key_follows_every_kernel_source(monkeypatch, tmp_path):
+    mod = tmp_path / "toy_compiled.py"
+    mod.write_text("X = 1\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(kernels, "kernel_modules", lambda: ["toy_compiled"])
+    monkeypatch.setattr(kernels, "_KEY", [])
+    first = kernels.cache_key()
+    assert kernels.cache_key() == first  # computed once
+    mod.write_text("X = 2\n")
+    monkeypatch.setattr(kernels, "_KEY", [])
+    assert kernels.cache_key() != first
+    monkeypatch.setenv(kernels.CACHE_ENV, str(tmp_path / "c"))
+    assert kernels.cache_dir().startswith(str(tmp_path / "c"))
+
+
+def test_numpy_mode_never_imports_numba(tmp_path):
+    code = (
+        "import sys\nfrom astrobot_mnf.cli.main import main\n"
+        "rc = main(['demo-19', '--seed', '2', '--json'])\n"
+        "print('numba' in sys.modules, rc, file=sys.stderr)\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
+        env={**_env(), kernels.KERNEL_ENV: "numpy"},
+    )  # fmt: skip
+    assert proc.stderr.strip().splitlines()[-1] == "False 0", proc.stderr
+
+
+def test_without_numba_a_run_notes_it_once_and_plans_the_same(tmp_path):
+    runs = {}
+    for name, prefix in (("numba", ""), ("none", NO_NUMBA)):
+        code = (
+            prefix
+            + "from astrobot_mnf.cli.main import main\nmain(['demo-19', '--seed', '2', '--json'])"
+        )
+        proc = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, env=_env()
+        )
+        assert proc.returncode == 0, proc.stderr
+        runs[name] = (json.loads(proc.stdout), proc.stderr)
+    notes = [ln for ln in runs["none"][1].splitlines() if "numba is not installed" in ln]
+    assert len(notes) == 1
+    for key in ("steps", "reached", "failed", "min_clearance"):
+        assert runs["none"][0][key] == runs["numba"][0][key]
+
+
+def test_build_kernels_fills_the_cache(capsys, tmp_path, monkeypatch):
+    assert main(["build-kernels"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"kernels: {len(KERNEL_MODULES)} modules compiled or loaded in ")
+    assert kernels.cache_dir() in out and Path(kernels.cache_dir()).is_dir()
+
+
+def test_build_kernels_without_numba_is_a_note_or_strict_failure(tmp_path):
+    for args, rc in (([], 0), (["--strict"], 1)):
+        code = (
+            NO_NUMBA
+            + "from astrobot_mnf.cli.main import main\n"
+            + f"raise SystemExit(main(['build-kernels', *{args!r}]))"
+        )
+        proc = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, env=_env()
+        )
+        assert proc.returncode == rc
+        assert "numba is not installed" in proc.stderr and proc.stderr.count("\n") == 1
+
+
+def _env():
+    import os
+
+    return {k: v for k, v in os.environ.items() if k != kernels.KERNEL_ENV}
