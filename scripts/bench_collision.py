@@ -57,6 +57,7 @@ def bench_kernels(layouts, repeat: int, fcl: bool) -> list[dict]:
     """Per-evaluation time (ms) of all pairs, numpy vs compiled (vs FCL)."""
     from astrobot_mnf.collision import CollisionModel
     from astrobot_mnf.collision.compiled import compiled_pair_clearances
+    from astrobot_mnf.collision.fcl_backend import fcl_clearances
     from astrobot_mnf.collision.pairs import numpy_pair_clearances
     from astrobot_mnf.kinematics import random_angles
 
@@ -88,7 +89,7 @@ def bench_kernels(layouts, repeat: int, fcl: bool) -> list[dict]:
             med, best = _times(call_sub, 10 * repeat)
             row[f"{name}_subset_us"], row[f"{name}_subset_best_us"] = 1e6 * med, 1e6 * best
         if fcl:
-            row["fcl_ms"] = 1e3 * _times(lambda m=m, ang=ang: m.fcl_clearances(ang), 3)[0]
+            row["fcl_ms"] = 1e3 * _times(lambda m=m, ang=ang: fcl_clearances(m, ang), 3)[0]
         rows.append(row)
     return rows
 

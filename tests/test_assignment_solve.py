@@ -26,6 +26,7 @@ from astrobot_mnf.assignment import (
 from astrobot_mnf.assignment.assign import idle_reasons, solver_for
 from astrobot_mnf.assignment.ilp import Solution
 from astrobot_mnf.collision import CollisionModel
+from astrobot_mnf.collision.pairs import robots_in_collision
 from astrobot_mnf.layout import GEOMETRIES, HexSpec, generate_hex, preset_layout
 from astrobot_mnf.targets import assign_targets
 
@@ -145,7 +146,7 @@ def test_any_solution_is_accepted_collision_free_by_assign_targets(demo, seed, n
     assert not violations(p, choice)
     asg = assign_targets(demo, to_targets(p, choice))
     assert not asg.problems and asg.n_targets == len(choice)
-    assert not demo.robots_in_collision(asg.angles).any()
+    assert not robots_in_collision(demo, asg.angles).any()
     # maximal: no idle robot could take a free target without a collision
     idle = idle_reasons(p, choice, np.zeros(len(p.cands), bool))
     assert not (idle == "unexplained").any()

@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 
 from astrobot_mnf.collision import CollisionModel, verify
+from astrobot_mnf.collision.fcl_backend import fcl_clearances
+from astrobot_mnf.collision.pairs import colliding, robots_in_collision
 from astrobot_mnf.kinematics import random_angles
 from astrobot_mnf.layout import GEOMETRIES, Layout, preset_layout
 
@@ -39,9 +41,9 @@ def test_desi_field_boundary_clears_the_folded_lattice():
 def test_neighbours_pointed_at_each_other_collide():
     m = CollisionModel(pair_layout())
     ang = np.array([[0.0, 0.0], [np.pi, 0.0]])
-    assert m.colliding(ang).rr.all()
-    assert m.robots_in_collision(ang).all()
-    assert not m.robots_in_collision(m.arrays.fold).any()
+    assert colliding(m, ang).rr.all()
+    assert robots_in_collision(m, ang).all()
+    assert not robots_in_collision(m, m.arrays.fold).any()
 
 
 def test_crossing_arms_collide():
@@ -50,7 +52,7 @@ def test_crossing_arms_collide():
     ang = np.array([[0.0, np.pi / 4], [np.pi, -np.pi / 4 + 2 * np.pi]])
     ang[1, 1] = np.pi / 4  # beta within [0, pi]
     c = m.clearances(ang)
-    f = m.fcl_clearances(ang)
+    f = fcl_clearances(m, ang)
     assert c.rr[0] < 0
     assert c.rr[0] == pytest.approx(f.rr[0], abs=1e-9)
 
@@ -67,7 +69,7 @@ def test_buffer_reduces_clearance_and_grows_pairs():
 @pytest.mark.parametrize("seed", range(3))
 def test_numpy_agrees_with_fcl(sdss, seed):
     ang = random_angles(sdss.arrays, np.random.default_rng(seed))
-    c, f = sdss.clearances(ang), sdss.fcl_clearances(ang)
+    c, f = sdss.clearances(ang), fcl_clearances(sdss, ang)
     np.testing.assert_allclose(c.rr, f.rr, atol=1e-9, rtol=0)
     np.testing.assert_allclose(c.rf, f.rf, atol=1e-9, rtol=0)
     assert (c.rr < 0).any()  # the random configurations do include collisions
@@ -141,7 +143,7 @@ def test_offline_robots_use_parked_angles_and_zero_gradients():
     np.testing.assert_array_equal(a, before)
     online = CollisionModel(Layout(robots=(r0, g.to_robot(1, 22.4, 0.0))))
     np.testing.assert_array_equal(online.prepare(a), a)
-    assert online.colliding(a).rr.tolist() == (online.clearances(a).rr < 0).tolist()
+    assert colliding(online, a).rr.tolist() == (online.clearances(a).rr < 0).tolist()
 
 
 def test_bad_input_raises(sdss):

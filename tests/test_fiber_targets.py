@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.collision import CollisionModel
+from astrobot_mnf.collision.pairs import robots_in_collision
 from astrobot_mnf.errors import TargetsError
 from astrobot_mnf.layout import bundled_layout_path, load_layout
 from astrobot_mnf.targets import (
@@ -34,7 +35,7 @@ def _poses(model, seed=0, k=40):
     q = arr.parked.copy()
     idx = rng.choice(arr.ids.size, k, replace=False)
     q[idx] = np.column_stack([rng.uniform(0, 2 * np.pi, k), rng.uniform(0.3, 2.8, k)])
-    bad = model.robots_in_collision(q)
+    bad = robots_in_collision(model, q)
     q[bad] = arr.parked[bad]
     return q, np.setdiff1d(idx, np.flatnonzero(bad))
 

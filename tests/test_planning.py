@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from astrobot_mnf.collision import CollisionModel, verify
-from astrobot_mnf.collision.pairs import ClearanceCache
+from astrobot_mnf.collision.pairs import ClearanceCache, robots_in_collision
 from astrobot_mnf.coordination import (
     MotionGuard,
     RunConfig,
@@ -72,7 +72,7 @@ def test_confinement_radius_is_object_free(model):
         for i in range(0, model.n_robots, 5):
             q = model.arrays.fold.copy()
             q[i] += u[i]
-            assert not model.robots_in_collision(q).any()
+            assert not robots_in_collision(model, q).any()
 
 
 def test_mnf_runs_unchanged_on_astrobot_scene(model, field):
@@ -93,9 +93,9 @@ def test_guard_never_accepts_a_colliding_step(model):
     # point i at j's base; the proposed step of j swings into i
     base_dir = arr.base[j] - arr.base[i]
     q0[i] = [np.arctan2(base_dir[1], base_dir[0]) % (2 * np.pi), 0.0]
-    if model.robots_in_collision(q0).any():
+    if robots_in_collision(model, q0).any():
         q0[i, 1] = 0.9
-    assert not model.robots_in_collision(q0).any()
+    assert not robots_in_collision(model, q0).any()
     for _ in range(30):
         prop = q0 + rng.uniform(-0.2, 0.2, q0.shape)
         moving = np.ones(model.n_robots, bool)
@@ -190,7 +190,7 @@ def test_targets_overlapping_a_waiting_fold_are_dropped(model):
     d = arr.base[j] - arr.base[i]
     targets = arr.fold.copy()
     targets[i] = [np.arctan2(d[1], d[0]) % (2 * np.pi), 0.0]  # i stretched over j's base
-    assert model.robots_in_collision(targets).any()
+    assert robots_in_collision(model, targets).any()
     keep = np.zeros(model.n_robots, bool)
     keep[i] = True  # j gave up its target and waits folded
     failure = np.full(model.n_robots, "", dtype=object)

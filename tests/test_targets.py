@@ -9,6 +9,7 @@ import pytest
 
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.collision import CollisionModel
+from astrobot_mnf.collision.pairs import robots_in_collision
 from astrobot_mnf.errors import InputError, TargetsError
 from astrobot_mnf.layout import GEOMETRIES, HexSpec, generate_hex, preset_layout
 from astrobot_mnf.targets import (
@@ -35,7 +36,7 @@ def test_random_field_is_deterministic_and_collision_free(model):
     assert not np.array_equal(a.xy, c.xy)
     asg = assign_targets(model, a)
     assert asg.n_targets == len(a) == 19 and not asg.problems
-    assert not model.robots_in_collision(asg.angles).any()
+    assert not robots_in_collision(model, asg.angles).any()
     np.testing.assert_allclose(kin.fiber(model.arrays, asg.angles), a.xy, atol=1e-9)
 
 
@@ -99,7 +100,7 @@ def test_colliding_targets_dropped_with_reason(model):
     asg = assign_targets(model, t)
     assert asg.n_targets == 1
     assert asg.problems[0].reason == "collides_robot"
-    assert not model.robots_in_collision(asg.angles).any()
+    assert not robots_in_collision(model, asg.angles).any()
 
 
 @pytest.mark.parametrize(

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 import astrobot_mnf as am
 from astrobot_mnf.collision import verify
+from astrobot_mnf.collision.pairs import robots_in_collision
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.trajectories import (
     ShortenConfig,
@@ -152,7 +153,7 @@ def test_local_check_rejects_a_collision_and_accepts_no_change(demo_field):
         for b in np.linspace(0, np.pi, 12):
             q = traj[-1].copy()
             q[i] = (a, b)
-            if model.robots_in_collision(q)[i]:
+            if robots_in_collision(model, q)[i]:
                 hits.append((a, b))
     assert hits, "no colliding pose found"
     bad = np.repeat(np.array(hits[:1]), len(traj), axis=0)

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from astrobot_mnf.collision import CollisionModel, verify
+from astrobot_mnf.collision.fcl_backend import fcl_backend
 from astrobot_mnf.collision.verify import SCREEN_TOL, Collision, VerifyReport
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import preset_layout
@@ -286,7 +287,7 @@ class _RefChecker:
 
     def __init__(self, model: CollisionModel, traj: np.ndarray):
         self.model, self.traj = model, traj
-        self.fcl = model.fcl if (len(model.rr_pairs) or len(model.rf_pairs)) else None
+        self.fcl = fcl_backend(model) if (len(model.rr_pairs) or len(model.rf_pairs)) else None
         self.n_checks = 0
         self.min_seen = float("inf")
 

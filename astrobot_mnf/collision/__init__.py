@@ -1,8 +1,8 @@
 """Collision engine: capsule models, neighbour pairs, clearances, FCL verification.
 
 ``CollisionModel(layout, buffer)`` is built once per layout; ``model.clearances``
-is the vectorized numpy kernel, ``model.fcl_clearances`` the same through
-python-fcl (the checker of record), and :func:`verify` certifies whole
+is the vectorized numpy kernel, ``fcl_backend.fcl_clearances(model, angles)`` the same
+through python-fcl (the checker of record), and :func:`verify` certifies whole
 trajectories, between samples included. See ``docs/collision.md``.
 """
 

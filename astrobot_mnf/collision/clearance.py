@@ -1,8 +1,10 @@
-"""The :class:`Clearances` result of one clearance evaluation."""
+"""The results of clearance evaluations: :class:`Clearances` (every pair, with witnesses)
+and :class:`PairClearances` (a subset of pairs, the per-step form)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -54,3 +56,15 @@ class Clearances:
         parts = [self.rr, self.rf] + ([self.boundary] if self.boundary is not None else [])
         vals = [float(p.min()) for p in parts if p.size]
         return min(vals) if vals else float("inf")
+
+
+class PairClearances(NamedTuple):
+    """Clearances (mm) of selected pairs; gradient fields are None without gradients."""
+
+    rr: np.ndarray
+    rr_grad_i: np.ndarray | None
+    rr_grad_j: np.ndarray | None
+    rf: np.ndarray
+    rf_grad: np.ndarray | None
+    bd: np.ndarray | None
+    bd_grad: np.ndarray | None

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from astrobot_mnf.collision.clearance import PairClearances
 from astrobot_mnf.collision.model import ALPHA_SLOT, BETA_SLOT, NORMAL_EPS, CollisionModel
 from astrobot_mnf.collision.segments import NEAR_PARALLEL
 from astrobot_mnf.kernels import jit
@@ -120,8 +121,6 @@ def compiled_pair_clearances(
     -------
     PairClearances
     """
-    from astrobot_mnf.collision.pairs import PairClearances
-
     ka = kernel_arrays(model)
     gradients = bool(gradients)  # one compiled signature: np.bool_ would compile again
     ang = _c_array(ang, np.float64)

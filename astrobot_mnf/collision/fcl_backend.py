@@ -18,6 +18,8 @@ radii, so FCL clearances follow the numpy definition (axis distance minus radii)
 
 from __future__ import annotations
 
+import weakref
+
 import fcl
 import numpy as np
 
@@ -181,3 +183,20 @@ class FCLBackend:
         if gbd is not None:
             gbd = gbd * on[:, None]
         return Clearances(rr, wi, wj, gri, grj, rf, wf, grf, bd, gbd)
+
+
+_BACKENDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def fcl_backend(model: CollisionModel) -> FCLBackend:
+    """The model's :class:`FCLBackend` (sphere fiducials), built on first use and kept
+    while the model lives (building one places an FCL object per capsule)."""
+    backend = _BACKENDS.get(model)
+    if backend is None:
+        backend = _BACKENDS[model] = FCLBackend(model)
+    return backend
+
+
+def fcl_clearances(model: CollisionModel, angles: np.ndarray) -> Clearances:
+    """``model.clearances(angles)`` computed with python-fcl (the checker of record)."""
+    return fcl_backend(model).clearances(model.prepare(angles))

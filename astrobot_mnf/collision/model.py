@@ -112,7 +112,6 @@ class CollisionModel:
         self.slots = [ALPHA_SLOT, BETA_SLOT] if self.has_alpha.any() else [BETA_SLOT]
         self.combos = np.array(list(product(self.slots, self.slots)), dtype=int)
         self.rr_pairs, self.rf_pairs = self._neighbours()
-        self._fcl = None
 
     # -- construction --------------------------------------------------------
     def _neighbours(self) -> tuple[np.ndarray, np.ndarray]:
@@ -271,36 +270,3 @@ class CollisionModel:
             gri, grj, grf = np.zeros((P, 2)), np.zeros((P, 2)), np.zeros((F, 2))
             gbd = np.zeros((self.n_robots, 2)) if bd is not None else None
         return Clearances(rr, wi, wj, gri, grj, rf, wf, grf, bd, gbd)
-
-    def colliding(self, angles) -> CollisionMasks:
-        """Masks of pairs (and robots vs the boundary) with clearance < 0.
-
-        Through the compiled kernel when it is enabled (the same values as
-        :meth:`clearances`; see :func:`~astrobot_mnf.collision.pairs.all_clearances`).
-        """
-        from astrobot_mnf.collision.pairs import all_clearances  # pairs imports this module
-
-        c = all_clearances(self, angles)
-        bd = c.bd < 0 if c.bd is not None else np.zeros(self.n_robots, bool)
-        return CollisionMasks(c.rr < 0, c.rf < 0, bd)
-
-    def robots_in_collision(self, angles) -> np.ndarray:
-        """Boolean ``(N,)``: the robot takes part in at least one collision."""
-        m = self.colliding(angles)
-        out = m.boundary.copy()
-        out[self.rr_pairs[m.rr].ravel()] = True
-        out[self.rf_pairs[m.rf, 0]] = True
-        return out
-
-    def fcl_clearances(self, angles) -> Clearances:
-        """The same :class:`Clearances`, computed with python-fcl (checker of record)."""
-        return self.fcl.clearances(self.prepare(angles))
-
-    @property
-    def fcl(self):
-        """The :class:`~astrobot_mnf.collision.fcl_backend.FCLBackend` (built on first use)."""
-        if self._fcl is None:
-            from astrobot_mnf.collision.fcl_backend import FCLBackend
-
-            self._fcl = FCLBackend(self)
-        return self._fcl

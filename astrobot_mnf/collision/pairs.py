@@ -15,20 +15,8 @@ from typing import NamedTuple
 import numpy as np
 
 from astrobot_mnf import kernels
-from astrobot_mnf.collision import CollisionModel
-from astrobot_mnf.collision.model import Geometry
-
-
-class PairClearances(NamedTuple):
-    """Clearances (mm) of selected pairs; gradient fields are None without gradients."""
-
-    rr: np.ndarray
-    rr_grad_i: np.ndarray | None
-    rr_grad_j: np.ndarray | None
-    rf: np.ndarray
-    rf_grad: np.ndarray | None
-    bd: np.ndarray | None
-    bd_grad: np.ndarray | None
+from astrobot_mnf.collision.clearance import PairClearances
+from astrobot_mnf.collision.model import CollisionMasks, CollisionModel, Geometry
 
 
 def _take(g: Geometry, idx: np.ndarray) -> Geometry:
@@ -91,6 +79,26 @@ def all_clearances(model: CollisionModel, angles: np.ndarray) -> PairClearances:
     """
     rows = (np.arange(len(model.rr_pairs)), np.arange(len(model.rf_pairs)))
     return pair_clearances(model, model.prepare(angles), *rows, np.arange(model.n_robots))
+
+
+def colliding(model: CollisionModel, angles: np.ndarray) -> CollisionMasks:
+    """Masks of pairs (and robots vs the boundary) with clearance < 0 at ``angles``.
+
+    The same values as ``model.clearances`` (see :func:`all_clearances`), through the
+    compiled kernel when it runs.
+    """
+    c = all_clearances(model, angles)
+    bd = c.bd < 0 if c.bd is not None else np.zeros(model.n_robots, bool)
+    return CollisionMasks(c.rr < 0, c.rf < 0, bd)
+
+
+def robots_in_collision(model: CollisionModel, angles: np.ndarray) -> np.ndarray:
+    """Boolean ``(N,)``: the robot takes part in at least one collision at ``angles``."""
+    m = colliding(model, angles)
+    out = m.boundary.copy()
+    out[model.rr_pairs[m.rr].ravel()] = True
+    out[model.rf_pairs[m.rf, 0]] = True
+    return out
 
 
 class PairSet(NamedTuple):

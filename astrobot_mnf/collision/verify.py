@@ -30,6 +30,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from astrobot_mnf.collision.fcl_backend import fcl_backend
 from astrobot_mnf.collision.model import CollisionModel
 from astrobot_mnf.collision.pairs import pair_clearances
 from astrobot_mnf.errors import InputError
@@ -305,7 +306,7 @@ class _Checker:
     @property
     def fcl(self):
         """The model's FCL backend, built on the first measurement only."""
-        return self.model.fcl
+        return fcl_backend(self.model)
 
     def _angles(self, time: float, rows: np.ndarray) -> np.ndarray:
         """Angles of robots ``rows`` at fractional step ``time``, offline ones parked."""

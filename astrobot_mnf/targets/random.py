@@ -7,6 +7,7 @@ import numpy as np
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf import numerics as nm
 from astrobot_mnf.collision import CollisionModel
+from astrobot_mnf.collision.pairs import robots_in_collision
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.targets.io import Targets
 
@@ -68,7 +69,7 @@ def random_targets(
         pending = idx[~ok[idx]]
         redraw[:] = False
         redraw[pending] = True
-        redraw |= model.robots_in_collision(angles) & chosen
+        redraw |= robots_in_collision(model, angles) & chosen
         angles[redraw] = arr.parked[redraw]
     has = chosen & ~redraw
     idx = np.flatnonzero(has)
