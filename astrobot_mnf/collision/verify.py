@@ -30,7 +30,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from astrobot_mnf.collision.fcl_backend import fcl_backend
 from astrobot_mnf.collision.model import CollisionModel
 from astrobot_mnf.collision.pairs import pair_clearances
 from astrobot_mnf.errors import InputError
@@ -306,6 +305,8 @@ class _Checker:
     @property
     def fcl(self):
         """The model's FCL backend, built on the first measurement only."""
+        from astrobot_mnf.collision.fcl_backend import fcl_backend  # python-fcl: on demand
+
         return fcl_backend(self.model)
 
     def _angles(self, time: float, rows: np.ndarray) -> np.ndarray:
