@@ -126,6 +126,7 @@ def _check(capsys, argv, inputs):
         assert err.strip(), argv  # an error always says why
     for p, h in before.items():
         assert digest(p) == h, (argv, "modified an input", p)
+    return rc, _, err
 
 
 # -- layouts ---------------------------------------------------------------------
@@ -175,7 +176,25 @@ def _targets_case(capsys, tmp, kind, payload, command):
         "check": ["targets", "check", "demo-19", path, "--json"],
         "run": ["run", "demo-19", "--targets", path, "--max-steps", "3", "--json"],
     }[command]
-    _check(capsys, argv, [path])
+    rc, out, err = _check(capsys, argv, [path])
+    if rc == 2:  # one line, naming the file it could not use
+        assert err.strip().count("\n") == 0 and str(path) in err, (payload, err)
+    elif command == "check":  # every record of the file is counted, usable or not
+        want = _records(kind, payload)
+        assert want is None or json.loads(out)["given"] == want, (payload, out)
+
+
+def _records(kind: str, payload) -> int | None:
+    """Records in a targets payload, read independently of the toolkit's reader."""
+    if kind == "csv":
+        lines = [ln for ln in payload.splitlines() if ln.strip() and not ln.startswith("#")]
+        return max(len(lines) - 1, 0)
+    try:
+        doc = json.loads(payload)
+    except (ValueError, UnicodeDecodeError):
+        return None
+    items = doc.get("targets") if isinstance(doc, dict) else doc
+    return len(items) if isinstance(items, list) else None
 
 
 def _targets_payloads(targets_doc):

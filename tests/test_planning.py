@@ -17,6 +17,7 @@ from astrobot_mnf.coordination import (
     run_random_field,
 )
 from astrobot_mnf.coordination.guard import STAY
+from astrobot_mnf.coordination.outcome import FAILURES
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import preset_layout
 from astrobot_mnf.potentials import MNF, MNFParams
@@ -76,11 +77,26 @@ def test_confinement_radius_is_object_free(model):
 
 
 def test_mnf_runs_unchanged_on_astrobot_scene(model, field):
+    """The paper's MNF, unchanged, on the joint-space scene: its gradient is the
+    derivative of its value (each robot's own, the others held), by central differences."""
     scene = AstrobotScene(model, model.arrays.fold)
     mnf = MNF(MNFParams(lambda1=1.0, lambda2=1.0, alpha=2.0))
     mnf.prepare(scene, field.angles)
-    g = mnf.gradient(field.angles, scene.distances(field.angles))
-    assert g.shape == (model.n_robots, 2) and np.isfinite(g).all()
+    q = field.angles
+    g = mnf.gradient(q, scene.distances(q))
+    outside = np.linalg.norm(q - model.arrays.fold, axis=1) > mnf.radius
+    assert outside.sum() >= 10  # the psi branch is what is checked
+    h = 1e-6
+    fd = np.zeros_like(q)
+    for k in range(2):
+        for i in np.flatnonzero(outside):
+            qu, qd = q.copy(), q.copy()
+            qu[i, k] += h
+            qd[i, k] -= h
+            vu = mnf.value(qu, scene.distances(qu))[i]
+            vd = mnf.value(qd, scene.distances(qd))[i]
+            fd[i, k] = (vu - vd) / (2 * h)
+    np.testing.assert_allclose(g[outside], fd[outside], rtol=1e-5, atol=1e-6)
 
 
 def test_guard_never_accepts_a_colliding_step(model):
@@ -129,10 +145,14 @@ def test_deterministic(model):
 def test_other_methods_are_collision_free(model, field, kw):
     res = plan_field(model, field, dataclasses.replace(RunConfig(), max_steps=600, **kw))
     assert res.collisions == 0
-    assert 0.0 <= res.completeness <= 1.0
-    # whatever failed is reported with a reason
+    assert verify(model, res.paths).ok  # an independent check of the whole path
+    # reached robots end on their targets; whatever failed is reported with a reason
+    np.testing.assert_allclose(res.paths[-1][res.reached], field.angles[res.reached])
     failed = res.has_target & ~res.reached
-    assert all(res.failure[failed] != "")
+    assert set(res.failure[failed]) <= set(FAILURES) and all(res.failure[failed] != "")
+    assert res.completeness == res.reached.sum() / res.has_target.sum()
+    # plans are bit-identical everywhere (docs/reproducibility.md): the exact outcome
+    assert res.completeness == {"direction": 16 / 19}.get(next(iter(kw)), 1.0)
 
 
 def test_field_to_field(model):
@@ -222,7 +242,8 @@ def test_probe_matches_generic_probe(model, field):
 
 def test_alpha_dagger_on_astrobots(model, field):
     res = plan_field(model, field, RunConfig(confinement=None, max_steps=500))
-    assert res.collisions == 0 and res.completeness > 0.9
+    assert res.collisions == 0 and verify(model, res.paths).ok
+    assert res.completeness == 1.0 and res.strategy["method"] == "mnf"
 
 
 def test_guard_separates_a_pair_that_starts_almost_touching(model):

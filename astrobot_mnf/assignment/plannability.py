@@ -24,9 +24,10 @@ from astrobot_mnf.assignment.greedy import fill_choice
 from astrobot_mnf.assignment.ilp import Solution
 from astrobot_mnf.assignment.output import to_targets
 from astrobot_mnf.assignment.problem import Problem, violations
+from astrobot_mnf.coordination.outcome import Failure
 
 #: Planner failures whose candidate is forbidden in the next round.
-FORBID = ("deadlock", "round-limit", "step-limit")
+FORBID = (Failure.DEADLOCK, Failure.ROUND_LIMIT, Failure.STEP_LIMIT)
 DEFAULT_MAX_ROUNDS = 4
 
 

@@ -13,10 +13,11 @@ from astrobot_mnf.coordination.field import plan_field, plan_transition, run_ran
 from astrobot_mnf.coordination.gradient import CoordinatorConfig, coordinate
 from astrobot_mnf.coordination.guard import Guard, MotionGuard, Unguarded
 from astrobot_mnf.coordination.guarded import descend
-from astrobot_mnf.coordination.outcome import FAILURES, FieldOutcome
+from astrobot_mnf.coordination.outcome import FAILURES, Failure, FieldOutcome
 
 __all__ = [
     "FAILURES",
+    "Failure",
     "CoordinatorConfig",
     "FieldOutcome",
     "Guard",

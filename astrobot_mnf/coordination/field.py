@@ -24,7 +24,7 @@ from astrobot_mnf.collision import CollisionModel, verify
 from astrobot_mnf.collision.pairs import all_clearances
 from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.coordination.guarded import descend, last_move_step
-from astrobot_mnf.coordination.outcome import FieldOutcome
+from astrobot_mnf.coordination.outcome import Failure, FieldOutcome
 from astrobot_mnf.targets import Assignment, assign_targets, random_targets
 
 log = logging.getLogger("astrobot_mnf")
@@ -106,7 +106,7 @@ def _drop_displaced(
             return keep
         victims = np.where(keep[pairs[:, 0]], pairs[:, 0], pairs[:, 1])
         keep[victims] = False
-        failure[victims] = "displaced"
+        failure[victims] = Failure.DISPLACED
 
 
 def plan_field(
@@ -181,21 +181,21 @@ def _plan_reverse(model: CollisionModel, assignment: Assignment, config: RunConf
         res, tries = _descend_with_retries(model, q0, fold, keep, config, rng)
         retries += tries
         escapes += res.strategy["escapes"]
-        dead = res.failure == "deadlock"
+        dead = res.failure == Failure.DEADLOCK
         if not dead.any():
             break
         stalled[dead] = res.paths[-1][dead]
-        failure[dead] = "deadlock"
+        failure[dead] = Failure.DEADLOCK
         keep &= ~dead
         if rounds >= config.max_rounds:
-            failure[keep] = "round-limit"
+            failure[keep] = Failure.ROUND_LIMIT
             keep[:] = False
             res = descend(model, fold, fold, keep, config, rng)  # all wait folded
             break
     reached = keep & res.reached
     # where the failed robots stalled, with the others at their targets or folds
     q_block = np.where(reached[:, None], targets, fold)
-    q_block[failure == "deadlock"] = stalled[failure == "deadlock"]
+    q_block[failure == Failure.DEADLOCK] = stalled[failure == Failure.DEADLOCK]
     strategy = {
         "rounds": rounds,
         "retries": retries,
@@ -215,7 +215,7 @@ def _plan_forward(model: CollisionModel, assignment: Assignment, config: RunConf
     )
     reached = has & res.reached
     failure = np.full(model.n_robots, "", dtype=object)
-    failure[has & ~reached] = "deadlock"
+    failure[has & ~reached] = Failure.DEADLOCK
     strategy = {
         "rounds": 1,
         "retries": retries,

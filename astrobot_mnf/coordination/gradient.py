@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from astrobot_mnf.coordination.guard import Guard, Unguarded
-from astrobot_mnf.coordination.outcome import FieldOutcome
+from astrobot_mnf.coordination.outcome import Failure, FieldOutcome
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.scenes.base import Scene
 from astrobot_mnf.validation import integer, positive
@@ -152,8 +152,8 @@ def coordinate(
     Returns
     -------
     FieldOutcome
-        Agent indices as ids; ``failure`` is ``"deadlock"`` for agents stopped by the
-        deadlock detector and ``"step-limit"`` for agents still moving at the step
+        Agent indices as ids; ``failure`` is :attr:`Failure.DEADLOCK` for agents stopped by the
+        deadlock detector and :attr:`Failure.STEP_LIMIT` for agents still moving at the step
         limit; ``collisions`` counts contacts summed over the recorded steps;
         ``potentials`` holds every agent's potential at every step.
     """
@@ -197,7 +197,9 @@ def coordinate(
         pots.append(potential.value(q, dist))
         errs.append(err)
         collisions += scene.collisions(q)
-    failure = np.where(reached, "", np.where(dead, "deadlock", "step-limit"))
+    failure = np.where(
+        reached, "", np.where(dead, Failure.DEADLOCK.value, Failure.STEP_LIMIT.value)
+    )
     return FieldOutcome(
         robot_ids=np.arange(n),
         has_target=np.ones(n, dtype=bool),

@@ -18,7 +18,7 @@ from astrobot_mnf.collision.pairs import ClearanceCache
 from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.coordination.direction import propose
 from astrobot_mnf.coordination.guard import FALLBACKS, MotionGuard
-from astrobot_mnf.coordination.outcome import FieldOutcome
+from astrobot_mnf.coordination.outcome import Failure, FieldOutcome
 from astrobot_mnf.potentials import DNF, MNF, Association, DNFParams, MNFParams
 from astrobot_mnf.scenes.astrobots import AstrobotScene
 
@@ -78,7 +78,7 @@ def descend(
     -------
     FieldOutcome
         ``target_angles`` are the goals, ``has_target`` the active robots, ``failure``
-        is ``"deadlock"`` for the robots that gave up; ``strategy`` holds the total
+        is :attr:`Failure.DEADLOCK` for the robots that gave up; ``strategy`` holds the total
         ``escapes`` and the robot-steps per guard level (``guard_levels``).
     """
     n = model.n_robots
@@ -132,7 +132,7 @@ def descend(
         target_angles=goals,
         reached=reached & active,
         convergence_step=last_move_step(paths, reached & active),
-        failure=np.where(dead, "deadlock", ""),
+        failure=np.where(dead, Failure.DEADLOCK.value, ""),
         blocking=np.full((n, 0), -1, dtype=np.int64),
         paths=paths,
         dt=config.dt,

@@ -6,7 +6,8 @@ is the single source of the CLI's ``--json`` output, the result file's attribute
 the batch summary row; :meth:`~FieldOutcome.arrays` gives the per-robot datasets that
 the result file and the batch file store under the same names.
 
-Failure vocabulary (:data:`FAILURES`), used in every file and report:
+Failure vocabulary (:class:`Failure`; its values, :data:`FAILURES`, are what files and
+reports store):
 
 ``deadlock``
     The robot stalled and gave up after its escape manoeuvres (or, in the paper's
@@ -23,12 +24,27 @@ Failure vocabulary (:data:`FAILURES`), used in every file and report:
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
 
 import numpy as np
 
-#: Every reason a robot with a target can miss it (see the module docstring).
-FAILURES = ("deadlock", "displaced", "round-limit", "step-limit")
+
+class Failure(enum.StrEnum):
+    """Why a robot with a target missed it (see the module docstring).
+
+    A :class:`str` enum: its members are the strings the per-robot ``failure`` arrays,
+    the files and the reports hold, and compare equal to them.
+    """
+
+    DEADLOCK = "deadlock"
+    DISPLACED = "displaced"
+    ROUND_LIMIT = "round-limit"
+    STEP_LIMIT = "step-limit"
+
+
+#: Every reason a robot with a target can miss it, as stored.
+FAILURES = tuple(f.value for f in Failure)
 #: Per-robot arrays stored in result and batch files, in this order.
 ARRAY_NAMES = (
     "robot_ids",
@@ -169,10 +185,10 @@ class FieldOutcome:
             "reached": int((self.reached & self.has_target).sum()),
             "completeness": _finite_or_none(self.completeness),
             "failed": [int(ids[i]) for i in failed],
-            "deadlocked": [int(ids[i]) for i in failed[reasons == "deadlock"]],
+            "deadlocked": [int(ids[i]) for i in failed[reasons == Failure.DEADLOCK]],
             "n_failed": int(failed.size),
-            "n_deadlock": int(np.count_nonzero(reasons == "deadlock")),
-            "n_displaced": int(np.count_nonzero(reasons == "displaced")),
+            "n_deadlock": int(np.count_nonzero(reasons == Failure.DEADLOCK)),
+            "n_displaced": int(np.count_nonzero(reasons == Failure.DISPLACED)),
             "failures": {
                 str(int(ids[i])): {
                     "reason": str(self.failure[i]),
