@@ -10,8 +10,6 @@ beta arm along ``theta_b = theta_a + beta``.
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from astrobot_mnf import numerics as nm
@@ -118,21 +116,43 @@ def point_jacobian(arr: RobotArrays, angles: np.ndarray, arm: int, s: np.ndarray
     return jac
 
 
-def wrap_into_limits(arr: RobotArrays, alpha: np.ndarray) -> np.ndarray:
-    """Shift alpha by multiples of 2*pi to fall in ``[alpha_min, alpha_min + 2*pi)``."""
-    lo = arr.alpha_limits[:, 0]
-    return lo + np.mod(alpha - lo, 2 * np.pi)
+def wrap(q: np.ndarray, lo: np.ndarray, hi: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """Joint angles shifted by whole turns into ``[lo, lo + 2*pi)``.
+
+    An angle already within ``[lo - tol, hi + tol]`` is kept as it is: otherwise a
+    solution that rounding put just below ``lo`` would be carried a whole turn up,
+    past ``hi``, and a reachable target at a joint limit would read as out of limits.
+
+    Parameters
+    ----------
+    q, lo, hi : ndarray, broadcast together
+        Angles and the joint's limits (rad).
+    tol : float
+        Tolerance (rad) of the limits, the one :func:`within_limits` applies.
+
+    Returns
+    -------
+    ndarray
+    """
+    inside = (q >= lo - tol) & (q <= hi + tol)
+    return np.where(inside, q, lo + np.mod(q - lo, 2 * np.pi))
 
 
-def within_limits(arr: RobotArrays, angles: np.ndarray, tol: float = 1e-9) -> np.ndarray:
-    """Boolean ``(N,)``: each robot's ``(alpha, beta)`` lies inside its joint limits."""
+def within_limits(
+    arr: RobotArrays, angles: np.ndarray, tol: float = 1e-9, robots: np.ndarray | None = None
+) -> np.ndarray:
+    """Boolean ``(N,)``: each row's ``(alpha, beta)`` lies inside its robot's joint limits.
+
+    ``robots`` gives the robot index of each row; by default row ``n`` is robot ``n``.
+    """
+    rows = slice(None) if robots is None else robots
     angles = np.asarray(angles, float)
     a, b = angles[..., 0], angles[..., 1]
     return (
-        (a >= arr.alpha_limits[:, 0] - tol)
-        & (a <= arr.alpha_limits[:, 1] + tol)
-        & (b >= arr.beta_limits[:, 0] - tol)
-        & (b <= arr.beta_limits[:, 1] + tol)
+        (a >= arr.alpha_limits[rows, 0] - tol)
+        & (a <= arr.alpha_limits[rows, 1] + tol)
+        & (b >= arr.beta_limits[rows, 0] - tol)
+        & (b <= arr.beta_limits[rows, 1] + tol)
     )
 
 
@@ -142,6 +162,91 @@ def random_angles(arr: RobotArrays, rng: np.random.Generator) -> np.ndarray:
     lo = np.stack([arr.alpha_limits[:, 0], arr.beta_limits[:, 0]], axis=1)
     hi = np.stack([arr.alpha_limits[:, 1], arr.beta_limits[:, 1]], axis=1)
     return lo + u * (hi - lo)
+
+
+def inverse_branches(
+    arr: RobotArrays,
+    xy: np.ndarray,
+    offset: np.ndarray | None = None,
+    robots: np.ndarray | None = None,
+    tol: float = 1e-9,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Both elbow branches of the inverse kinematics: the one solver of the package.
+
+    A fiber at ``(bx, by)`` in the beta-arm frame is a fiber on a virtual beta arm
+    of length ``hypot(bx, by)`` turned by ``atan2(by, bx)``: the two-link solution
+    with that length, then the angle subtracted from beta.
+
+    Parameters
+    ----------
+    arr : RobotArrays
+        Robot parameters.
+    xy : ndarray, shape (M, 2)
+        Fiber targets in the focal-plane frame (mm).
+    offset : ndarray, shape (M, 2) or (2,), optional
+        Fiber offsets in the beta-arm frame (mm), not ``(0, 0)``; by default the
+        fiber of :func:`fiber` (``(beta_len, 0)``), whose beta is left unwrapped.
+    robots : ndarray of int, shape (M,), optional
+        The robot index of each row (a robot may appear in several); by default
+        row ``m`` is robot ``m``.
+    tol : float
+        Tolerance (mm) on reachability at the annulus edges.
+
+    Returns
+    -------
+    angles : ndarray, shape (M, 2, 2)
+        ``angles[m, k]`` is ``(alpha, beta)`` (rad) of branch ``k``: 0 with the
+        virtual beta in ``[0, pi]``, 1 with it in ``[-pi, 0]``. Alpha, and the beta of
+        an offset fiber, are shifted into the joint limits by :func:`wrap`.
+    reach : ndarray of bool, shape (M,)
+        The target lies in the (virtual) patrol annulus.
+    fits : ndarray of bool, shape (M, 2)
+        The branch's angles lie inside the joint limits (:func:`within_limits`).
+
+    Raises
+    ------
+    InputError
+        An offset of ``(0, 0)``, on the beta rotation axis.
+    """
+    rows = slice(None) if robots is None else robots
+    xy = np.asarray(xy, float)
+    a = arr.alpha_len[rows]
+    if offset is None:
+        b, shift = arr.beta_len[rows], None
+    else:
+        off = np.broadcast_to(np.asarray(offset, float), xy.shape)
+        b = nm.hypot(off[:, 0], off[:, 1])
+        if not np.all(b > 0):
+            raise InputError("offset: a fiber offset of (0, 0) lies on the beta rotation axis")
+        shift = nm.arctan2(off[:, 1], off[:, 0])
+    d = xy - arr.base[rows]
+    r2 = np.einsum("ij,ij->i", d, d)
+    r = np.sqrt(r2)
+    reach = (r <= a + b + tol) & (r >= np.abs(a - b) - tol)
+    cosb = np.clip((r2 - a * a - b * b) / (2 * a * b), -1.0, 1.0)
+    beta_pos = nm.arccos(cosb)
+    phi = nm.arctan2(d[:, 1], d[:, 0]) - arr.orientation[rows]
+    alo, ahi = arr.alpha_limits[rows, 0], arr.alpha_limits[rows, 1]
+    blo, bhi = arr.beta_limits[rows, 0], arr.beta_limits[rows, 1]
+    angles = np.empty((len(d), 2, 2))
+    for k, beta in enumerate((beta_pos, -beta_pos)):
+        sb, cb = nm.sincos(beta)
+        angles[:, k, 0] = wrap(phi - nm.arctan2(b * sb, a + b * cb), alo, ahi)
+        angles[:, k, 1] = beta if shift is None else wrap(beta - shift, blo, bhi)
+    fits = np.stack([within_limits(arr, angles[:, k], robots=robots) for k in (0, 1)], axis=1)
+    return angles, reach, fits
+
+
+def _one_branch(solution, branch: int | None) -> tuple[np.ndarray, np.ndarray]:
+    angles, reach, fits = solution
+    if branch in (1, -1):
+        ang, ok = angles[:, 0 if branch == 1 else 1], reach
+    elif branch is None:
+        ang = np.where(fits[:, :1], angles[:, 0], angles[:, 1])
+        ok = reach & fits.any(axis=1)
+    else:
+        raise InputError(f"branch: expected +1, -1 or None, got {branch!r}")
+    return np.where(ok[:, None], ang, np.nan), ok
 
 
 def inverse(
@@ -165,49 +270,42 @@ def inverse(
     Returns
     -------
     angles : ndarray, shape (N, 2)
-        ``[alpha, beta]`` (rad), alpha wrapped into the alpha limits; ``nan`` rows
-        where ``ok`` is False.
+        ``[alpha, beta]`` (rad), alpha wrapped into the alpha limits (:func:`wrap`);
+        ``nan`` rows where ``ok`` is False.
     ok : ndarray of bool, shape (N,)
         The target is reachable (within the patrol annulus and, for
         ``branch=None``, by a branch the joint limits allow).
     """
-    xy = np.asarray(xy, float)
-    d = xy - arr.base
-    r2 = np.einsum("ij,ij->i", d, d)
-    a, b = arr.alpha_len, arr.beta_len
-    r = np.sqrt(r2)
-    reach = (r <= a + b + tol) & (r >= np.abs(a - b) - tol)
-    cosb = np.clip((r2 - a * a - b * b) / (2 * a * b), -1.0, 1.0)
-    beta_pos = nm.arccos(cosb)
-    phi = nm.arctan2(d[:, 1], d[:, 0]) - arr.orientation
-
-    def solve(beta):
-        sb, cb = nm.sincos(beta)
-        alpha = phi - nm.arctan2(b * sb, a + b * cb)
-        return np.stack([wrap_into_limits(arr, alpha), beta], axis=1)
-
-    if branch in (1, -1):
-        ang = solve(branch * beta_pos)
-        ok = reach
-    elif branch is None:
-        pos, neg = solve(beta_pos), solve(-beta_pos)
-        ok_pos, ok_neg = within_limits(arr, pos), within_limits(arr, neg)
-        ang = np.where(ok_pos[:, None], pos, neg)
-        ok = reach & (ok_pos | ok_neg)
-    else:
-        raise InputError(f"branch: expected +1, -1 or None, got {branch!r}")
-    ang = np.where(ok[:, None], ang, np.nan)
-    return ang, ok
+    return _one_branch(inverse_branches(arr, xy, tol=tol), branch)
 
 
-def patrol_radii(arr: RobotArrays) -> tuple[np.ndarray, np.ndarray]:
+def patrol_radii(
+    arr: RobotArrays, offset: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Inner and outer fiber radius ``(N,)`` reachable within the beta limits.
 
     The fiber radius ``sqrt(a^2 + b^2 + 2ab cos(beta))`` is monotone in
     ``|beta|`` on ``[0, pi]``, so the extremes lie at the limits or at 0 / pi.
+
+    Parameters
+    ----------
+    arr : RobotArrays
+        Robot parameters.
+    offset : ndarray, shape (N, 2) or (2,), optional
+        A fiber off the beta arm axis (as in :func:`inverse_branches`): the radii of
+        its virtual beta arm, whose limits are beta's turned by the offset's angle.
+
+    Returns
+    -------
+    rmin, rmax : ndarray, shape (N,)
     """
     a, b = arr.alpha_len, arr.beta_len
     lo, hi = arr.beta_limits[:, 0], arr.beta_limits[:, 1]
+    if offset is not None:
+        off = np.broadcast_to(np.asarray(offset, float), arr.base.shape)
+        b = nm.hypot(off[:, 0], off[:, 1])
+        shift = nm.arctan2(off[:, 1], off[:, 0])
+        lo, hi = lo + shift, hi + shift
     cands = np.stack([lo, hi], axis=1)
     rad = np.sqrt(a[:, None] ** 2 + b[:, None] ** 2 + 2 * (a * b)[:, None] * nm.cos(cands))
     rmin, rmax = rad.min(1), rad.max(1)
@@ -253,10 +351,6 @@ def inverse_fiber(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Joint angles that put an offset fiber on ``xy`` (the inverse of :func:`fiber_xy`).
 
-    A fiber at ``(bx, by)`` in the beta-arm frame is a fiber on a virtual beta arm
-    of length ``hypot(bx, by)`` turned by ``atan2(by, bx)``: solve :func:`inverse`
-    with that length, then subtract the angle from beta.
-
     Parameters
     ----------
     arr : RobotArrays
@@ -273,33 +367,13 @@ def inverse_fiber(
     -------
     angles : ndarray, shape (N, 2)
         ``[alpha, beta]`` (rad), alpha and beta shifted by whole turns into their
-        limits where that is possible; ``nan`` rows where ``ok`` is False.
+        limits where that is possible (:func:`wrap`); ``nan`` rows where ``ok`` is
+        False.
     ok : ndarray of bool, shape (N,)
         Reachable (and, for ``branch=None``, by a branch inside the joint limits).
+
+    See Also
+    --------
+    inverse_branches : both branches, for any rows.
     """
-    n = len(arr.ids)
-    off = np.broadcast_to(np.asarray(offset, float), (n, 2))
-    length = nm.hypot(off[:, 0], off[:, 1])
-    if not np.all(length > 0):
-        raise InputError("offset: a fiber offset of (0, 0) lies on the beta rotation axis")
-    shift = nm.arctan2(off[:, 1], off[:, 0])
-    virtual = dataclasses.replace(arr, beta_len=length)
-
-    def solve(sign):
-        ang, ok = inverse(virtual, xy, branch=sign)
-        beta = ang[:, 1] - shift
-        lo = arr.beta_limits[:, 0]
-        beta = lo + np.mod(beta - lo, 2 * np.pi)  # the same pose, a whole turn apart
-        return np.stack([ang[:, 0], beta], axis=1), ok
-
-    if branch in (1, -1):
-        ang, ok = solve(branch)
-    elif branch is None:
-        (pos, ok_pos), (neg, ok_neg) = solve(1), solve(-1)
-        ok_pos &= within_limits(arr, pos)
-        ok_neg &= within_limits(arr, neg)
-        ang = np.where(ok_pos[:, None], pos, neg)
-        ok = ok_pos | ok_neg
-    else:
-        raise InputError(f"branch: expected +1, -1 or None, got {branch!r}")
-    return np.where(ok[:, None], ang, np.nan), ok
+    return _one_branch(inverse_branches(arr, xy, offset), branch)

@@ -22,7 +22,7 @@ from astrobot_mnf.assignment import (
     random_catalog,
     save_catalog,
 )
-from astrobot_mnf.assignment.fibers import layout_fibers, solve_ik
+from astrobot_mnf.assignment.fibers import layout_fibers
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import GEOMETRIES, HexSpec, Layout, generate_hex, preset_layout
@@ -137,8 +137,10 @@ def test_candidates_match_brute_force_and_place_the_fiber(demo):
     )
     rows = np.arange(len(cands))
     tip = np.stack([demo.arrays.beta_len[cands.robot], np.zeros(len(cands))], 1)
-    ang, ok = solve_ik(demo.arrays, cands.robot, cat.xy[cands.target], tip)
-    assert ok[rows, cands.branch].all()
+    _, reach, fits = kin.inverse_branches(
+        demo.arrays, cat.xy[cands.target], tip, robots=cands.robot
+    )
+    assert (reach & fits[rows, cands.branch]).all()
 
 
 @settings(max_examples=30, deadline=None)
@@ -148,13 +150,14 @@ def test_candidates_match_brute_force_and_place_the_fiber(demo):
     u=st.floats(5.0, 20.0),
     v=st.floats(-3.0, 3.0),
 )
-def test_solve_ik_inverts_the_offset_fiber(alpha, beta, u, v):
+def test_both_branches_invert_the_offset_fiber(alpha, beta, u, v):
     arr = preset_layout("demo-19").arrays
     n = len(arr.ids)
     ang = np.tile([alpha, beta], (n, 1))
     off = np.tile([u, v], (n, 1))
     xy = kin.fiber_xy(arr, ang, off)
-    sol, ok = solve_ik(arr, np.arange(n), xy, off)
+    sol, reach, fits = kin.inverse_branches(arr, xy, off, robots=np.arange(n))
+    ok = reach[:, None] & fits
     # the pose we started from is one of the branches unless its beta leaves the limits
     start_ok = kin.within_limits(arr, ang)
     assert (ok.any(axis=1) | ~start_ok).all()

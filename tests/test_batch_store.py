@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from astrobot_mnf.batch import BatchSpec, BatchWriter, field_seed, load_batch, parse_assignment
-from astrobot_mnf.batch.engines import record_from_result
+from astrobot_mnf.batch.field_job import record_from_result
 from astrobot_mnf.batch.progress import progress_bar
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import layout_to_dict

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from astrobot_mnf.atomic import atomic_path
 from astrobot_mnf.cli import outputs
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import bundled_layout_path
@@ -108,13 +109,14 @@ def test_atomic_write_cleanup_never_raises(tmp_path, monkeypatch):
     def failing_unlink(self, *a, **k):
         raise OSError(errno.EROFS, "Read-only file system")
 
-    def write(tmp):
-        tmp.write_text("half")
-        raise OSError(errno.ENOSPC, "No space left on device")
+    def write():
+        with atomic_path(tmp_path / "f.json") as tmp:
+            tmp.write_text("half")
+            raise OSError(errno.ENOSPC, "No space left on device")
 
     monkeypatch.setattr(Path, "unlink", failing_unlink)
-    with pytest.raises(InputError, match="No space left"):
-        outputs.atomic_write(tmp_path / "f.json", write)
+    with pytest.raises(InputError, match="No space left"):  # the first error, not unlink's
+        outputs.guarded_write(tmp_path / "f.json", write)
     assert not (tmp_path / "f.json").exists()
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -115,9 +116,40 @@ def test_limits_and_wrap():
     ang = np.tile([7.0, 3.5], (len(arr.ids), 1))
     assert not kin.within_limits(arr, ang).any()
     assert kin.within_limits(arr, arr.fold).all()
-    np.testing.assert_allclose(
-        kin.wrap_into_limits(arr, np.full(len(arr.ids), -0.5)), 2 * math.pi - 0.5
-    )
+    lo, hi = arr.alpha_limits[:, 0], arr.alpha_limits[:, 1]
+    np.testing.assert_allclose(kin.wrap(np.full(len(arr.ids), -0.5), lo, hi), 2 * math.pi - 0.5)
+    np.testing.assert_allclose(kin.wrap(np.full(len(arr.ids), 7.0), lo, hi), 7.0 - 2 * math.pi)
+    # a value at a limit, rounded just past it, stays there instead of turning a whole turn
+    at_limit = np.array([-1e-13, 2 * math.pi + 1e-13, 1.0])
+    assert kin.wrap(at_limit, 0.0, 2 * math.pi).tolist() == at_limit.tolist()
+
+
+def test_a_target_on_the_beta_limit_is_reachable_with_an_offset_fiber():
+    # limits beta in [0, 150 deg]: a whole turn up from -1e-13 would leave them
+    geom = dataclasses.replace(GEOMETRIES["sdss-v"], beta_limits=(0.0, 150.0), fold=(0.0, 150.0))
+    arr = generate_hex(HexSpec(geom, 22.4, rings=1)).arrays
+    n = len(arr.ids)
+    off = np.tile([14.0, 2.0], (n, 1))
+    ang = np.tile([1.0, 0.0], (n, 1))
+    back, ok = kin.inverse_fiber(arr, kin.fiber_xy(arr, ang, off), off)
+    assert ok.all() and np.allclose(back, ang, atol=1e-7)
+
+
+def test_branches_of_any_rows_equal_those_of_all_robots():
+    arr = LAYOUTS["demo-19"].arrays
+    rng = np.random.default_rng(1)
+    xy = arr.base + rng.uniform(-20, 20, arr.base.shape)
+    off = np.stack([arr.beta_len, rng.uniform(-2, 2, len(arr.ids))], axis=1)
+    every = kin.inverse_branches(arr, xy, off)
+    rows = np.array([4, 0, 4, 11])
+    some = kin.inverse_branches(arr, xy[rows], off[rows], robots=rows)
+    for a, b in zip(every, some, strict=True):
+        np.testing.assert_array_equal(a[rows], b)
+    # inverse and inverse_fiber are the branches picked by the joint limits
+    ang, reach, fits = every
+    back, ok = kin.inverse_fiber(arr, xy, off)
+    assert np.array_equal(ok, reach & fits.any(axis=1))
+    np.testing.assert_array_equal(back[ok], np.where(fits[:, :1], ang[:, 0], ang[:, 1])[ok])
 
 
 def test_patrol_radii_with_limited_beta():

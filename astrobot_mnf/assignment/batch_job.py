@@ -1,6 +1,6 @@
 """One job of an assignment batch: a random catalog, assigned and planned, as a batch record.
 
-An assignment batch (``BatchSpec(kind="assignment")``, ``astrobot-mnf assign-batch``)
+An assignment batch (the batch kind :data:`KIND`, ``astrobot-mnf assign-batch``)
 sweeps ``density`` (catalog targets per robot) and ``method`` (``ilp``, ``greedy``)
 over ``fields`` field seeds, on the batch engine (inline, process pool or Dask;
 resumable; one HDF5 file). The job seed ``S`` draws the catalog,
@@ -8,7 +8,8 @@ resumable; one HDF5 file). The job seed ``S`` draws the catalog,
 focal plane, integer weights 1-3), and seeds the planner; so the ILP and greedy
 jobs of one field number and density solve the same catalog (a paired comparison).
 The job runs :func:`~astrobot_mnf.assignment.assign_catalog` exactly as
-``astrobot-mnf assign`` does (solve, fill, plannability loop).
+``astrobot-mnf assign`` does (solve, fill, plannability loop). Importing this module
+registers the kind (``astrobot_mnf.batch.kinds``).
 """
 
 from __future__ import annotations
@@ -22,7 +23,10 @@ import numpy as np
 from astrobot_mnf.assignment.assign import IDLE_REASONS, METHODS, AssignConfig, assign_catalog
 from astrobot_mnf.assignment.catalog import random_catalog
 from astrobot_mnf.assignment.problem import build_problem
+from astrobot_mnf.batch.jobs import BatchSpec
+from astrobot_mnf.batch.kinds import JobKind, register
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.store.batch_file import ASSIGNMENT_COLUMNS, FieldRecord
 
 #: The swept settings of an assignment batch, in this order.
 SWEEP = ("density", "method")
@@ -110,28 +114,26 @@ def field_arrays(result) -> dict:
     return out
 
 
-def solve_job(model, job, run_config, assign: dict):
+def solve_job(model, spec, job, run_config) -> FieldRecord:
     """Draw the job's catalog, assign and plan it; the batch engine's worker for this kind.
 
     Parameters
     ----------
     model : CollisionModel
         Of the batch's layout (cached per worker process by the engine).
+    spec : BatchSpec
+        Its ``assign`` holds the :class:`AssignConfig` settings besides the method.
     job : FieldJob
         ``params`` holds ``density`` and ``method``; ``seed`` draws the catalog.
     run_config : RunConfig
         Planner settings, seeded with ``job.seed``.
-    assign : dict
-        :class:`AssignConfig` settings besides the method.
 
     Returns
     -------
     FieldRecord
     """
-    from astrobot_mnf.store.batch_file import FieldRecord
-
     density, method = float(job.params["density"]), str(job.params["method"])
-    config = AssignConfig(method=method, **assign)
+    config = AssignConfig(method=method, **spec.assign)
     catalog = random_catalog(model.layout, catalog_size(density, model.n_robots), job.seed)
     t0 = time.perf_counter()
     problem = build_problem(model, catalog, margin=config.margin_mm)
@@ -149,7 +151,19 @@ def solve_job(model, job, run_config, assign: dict):
     )
 
 
-def make_spec(layout, densities, methods, n_fields: int, seed: int = 0, **assign):
+KIND = register(
+    JobKind(
+        name="assignment",
+        check=check_spec,
+        solve=solve_job,
+        columns=ASSIGNMENT_COLUMNS,
+        report="astrobot_mnf.viz.report_assignment",
+        sweeps_config=False,
+    )
+)
+
+
+def make_spec(layout, densities, methods, n_fields: int, seed: int = 0, **assign) -> BatchSpec:
     """The :class:`~astrobot_mnf.batch.jobs.BatchSpec` of an assignment batch.
 
     Parameters
@@ -166,7 +180,6 @@ def make_spec(layout, densities, methods, n_fields: int, seed: int = 0, **assign
     **assign
         :class:`AssignConfig` settings (``time_limit_s``, ``max_rounds``, ``plan``, ...).
     """
-    from astrobot_mnf.batch.jobs import BatchSpec
     from astrobot_mnf.layout import layout_to_dict
 
     sweep = (("density", tuple(densities)), ("method", tuple(methods)))
@@ -175,6 +188,6 @@ def make_spec(layout, densities, methods, n_fields: int, seed: int = 0, **assign
         fields=n_fields,
         seed=seed,
         sweep=sweep,
-        kind="assignment",
+        kind=KIND.name,
         assign=dict(assign),
     )

@@ -14,9 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from astrobot_mnf import kinematics as kin
 from astrobot_mnf import numerics as nm
 from astrobot_mnf.assignment.catalog import Catalog, CatalogError
-from astrobot_mnf.assignment.fibers import DEFAULT_FIBER, FiberSet, layout_fibers, solve_ik
+from astrobot_mnf.assignment.fibers import DEFAULT_FIBER, FiberSet, layout_fibers
 
 #: Two branches closer than this (rad, both joints) are the same configuration.
 SAME_BRANCH_RAD = 1e-9
@@ -37,7 +38,7 @@ class Candidates:
     fiber : ndarray of int, shape (C,)
         Index into ``fibers.names``.
     branch : ndarray of int, shape (C,)
-        Elbow branch (0 or 1, see :func:`~astrobot_mnf.assignment.fibers.solve_ik`).
+        Elbow branch (0 or 1, see :func:`~astrobot_mnf.kinematics.inverse_branches`).
     angles : ndarray, shape (C, 2)
         ``(alpha, beta)`` (rad) that put the fiber on the target.
     weight : ndarray, shape (C,)
@@ -127,7 +128,8 @@ def find_candidates(model, catalog: Catalog, fibers: FiberSet | None = None) -> 
         parts = [(empty, empty, empty)]
     rob, tgt, fib = (np.concatenate(p) for p in zip(*parts, strict=True))
     offsets = fibers.offsets[fib, rob]
-    ang, ok = solve_ik(arr, rob, catalog.xy[tgt], offsets)
+    ang, reach, fits = kin.inverse_branches(arr, catalog.xy[tgt], offsets, robots=rob)
+    ok = reach[:, None] & fits
     # the second branch duplicates the first at the annulus edges (beta' = 0 or pi)
     same = np.all(np.abs(ang[:, 0] - ang[:, 1]) < SAME_BRANCH_RAD, axis=1)
     ok[:, 1] &= ~(same & ok[:, 0])

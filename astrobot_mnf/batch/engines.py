@@ -1,40 +1,53 @@
-"""Where fields are planned: in-process, a local process pool, or Dask distributed.
+"""Where jobs are solved: in-process, a local process pool, or Dask distributed.
 
-Every engine runs the same worker function, :func:`solve`, and yields
-:class:`~astrobot_mnf.store.batch_file.FieldRecord` objects as fields complete; the caller
+Every engine runs the same worker function, :func:`solve`, which hands the job to
+its kind (:class:`~astrobot_mnf.batch.kinds.JobKind`), and yields
+:class:`~astrobot_mnf.store.batch_file.FieldRecord` objects as jobs complete; the caller
 (one process) writes them. Workers build the :class:`CollisionModel` once per layout
 and keep it, because building neighbour lists costs more than a small field.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
-import importlib
 import json
-import multiprocessing
 import os
 import signal
 from collections.abc import Iterable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 
-import numpy as np
-
-from astrobot_mnf.batch.jobs import FieldJob
+from astrobot_mnf.batch import pool
+from astrobot_mnf.batch.jobs import BatchSpec, FieldJob
+from astrobot_mnf.batch.kinds import JobKind
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.store.batch_file import FieldRecord
 
 
 @dataclass(frozen=True)
 class SolveContext:
-    """What every field of a batch shares, apart from the layout (sent once)."""
+    """What every job of a batch shares, apart from the layout (sent once per worker).
+
+    Attributes
+    ----------
+    layout_key : str
+        Digest of the layout (:func:`layout_key`), naming it in the worker's model cache.
+    spec : BatchSpec
+        The batch's specification, its layout left out.
+    kind : JobKind
+        What one job does (``spec.job_kind``).
+    """
 
     layout_key: str
-    solver: str
-    config: dict
-    keep_paths: bool
-    kind: str = "field"
-    assign: dict | None = None
+    spec: BatchSpec
+    kind: JobKind
+
+    @classmethod
+    def of(cls, spec: BatchSpec) -> SolveContext:
+        """The context of ``spec``'s jobs."""
+        # the layout travels to each worker once, not with every job
+        lean = dataclasses.replace(spec, layout={})
+        return cls(layout_key=layout_key(spec.layout), spec=lean, kind=spec.job_kind)
 
 
 def layout_key(layout: dict) -> str:
@@ -56,53 +69,17 @@ def _model(key: str, layout: dict, buffer: float = 0.0):
     return _MODELS[key, buffer]
 
 
-def record_from_result(res, job: FieldJob, keep_paths: bool) -> FieldRecord:
-    """Turn a solver's ``FieldOutcome`` into what the writer stores.
-
-    The summary row is ``res.summary()``'s scalar entries (``outcome.SCALARS``), the
-    datasets ``res.arrays()``: the same names and meanings as a single-run result file.
-    """
-    from astrobot_mnf.coordination.outcome import SCALARS
-
-    arrays = res.arrays()
-    if keep_paths:
-        arrays["paths"] = np.degrees(np.asarray(res.paths))
-    full = res.summary()
-    summary = {
-        "job": job.job,
-        "field": job.field,
-        "combo": job.combo,
-        "seed": job.seed,
-        "targets_file": job.targets or "",
-        **{k: full[k] for k in SCALARS},
-    }
-    summary.update({f"param_{k}": v for k, v in job.params.items()})
-    return FieldRecord(
-        job=job.job,
-        field=job.field,
-        combo=job.combo,
-        seed=job.seed,
-        targets=job.targets or "",
-        params=dict(job.params),
-        arrays=arrays,
-        summary=summary,
-    )
-
-
 def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:
-    """Plan one field, or assign one catalog (the worker function of every engine).
-
-    The field seed ``job.seed`` is also the planner seed, so the field is the one
-    ``astrobot-mnf run LAYOUT --seed <job.seed>`` plans (same settings given).
+    """Solve one job with its kind's solver (the worker function of every engine).
 
     Parameters
     ----------
     layout : dict
         Layout dictionary (the model is cached per process by ``ctx.layout_key``).
     ctx : SolveContext
-        Solver module, base configuration, whether to keep paths.
+        The specification and the kind.
     job : FieldJob
-        The field: seed or targets file, swept settings.
+        The job: seed or targets file, swept settings.
 
     Returns
     -------
@@ -110,38 +87,16 @@ def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:
     """
     from astrobot_mnf.coordination.config import RunConfig
 
-    if ctx.kind == "assignment":  # a random catalog, assigned and planned
-        from astrobot_mnf.assignment.batch_job import solve_job
-
-        config = RunConfig.from_dict({**ctx.config, "seed": job.seed})
-        model = _model(ctx.layout_key, layout, config.buffer_mm)
-        return solve_job(model, job, config, ctx.assign or {})
-    config = RunConfig.from_dict({**ctx.config, **job.params, "seed": job.seed})
+    # the job seed seeds the planner too (``run --seed <job.seed>`` plans the same field)
+    swept = ctx.kind.run_params(job.params)
+    config = RunConfig.from_dict({**ctx.spec.config, **swept, "seed": job.seed})
     model = _model(ctx.layout_key, layout, config.buffer_mm)
-    solver = importlib.import_module(ctx.solver)
-    if job.targets:
-        from astrobot_mnf.targets import assign_targets, load_targets
-
-        res = solver.plan_field(model, assign_targets(model, load_targets(job.targets)), config)
-    else:
-        res = solver.run_random_field(model, job.seed, config)
-    return record_from_result(res, job, ctx.keep_paths)
+    return ctx.kind.solve(model, ctx.spec, job, config)
 
 
-def _pool_init(layout: dict, parent_pid: int | None = None) -> None:
-    # Ctrl-C goes to the whole process group; the parent alone decides what stops.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # SIGTERM from the parent's cleanup ends a worker at once, mid-field.
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+def _keep_layout(layout: dict) -> None:
     _POOL_LAYOUT.clear()
     _POOL_LAYOUT["layout"] = layout
-    if parent_pid is not None:
-        from astrobot_mnf.orphans import exit_with_parent, set_parent_death_signal
-
-        # die with the forkserver (our parent), which dies with the batch process
-        if set_parent_death_signal() and os.getppid() == 1:
-            os._exit(1)
-        exit_with_parent(parent_pid)
 
 
 def _pool_solve(ctx: SolveContext, job: FieldJob) -> FieldRecord:
@@ -149,7 +104,7 @@ def _pool_solve(ctx: SolveContext, job: FieldJob) -> FieldRecord:
 
 
 def run_inline(layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob]) -> Iterator:
-    """Plan the fields one after another in this process (``--workers 1``)."""
+    """Solve the jobs one after another in this process (``--workers 1``)."""
     for job in jobs:
         yield solve(layout, ctx, job)
 
@@ -157,50 +112,26 @@ def run_inline(layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob]) -> Ite
 def run_pool(
     layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob], workers: int
 ) -> Iterator[FieldRecord]:
-    """Plan the fields on a local process pool, yielding each as it completes.
+    """Solve the jobs on the local process pool (:mod:`.pool`), yielding each as it completes."""
+    tasks = [(ctx, job) for job in jobs]
+    return pool.imap_unordered(_pool_solve, tasks, workers, _keep_layout, (layout,))
 
-    At most ``2 * workers`` fields are in flight, so results (with paths, large)
-    never pile up in memory.
+
+def stream(
+    layout: dict, ctx: SolveContext, jobs: list, workers: int, scheduler: str | None
+) -> Iterator[FieldRecord]:
+    """The records of ``jobs`` from the engine the options choose, as they complete.
+
+    ``scheduler`` set: Dask (:func:`run_dask`); else ``workers == 1`` or a single
+    job: this process; else a local pool of at most one worker per job.
     """
-    jobs = list(jobs)
-    # Not fork: forked workers would inherit the open batch file, and with it its
-    # lock, which would then outlive a killed parent until the orphans exit.
-    from astrobot_mnf import orphans
-
-    ctx_mp = multiprocessing.get_context("forkserver")
-    # a forkserver started from here dies with this process (see astrobot_mnf.orphans;
-    # a light module, imported first, so that this holds from the forkserver's start)
-    os.environ[orphans.ENV_BATCH_PID] = str(os.getpid())
-    ctx_mp.set_forkserver_preload(["astrobot_mnf.orphans", "__main__"])
-    ex = ProcessPoolExecutor(
-        max_workers=workers,
-        initializer=_pool_init,
-        # workers are children of the forkserver, not of this process: they watch
-        # this pid and exit when it is gone (kill -9 included), which in turn lets
-        # the forkserver and the resource tracker exit
-        initargs=(layout, os.getpid()),
-        mp_context=ctx_mp,
-    )
-    pending, nxt = set(), 0
-    try:
-        while nxt < len(jobs) or pending:
-            while nxt < len(jobs) and len(pending) < 2 * workers:
-                pending.add(ex.submit(_pool_solve, ctx, jobs[nxt]))
-                nxt += 1
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in done:
-                yield fut.result()
-        ex.shutdown(wait=True)
-    finally:
-        if pending or nxt < len(jobs):
-            # Interrupted: workers ignore SIGINT, so stop them instead of waiting for
-            # their current fields (which would be redone on resume anyway).
-            procs = list((getattr(ex, "_processes", None) or {}).values())
-            for proc in procs:
-                proc.terminate()
-            ex.shutdown(wait=False, cancel_futures=True)
-            for proc in procs:  # reap them, so that none outlives this call
-                proc.join(timeout=5)
+    if not jobs:
+        return iter(())
+    if scheduler:
+        return run_dask(layout, ctx, jobs, scheduler, workers)
+    if workers == 1 or len(jobs) == 1:
+        return run_inline(layout, ctx, jobs)
+    return run_pool(layout, ctx, jobs, min(workers, len(jobs)))
 
 
 def run_dask(

@@ -17,34 +17,15 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
+from astrobot_mnf.batch import kinds
 from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.seeds import field_seed
 
 #: Target files a ``--targets-dir`` contributes, in sorted name order.
 TARGET_SUFFIXES = (".json", ".csv")
 #: Where the field solver lives; tests substitute a fast stand-in.
 DEFAULT_SOLVER = "astrobot_mnf.coordination"
-
-
-def field_seed(batch_seed: int, field_index: int) -> int:
-    """The seed of field ``field_index`` of a batch seeded with ``batch_seed``.
-
-    Parameters
-    ----------
-    batch_seed : int
-        The ``--seed`` of the batch (>= 0).
-    field_index : int
-        Field number, 0-based.
-
-    Returns
-    -------
-    int
-        A seed in ``[0, 2**32)``, the same on every machine and engine.
-    """
-    ss = np.random.SeedSequence([int(batch_seed), int(field_index)])
-    return int(ss.generate_state(1, dtype=np.uint32)[0])
 
 
 @dataclass(frozen=True)
@@ -97,13 +78,14 @@ class BatchSpec:
         Store every field's joint paths.
     solver : str
         Module providing ``run_random_field`` and ``plan_field``.
-    kind : {"field", "assignment"}
-        ``"assignment"``: each job assigns and plans a random catalog instead of
-        planning a field; the sweep is over ``density`` and ``method`` (see
+    kind : str
+        The name of the batch's :class:`~astrobot_mnf.batch.kinds.JobKind` (what one
+        job does): ``"field"`` plans a field; ``"assignment"`` assigns and plans a
+        random catalog, sweeping ``density`` and ``method`` (see
         :mod:`astrobot_mnf.assignment.batch_job`).
     assign : dict
         Assignment settings besides the method (``AssignConfig`` fields), for
-        ``kind="assignment"``.
+        assignment batches.
     """
 
     layout: dict
@@ -114,7 +96,7 @@ class BatchSpec:
     targets: tuple = ()
     keep_paths: bool = False
     solver: str = DEFAULT_SOLVER
-    kind: str = "field"
+    kind: str = kinds.DEFAULT
     assign: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -131,18 +113,16 @@ class BatchSpec:
         names = [n for n, _ in self.sweep]
         if len(set(names)) != len(names):
             raise InputError("--sweep: a setting is swept twice")
-        if self.kind == "assignment":
-            from astrobot_mnf.assignment.batch_job import check_spec
+        self.job_kind.check(self)
 
-            check_spec(self)
-        elif self.kind != "field":
-            raise InputError(f"kind: expected field or assignment, got {self.kind!r}")
-        elif self.assign:
-            raise InputError("assign: assignment settings given to a field batch")
+    @property
+    def job_kind(self) -> kinds.JobKind:
+        """The :class:`~astrobot_mnf.batch.kinds.JobKind` named by :attr:`kind`."""
+        return kinds.get(self.kind)
 
     def run_params(self, params: dict) -> dict:
         """The swept values of a combination that are ``RunConfig`` settings."""
-        return {} if self.kind == "assignment" else dict(params)
+        return self.job_kind.run_params(params)
 
     @property
     def sweep_names(self) -> list[str]:
@@ -173,10 +153,8 @@ class BatchSpec:
 
     def identity(self) -> dict:
         """JSON-ready dictionary of the settings a resumed run must match."""
-        # field batches keep the identity they had before kinds existed (resumable)
-        extra = {"kind": self.kind, "assign": self.assign} if self.kind != "field" else {}
         return {
-            **extra,
+            **self.job_kind.identity(self),
             "layout_sha256": hashlib.sha256(_canon(self.layout).encode()).hexdigest(),
             "fields": self.fields,
             "seed": self.seed,

@@ -7,6 +7,7 @@ import os
 import signal
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from astrobot_mnf.batch import engines, preflight
@@ -169,54 +170,42 @@ def run_batch(
         preflight.check_finished_targets(writer.f, spec, digests)
         todo = [j for j in jobs if j.job not in writer.finished]
         skipped = len(jobs) - len(todo)
-        planned = _plan(
-            spec,
-            todo,
-            len(jobs),
-            skipped,
-            workers,
-            scheduler,
-            quiet,
-            signals,
-            writer,
-            digests,
-            on_field,
-        )
+        run = _Run(spec, workers, scheduler, quiet, signals, writer, digests, on_field)
+        planned = _plan(run, todo, total=len(jobs))
     return BatchOutcome(
         total=len(jobs), skipped=skipped, planned=planned, wall_s=time.perf_counter() - t0
     )
 
 
-def _plan(
-    spec, todo, total, skipped, workers, scheduler, quiet, signals, writer, digests, on_field
-):
-    ctx = engines.SolveContext(
-        layout_key=engines.layout_key(spec.layout),
-        solver=spec.solver,
-        config=spec.config,
-        keep_paths=spec.keep_paths,
-        kind=spec.kind,
-        assign=spec.assign,
-    )
-    if not todo:
-        stream = iter(())
-    elif scheduler:
-        stream = engines.run_dask(spec.layout, ctx, todo, scheduler, workers)
-    elif workers == 1 or len(todo) == 1:
-        stream = engines.run_inline(spec.layout, ctx, todo)
-    else:
-        stream = engines.run_pool(spec.layout, ctx, todo, min(workers, len(todo)))
-    bar = progress_bar(total, initial=skipped, quiet=quiet)
+@dataclass(frozen=True)
+class _Run:
+    """What planning and storing the jobs of one :func:`run_batch` call needs."""
+
+    spec: BatchSpec
+    workers: int
+    scheduler: str | None
+    quiet: bool
+    signals: _Signals
+    writer: BatchWriter
+    digests: list
+    on_field: Callable | None
+
+
+def _plan(run: _Run, todo: list, total: int) -> int:
+    """Solve the ``todo`` jobs of ``total`` and write each as it comes; how many were."""
+    ctx = engines.SolveContext.of(run.spec)
+    stream = engines.stream(run.spec.layout, ctx, todo, run.workers, run.scheduler)
+    bar = progress_bar(total, initial=total - len(todo), quiet=run.quiet)
     planned = 0
     try:
         for rec in stream:
-            if digests:
-                rec.summary[preflight.DIGEST_KEY] = digests[rec.field]
-            signals.write(writer, rec)
+            if run.digests:
+                rec.summary[preflight.DIGEST_KEY] = run.digests[rec.field]
+            run.signals.write(run.writer, rec)
             planned += 1
             bar.update(1)
-            if on_field is not None:
-                on_field(rec)
+            if run.on_field is not None:
+                run.on_field(rec)
     finally:
         bar.close()
         close = getattr(stream, "close", None)

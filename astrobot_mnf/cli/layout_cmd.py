@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from astrobot_mnf.cli.common import print_json, read_layout
-from astrobot_mnf.cli.outputs import JSON_SUFFIXES, add_force_option, atomic_write, check_output
+from astrobot_mnf.cli.outputs import JSON_SUFFIXES, add_force_option, check_output, guarded_write
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.kinematics import patrol_radii
 from astrobot_mnf.layout import (
@@ -190,7 +190,7 @@ def _preset(args: argparse.Namespace) -> int:
 
 
 def _write(layout: Layout, path: str, seconds: float) -> None:
-    atomic_write(path, lambda tmp: save_layout(layout, tmp))
+    guarded_write(path, lambda: save_layout(layout, path))
     print(
         f"wrote {path}: {layout.n_robots} robots, {len(layout.fiducials)} fiducials "
         f"(generated in {seconds:.2f} s)"

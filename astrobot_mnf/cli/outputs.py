@@ -3,9 +3,9 @@
 A planning run can take minutes; a bad ``--plot`` suffix, a missing directory or a
 read-only filesystem found only at the end (after ``--out`` was already written)
 wastes that time and ends in a traceback. Every command therefore calls
-:func:`check_output` for each of its output paths right after parsing, and writes
-through :func:`atomic_write`, whose temporary file is cleaned up without ever
-raising (on a read-only filesystem even ``unlink`` fails).
+:func:`check_output` for each of its output paths right after parsing, and calls
+its writers (atomic ones: :mod:`astrobot_mnf.atomic`) through :func:`guarded_write`,
+which turns what they raise into one line.
 
 Rules of :func:`check_output`:
 
@@ -163,39 +163,12 @@ def check_output_dir(path, option: str, inputs: Iterable = ()) -> Path:
     return p
 
 
-def atomic_write(path, write: Callable[[Path], None]) -> None:
-    """Write ``path`` through a temporary file in its directory, then rename.
-
-    Parameters
-    ----------
-    path : str or Path
-        The final file.
-    write : callable
-        ``write(tmp_path)`` writes the whole content to ``tmp_path``.
-
-    Raises
-    ------
-    InputError
-        The write or the rename failed; the temporary file is removed if it can
-        be, and its removal never raises.
-    """
-    p = Path(path)
-    tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
-    try:
-        write(tmp)
-        os.replace(tmp, p)
-    except OSError as exc:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise InputError(f"cannot write: {exc.strerror or exc}", str(path)) from None
-
-
 def guarded_write(path, write: Callable[[], None]) -> None:
     """Call a writer that does its own file handling, turning ``OSError`` into one line.
 
-    For writers outside the CLI (the result file, the figures) whose own cleanup
-    may raise on a read-only filesystem: whatever they raise as ``OSError`` (or as
-    ``ValueError`` from an unsupported format) becomes an :class:`InputError`.
+    For the package's writers (the layout, the result file, the figures): whatever
+    they raise as ``OSError`` (or as ``ValueError`` from an unsupported format)
+    becomes an :class:`InputError`.
     """
     try:
         write()

@@ -33,7 +33,7 @@ def register(sub) -> None:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from astrobot_mnf.viz.report import make_report  # matplotlib only when needed
+    from astrobot_mnf.viz.report import report_and_headline  # matplotlib only when needed
 
     path = Path(args.batch)
     if not path.is_file():
@@ -41,21 +41,8 @@ def _report(args: argparse.Namespace) -> int:
     outdir = Path(args.outdir) if args.outdir else path.with_name(path.stem + "_report")
     check_output_dir(outdir, "-o", inputs=[path])
     try:
-        report = make_report(path, outdir)
+        _, line = report_and_headline(path, outdir)
     except OSError as exc:  # the directory was checked; this is a full disk or a race
         raise InputError(f"cannot write: {exc.strerror or exc}", str(outdir)) from None
-    if report.get("kind") == "assignment":
-        p = report["paired"]
-        print(
-            f"{outdir}: {len(report['figures'])} figures, report.md, report.html, report.json "
-            f"({report['fields_finished']} catalogs, {len(report['groups'])} density x method "
-            f"groups, ILP >= greedy on {p['ilp_ge_greedy']} of {p['pairs']} pairs)"
-        )
-        return 0
-    c = report["completeness"]
-    print(
-        f"{outdir}: {len(report['figures'])} figures, report.md, report.html, report.json "
-        f"({report['fields_finished']} fields, mean completeness {100 * c['mean']:.2f} %, "
-        f"{report['fields_incomplete']} incomplete)"
-    )
+    print(line)
     return 0

@@ -12,6 +12,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from astrobot_mnf.atomic import write_text_atomic
 from astrobot_mnf.errors import InputError, LayoutError
 from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot
 from astrobot_mnf.validation import parse_json, read_text
@@ -351,11 +352,8 @@ def _cap_dict(c: Capsule) -> dict:
 
 
 def save_layout(layout: Layout, path: str | Path) -> None:
-    """Write ``layout`` as version-1 JSON, atomically (temp file + rename)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(layout_to_dict(layout), indent=1) + "\n", encoding="utf-8")
-    tmp.replace(path)
+    """Write ``layout`` as version-1 JSON, atomically (:mod:`astrobot_mnf.atomic`)."""
+    write_text_atomic(path, json.dumps(layout_to_dict(layout), indent=1) + "\n")
 
 
 # -- small validators ---------------------------------------------------------

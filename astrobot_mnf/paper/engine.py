@@ -2,23 +2,21 @@
 
 ``run_seeds(table, seeds, workers, out)`` writes ``out/table{T}/seed_{S:04d}.json``
 for every seed not already there (written atomically: a killed run leaves no
-half file, and a rerun picks up where it stopped). Workers are started with the
-``forkserver`` method, limited to one BLAS thread each, and watch the parent's
-pid: if the parent dies (Ctrl-C, kill), they exit; on Ctrl-C the parent cancels
-what is queued and terminates the workers before it returns.
+half file, and a rerun picks up where it stopped). The seeds run on the batch
+engine's process pool (:mod:`astrobot_mnf.batch.pool`), each worker limited to one
+BLAS thread: workers die with the parent (Ctrl-C, kill, ``kill -9``), and on Ctrl-C
+the parent cancels what is queued and terminates the workers before it returns.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
-import multiprocessing as mp
-import os
 import sys
-import threading
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
+from astrobot_mnf.atomic import write_text_atomic
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.threads import limit_threads
 
@@ -28,32 +26,16 @@ def seed_path(out: str | Path, table: int, seed: int) -> Path:
     return Path(out) / f"table{table}" / f"seed_{seed:04d}.json"
 
 
-def _write_atomic(path: Path, data: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".tmp{os.getpid()}")
-    tmp.write_text(json.dumps(data))
-    os.replace(tmp, path)
-
-
-def _watch_parent(parent: int) -> None:
-    """Worker initializer: exit as soon as the parent process is gone."""
-    limit_threads()  # numpy would otherwise oversubscribe the cores
-
-    def watch():
-        while True:
-            try:
-                os.kill(parent, 0)
-            except OSError:
-                os._exit(1)
-            time.sleep(1.0)
-
-    threading.Thread(target=watch, daemon=True).start()
-
-
 def _task(table: int, seed: int, options: dict, path: str) -> int:
     from astrobot_mnf.paper.experiment import run_seed
 
-    _write_atomic(Path(path), run_seed(table, seed, options))
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(path, json.dumps(run_seed(table, seed, options)))
+    return seed
+
+
+def _run_one(task, table: int, seed: int, options: dict, path: str) -> int:
+    task(table, seed, options, path)
     return seed
 
 
@@ -104,45 +86,20 @@ def run_seeds(
         raise InputError(f"table: expected 1 or 2, got {table!r}")
     todo = pending(table, seeds, out, options)
     t0 = time.perf_counter()
+    tasks = [(task, table, s, options, str(seed_path(out, table, s))) for s in todo]
     if workers == 1:
-        for k, s in enumerate(todo):
-            task(table, s, options, str(seed_path(out, table, s)))
+        finished = (_run_one(*t) for t in tasks)
+    else:
+        from astrobot_mnf.batch.pool import imap_unordered  # the batch package loads h5py
+
+        # numpy in the workers would otherwise oversubscribe the cores
+        finished = imap_unordered(_run_one, tasks, workers, initializer=limit_threads)
+    # closed on the way out, so that an error or Ctrl-C here ends the workers at once
+    with contextlib.closing(finished):
+        for k, s in enumerate(finished):
             log.write(f"table {table}: seed {s} done ({k + 1}/{len(todo)}, "
                       f"{time.perf_counter() - t0:.0f} s)\n")  # fmt: skip
-        return todo
-    ctx = mp.get_context("forkserver")
-    pool = ProcessPoolExecutor(
-        max_workers=workers, mp_context=ctx, initializer=_watch_parent, initargs=(os.getpid(),)
-    )
-    done = 0
-    try:
-        futures = {
-            pool.submit(task, table, s, options, str(seed_path(out, table, s))): s for s in todo
-        }
-        remaining = set(futures)
-        while remaining:
-            finished, remaining = wait(remaining, return_when=FIRST_COMPLETED)
-            for f in finished:
-                f.result()  # re-raise a worker's error here
-                done += 1
-                log.write(f"table {table}: seed {futures[f]} done ({done}/{len(todo)}, "
-                          f"{time.perf_counter() - t0:.0f} s)\n")  # fmt: skip
-    except BaseException:
-        _terminate(pool)
-        raise
-    pool.shutdown(wait=True)
     return todo
-
-
-def _terminate(pool: ProcessPoolExecutor) -> None:
-    """Cancel queued work and end every worker now (Ctrl-C or an error)."""
-    procs = list(getattr(pool, "_processes", {}).values())  # no public handle exists
-    pool.shutdown(wait=False, cancel_futures=True)
-    for p in procs:
-        if p.is_alive():
-            p.terminate()
-    for p in procs:
-        p.join(timeout=5)
 
 
 def load(table: int, seeds, out, options: dict | None = None) -> list[dict]:

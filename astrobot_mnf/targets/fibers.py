@@ -8,8 +8,6 @@ offset. Rows without a fiber keep the default fiber (``beta_len`` on the beta ax
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from astrobot_mnf import kinematics as kin
@@ -57,13 +55,8 @@ def apply_fibers(layout, arr, targets, rows, slots, xy, ik, ok, geometric, rmin,
         full = np.column_stack([arr.beta_len, np.zeros_like(arr.beta_len)])
         full[sel] = off[sel]
         ang, good = kin.inverse_fiber(arr, xy, full)
+        lo, hi = kin.patrol_radii(arr, full)
         length = nm.hypot(full[:, 0], full[:, 1])
-        shift = nm.arctan2(full[:, 1], full[:, 0])
-        # the fiber's annulus: a virtual beta arm of that length, limits turned by the shift
-        virtual = dataclasses.replace(
-            arr, beta_len=length, beta_limits=arr.beta_limits + shift[:, None]
-        )
-        lo, hi = kin.patrol_radii(virtual)
         d = np.linalg.norm(xy - arr.base, axis=1)
         a = arr.alpha_len
         reach = (d <= a + length + 1e-9) & (d >= np.abs(a - length) - 1e-9)

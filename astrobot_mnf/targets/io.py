@@ -9,17 +9,17 @@ per-target problems instead of failing.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import json
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from astrobot_mnf import csvfile
+from astrobot_mnf.atomic import write_text_atomic
 from astrobot_mnf.errors import TargetsError
 from astrobot_mnf.validation import parse_json as strict_json
 from astrobot_mnf.validation import read_text, target_list_document
@@ -155,44 +155,42 @@ def parse_csv(text: str, source: str = "targets") -> Targets:
     starting with ``#`` are comments; ``# layout: NAME`` and ``# robots: N`` (as
     :func:`save_targets` writes them) name the layout the file was made for.
     """
-    meta = _csv_meta(text, source)
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    if not lines:
+    table = csvfile.parse(text, source, TargetsError)
+    meta = _csv_meta(table.comments, source)
+    if not table.header:
         raise TargetsError("empty CSV (expected a header line)", source)
-    reader = csv.DictReader(io.StringIO("\n".join(lines)))
-    header = [h.strip() for h in (reader.fieldnames or [])]
-    reader.fieldnames = header
+    header = table.header
     unknown = sorted(set(header) - _ENTRY_KEYS - _IGNORED_KEYS)
     if "robot" not in header or unknown:
         what = f"unknown column {unknown[0]!r}" if unknown else "missing robot"
         raise TargetsError(f"header: {what} (columns: robot, x, y, alpha, beta, fiber)", source)
     entries = []
-    for k, row in enumerate(reader, start=2):
-        if None in row:
-            raise TargetsError(f"line {k}: more cells than header columns", source)
+    for line, cells in table.rows:
+        if len(cells) > len(header):
+            raise TargetsError(f"line {line}: more cells than header columns", source)
         raw: dict = {}
-        for key, cell in row.items():
-            cell = (cell or "").strip()
+        for key, cell in dict(zip(header, cells, strict=False)).items():
+            cell = cell.strip()
             if not cell or key in _IGNORED_KEYS:
                 continue
             try:
                 raw[key] = cell if key == "fiber" else int(cell) if key == "robot" else float(cell)
             except ValueError:
                 raise TargetsError(
-                    f"line {k}, column {key}: not a number: {cell!r}", source
+                    f"line {line}, column {key}: not a number: {cell!r}", source
                 ) from None
         try:
-            entries.append(_entry(raw, f"line {k}"))
+            entries.append(_entry(raw, f"line {line}"))
         except TargetsError as exc:
             raise TargetsError(exc.detail, source) from None
     return _build(entries, meta.get("layout", ""), None, meta.get("robots"))
 
 
-def _csv_meta(text: str, source: str) -> dict:
+def _csv_meta(comments: tuple[str, ...], source: str) -> dict:
     meta: dict = {}
-    for ln in text.splitlines():
-        key, sep, value = ln.lstrip().lstrip("#").partition(":")
-        if not ln.lstrip().startswith("#") or not sep:
+    for comment in comments:
+        key, sep, value = comment.partition(":")
+        if not sep:
             continue
         key, value = key.strip(), value.strip()
         if key == "layout":
@@ -283,11 +281,7 @@ def write_target_rows(
         if seed is not None:
             doc["seed"] = seed
         text = json.dumps(doc, indent=1) + "\n"
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        tmp.write_text(text, encoding="utf-8")
-        tmp.replace(path)
+        write_text_atomic(path, text)
     except OSError as exc:
-        with contextlib.suppress(OSError):  # a read-only directory refuses the unlink too
-            tmp.unlink()
         raise TargetsError(f"cannot write: {exc.strerror or exc}", str(path)) from None

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel, verify
+from astrobot_mnf.collision.cache import collision_model
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.trajectories.export import Trajectories
 from astrobot_mnf.trajectories.sampling import sample_knots
@@ -63,8 +64,6 @@ def build_trajectories(
     if outcome.layout is None or cfg is None:
         raise InputError("trajectories: the outcome needs its layout and config")
     if model is None:
-        from astrobot_mnf.api import collision_model
-
         model = collision_model(outcome.layout, cfg.buffer_mm)
     step, dt = np.radians(cfg.step_deg), float(outcome.dt)
     raw = np.where(model.online[None, :, None], outcome.paths, model.arrays.parked[None])
@@ -107,8 +106,6 @@ def _certified_knots(model, grid, dt, tolerance_deg, accel, cfg):
         if accel is not None and rnd == 0:
             extra = _blend_buffer(model, timing.max_blend_deviation_deg)
             if extra > 0:
-                from astrobot_mnf.api import collision_model
-
                 vmodel = collision_model(model.layout, model.buffer + extra)
         _, traj = sample_knots(knots)
         rep = verify(vmodel, traj)

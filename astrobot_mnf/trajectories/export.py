@@ -17,12 +17,12 @@ verification report (:func:`astrobot_mnf.trajectories.build.build_trajectories`)
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from astrobot_mnf.atomic import write_text_atomic
 from astrobot_mnf.errors import InputError
 
 JOINTS = ("alpha", "beta")
@@ -59,13 +59,9 @@ class Trajectories:
 
 def write_json(path: str | Path, traj: Trajectories) -> None:
     """Write the controller JSON to ``path`` (replaced atomically)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        tmp.write_text(json.dumps(traj.to_json_dict()) + "\n", encoding="utf-8")
-        tmp.replace(path)
+        write_text_atomic(path, json.dumps(traj.to_json_dict()) + "\n")
     except OSError as exc:
-        tmp.unlink(missing_ok=True)
         raise InputError(f"cannot write: {exc}", str(path)) from None
 
 

@@ -14,46 +14,35 @@ one self-contained HTML page and JSON.
   fields (seed or targets file, failed robots with reasons and blocking neighbours,
   the command that plans that field alone) and the figures.
 
-An assignment batch (``astrobot-mnf assign-batch``) gets its own page instead: the
-density x method table (robots with a target, weight, gap, planned completeness,
-collisions, rounds, wall time), ILP against greedy on the same catalogs, idle robots
-by reason, ``assigned_fraction.png`` and ``assignment_quality.png``
-(:mod:`.report_assignment`).
+That is the section of a field batch: this module is the field kind's ``report``
+(:func:`draw`, :func:`headline`; see ``astrobot_mnf.batch.kinds``). :func:`make_report`
+draws the section of the batch file's kind: an assignment batch (``astrobot-mnf
+assign-batch``) gets its own page instead, the density x method table (robots with a
+target, weight, gap, planned completeness, collisions, rounds, wall time), ILP against
+greedy on the same catalogs, idle robots by reason, ``assigned_fraction.png`` and
+``assignment_quality.png`` (:mod:`.report_assignment`).
 
 The pieces: :mod:`.report_data` (numbers), :mod:`.report_repro` (reproduce commands),
-:mod:`.report_figures`, :mod:`.report_md`, :mod:`.report_html`.
+:mod:`.report_figures`, :mod:`.report_md`, :mod:`.report_html`, and what every section
+shares, :mod:`.report_common`.
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
+from astrobot_mnf.batch import kinds
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.store.batch_file import load_batch
+from astrobot_mnf.viz import report_common as rc
 from astrobot_mnf.viz import report_figures as rf
+from astrobot_mnf.viz.report_common import stats
 from astrobot_mnf.viz.report_data import collect
 from astrobot_mnf.viz.report_html import html_report
 from astrobot_mnf.viz.report_md import markdown_report
 from astrobot_mnf.viz.report_repro import layout_argument
-
-
-def stats(x) -> dict:
-    """``n``, mean, std, min, 10 / 50 / 90 % percentiles and max of finite ``x``."""
-    x = np.asarray(x, dtype=float)
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return {"n": 0}
-    q = np.percentile(x, [0, 10, 50, 90, 100])
-    keys = ("min", "p10", "median", "p90", "max")
-    return {
-        "n": int(x.size),
-        "mean": float(x.mean()),
-        "std": float(x.std()),
-        **{k: float(v) for k, v in zip(keys, q, strict=True)},
-    }
 
 
 def sweep_values(col) -> list:
@@ -151,21 +140,49 @@ def make_report(batch_path, outdir) -> dict:
     Raises
     ------
     InputError
-        Unreadable file, or no finished field in it.
+        Unreadable file, no finished field in it, or a kind no section draws.
+    """
+    return report_and_headline(batch_path, outdir)[0]
+
+
+def report_and_headline(batch_path, outdir) -> tuple[dict, str]:
+    """:func:`make_report`, and the line ``astrobot-mnf report`` prints about it.
+
+    The batch file's kind chooses the section (its ``draw`` and ``headline``).
     """
     batch = load_batch(batch_path)
-    s = batch.summary
-    if len(s["job"]) == 0:
+    if len(batch.summary["job"]) == 0:
         raise InputError(f"{batch_path}: no finished field to report on")
+    section = kinds.get(batch.kind, str(batch_path)).report_section()
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    if batch.kind == "assignment":
-        return _assignment_report(batch, batch_path, out)
+    report = section.draw(batch, batch_path, out)
+    return report, section.headline(report, outdir)
+
+
+def draw(batch, batch_path, out: Path) -> dict:
+    """Write the report of a field batch into ``out`` (see the module notes).
+
+    Parameters
+    ----------
+    batch : astrobot_mnf.store.batch_file.Batch
+        A field batch with finished fields.
+    batch_path : str or Path
+        Its file, as the report names it.
+    out : Path
+        An existing directory.
+
+    Returns
+    -------
+    dict
+        The ``report.json`` dictionary.
+    """
+    s = batch.summary
     layout_arg = layout_argument(batch.attrs.get("layout", {}), out)
     facts = collect(batch, layout_arg)
     tm = facts.timing
     report = {
-        **_header(batch, batch_path),
+        **rc.header(batch, batch_path),
         "layout": layout_arg,
         "completeness": stats(s["completeness"]),
         "fields_complete": int((s["completeness"] >= 1.0).sum()),
@@ -186,47 +203,14 @@ def make_report(batch_path, outdir) -> dict:
         "incomplete": facts.incomplete,
     }
     report["figures"] = _figures(batch, facts, out)
-    return _write(report, out, markdown_report, html_report)
+    return rc.write(report, out, markdown_report, html_report)
 
 
-def _write(report: dict, out: Path, markdown, html) -> dict:
-    (out / "report.json").write_text(json.dumps(report, indent=2, default=_jsonable) + "\n")
-    (out / "report.md").write_text(markdown(report))
-    (out / "report.html").write_text(html(report, out))
-    return report
-
-
-def _header(batch, batch_path) -> dict:
-    s = batch.summary
-    return {
-        "batch": str(batch_path),
-        "command_line": str(batch.attrs.get("command_line", "")),
-        "fields_finished": int(len(s["job"])),
-        "fields_total": int(batch.attrs.get("n_jobs", len(s["job"]))),
-        "package_version": str(batch.attrs.get("package_version", "")),
-    }
-
-
-def _assignment_report(batch, batch_path, out: Path) -> dict:
-    """The report of an assignment batch (``assign-batch``): tables and two figures."""
-    from astrobot_mnf.viz.report_assignment import assignment_facts
-    from astrobot_mnf.viz.report_html import assignment_html
-    from astrobot_mnf.viz.report_md import assignment_markdown
-
-    report = {**_header(batch, batch_path), **assignment_facts(batch)}
-    report["layout"] = str(batch.attrs.get("layout", {}).get("name") or "layout")
-    s = batch.summary
-    figs = [
-        ("assigned_fraction.png", rf.assigned_fraction_figure(s, report["paired"]["ratio"])),
-        ("assignment_quality.png", rf.assignment_quality_figure(s)),
-    ]
-    for fname, fig in figs:
-        rf.save(fig, out / fname)
-    report["figures"] = [f for f, _ in figs]
-    return _write(report, out, assignment_markdown, assignment_html)
-
-
-def _jsonable(x):
-    if isinstance(x, np.generic):
-        return x.item()
-    raise TypeError(type(x))
+def headline(report: dict, outdir) -> str:
+    """The line ``astrobot-mnf report`` prints about a field batch's report."""
+    c = report["completeness"]
+    return (
+        f"{outdir}: {len(report['figures'])} figures, report.md, report.html, report.json "
+        f"({report['fields_finished']} fields, mean completeness {100 * c['mean']:.2f} %, "
+        f"{report['fields_incomplete']} incomplete)"
+    )

@@ -1,18 +1,26 @@
-"""What the report of an assignment batch says (numbers and table cells; no drawing).
+"""The report section of an assignment batch: its numbers, Markdown and HTML pages.
 
 An assignment batch (``astrobot-mnf assign-batch``) holds one row per catalog
 density, method and field seed. The report groups the rows by density and method:
 robots with a target, weight against its upper bound (gap), planned completeness,
 collisions, rounds and wall time; and it pairs the ILP and greedy rows of the same
-density and seed (the same catalog) to compare their weights.
+density and seed (the same catalog) to compare their weights. The figures are
+``assigned_fraction.png`` and ``assignment_quality.png`` (:mod:`.report_figures`).
+
+This module is the assignment kind's ``report`` (``astrobot_mnf.batch.kinds``):
+:func:`draw` and :func:`headline`.
 """
 
 from __future__ import annotations
 
+from html import escape
+from pathlib import Path
+
 import numpy as np
 
-from astrobot_mnf.viz.report import stats
-from astrobot_mnf.viz.report_md import pct
+from astrobot_mnf.viz import report_common as rc
+from astrobot_mnf.viz import report_figures as rf
+from astrobot_mnf.viz.report_common import pct, stats
 
 
 def _idle_reasons(s: dict) -> list[str]:
@@ -91,12 +99,12 @@ def assignment_facts(batch) -> dict:
     Parameters
     ----------
     batch : astrobot_mnf.store.batch_file.Batch
-        An assignment batch (``batch.kind == "assignment"``) with finished jobs.
+        An assignment batch with finished jobs.
     """
     s = batch.summary
     spec = batch.attrs.get("spec", {})
     return {
-        "kind": "assignment",
+        "kind": batch.kind,
         "robots": int(s["robots"][0]),
         "assign": spec.get("assign", {}),
         "groups": [_group_row(s, d, m, sel) for d, m, sel in _groups(s)],
@@ -167,3 +175,104 @@ def idle_rows(r: dict) -> list[tuple]:
         for g in r["groups"]
         if g["idle"]
     ]
+
+
+def draw(batch, batch_path, out: Path) -> dict:
+    """Write the report of an assignment batch into ``out``: tables and two figures.
+
+    Parameters
+    ----------
+    batch : astrobot_mnf.store.batch_file.Batch
+        An assignment batch with finished jobs.
+    batch_path : str or Path
+        Its file, as the report names it.
+    out : Path
+        An existing directory.
+
+    Returns
+    -------
+    dict
+        The ``report.json`` dictionary.
+    """
+    report = {**rc.header(batch, batch_path), **assignment_facts(batch)}
+    report["layout"] = str(batch.attrs.get("layout", {}).get("name") or "layout")
+    s = batch.summary
+    figs = [
+        ("assigned_fraction.png", rf.assigned_fraction_figure(s, report["paired"]["ratio"])),
+        ("assignment_quality.png", rf.assignment_quality_figure(s)),
+    ]
+    for fname, fig in figs:
+        rf.save(fig, out / fname)
+    report["figures"] = [f for f, _ in figs]
+    return rc.write(report, out, assignment_markdown, assignment_html)
+
+
+def headline(report: dict, outdir) -> str:
+    """The line ``astrobot-mnf report`` prints about an assignment batch's report."""
+    p = report["paired"]
+    return (
+        f"{outdir}: {len(report['figures'])} figures, report.md, report.html, report.json "
+        f"({report['fields_finished']} catalogs, {len(report['groups'])} density x method "
+        f"groups, ILP >= greedy on {p['ilp_ge_greedy']} of {p['pairs']} pairs)"
+    )
+
+
+def assignment_intro(r: dict) -> str:
+    """The first paragraph of an assignment batch's report."""
+    return (
+        f"{r['fields_finished']} of {r['fields_total']} catalogs assigned "
+        f"(astrobot-mnf {r['package_version']}); layout {r['layout']}, {r['robots']} robots. "
+        "Each catalog is uniform over the focal plane with integer weights 1-3, drawn "
+        "from its field seed; the ILP and greedy rows of one density share their catalogs."
+    )
+
+
+def _md_table(header, rows) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return lines + ["| " + " | ".join(map(str, row)) + " |" for row in rows] + [""]
+
+
+def assignment_markdown(r: dict) -> str:
+    """The report of an assignment batch as Markdown (figures referenced by file name)."""
+    lines = [f"# Assignment batch report: {r['batch']}", "", assignment_intro(r), ""]
+    if r["command_line"]:
+        lines += [f"Made by `{r['command_line']}`.", ""]
+    lines += _md_table(GROUP_HEADER, [group_cells(g) for g in r["groups"]])
+    lines += [
+        paired_text(r),
+        f"Collisions in the planned assignments: {r['collisions']}; robots idle "
+        f"without an explanation: {r['unexplained_idle']}.",
+        "",
+        "## Idle robots and why",
+        "",
+    ]
+    lines += _md_table(("targets / robot", "method", "idle robots (summed)"), idle_rows(r))
+    lines += ["## Figures", ""] + [f"![{f[:-4]}]({f})" for f in r["figures"]] + [""]
+    return "\n".join(lines)
+
+
+def assignment_html(r: dict, outdir) -> str:
+    """The report of an assignment batch as one self-contained HTML page.
+
+    Parameters
+    ----------
+    r : dict
+        The report dictionary of an assignment batch (:func:`draw`).
+    outdir : str or Path
+        Where the figures were written.
+    """
+    out = Path(outdir)
+    title = f"Assignment batch report: {r['batch']}"
+    made = f"<p class='note'>Made by <code>{escape(r['command_line'])}</code></p>"
+    body = [
+        f"<h1>{escape(title)}</h1>",
+        f"<p>{escape(assignment_intro(r))}</p>",
+        made if r["command_line"] else "",
+        rc.html_table(GROUP_HEADER, [group_cells(g) for g in r["groups"]]),
+        f"<p>{escape(paired_text(r))} Collisions in the planned assignments: "
+        f"{r['collisions']}; idle robots without an explanation: {r['unexplained_idle']}.</p>",
+        *[rc.html_img(out / f) for f in r["figures"]],
+        "<h2>Idle robots and why</h2>",
+        rc.html_table(("targets / robot", "method", "idle robots (summed)"), idle_rows(r)),
+    ]
+    return rc.html_page(title, body)

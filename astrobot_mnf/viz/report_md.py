@@ -1,24 +1,18 @@
-"""The batch report as Markdown, and the text pieces the HTML page shares with it."""
+"""The field batch report as Markdown, and the text pieces the HTML page shares with it."""
 
 from __future__ import annotations
 
+from astrobot_mnf.viz.report_common import pct
+
 
 def fmt_stats(st: dict, scale=1.0, unit="", digits=2) -> str:
-    """``mean, median, 10-90 %`` of a :func:`~astrobot_mnf.viz.report.stats` dict."""
+    """``mean, median, 10-90 %`` of a :func:`~astrobot_mnf.viz.report_common.stats` dict."""
     if not st.get("n"):
         return "n/a"
     f = f"{{:.{digits}f}}"
     m, md = f.format(st["mean"] * scale), f.format(st["median"] * scale)
     lo, hi = f.format(st["p10"] * scale), f.format(st["p90"] * scale)
     return f"mean {m}{unit}, median {md}{unit}, 10-90 % {lo}-{hi}{unit}"
-
-
-def pct(x) -> str:
-    """A completeness fraction as a percentage that never rounds a miss up to 100 %."""
-    if x is None or x != x:
-        return "n/a"
-    p = 100 * x
-    return f"{p:.2f} %" if p >= 100 or round(p, 2) < 100 else f"{p:.4f} %"
 
 
 def summary_rows(r: dict) -> list[tuple[str, str]]:
@@ -140,46 +134,5 @@ def markdown_report(r: dict) -> str:
             q = [pct(row.get(k)) for k in ("mean", "median", "p10", "p90")]
             lines.append(f"| {value} | {row['n']} | {row['incomplete']} | " + " | ".join(q) + " |")
         lines.append("")
-    lines += ["## Figures", ""] + [f"![{f[:-4]}]({f})" for f in r["figures"]] + [""]
-    return "\n".join(lines)
-
-
-def _md_table(header, rows) -> list[str]:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    return lines + ["| " + " | ".join(map(str, row)) + " |" for row in rows] + [""]
-
-
-def assignment_intro(r: dict) -> str:
-    """The first paragraph of an assignment batch's report."""
-    return (
-        f"{r['fields_finished']} of {r['fields_total']} catalogs assigned "
-        f"(astrobot-mnf {r['package_version']}); layout {r['layout']}, {r['robots']} robots. "
-        "Each catalog is uniform over the focal plane with integer weights 1-3, drawn "
-        "from its field seed; the ILP and greedy rows of one density share their catalogs."
-    )
-
-
-def assignment_markdown(r: dict) -> str:
-    """The report of an assignment batch as Markdown (figures referenced by file name)."""
-    from astrobot_mnf.viz.report_assignment import (
-        GROUP_HEADER,
-        group_cells,
-        idle_rows,
-        paired_text,
-    )
-
-    lines = [f"# Assignment batch report: {r['batch']}", "", assignment_intro(r), ""]
-    if r["command_line"]:
-        lines += [f"Made by `{r['command_line']}`.", ""]
-    lines += _md_table(GROUP_HEADER, [group_cells(g) for g in r["groups"]])
-    lines += [
-        paired_text(r),
-        f"Collisions in the planned assignments: {r['collisions']}; robots idle "
-        f"without an explanation: {r['unexplained_idle']}.",
-        "",
-        "## Idle robots and why",
-        "",
-    ]
-    lines += _md_table(("targets / robot", "method", "idle robots (summed)"), idle_rows(r))
     lines += ["## Figures", ""] + [f"![{f[:-4]}]({f})" for f in r["figures"]] + [""]
     return "\n".join(lines)

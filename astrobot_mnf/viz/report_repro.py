@@ -68,7 +68,7 @@ def layout_argument(layout_doc: dict, outdir: Path) -> str:
 
 
 def _text(value) -> str:
-    """A setting value as ``batch.jobs.parse_value`` reads it back to the same value."""
+    """A setting value as ``coordination.settings.parse_value`` reads it back to the same value."""
     if value is None:
         return "none"
     if isinstance(value, bool):

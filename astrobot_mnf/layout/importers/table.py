@@ -1,4 +1,4 @@
-"""A small CSV table reader shared by the importers: named columns, exact errors.
+"""The importers' CSV tables (read by :mod:`astrobot_mnf.csvfile`): named columns, exact errors.
 
 Every error is a :class:`~astrobot_mnf.errors.LayoutError` naming the file, the
 line and the column, so an instrument table with one bad cell gives one clear line.
@@ -6,14 +6,12 @@ line and the column, so an instrument table with one bad cell gives one clear li
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from astrobot_mnf import csvfile
 from astrobot_mnf.errors import LayoutError
-from astrobot_mnf.validation import read_text
 
 
 @dataclass(frozen=True)
@@ -94,7 +92,7 @@ class Table:
 
 
 def read_table(path: str | Path) -> Table:
-    """Read a CSV file with a header line; ``#`` lines and blank lines are skipped.
+    """Read a CSV file with a header line (:mod:`astrobot_mnf.csvfile`).
 
     Header names are stripped; an unnamed first column (a pandas index, as in the
     SDSS-V tables) is kept under the name ``""`` and ignored by the importers.
@@ -106,27 +104,18 @@ def read_table(path: str | Path) -> Table:
         more cells than the header.
     """
     src = str(path)
-    text = read_text(path, LayoutError)
-    numbered = [
-        (k, ln)
-        for k, ln in enumerate(text.splitlines(), start=1)
-        if ln.strip() and not ln.lstrip().startswith("#")
-    ]
-    if not numbered:
+    table = csvfile.read(path, LayoutError)
+    if not table.header:
         raise LayoutError("no header line (only comments)", src)
-    reader = csv.reader(io.StringIO("\n".join(ln for _, ln in numbered)))
-    lines = list(reader)
-    if len(lines) != len(numbered):
-        raise LayoutError("a quoted cell spans lines (not supported in these tables)", src)
-    header = tuple(h.strip() for h in lines[0])
+    header = table.header
     if not any(header):
         raise LayoutError("header: no column names", src)
     dup = sorted({h for h in header if h and header.count(h) > 1})
     if dup:
         raise LayoutError(f"header: duplicate column {dup[0]!r}", src)
     rows = []
-    for (lineno, _), cells in zip(numbered[1:], lines[1:], strict=True):
+    for line, cells in table.rows:
         if len(cells) > len(header):
-            raise LayoutError(f"line {lineno}: more cells than header columns", src)
-        rows.append(Row(dict(zip(header, cells, strict=False)), lineno, src))
+            raise LayoutError(f"line {line}: more cells than header columns", src)
+        rows.append(Row(dict(zip(header, cells, strict=False)), line, src))
     return Table(header, tuple(rows), src)
