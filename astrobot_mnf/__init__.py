@@ -24,6 +24,8 @@ _API = {
     "run_batch": "astrobot_mnf.api",
     "load_batch": "astrobot_mnf.api",
     "collision_model": "astrobot_mnf.api",
+    "save": "astrobot_mnf.api",
+    "plot": "astrobot_mnf.api",
     "RunConfig": "astrobot_mnf.coordination.config",
     "FieldOutcome": "astrobot_mnf.coordination.outcome",
     "Layout": "astrobot_mnf.layout.model",
@@ -34,19 +36,11 @@ _API = {
 __all__ = ["__version__", *_API]
 
 
-def _version() -> str:
-    # importlib.metadata costs 40 ms to import; only --version and file metadata ask
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("astrobot-mnf")
-    except PackageNotFoundError:  # running from a source tree without installation
-        return "0.0.0+unknown"
-
-
 def __getattr__(name: str):
     if name == "__version__":
-        globals()["__version__"] = value = _version()
+        from astrobot_mnf.version import package_version
+
+        globals()["__version__"] = value = package_version()
         return value
     if name in _API:
         value = getattr(import_module(_API[name]), name)

@@ -14,9 +14,6 @@ from pathlib import Path
 
 from astrobot_mnf.errors import InputError
 
-_MODELS: list = []  # the few most recent (layout, buffer, CollisionModel), newest last
-_CACHE_SIZE = 4
-
 
 def load_layout(spec: str | Path | None = None):
     """A layout from a JSON file or a bundled name.
@@ -47,18 +44,13 @@ def load_targets(path: str | Path):
 def collision_model(layout, buffer_mm: float = 0.0):
     """The :class:`~astrobot_mnf.collision.CollisionModel` of ``layout`` (cached).
 
-    Building a model computes the neighbour lists once; the last few models are kept,
-    so calling the API functions repeatedly on one layout pays for it once.
+    Building a model computes the neighbour lists once; the package's one model
+    cache (:mod:`astrobot_mnf.collision.cache`) holds the four most recently used
+    models, so calling the API functions repeatedly on one layout pays for it once.
     """
-    from astrobot_mnf.collision import CollisionModel
+    from astrobot_mnf.collision.cache import collision_model as _cached
 
-    for lay, buf, model in _MODELS:
-        if lay is layout and buf == buffer_mm:
-            return model
-    model = CollisionModel(layout, buffer=buffer_mm)
-    _MODELS.append((layout, buffer_mm, model))
-    del _MODELS[:-_CACHE_SIZE]
-    return model
+    return _cached(layout, buffer_mm)
 
 
 def random_targets(layout, seed: int = 0, fraction: float = 1.0, buffer_mm: float = 0.0):
@@ -102,8 +94,8 @@ def plan(layout, targets=None, config=None, start_targets=None):
     Returns
     -------
     FieldOutcome
-        ``result.completeness``, ``result.summary()``, ``result.save(path)``,
-        ``result.plot(path)``.
+        ``result.completeness``, ``result.summary()``; :func:`save` and :func:`plot`
+        write its result file and figure.
     """
     from astrobot_mnf.coordination import RunConfig, plan_field, plan_transition
     from astrobot_mnf.targets import assign_targets
@@ -119,6 +111,31 @@ def plan(layout, targets=None, config=None, start_targets=None):
     if start_targets is not None:
         return plan_transition(model, assign_targets(model, start_targets), goal, config)
     return plan_field(model, goal, config)
+
+
+def save(result, path, command: str = "") -> None:
+    """Write a planned field to an HDF5 result file (the file of ``run --out``).
+
+    Parameters
+    ----------
+    result : FieldOutcome
+        A planned field (it knows its layout and settings).
+    path : str or Path
+        Output file, replaced atomically.
+    command : str
+        The command line, for provenance.
+    """
+    from astrobot_mnf.coordination import RunConfig
+    from astrobot_mnf.store.result_file import write_result
+
+    write_result(path, result.planned_layout(), result.config or RunConfig(), result, command)
+
+
+def plot(result, path, title: str = "") -> None:
+    """Draw layout, targets, fiber paths and failed robots to an image (PNG, SVG, PDF)."""
+    from astrobot_mnf.viz.field import field_figure
+
+    field_figure(result.planned_layout(), result, path, title)
 
 
 def verify(result, layout=None, buffer_mm: float | None = None):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import gc
 
 import numpy as np
 import pytest
@@ -129,13 +130,15 @@ def test_model_cache_follows_the_model(models):
     ka, kb = C.kernel_arrays(a), C.kernel_arrays(b)
     assert ka.orientation.shape == (a.n_robots,) and kb.rr_pairs.shape == b.rr_pairs.shape
     np.testing.assert_array_equal(kb.base, b.arrays.base)
-    # another model, even of the same layout, gets its own entry (a hit is checked by
-    # identity, not only by id(), which a collected model's successor may reuse)
+    # another model, even of the same layout, gets its own entry, dropped with its model
     buffered = CollisionModel(a.layout, buffer=0.5)
     kc = C.kernel_arrays(buffered)
     assert kc is not ka and np.all(kc.radius[:, 1] == ka.radius[:, 1] + 0.5)
-    for _ in range(70):  # past the cache's size: it clears, and still answers per model
-        C.kernel_arrays(CollisionModel(a.layout))
+    n = len(C._CACHE)
+    for _ in range(5):
+        C.kernel_arrays(CollisionModel(a.layout))  # collected at once: its entry goes too
+    gc.collect()
+    assert len(C._CACHE) == n
     np.testing.assert_array_equal(C.kernel_arrays(b).rr_pairs, b.rr_pairs)
     assert np.all(C.kernel_arrays(buffered).radius[:, 1] == ka.radius[:, 1] + 0.5)
 

@@ -28,10 +28,10 @@ def model():
 
 
 def test_replanning_stops_at_max_rounds_and_the_plan_stays_valid(model):
-    free = run_random_field(model, 1, RunConfig(**IMPATIENT))
+    free = run_random_field(model, 0, RunConfig(**IMPATIENT))
     assert free.strategy["rounds"] >= 2  # the setup needs re-planning at all
     for limit in range(1, free.strategy["rounds"]):
-        res = run_random_field(model, 1, RunConfig(**IMPATIENT, max_rounds=limit))
+        res = run_random_field(model, 0, RunConfig(**IMPATIENT, max_rounds=limit))
         assert res.strategy["rounds"] == limit
         assert "round-limit" in set(res.failure)
         assert set(res.failure) <= {"", *FAILURES}
@@ -66,8 +66,8 @@ def test_api_doctests_run():
 def test_api_session_saves_plots_and_verifies(tmp_path):
     layout = am.load_layout("demo-19")
     result = am.plan(layout, am.random_targets(layout, seed=3))
-    result.save(tmp_path / "r.h5")
-    result.plot(tmp_path / "r.png")
+    am.save(result, tmp_path / "r.h5")
+    am.plot(result, tmp_path / "r.png")
     assert (tmp_path / "r.png").stat().st_size > 10_000
     assert am.verify(result).ok
     from astrobot_mnf.store.result_file import read_result

@@ -152,7 +152,7 @@ def test_other_methods_are_collision_free(model, field, kw):
     assert set(res.failure[failed]) <= set(FAILURES) and all(res.failure[failed] != "")
     assert res.completeness == res.reached.sum() / res.has_target.sum()
     # plans are bit-identical everywhere (docs/reproducibility.md): the exact outcome
-    assert res.completeness == {"direction": 16 / 19}.get(next(iter(kw)), 1.0)
+    assert res.completeness == {"direction": 18 / 19}.get(next(iter(kw)), 1.0)
 
 
 def test_field_to_field(model):

@@ -20,7 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
+from astrobot_mnf import csvfile, seeds
 from astrobot_mnf import numerics as nm
+from astrobot_mnf.atomic import write_text_atomic
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.validation import parse_json as strict_json
 from astrobot_mnf.validation import read_text, target_list_document
@@ -127,11 +129,10 @@ class Catalog:
 # -- CSV ----------------------------------------------------------------------
 def parse_catalog_csv(text: str, source: str = "catalog") -> Catalog:
     """Parse a catalog CSV (header ``id,x,y[,weight][,fiber]``; ``#`` lines are comments)."""
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    if not lines:
+    table = csvfile.parse(text, source, CatalogError)
+    if not table.header:
         raise CatalogError("empty CSV (expected a header line)", source)
-    rows = list(csv.reader(io.StringIO("\n".join(lines))))
-    header = [h.strip() for h in rows[0]]
+    header = table.header
     unknown = [h for h in header if h not in COLUMNS]
     missing = [c for c in _REQUIRED if c not in header]
     if unknown or missing or len(set(header)) != len(header):
@@ -143,17 +144,16 @@ def parse_catalog_csv(text: str, source: str = "catalog") -> Catalog:
             else "repeated column"
         )
         raise CatalogError(f"header: {what} (columns: {', '.join(COLUMNS)})", source)
-    body = rows[1:]
     width = len(header)
-    for k, row in enumerate(body):
-        if len(row) != width:
+    for number, cells in table.rows:
+        if len(cells) != width:
             raise CatalogError(
-                f"line {k + 2}: {len(row)} cells, header has {width} columns", source
+                f"line {number}: {len(cells)} cells, header has {width} columns", source
             )
-    cols = {h: [row[c].strip() for row in body] for c, h in enumerate(header)}
+    cols = {h: [cells[c].strip() for _, cells in table.rows] for c, h in enumerate(header)}
 
     def line(k):
-        return f"line {k + 2}"
+        return f"line {table.rows[k].line}"
 
     xy = np.stack([_numbers(cols[c], c, line, source) for c in ("x", "y")], axis=1)
     weight = (
@@ -243,7 +243,7 @@ def load_catalog(path: str | Path) -> Catalog:
 
 
 def save_catalog(catalog: Catalog, path: str | Path) -> None:
-    """Write a catalog as CSV (``.csv``) or JSON (anything else)."""
+    """Write a catalog as CSV (``.csv``) or JSON (anything else), atomically."""
     path = Path(path)
     if path.suffix.lower() == ".csv":
         buf = io.StringIO()
@@ -266,7 +266,7 @@ def save_catalog(catalog: Catalog, path: str | Path) -> None:
         doc = {"format": FORMAT, "version": VERSION, "name": catalog.name, "targets": rows}
         text = json.dumps(doc, indent=1) + "\n"
     try:
-        path.write_text(text, encoding="utf-8")
+        write_text_atomic(path, text)
     except OSError as exc:
         raise CatalogError(f"cannot write: {exc.strerror}", str(path)) from None
 
@@ -293,7 +293,7 @@ def random_catalog(
 
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
         raise InputError(f"n: must be an integer >= 0, got {n!r}")
-    rng = np.random.default_rng(seed)
+    rng = seeds.generator(seed)
     arr = layout.arrays
     if radius is None:
         _, rmax = kin.patrol_radii(arr)

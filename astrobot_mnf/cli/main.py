@@ -16,8 +16,6 @@ import sys
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.threads import limit_threads
 
-limit_threads()  # before any subcommand imports numpy
-
 #: Subcommand modules, in the order ``--help`` lists them, with their one-line help.
 #: Only the module of the command being run is imported (``--help`` imports none), so
 #: a command pays for its own dependencies alone.
@@ -129,6 +127,7 @@ def _normalise(argv: list[str], commands: list[str]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the process exit code."""
+    limit_threads()  # before any subcommand imports numpy (its BLAS reads them once)
     argv = list(sys.argv[1:] if argv is None else argv)
     argv = _normalise(argv, available_commands())
     parser = build_parser(argv[0] if argv[0] in COMMANDS else "")

@@ -21,6 +21,7 @@ install compiles (seconds), later processes load the cache.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,14 +54,15 @@ class KernelArrays:
     field_radius: float  #: nan without a field boundary
 
 
-_CACHE: dict[int, tuple[CollisionModel, KernelArrays]] = {}
+# per model, dropped with it: arrays are rebuilt only for a new model
+_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def kernel_arrays(model: CollisionModel) -> KernelArrays:
-    """The model's :class:`KernelArrays`, built on first use and cached per model."""
-    hit = _CACHE.get(id(model))
-    if hit is not None and hit[0] is model:
-        return hit[1]
+    """The model's :class:`KernelArrays`, built on first use and kept while the model lives."""
+    hit = _CACHE.get(model)
+    if hit is not None:
+        return hit
     arr = model.arrays
 
     def flat(a, dtype=np.float64):
@@ -81,9 +83,7 @@ def kernel_arrays(model: CollisionModel) -> KernelArrays:
         use_alpha=bool(model.has_alpha.any()),
         field_radius=np.nan if model.field_radius is None else float(model.field_radius),
     )
-    if len(_CACHE) > 64:  # models are few; drop stale entries of collected ones
-        _CACHE.clear()
-    _CACHE[id(model)] = (model, ka)
+    _CACHE[model] = ka
     return ka
 
 

@@ -60,7 +60,7 @@ class RunConfig:
         robot still in play waits folded and is reported as ``round-limit``.
     retries : int
         When robots deadlock, the descent is tried again with up to this many other
-        settings (``planning.field.RETRY_VARIANTS``) and the best outcome is kept.
+        settings (``coordination.field.RETRY_VARIANTS``) and the best outcome is kept.
     buffer_mm : float
         Extra collision buffer added to every robot capsule (mm).
     seed : int

@@ -20,6 +20,7 @@ import time
 
 import numpy as np
 
+from astrobot_mnf import seeds
 from astrobot_mnf.collision import CollisionModel, verify
 from astrobot_mnf.collision.pairs import all_clearances
 from astrobot_mnf.coordination.config import RunConfig
@@ -130,7 +131,7 @@ def plan_field(
     FieldOutcome
     """
     t0 = time.perf_counter()
-    rng = np.random.default_rng(config.seed)
+    rng = seeds.field_stream(config.seed, seeds.PLANNER)
     plan = _plan_reverse if config.direction == "reverse" else _plan_forward
     path, reached, failure, q_block, strategy = plan(model, assignment, config, rng)
     has = assignment.has_target.copy()

@@ -219,28 +219,8 @@ class FieldOutcome:
             out["target_angles"] = np.degrees(out["target_angles"])
         return out
 
-    def save(self, path, command: str = "") -> None:
-        """Write the outcome to an HDF5 result file (see ``docs/formats.md``).
-
-        Parameters
-        ----------
-        path : str or Path
-            Output file, replaced atomically.
-        command : str
-            The command line, for provenance.
-        """
-        from astrobot_mnf.coordination.config import RunConfig
-        from astrobot_mnf.store.result_file import write_result
-
-        write_result(path, self._layout(), self.config or RunConfig(), self, command)
-
-    def plot(self, path, title: str = "") -> None:
-        """Draw layout, targets, fiber paths and failed robots to an image file (PNG, SVG, PDF)."""
-        from astrobot_mnf.viz.field import field_figure
-
-        field_figure(self._layout(), self, path, title)
-
-    def _layout(self):
+    def planned_layout(self):
+        """The layout the outcome was planned on (an :class:`InputError` if none)."""
         if self.layout is None:
             from astrobot_mnf.errors import InputError
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from astrobot_mnf import seeds
 from astrobot_mnf.coordination.gradient import CoordinatorConfig
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.paper.flow import FlowConfig
@@ -91,7 +92,7 @@ def sample_points(
 
 def make_scenario(setup: Setup, seed: int) -> tuple[PointScene, np.ndarray]:
     """Scene and start configuration for one seeded random scenario."""
-    rng = np.random.default_rng(seed)
+    rng = seeds.generator(seed)
     obstacles = sample_points(rng, setup.obstacles, setup.area, np.zeros((0, 2)))
     targets = sample_points(rng, setup.agents, setup.area, obstacles)
     starts = sample_points(rng, setup.agents, setup.area, obstacles, min_sep=MIN_SEPARATION)

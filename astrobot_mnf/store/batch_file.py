@@ -41,10 +41,10 @@ from dataclasses import dataclass
 import h5py
 import numpy as np
 
-from astrobot_mnf import __version__
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.store.hdf5 import STR, read_field, write_field
 from astrobot_mnf.store.hdf5 import UNITS as FIELD_UNITS
+from astrobot_mnf.version import package_version
 
 FORMAT = "astrobot-mnf-batch"
 FORMAT_VERSION = 2
@@ -204,7 +204,7 @@ class BatchWriter:
         a = self.f.attrs
         a["format"] = FORMAT
         a["format_version"] = FORMAT_VERSION
-        a["package_version"] = __version__
+        a["package_version"] = package_version()
         a["created"] = _utcnow()
         a["identity_json"] = self._identity
         a["units_json"] = json.dumps(UNITS)

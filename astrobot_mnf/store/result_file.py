@@ -2,25 +2,25 @@
 
 Self-describing: root attributes carry the format, versions, units, the command
 line and the full configuration and layout as JSON. See ``docs/formats.md``.
-The file is written to a temporary name and renamed, so a crash never leaves a
-half-written result behind.
+The file is written through :func:`astrobot_mnf.atomic.atomic_path`, so a crash
+never leaves a half-written result behind.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
 import json
-import os
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from astrobot_mnf import __version__
 from astrobot_mnf import kinematics as kin
+from astrobot_mnf.atomic import atomic_path
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import Layout, layout_to_dict
 from astrobot_mnf.store.hdf5 import read_field, write_field
+from astrobot_mnf.version import package_version
 
 FORMAT = "astrobot-mnf-result"
 VERSION = 2
@@ -47,13 +47,15 @@ def write_result(
         Exported trajectories (``astrobot_mnf.trajectories``), stored in the group
         ``trajectories`` (see ``docs/trajectories.md``).
     """
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     summary = result.summary()
     try:
-        with h5py.File(tmp, "w") as f:
+        with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
             a = f.attrs
-            a["format"], a["format_version"], a["package_version"] = FORMAT, VERSION, __version__
+            a["format"], a["format_version"], a["package_version"] = (
+                FORMAT,
+                VERSION,
+                package_version(),
+            )
             a["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
             a["command"] = command
             a["units_json"] = json.dumps({"angle": "deg", "length": "mm", "time": "s"})
@@ -71,12 +73,7 @@ def write_result(
                 from astrobot_mnf.trajectories import write_trajectories
 
                 write_trajectories(f.create_group("trajectories"), trajectories)
-        tmp.replace(path)
     except OSError as exc:
-        try:
-            tmp.unlink(missing_ok=True)
-        except OSError:
-            pass  # the directory itself is not writable: nothing was left behind
         raise InputError(f"cannot write: {exc}", str(path)) from None
 
 

@@ -6,6 +6,7 @@ import numpy as np
 
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf import numerics as nm
+from astrobot_mnf import seeds
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.collision.pairs import robots_in_collision
 from astrobot_mnf.errors import InputError
@@ -44,7 +45,7 @@ def random_targets(
         raise InputError(f"seed: must be an integer >= 0, got {seed!r}")
     if not 0.0 < fraction <= 1.0:
         raise InputError(f"fraction: must be in (0, 1], got {fraction!r}")
-    rng = np.random.default_rng(int(seed))
+    rng = seeds.field_stream(int(seed), seeds.TARGETS)
     arr = model.arrays
     n = len(arr.ids)
     online = np.flatnonzero(~arr.offline)

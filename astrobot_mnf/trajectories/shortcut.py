@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from astrobot_mnf import seeds
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.trajectories.localcheck import LocalCheck
@@ -197,7 +198,7 @@ class _Search:
     def __init__(self, model, view, step, goal, cfg: ShortenConfig, t0: float):
         self.view, self.step, self.goal, self.cfg, self.t0 = view, step, goal, cfg, t0
         self.check = LocalCheck(model, view, cfg.margin_mm)
-        self.rng = np.random.default_rng(cfg.seed)
+        self.rng = seeds.generator(cfg.seed)
         self.online = model.online
         self.tried = self.accepted = 0
 
