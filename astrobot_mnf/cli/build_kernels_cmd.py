@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import shutil
 import sys
 
@@ -45,8 +46,15 @@ def _build(args: argparse.Namespace) -> int:
     names = kernels.load_all()
     if kernels.compiled():
         # one small planned and verified field calls every kernel with the types a run
-        # passes (each dispatcher compiles per argument types)
-        run_random_field(CollisionModel(preset_layout("demo-19")), 0, RunConfig())
+        # passes (each dispatcher compiles per argument types); its stage lines would
+        # only talk about a field nobody asked for
+        log = logging.getLogger("astrobot_mnf")
+        level = log.level
+        log.setLevel(logging.WARNING)
+        try:
+            run_random_field(CollisionModel(preset_layout("demo-19")), 0, RunConfig())
+        finally:
+            log.setLevel(level)
     print(
         f"kernels: {len(names)} modules compiled or loaded in {time.perf_counter() - t0:.1f} s, "
         f"cache {directory}"
