@@ -8,10 +8,9 @@ import numpy as np
 import pytest
 
 from astrobot_mnf.assignment.assign import IDLE_REASONS
-from astrobot_mnf.assignment.batch_job import catalog_size, make_spec
+from astrobot_mnf.assignment.batch_job import ASSIGNMENT_COLUMNS, catalog_size, make_spec
 from astrobot_mnf.batch import load_batch, run_batch
 from astrobot_mnf.errors import InputError
-from astrobot_mnf.store.batch_file import ASSIGNMENT_COLUMNS
 from tests.conftest import run_cli
 
 #: Columns that are wall times: not reproducible, left out of engine comparisons.

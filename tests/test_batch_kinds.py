@@ -20,7 +20,7 @@ from tests.test_batch_support import SOLVER
 PKG = Path(__file__).resolve().parents[1] / "astrobot_mnf"
 #: Modules allowed to compare against kind names: the registry, and the batch file's
 #: schema (store/, outside this redesign: it still picks its columns by kind name).
-NAMING_KINDS = {"batch/kinds.py", "store/batch_file.py"}
+NAMING_KINDS = {"batch/kinds.py"}
 
 
 def _sources(under: str = ""):
@@ -124,7 +124,7 @@ def test_every_kind_registers_under_its_name_with_the_files_columns():
     for name in kinds.PROVIDERS:
         kind = kinds.get(name)
         assert kind.name == name and kinds.get(name) is kind
-        fixed = summary_dtype((), name).names
+        fixed = summary_dtype((), kind.columns).names
         assert fixed == tuple(n for n, _ in kind.columns)
         section = kind.report_section()
         assert callable(section.draw) and callable(section.headline)

@@ -26,7 +26,27 @@ from astrobot_mnf.assignment.problem import build_problem
 from astrobot_mnf.batch.jobs import BatchSpec
 from astrobot_mnf.batch.kinds import JobKind, register
 from astrobot_mnf.errors import InputError
-from astrobot_mnf.store.batch_file import ASSIGNMENT_COLUMNS, FieldRecord
+from astrobot_mnf.store.batch_file import SUMMARY_COLUMNS, FieldRecord
+
+#: Summary columns of an assignment batch (the keys of :func:`summary_row`).
+ASSIGNMENT_COLUMNS = (
+    *SUMMARY_COLUMNS[:4],
+    *((n, "i8") for n in ("robots", "catalog", "reachable", "candidates", "conflicts")),
+    ("assigned", "i8"),
+    ("assigned_fraction", "f8"),
+    *((n, "f8") for n in ("weight", "weight_upper_bound", "gap", "solver_gap")),
+    ("status", "str"),
+    ("robots_used", "i8"),
+    ("idle", "i8"),
+    *((f"idle_{r}", "i8") for r in ("offline", "no_reachable_target", "obstacles")),
+    *((f"idle_{r}", "i8") for r in ("given_up", "targets_taken", "all_conflicting")),
+    ("idle_unexplained", "i8"),
+    ("planned_completeness", "f8"),
+    ("collisions", "i8"),
+    ("rounds", "i8"),
+    ("given_up", "i8"),
+    *((n, "f8") for n in ("build_s", "solve_s", "plan_s", "wall_s")),
+)
 
 #: The swept settings of an assignment batch, in this order.
 SWEEP = ("density", "method")
@@ -74,7 +94,7 @@ def _idle_counts(idle: np.ndarray) -> dict:
 def summary_row(result, build_s: float) -> dict:
     """The batch summary entries of one :class:`~astrobot_mnf.assignment.AssignResult`.
 
-    Keys are ``store.batch_file.ASSIGNMENT_COLUMNS`` past the job identity; an
+    Keys are :data:`ASSIGNMENT_COLUMNS` past the job identity; an
     unplanned result has ``planned_completeness`` None and ``collisions`` -1.
     """
     s = result.summary()

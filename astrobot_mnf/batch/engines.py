@@ -55,18 +55,20 @@ def layout_key(layout: dict) -> str:
     return hashlib.sha256(json.dumps(layout, sort_keys=True).encode()).hexdigest()[:16]
 
 
-_MODELS: dict = {}  # layout_key -> CollisionModel, per worker process
+_LAYOUTS: dict = {}  # layout_key -> Layout, per worker process (one batch's layout)
 _POOL_LAYOUT: dict = {}
 
 
 def _model(key: str, layout: dict, buffer: float = 0.0):
-    if (key, buffer) not in _MODELS:
-        from astrobot_mnf.collision import CollisionModel
+    """The batch layout's collision model, from the package's one model cache."""
+    from astrobot_mnf.collision.cache import collision_model
+
+    if key not in _LAYOUTS:
         from astrobot_mnf.layout import layout_from_dict
 
-        _MODELS.clear()  # one layout at a time is all a batch needs
-        _MODELS[key, buffer] = CollisionModel(layout_from_dict(layout), buffer=buffer)
-    return _MODELS[key, buffer]
+        _LAYOUTS.clear()  # one layout at a time is all a batch needs
+        _LAYOUTS[key] = layout_from_dict(layout)
+    return collision_model(_LAYOUTS[key], buffer)
 
 
 def solve(layout: dict, ctx: SolveContext, job: FieldJob) -> FieldRecord:

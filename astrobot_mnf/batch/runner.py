@@ -165,7 +165,7 @@ def run_batch(
     with (
         _Signals() as signals,
         BatchLock(out),
-        BatchWriter(out, identity, attrs, spec.sweep, len(jobs)) as writer,
+        BatchWriter(out, identity, attrs, spec.sweep, len(jobs), spec.job_kind.columns) as writer,
     ):
         preflight.check_finished_targets(writer.f, spec, digests)
         todo = [j for j in jobs if j.job not in writer.finished]

@@ -69,27 +69,6 @@ SUMMARY_COLUMNS = (
     ("collisions", "i8"),
     ("min_clearance", "f8"),
 )
-#: Batch kinds: one planned field per job, or one assigned and planned catalog per job.
-KINDS = ("field", "assignment")
-#: Summary columns of an assignment batch (``assignment.batch_job.summary_row`` keys).
-ASSIGNMENT_COLUMNS = (
-    *SUMMARY_COLUMNS[:4],
-    *((n, "i8") for n in ("robots", "catalog", "reachable", "candidates", "conflicts")),
-    ("assigned", "i8"),
-    ("assigned_fraction", "f8"),
-    *((n, "f8") for n in ("weight", "weight_upper_bound", "gap", "solver_gap")),
-    ("status", "str"),
-    ("robots_used", "i8"),
-    ("idle", "i8"),
-    *((f"idle_{r}", "i8") for r in ("offline", "no_reachable_target", "obstacles")),
-    *((f"idle_{r}", "i8") for r in ("given_up", "targets_taken", "all_conflicting")),
-    ("idle_unexplained", "i8"),
-    ("planned_completeness", "f8"),
-    ("collisions", "i8"),
-    ("rounds", "i8"),
-    ("given_up", "i8"),
-    *((n, "f8") for n in ("build_s", "solve_s", "plan_s", "wall_s")),
-)
 UNITS = {**FIELD_UNITS, "motion_time_s": "s", "wall_s": "s", "min_clearance": "mm"}
 _STR = STR
 
@@ -110,10 +89,10 @@ def param_kind(values) -> str:
     return "str"
 
 
-def summary_dtype(sweep, kind: str = "field") -> np.dtype:
-    """The compound dtype of the summary table for a sweep ``[(name, values), ...]``."""
-    fixed = ASSIGNMENT_COLUMNS if kind == "assignment" else SUMMARY_COLUMNS
-    cols = list(fixed) + [(f"param_{n}", param_kind(list(v))) for n, v in sweep]
+def summary_dtype(sweep, columns=SUMMARY_COLUMNS) -> np.dtype:
+    """The compound dtype of the summary table: a kind's fixed ``columns`` (name, dtype)
+    and one ``param_<name>`` column per swept setting of ``sweep`` ``[(name, values)]``."""
+    cols = list(columns) + [(f"param_{n}", param_kind(list(v))) for n, v in sweep]
     return np.dtype([(n, _np_dtype(k)) for n, k in cols])
 
 
@@ -170,12 +149,13 @@ class BatchWriter:
     identity : dict
         The settings a resumed run must match (``BatchSpec.identity()``).
     attrs : dict
-        Root attributes for a new file (``spec_json``, ``layout_json``, ...); its
-        ``kind`` (default ``"field"``) chooses the summary columns.
+        Root attributes for a new file (``spec_json``, ``layout_json``, ``kind``, ...).
     sweep : list of (str, list)
         Swept settings, to build the summary dtype.
     n_jobs : int
         Fields the batch holds when complete.
+    columns : tuple of (str, str)
+        The fixed summary columns of the batch's kind (``JobKind.columns``).
 
     Raises
     ------
@@ -183,10 +163,12 @@ class BatchWriter:
         The file exists but is not a batch file, or was made with other settings.
     """
 
-    def __init__(self, path, identity: dict, attrs: dict, sweep, n_jobs: int):
+    def __init__(
+        self, path, identity: dict, attrs: dict, sweep, n_jobs: int, columns=SUMMARY_COLUMNS
+    ):
         self.path = str(path)
         self._identity = json.dumps(identity, sort_keys=True)
-        self._dtype = summary_dtype(sweep, attrs.get("kind", "field"))
+        self._dtype = summary_dtype(sweep, columns)
         self.resumed = os.path.exists(self.path)
         self.done: set[int] = set()
         self.f = _open(self.path, "a" if self.resumed else "x")
