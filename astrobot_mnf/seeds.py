@@ -20,6 +20,9 @@ import numpy as np
 #: Stream numbers of a field seed (``SeedSequence(seed).spawn`` order).
 TARGETS, PLANNER = 0, 1
 _FIELD_STREAMS = 2
+#: How a field seed becomes random numbers, as batch files record it (a batch begun under
+#: another rule must not be resumed: its fields would not match a fresh run's).
+FIELD_RULE = "targets, planner = SeedSequence(field seed).spawn(2)"
 
 
 def field_seed(batch_seed: int, field_index: int) -> int:

@@ -138,3 +138,16 @@ def test_progress_bar_silent_without_tty(tmp_path):
         bar.close()
     assert (tmp_path / "log").read_text() == ""
     assert progress_bar(10, quiet=True).disable
+
+
+def test_a_batch_begun_under_the_old_seed_streams_is_not_resumed(spec, tmp_path):
+    """Fields of a file begun before seeds.FIELD_RULE drew other targets: resuming it
+    would mix two rules in one file, so the identity names the rule and resume refuses."""
+    path = tmp_path / "old.h5"
+    old = {k: v for k, v in spec.identity().items() if k != "field_streams"}
+    attrs = {"spec_json": json.dumps(spec.to_dict())}
+    with BatchWriter(path, old, attrs, spec.sweep, len(spec.jobs())) as w:
+        w.write(next(_records(spec)))
+    with pytest.raises(InputError, match=r"differs in: field_streams\)"):
+        _writer(spec, path)
+    assert spec.identity()["field_streams"] == spec.to_dict()["field_streams"]

@@ -20,7 +20,7 @@ from pathlib import Path
 from astrobot_mnf.batch import kinds
 from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.errors import InputError
-from astrobot_mnf.seeds import field_seed
+from astrobot_mnf.seeds import FIELD_RULE, field_seed
 
 #: Target files a ``--targets-dir`` contributes, in sorted name order.
 TARGET_SUFFIXES = (".json", ".csv")
@@ -155,6 +155,7 @@ class BatchSpec:
         """JSON-ready dictionary of the settings a resumed run must match."""
         return {
             **self.job_kind.identity(self),
+            "field_streams": FIELD_RULE,
             "layout_sha256": hashlib.sha256(_canon(self.layout).encode()).hexdigest(),
             "fields": self.fields,
             "seed": self.seed,
@@ -177,6 +178,7 @@ class BatchSpec:
             "kind": self.kind,
             "assign": self.assign,
             "seed_rule": "numpy.random.SeedSequence([seed, field]).generate_state(1)[0]",
+            "field_streams": FIELD_RULE,
         }
 
 
