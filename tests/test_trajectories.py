@@ -267,3 +267,22 @@ def test_cli_trajectories_bad_options(tmp_path, extra):
 def test_cli_trajectories_bad_suffix(tmp_path):
     proc = run_cli("demo-19", "--trajectories", tmp_path / "t.txt")
     assert proc.returncode == 2 and "--trajectories" in proc.stderr
+
+
+def test_an_unverified_trajectory_is_never_written(tmp_path):
+    """demo-19 seed 1 at --accel 100 collides as executed (-0.41 mm): no file, exit 1,
+    one line saying why; the verified plan still goes to --out, without trajectories."""
+    import h5py
+
+    t, out = tmp_path / "t.json", tmp_path / "r.h5"
+    args = ["demo-19", "--seed", "1", "--accel", "100", "--trajectories", t, "--out", out]
+    proc = run_cli(*args)
+    assert proc.returncode == 1, proc.stderr
+    assert not t.exists()
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"astrobot-mnf: {t}: not written: ") and "--accel 100" in last
+    with h5py.File(out) as f:
+        assert "trajectories" not in f and f.attrs["format"]
+    ok = run_cli("demo-19", "--seed", "1", "--trajectories", t, "--json")
+    assert ok.returncode == 0 and t.exists()
+    assert json.loads(ok.stdout)["trajectories"]["written"] is True

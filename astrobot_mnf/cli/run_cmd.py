@@ -13,6 +13,7 @@ from astrobot_mnf.cli.trajectory_options import (
     check_trajectory_options,
     export_trajectories,
     print_trajectory_report,
+    refusal,
 )
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.coordination import RunConfig, plan_field, plan_transition
@@ -137,13 +138,17 @@ def _run_field(args: argparse.Namespace) -> int:
     else:
         result = plan_field(model, assignment, config)
     traj = export_trajectories(args, result, model)
+    refused = refusal(args, traj)
     if args.out:
         from astrobot_mnf.store.result_file import write_result
 
         progress.stage("writing %s", args.out)
         command = shlex.join(["astrobot-mnf", *sys.argv[1:]])
         guarded_write(
-            args.out, lambda: write_result(args.out, layout, config, result, command, traj)
+            args.out,
+            lambda: write_result(
+                args.out, layout, config, result, command, None if refused else traj
+            ),
         )
     if args.plot:
         from astrobot_mnf.viz.field import field_figure
@@ -161,7 +166,7 @@ def _run_field(args: argparse.Namespace) -> int:
         summary["trajectories"] = traj.report
     if args.json:
         print_json(summary)
-        return 0
+        return _refused(refused)
     _print_summary(
         layout,
         summary,
@@ -170,7 +175,15 @@ def _run_field(args: argparse.Namespace) -> int:
         plot=args.plot,
     )
     print_trajectory_report(traj)
-    return 0
+    return _refused(refused)
+
+
+def _refused(message) -> int:
+    # an unverified trajectory is never a result: say so on stderr, exit 1
+    if message is None:
+        return 0
+    print(f"astrobot-mnf: {message}", file=sys.stderr)
+    return 1
 
 
 def _print_summary(layout, s: dict, targets_src: str, out, plot) -> None:

@@ -53,7 +53,11 @@ def check_trajectory_options(args, inputs) -> None:
 
 
 def export_trajectories(args, result, model):
-    """Build, verify and write the trajectories; None without ``--trajectories``."""
+    """Build, verify and write the trajectories; None without ``--trajectories``.
+
+    A trajectory that fails verification is never written (``report["written"]`` is
+    False): the caller reports it and exits 1.
+    """
     if not getattr(args, "trajectories", None):
         return None
     from astrobot_mnf import progress
@@ -69,13 +73,28 @@ def export_trajectories(args, result, model):
         accel_deg_s2=args.accel,
     )
     traj.report["file"] = str(args.trajectories)
-    guarded_write(args.trajectories, lambda: write_json(args.trajectories, traj))
+    traj.report["written"] = bool(traj.report["verified"])
+    if traj.report["written"]:
+        guarded_write(args.trajectories, lambda: write_json(args.trajectories, traj))
     return traj
+
+
+def refusal(args, traj) -> str | None:
+    """The one-line message for trajectories that failed verification (None if they did not)."""
+    if traj is None or traj.report["written"]:
+        return None
+    r = traj.report
+    accel = f" with --accel {args.accel:g}" if getattr(args, "accel", None) else ""
+    return (
+        f"{args.trajectories}: not written: the exported motion{accel} is not "
+        f"collision-free (min clearance {r['min_clearance_mm']:.4f} mm); the plan itself "
+        "is verified (--out stores it without the trajectories)"
+    )
 
 
 def print_trajectory_report(traj) -> None:
     """The text summary's lines about the exported trajectories (none without them)."""
-    if traj is None:
+    if traj is None or not traj.report["written"]:
         return
     r = traj.report
     pj = r["points_per_joint"]
