@@ -159,3 +159,34 @@ def test_read_only_filesystem(capsys, readonly_dir):
         rc, _, err = cli(capsys, *argv)
         assert_one_line_error(rc, err, "Read-only file system")
     assert os.listdir(readonly_dir) == []
+
+
+def test_run_replaces_only_its_own_result_and_animation(tmp_path):
+    """``--out`` replaces a result file but not a batch file (any HDF5 used to count);
+    ``--animate`` replaces its own GIF/HTML (they carry a mark) but not another page."""
+    from tests.conftest import run_cli
+
+    batch = run_cli("batch", "demo-19", "--fields", "1", "--out", "b.h5", "-q", cwd=tmp_path)
+    assert batch.returncode == 0, batch.stderr
+    before = (tmp_path / "b.h5").read_bytes()
+    proc = run_cli("demo-19", "--seed", "1", "--out", "b.h5", "-q", cwd=tmp_path)
+    assert proc.returncode == 2 and "use --force to replace it" in proc.stderr
+    assert proc.stderr.strip().count("\n") == 0 and (tmp_path / "b.h5").read_bytes() == before
+    for _ in range(2):  # a result file is the command's own output: replaced
+        assert (
+            run_cli("demo-19", "--seed", "1", "--out", "r.h5", "-q", cwd=tmp_path).returncode == 0
+        )
+    (tmp_path / "report.html").write_text("<html>a batch report</html>")
+    proc = run_cli("demo-19", "--seed", "1", "--animate", "report.html", "-q", cwd=tmp_path)
+    assert proc.returncode == 2 and (tmp_path / "report.html").read_text().endswith("</html>")
+    for name in ("a.gif", "a.html"):
+        for _ in range(2):
+            got = run_cli("demo-19", "--seed", "1", "--animate", name, "-q", cwd=tmp_path)
+            assert got.returncode == 0, got.stderr
+    forced = run_cli(
+        "demo-19", "--seed", "1", "--animate", "report.html", "--force", "-q", cwd=tmp_path
+    )
+    assert (
+        forced.returncode == 0
+        and "astrobot-mnf animation" in (tmp_path / "report.html").read_text()
+    )

@@ -54,6 +54,33 @@ def is_hdf5(path) -> bool:
         return False
 
 
+def is_result_file(path) -> bool:
+    """Whether ``path`` is a result file of ``run --out`` (not a batch file, nor any HDF5)."""
+    if not is_hdf5(path):
+        return False
+    import h5py
+
+    from astrobot_mnf.store.result_file import FORMAT
+
+    try:
+        with h5py.File(path, "r") as f:
+            return f.attrs.get("format") == FORMAT
+    except OSError:
+        return False
+
+
+def is_animation(path) -> bool:
+    """Whether ``path`` is a GIF or HTML animation this toolkit wrote (its mark is in it)."""
+    from astrobot_mnf.viz.animate import ANIMATION_MARK
+
+    try:
+        with open(path, "rb") as f:
+            head = f.read(1 << 20)  # the GIF comment and the HTML head come first
+    except OSError:
+        return False
+    return ANIMATION_MARK in head
+
+
 def _same_file(a: Path, b: Path) -> bool:
     try:
         return os.path.samefile(a, b)

@@ -15,7 +15,8 @@ from astrobot_mnf.cli.outputs import (
     HDF5_SUFFIXES,
     PLOT_SUFFIXES,
     check_output,
-    is_hdf5,
+    is_animation,
+    is_result_file,
 )
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout.checks import check_start
@@ -42,11 +43,14 @@ def check_run_outputs(args) -> None:
     force = bool(getattr(args, "force", False))
     inputs = run_inputs(args)
     if args.out:
-        check_output(args.out, "--out", HDF5_SUFFIXES, inputs, force, replaceable=is_hdf5)
+        check_output(args.out, "--out", HDF5_SUFFIXES, inputs, force, replaceable=is_result_file)
     if args.plot:
         check_output(args.plot, "--plot", PLOT_SUFFIXES, [*inputs, args.out], force)
     if getattr(args, "animate", None):
-        check_output(args.animate, "--animate", ANIMATION_SUFFIXES, [*inputs, args.out], force)
+        check_output(
+            args.animate, "--animate", ANIMATION_SUFFIXES, [*inputs, args.out], force,
+            replaceable=is_animation,
+        )  # fmt: skip
         if args.animate.lower().endswith(".mp4") and shutil.which("ffmpeg") is None:
             raise InputError(
                 "--animate: an .mp4 needs ffmpeg on PATH (not found); use .gif or .html"

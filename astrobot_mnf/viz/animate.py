@@ -31,6 +31,10 @@ from PIL import Image
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.errors import InputError
 
+#: Written into every GIF (comment) and HTML page (generator) this module makes, so that
+#: ``--animate`` replaces its own earlier output without ``--force`` and nothing else.
+ANIMATION_MARK = b"astrobot-mnf animation"
+
 FORMATS = (".gif", ".html", ".mp4")
 _REACHED, _FAILED, _IDLE = "tab:blue", "tab:red", "0.6"
 _COLORS = 96  # palette size of GIF and HTML frames
@@ -85,6 +89,7 @@ class _GifWriter(PillowWriter):
             append_images=quant[1:],
             duration=int(1000 / self.fps),
             loop=0,
+            comment=ANIMATION_MARK,  # lets a later run recognise its own file
         )
 
 
@@ -303,6 +308,7 @@ def _wrap_html(path: Path, title: str) -> None:
     )
     path.write_text(
         "<!DOCTYPE html>\n<html><head><meta charset='utf-8'>"
+        f"<meta name='generator' content='{ANIMATION_MARK.decode()}'>"
         f"<title>{_escape(title or 'astrobot-mnf')}</title></head>\n<body>\n"
         f"{body}\n</body></html>\n",
         encoding="utf-8",
