@@ -124,3 +124,30 @@ def test_targets_reader_accepts_and_ignores_catalog_id():
     assert list(j.robot_ids) == [3]
     with pytest.raises(Exception, match="unknown column 'catalog'"):
         parse_csv("robot,x,y,catalog\n3,1,2,a\n")
+
+
+def test_output_paths_are_checked_before_any_work(capsys, tmp_path):
+    """-o never replaces an input or a file that is not a targets file (without --force),
+    needs .csv/.json, and a bad --plot fails before -o is written."""
+    cat = tmp_path / "c.csv"
+    save_catalog(random_catalog(preset_layout("demo-19"), 40, seed=2), cat)
+    before = cat.read_bytes()
+    notes = tmp_path / "notes.csv"
+    notes.write_text("not a targets file\n")
+    cases = [
+        (["-o", cat], "is an input of this command"),
+        (["-o", tmp_path / "t.txt"], "unsupported file type"),
+        (["-o", notes], "use --force to replace it"),
+        (["-o", tmp_path / "t.csv", "--plot", tmp_path / "p.csv"], "--plot: unsupported"),
+    ]
+    for extra, message in cases:
+        rc, _, err = cli(capsys, "assign", "demo-19", cat, *extra, "--no-plan")
+        assert rc == 2 and message in err and err.strip().count("\n") == 0, err
+    assert cat.read_bytes() == before and notes.read_text() == "not a targets file\n"
+    assert not (tmp_path / "t.csv").exists()
+    out = tmp_path / "t.csv"
+    for _ in range(2):  # its own output is a targets file: replaced without --force
+        rc, _, err = cli(capsys, "assign", "demo-19", cat, "-o", out, "--no-plan")
+        assert rc == 0, err
+    rc, _, err = cli(capsys, "assign", "demo-19", cat, "-o", notes, "--no-plan", "--force")
+    assert rc == 0 and load_targets(notes) is not None

@@ -4,6 +4,15 @@ from __future__ import annotations
 
 import argparse
 
+from astrobot_mnf.cli.outputs import (
+    PLOT_SUFFIXES,
+    TARGET_SUFFIXES,
+    add_force_option,
+    check_output,
+    is_targets_file,
+)
+from astrobot_mnf.layout.presets import resolve_layout_path
+
 
 def register(sub) -> None:
     """Add the ``assign`` command."""
@@ -24,7 +33,19 @@ def register(sub) -> None:
     p.add_argument("--method", choices=("ilp", "greedy"), default="ilp")
     p.add_argument("--seed", type=int, default=0, help="planner seed (default 0)")
     add_solve_options(p)
+    add_force_option(p)
     p.set_defaults(func=_assign)
+
+
+def _check_outputs(args) -> None:
+    """``-o`` and ``--plot`` before any work: never an input, the right suffix, and an
+    existing ``-o`` replaced only when it is a targets file (else ``--force``)."""
+    inputs = [resolve_layout_path(args.layout), args.catalog]
+    check_output(
+        args.output, "-o", TARGET_SUFFIXES, inputs, args.force, replaceable=is_targets_file
+    )
+    if args.plot:
+        check_output(args.plot, "--plot", PLOT_SUFFIXES, [*inputs, args.output], args.force)
 
 
 def add_solve_options(p) -> None:
@@ -51,6 +72,7 @@ def _assign(args: argparse.Namespace) -> int:
         plan=not args.no_plan,
     )
     run_config = RunConfig(seed=args.seed)
+    _check_outputs(args)
     layout = read_layout(args.layout)
     catalog = load_catalog(args.catalog)
     model = CollisionModel(layout)

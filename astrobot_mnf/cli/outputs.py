@@ -69,6 +69,17 @@ def is_result_file(path) -> bool:
         return False
 
 
+def is_targets_file(path) -> bool:
+    """Whether ``path`` reads as a targets file (JSON or CSV) of this toolkit."""
+    from astrobot_mnf.targets import load_targets
+
+    try:
+        load_targets(path)
+    except InputError:
+        return False
+    return True
+
+
 def is_animation(path) -> bool:
     """Whether ``path`` is a GIF or HTML animation this toolkit wrote (its mark is in it)."""
     from astrobot_mnf.viz.animate import ANIMATION_MARK

@@ -5,7 +5,12 @@ from __future__ import annotations
 import argparse
 
 from astrobot_mnf.cli.common import print_json, read_layout
-from astrobot_mnf.cli.outputs import TARGET_SUFFIXES, add_force_option, check_output
+from astrobot_mnf.cli.outputs import (
+    TARGET_SUFFIXES,
+    add_force_option,
+    check_output,
+    is_targets_file,
+)
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout.checks import check_start
@@ -65,7 +70,7 @@ def _random(args: argparse.Namespace) -> int:
         TARGET_SUFFIXES,
         [resolve_layout_path(args.layout)],
         args.force,
-        replaceable=_is_targets_file,
+        replaceable=is_targets_file,
     )
     model = CollisionModel(read_layout(args.layout))
     check_start(model, source=args.layout)
@@ -82,14 +87,6 @@ def _random(args: argparse.Namespace) -> int:
         f"(seed {args.seed})"
     )
     return 0
-
-
-def _is_targets_file(path) -> bool:
-    try:
-        load_targets(path)
-    except InputError:
-        return False
-    return True
 
 
 def _check(args: argparse.Namespace) -> int:
