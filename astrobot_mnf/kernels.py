@@ -66,11 +66,12 @@ def compiled() -> bool:
     if m not in _DECIDED:
         ok = m == "auto" and _numba_installed()
         if ok:
+            repair_cache()
             with without_blas_probe():  # numba's first compile or cache load imports it
                 import numba.np.arraymath  # noqa: F401
         if m == "auto" and not ok:
             logging.getLogger("astrobot_mnf").warning(
-                "note: numba is not installed; running the numpy reference kernels (slower)"
+                "numba is not installed; running the numpy reference kernels (slower)"
             )
         _DECIDED[m] = ok
     return _DECIDED[m]
@@ -128,6 +129,41 @@ def cache_dir() -> str:
         user = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
         base = os.path.join(user, "astrobot-mnf", "numba")
     return os.path.join(base, cache_key()[:20])
+
+
+def repair_cache(directory: str | None = None) -> list[str]:
+    """Delete damaged entries of numba's cache (an index or code file that does not
+    unpickle: a full disk, a killed writer) so that numba compiles them again.
+
+    numba raises from deep inside a call on such a file (``EOFError``, an unpickling
+    error), so every run would fail; a damaged entry is removed with its function's
+    other files, and one line says so. Returns the removed paths.
+    """
+    import pickle
+
+    root = Path(directory or cache_dir())
+    if not root.is_dir():
+        return []
+    bad = set()
+    for path in root.rglob("*.nb[ic]"):
+        try:
+            with open(path, "rb") as f:
+                pickle.load(f)  # the index's numba version, or the whole code entry
+                if path.suffix == ".nbi":
+                    pickle.loads(f.read())
+        except Exception:  # any damage: the entry is rebuilt, whatever it was
+            bad.add(path.name.split(".py", 1)[0])  # "module.function-line"
+    removed = []
+    for path in sorted(root.rglob("*.nb[ic]")):
+        if path.name.split(".py", 1)[0] in bad:
+            path.unlink(missing_ok=True)
+            removed.append(str(path))
+    if removed:
+        logging.getLogger("astrobot_mnf").warning(
+            "%d damaged file(s) in the kernel cache %s were removed; they compile again",
+            len(removed), root,
+        )  # fmt: skip
+    return removed
 
 
 def jit(func):

@@ -153,3 +153,26 @@ def _env():
     import os
 
     return {k: v for k, v in os.environ.items() if k != kernels.KERNEL_ENV}
+
+
+def test_a_damaged_cache_entry_is_removed_and_the_rest_kept(tmp_path, caplog):
+    """numba raises from inside a call on a truncated index or code file; such an entry
+    (and only it) is deleted before numba loads anything, with one warning."""
+    import pickle
+
+    d = tmp_path / "key" / "collision_abc"
+    d.mkdir(parents=True)
+    good, bad = "compiled._place-226.py311", "compiled._grad-244.py311"
+    for name in (good, bad):
+        with open(d / f"{name}.nbi", "wb") as f:
+            pickle.dump("0.68.1", f)
+            f.write(pickle.dumps(("stamp", {})))
+        (d / f"{name}.1.nbc").write_bytes(pickle.dumps(("code", b"x" * 100)))
+    (d / f"{bad}.1.nbc").write_bytes(b"\x80\x05trunc")  # a killed writer's file
+    removed = kernels.repair_cache(str(tmp_path / "key"))
+    assert sorted(Path(p).name for p in removed) == [f"{bad}.1.nbc", f"{bad}.nbi"]
+    assert sorted(p.name for p in d.iterdir()) == [f"{good}.1.nbc", f"{good}.nbi"]
+    assert "1 damaged" not in caplog.text and "2 damaged file(s)" in caplog.text
+    (d / f"{good}.nbi").write_bytes(b"")  # an empty index: numba's EOFError
+    assert len(kernels.repair_cache(str(tmp_path / "key"))) == 2
+    assert kernels.repair_cache(str(tmp_path / "missing")) == []
