@@ -132,30 +132,24 @@ def cache_dir() -> str:
 
 
 def repair_cache(directory: str | None = None) -> list[str]:
-    """Delete damaged entries of numba's cache (an index or code file that does not
-    unpickle: a full disk, a killed writer) so that numba compiles them again.
+    """Delete damaged entries of numba's cache (an index or code file cut short by a
+    full disk or a killed writer) so that numba compiles them again.
 
     numba raises from deep inside a call on such a file (``EOFError``, an unpickling
-    error), so every run would fail; a damaged entry is removed with its function's
-    other files, and one line says so. Returns the removed paths.
+    error), so every run would fail. Each file is a pickle, which starts with the
+    protocol opcode and ends with the STOP opcode: a file that does not (an empty or a
+    truncated one) is removed with its function's other files, and one line says so.
+    Only two bytes of each file are read (unpickling them all would cost a second).
+    Returns the removed paths.
     """
-    import pickle
-
     root = Path(directory or cache_dir())
     if not root.is_dir():
         return []
-    bad = set()
-    for path in root.rglob("*.nb[ic]"):
-        try:
-            with open(path, "rb") as f:
-                pickle.load(f)  # the index's numba version, or the whole code entry
-                if path.suffix == ".nbi":
-                    pickle.loads(f.read())
-        except Exception:  # any damage: the entry is rebuilt, whatever it was
-            bad.add(path.name.split(".py", 1)[0])  # "module.function-line"
+    files = sorted(root.rglob("*.nb[ic]"))
+    bad = {p.name.split(".py", 1)[0] for p in files if not _whole_pickle(p)}
     removed = []
-    for path in sorted(root.rglob("*.nb[ic]")):
-        if path.name.split(".py", 1)[0] in bad:
+    for path in files:
+        if path.name.split(".py", 1)[0] in bad:  # "module.function-line"
             path.unlink(missing_ok=True)
             removed.append(str(path))
     if removed:
@@ -164,6 +158,16 @@ def repair_cache(directory: str | None = None) -> list[str]:
             len(removed), root,
         )  # fmt: skip
     return removed
+
+
+def _whole_pickle(path: Path) -> bool:
+    try:
+        with open(path, "rb") as f:
+            first = f.read(1)
+            f.seek(-1, os.SEEK_END)
+            return first == b"\x80" and f.read(1) == b"."
+    except OSError:
+        return False
 
 
 def jit(func):

@@ -168,7 +168,8 @@ def test_a_damaged_cache_entry_is_removed_and_the_rest_kept(tmp_path, caplog):
             pickle.dump("0.68.1", f)
             f.write(pickle.dumps(("stamp", {})))
         (d / f"{name}.1.nbc").write_bytes(pickle.dumps(("code", b"x" * 100)))
-    (d / f"{bad}.1.nbc").write_bytes(b"\x80\x05trunc")  # a killed writer's file
+    whole = (d / f"{bad}.1.nbc").read_bytes()
+    (d / f"{bad}.1.nbc").write_bytes(whole[: len(whole) // 2])  # a killed writer's file
     removed = kernels.repair_cache(str(tmp_path / "key"))
     assert sorted(Path(p).name for p in removed) == [f"{bad}.1.nbc", f"{bad}.nbi"]
     assert sorted(p.name for p in d.iterdir()) == [f"{good}.1.nbc", f"{good}.nbi"]
