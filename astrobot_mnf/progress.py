@@ -156,6 +156,16 @@ def configure_stderr(
     return None if quiet else _installed
 
 
+def remove_stderr() -> None:
+    """Take the handler of :func:`configure_stderr` away again (the command is over):
+    a program that calls the command line in-process keeps no handler or thread."""
+    global _installed
+    if _installed is not None:
+        logging.getLogger(LOGGER_NAME).removeHandler(_installed)
+        _installed.close()
+        _installed = None
+
+
 def stage(message: str, *args) -> None:
     """Announce a stage of long work (an INFO record of the package logger)."""
     logging.getLogger(LOGGER_NAME).info(message, *args)

@@ -146,6 +146,8 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    finally:
+        progress.remove_stderr()
 
 
 if __name__ == "__main__":
