@@ -223,7 +223,7 @@ def hypot(x, y) -> np.ndarray:
 def norm(v, axis: int = -1) -> np.ndarray:
     """Euclidean norm of 2-vectors along ``axis`` without BLAS (whose kernels vary by CPU)."""
     v = np.asarray(v, dtype=float)
-    a, b = np.take(v, 0, axis=axis), np.take(v, 1, axis=axis)
     if v.shape[axis] != 2:
         return np.sqrt(np.sum(v * v, axis=axis))
+    a, b = np.take(v, 0, axis=axis), np.take(v, 1, axis=axis)
     return np.sqrt(a * a + b * b)

@@ -67,20 +67,21 @@ def test_fast_goldens_are_the_same_bits_with_cpu_features_reduced():
 
 
 def test_same_machine_runs_are_identical_bytes(tmp_path):
-    """Same inputs, same output bytes: the result file of two runs, compared whole."""
+    """Same inputs, same output: the summaries of two runs (times aside) and the bytes
+    of every per-robot and path dataset of their result files."""
+    import h5py
+
     from tests.conftest import run_cli
 
-    outs = []
+    outs, files = [], []
     for k in range(2):
-        path = tmp_path / f"r{k}.json"
-        proc = run_cli("demo-19", "--seed", "5", "--json", cwd=tmp_path)
+        proc = run_cli("demo-19", "--seed", "5", "--json", "--out", f"r{k}.h5", cwd=tmp_path)
         assert proc.returncode == 0, proc.stderr
-        path.write_text(proc.stdout)
-        data = json.loads(proc.stdout)
-        data.pop("wall_s", None)
-        data.get("timings", {}).clear()
-        outs.append(data)
+        outs.append(json.loads(proc.stdout))
+        with h5py.File(tmp_path / f"r{k}.h5") as f:
+            files.append({n: f[n][()].tobytes() for n in f if isinstance(f[n], h5py.Dataset)})
     assert _strip_times(outs[0]) == _strip_times(outs[1])
+    assert files[0] and files[0] == files[1]
 
 
 def _strip_times(d):
