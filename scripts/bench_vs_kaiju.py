@@ -183,7 +183,7 @@ def run_layout(ck, name, args, settings, config) -> dict:
     return {
         "layout": name,
         "robots": layout.n_robots,
-        "fiducials": len(layout.fiducials),
+        "obstacles": len(layout.obstacles),
         "fields": fields,
         "summary": summarize(fields),
     }
@@ -253,7 +253,7 @@ def print_summary(res: dict) -> None:
     s = res["summary"]
     n = len(res["fields"])
     print(
-        f"{res['layout']}: {res['robots']} robots, {res['fiducials']} fiducials, {n} fields; "
+        f"{res['layout']}: {res['robots']} robots, {res['obstacles']} obstacles, {n} fields; "
         f"median ours/greedy wall {s['ratio_ours_greedy_median']:.2f}, "
         f"ours/greedy-stop {s['ratio_ours_greedy_stop_median']:.2f}; CPU time: ours/greedy "
         f"{s['cpu_ratio_ours_greedy_median']:.2f}, ours/greedy-stop "

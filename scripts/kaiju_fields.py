@@ -199,7 +199,8 @@ def build_grid(ck, layout, seed: int, settings: KaijuSettings):
     Each robot gets the frame of its orientation, its alpha length, its fiber at
     ``beta_len`` on the beta axis (as the metrology, BOSS and APOGEE fiber alike), the
     beta collision segment of its capsule and the capsule radius as collision buffer;
-    each fiducial its radius as collision buffer. The grid seeds the C library's
+    each disc obstacle becomes a kaiju fiducial and each segment obstacle a kaiju GFA,
+    with its radius as collision buffer. The grid seeds the C library's
     ``srand`` with :func:`c_seed` of ``seed``.
     """
     check_layout(layout)
@@ -213,8 +214,12 @@ def build_grid(ck, layout, seed: int, settings: KaijuSettings):
             [0.0, 0.0, 0.0], r.alpha_len, 0.0, 0.0, 0.0, 1.0, fiber, fiber, fiber,
             [[cap.start, 0.0], [cap.end, 0.0]], True, cap.radius, False,
         )  # fmt: skip
-    for f in layout.fiducials:
-        grid.addFiducial(f.id, [f.x, f.y, 0.0], f.radius)
+    for o in layout.obstacles:
+        for x0, y0, x1, y1, rad in o.capsules:
+            if (x0, y0) == (x1, y1):
+                grid.addFiducial(o.id, [x0, y0, 0.0], rad)
+            else:  # kaiju's own GFA obstacle: a collision segment with a buffer
+                grid.addGFA(o.id, [[x0, y0, 0.0], [x1, y1, 0.0]], rad)
     grid.initGrid()
     return grid
 

@@ -71,8 +71,8 @@ def test_conflicts_and_blocks_agree_with_the_collision_model(demo):
         cl = demo.clearances(_field(demo, p, [a]), gradients=False)
         i = int(c.robot[a])
         fid = (cl.rf < 0) & (demo.rf_pairs[:, 0] == i)
-        assert (p.block[a] == "fiducial") == bool(fid.any())
-        if p.block[a] == "fiducial":
+        assert (p.block[a] == "obstacle") == bool(fid.any())
+        if p.block[a] == "obstacle":
             continue
         touching = {int(r[1] if r[0] == i else r[0]) for r in demo.rr_pairs[(cl.rr < 0)].tolist()}
         assert touching == {j for (k, j) in fold_hits if k == a} or p.block[a] != ""

@@ -36,7 +36,7 @@ def _robots(orientations):
     robots = [
         SDSS.to_robot(k, 100.0 * k, -30.0 * k, orientation=o) for k, o in enumerate(orientations)
     ]
-    return Layout(robots=tuple(robots), fiducials=(), name="t")
+    return Layout(robots=tuple(robots), obstacles=(), name="t")
 
 
 def _kaiju_xy(layout, kaiju_deg, ihat, jhat):

@@ -37,7 +37,7 @@ def test_layout_info_json_sdss():
     proc = run_cli("layout", "info", REPO / "layouts/sdss-v-like.json", "--json")
     assert proc.returncode == 0, proc.stderr
     info = json.loads(proc.stdout)
-    assert info["robots"] == 487 and info["fiducials"] == 102
+    assert info["robots"] == 487 and info["obstacles"] == 102
     for key in (">=1", ">=2", ">=3"):
         assert isinstance(info["coverage"][key], float) and 0 < info["coverage"][key] <= 1
 
@@ -49,7 +49,7 @@ def test_layout_hex_writes_valid_file(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     lay = load_layout(out)
-    assert lay.n_robots + len(lay.fiducials) == 37 and len(lay.fiducials) > 0
+    assert lay.n_robots + len(lay.obstacles) == 37 and len(lay.obstacles) > 0
 
 
 def test_layout_preset_5000(tmp_path):

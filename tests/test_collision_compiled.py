@@ -16,11 +16,11 @@ from astrobot_mnf import kernels
 from astrobot_mnf.collision import CollisionModel  # noqa: E402
 from astrobot_mnf.collision import compiled as C  # noqa: E402
 from astrobot_mnf.collision import pairs as P  # noqa: E402
-from astrobot_mnf.collision.segments import point_segment, segment_segment  # noqa: E402
 from astrobot_mnf.kinematics import random_angles  # noqa: E402
 from astrobot_mnf.layout import preset_layout  # noqa: E402
 from astrobot_mnf.layout.hexgrid import GEOMETRIES, HexSpec, generate_hex  # noqa: E402
 from astrobot_mnf.layout.model import Layout  # noqa: E402
+from astrobot_mnf.segments import point_segment, segment_segment  # noqa: E402
 
 TOL = 1e-9
 

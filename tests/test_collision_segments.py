@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from astrobot_mnf.collision.segments import point_segment, segment_segment
+from astrobot_mnf.segments import point_segment, segment_segment
 
 R = 0.5  # capsule radius used to ask FCL for segment distances
 

@@ -12,9 +12,9 @@ from hypothesis import strategies as st
 from astrobot_mnf.errors import InputError, LayoutError
 from astrobot_mnf.layout import (
     GEOMETRIES,
-    Fiducial,
     HexSpec,
     Layout,
+    Obstacle,
     generate_hex,
     layout_to_dict,
     load_layout,
@@ -76,7 +76,7 @@ def test_offline_robot_parked_onto_a_neighbour(capsys, tmp_path):
 def test_fiducial_on_a_folded_robot(tmp_path):
     lay = _grid(22.4)
     # beside robot 0's base, clear of the base rule but on its folded beta arm
-    bad = dataclasses.replace(lay, fiducials=(Fiducial(id=7, x=-9.0, y=0.0, radius=1.0),))
+    bad = dataclasses.replace(lay, obstacles=(Obstacle.disc(7, -9.0, 0.0, 1.0),))
     with pytest.raises(LayoutError, match="fiducial 7"):
         check_start(bad)
 

@@ -36,7 +36,7 @@ def test_fiducials_replace_sites_and_outer_ring():
         )
     )
     n_sites = 3 * 6 * 7 + 1
-    inner_fid = len(lay.fiducials) - 42 // 2
+    inner_fid = len(lay.obstacles) - 42 // 2
     assert lay.n_robots + inner_fid == n_sites
     assert (1, 0) not in {tuple(map(int, r.hole[1:].split("r"))) for r in lay.robots}
 

@@ -13,7 +13,7 @@ from astrobot_mnf import kinematics as kin
 from astrobot_mnf.errors import LayoutError
 from astrobot_mnf.layout import bundled_layout_path, layout_to_dict, load_layout
 from astrobot_mnf.layout.importers import import_csv, import_sdss_v
-from astrobot_mnf.layout.importers.sdss_v import GFA_SEGMENTS, collision_end, gfa_discs
+from astrobot_mnf.layout.importers.sdss_v import GFA_SEGMENTS, collision_end, gfa_obstacles
 from tests.conftest import REPO, run_cli
 
 KAIJU = REPO / "tests/data/sdss-kaiju-1.4.1"
@@ -46,8 +46,9 @@ def test_counts_ids_and_fibers(wok):
         assert names == want, r.id
     assert np.isfinite(wok.fiber_offsets("apogee")[:, 0]).sum() == 298
     assert wok.fiber_names == ("apogee", "boss", "metrology")
-    # 60 fiducials from the table plus the GFA disc chains
-    assert len([f for f in wok.fiducials if f.id < 1000]) == 60
+    # 60 fiducials from the table plus the six GFA segments
+    assert wok.obstacle_kinds == {"fiducial": 60, "gfa": 6}
+    assert all(o.shape == "disc" for o in wok.obstacles if o.kind == "fiducial")
     assert collision_end(2.0) == pytest.approx(16.2 - (math.hypot(2.0, 0.3) - 0.55))
 
 
@@ -113,17 +114,12 @@ def test_inverse_with_an_offset_fiber_recovers_instrument_angles(wok):
         kin.inverse_fiber(arr, xy, np.zeros(2))
 
 
-def test_gfa_discs_cover_the_capsules():
-    discs = gfa_discs(3.0, 1.0)
-    xy = np.array([(d.x, d.y) for d in discs])
-    rad = discs[0].radius
-    (p0, p1) = (np.array(p) for p in GFA_SEGMENTS[1])
-    # points on the capsule boundary (3 mm from the segment) are inside some disc
-    t = np.linspace(0, 1, 2001)[:, None]
-    edge = p0 + t * (p1 - p0) + np.array([0.0, 3.0])
-    d = np.min(np.hypot(*(edge[:, None, :] - xy[None]).transpose(2, 0, 1)), axis=1)
-    assert d.max() <= rad + 1e-9
-    assert rad - 3.0 < 0.05
+def test_gfa_obstacles_are_kaiju_segments():
+    gfas = gfa_obstacles(3.0)
+    assert [o.id for o in gfas] == [1000, 2000, 3000, 4000, 5000, 6000]
+    for o, (p0, p1) in zip(gfas, GFA_SEGMENTS, strict=True):
+        assert o.kind == "gfa" and o.shape == "segment"
+        assert o.capsules == ((*p0, *p1, 3.0),)
 
 
 def _write(path, header, rows):
@@ -194,7 +190,7 @@ def test_generic_csv_import(tmp_path):
     assert lay.robots[1].fibers == ()
     assert math.degrees(lay.robots[2].orientation) == pytest.approx(-45)
     assert math.degrees(lay.robots[2].beta_limits[1]) == pytest.approx(190)
-    assert lay.fiducials[0].radius == 1.5
+    assert lay.obstacles[0].param("radius") == 1.5
     # through JSON and back
     again = load_layout(_save(lay, tmp_path / "toy.json"))
     assert layout_to_dict(again) == layout_to_dict(lay)

@@ -20,11 +20,11 @@ PACKAGE = REPO / "astrobot_mnf"
 LAYERS = [
     (
         "base",
-        "errors validation numerics spatial progress threads orphans atomic csvfile seeds "
+        "errors validation numerics spatial segments progress threads orphans atomic csvfile seeds "
         "version kernels",
     ),
     ("compiled elementary functions", "numerics_compiled"),
-    ("layout model", "layout.model layout.parts layout.io"),
+    ("layout model", "layout.model layout.parts layout.obstacles layout.io"),
     ("kinematics", "kinematics"),
     ("collision", "collision"),
     (

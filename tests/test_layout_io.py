@@ -40,7 +40,7 @@ def test_round_trip(tmp_path, sdss_layout):
     save_layout(sdss_layout, path)
     again = load_layout(path)
     assert again.n_robots == sdss_layout.n_robots
-    assert len(again.fiducials) == len(sdss_layout.fiducials)
+    assert len(again.obstacles) == len(sdss_layout.obstacles)
     assert layout_to_dict(again) == layout_to_dict(sdss_layout)
 
 

@@ -130,7 +130,7 @@ def test_cases_cover_collisions_and_clean_paths(models):
         verdicts.add(rep.ok)
         kinds.update(c.kind for c in rep.collisions)
     assert verdicts == {True, False}
-    assert kinds == {"robot-robot", "robot-fiducial", "boundary"}
+    assert kinds == {"robot-robot", "robot-obstacle", "boundary"}
 
 
 def test_single_sample_and_boundary_off(models):
@@ -185,7 +185,7 @@ def reference_verify(
     T = len(traj)
     kinds = [
         ("robot-robot", model.rr_pairs[:, 0], model.rr_pairs[:, 1]),
-        ("robot-fiducial", model.rf_pairs[:, 0], None),
+        ("robot-obstacle", model.rf_pairs[:, 0], None),
     ]
     use_bd = boundary and model.field_radius is not None
     if use_bd:
@@ -211,8 +211,8 @@ def reference_verify(
                 ids = model.arrays.ids
                 if kind == "robot-robot":
                     other = int(ids[rj[p]])
-                elif kind == "robot-fiducial":
-                    other = int(model.layout.fiducials[model.rf_pairs[p, 1]].id)
+                elif kind == "robot-obstacle":
+                    other = int(model.obstacle_of(model.rf_pairs[p, 1]).id)
                 else:
                     other = None
                 collisions.append(Collision(t, kind, int(ids[ri[p]]), other, cval, time_))
@@ -243,7 +243,7 @@ def _screen(model: CollisionModel, traj: np.ndarray, kinds, bound: np.ndarray, s
         cs = np.full((T, P), np.inf)
         if kind == "robot-robot":
             cc = np.array([c.rr for c in sampled]).reshape(len(coarse), P)
-        elif kind == "robot-fiducial":
+        elif kind == "robot-obstacle":
             cc = np.array([c.rf for c in sampled]).reshape(len(coarse), P)
         else:
             cc = np.array([c.boundary for c in sampled]).reshape(len(coarse), P)
@@ -277,7 +277,7 @@ def _pair_values(model, traj, kind, ri, rj, t_idx, p_idx) -> np.ndarray:
     if kind == "robot-robot":
         j = rj[p_idx]
         return model.rr_eval(p_idx, gi, model.geometry(j, traj[t_idx, j]), False)[0]
-    if kind == "robot-fiducial":
+    if kind == "robot-obstacle":
         return model.rf_eval(p_idx, gi, False)[0]
     return model.boundary_eval(i, gi, False)[0]
 
@@ -306,7 +306,7 @@ class _RefChecker:
             ij = m.rr_pairs[p]
             self.fcl.place(ij, ang[ij])
             c = self.fcl.rr_pair(p)[0]
-        elif kind == "robot-fiducial":
+        elif kind == "robot-obstacle":
             i = m.rf_pairs[p, :1]
             self.fcl.place(i, ang[i])
             c = self.fcl.rf_pair(p)[0]

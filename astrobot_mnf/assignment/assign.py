@@ -21,7 +21,7 @@ METHODS = ("ilp", "greedy")
 IDLE_REASONS = {
     "offline": "the robot is offline",
     "no_reachable_target": "no catalog target lies within its reach and joint limits",
-    "obstacles": "every reachable target makes it touch a fiducial, an offline robot, "
+    "obstacles": "every reachable target makes it touch a fixed obstacle, an offline robot, "
     "the field boundary, or a folded neighbour that cannot move",
     "given_up": "its target was given up in the plannability loop",
     "targets_taken": "every target it can reach is observed by another robot",

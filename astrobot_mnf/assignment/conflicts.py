@@ -3,7 +3,7 @@
 Three kinds of contact, all evaluated with the layout's
 :class:`~astrobot_mnf.collision.CollisionModel` capsules, vectorised over rows:
 
-- **static blocks**: the robot at the candidate touches a fiducial, an offline
+- **static blocks**: the robot at the candidate touches a fixed obstacle, an offline
   robot (standing at its parked angles) or the field boundary. Such a candidate
   can never be used.
 - **fold hits**: the robot at the candidate touches an online neighbour standing
@@ -22,7 +22,7 @@ from astrobot_mnf.collision.model import Geometry
 #: Rows per vectorised clearance evaluation (bounds the temporary arrays).
 CHUNK = 400_000
 
-BLOCK_FIDUCIAL, BLOCK_OFFLINE, BLOCK_BOUNDARY = "fiducial", "offline_robot", "boundary"
+BLOCK_OBSTACLE, BLOCK_OFFLINE, BLOCK_BOUNDARY = "obstacle", "offline_robot", "boundary"
 
 
 def take(g: Geometry, rows: np.ndarray) -> Geometry:
@@ -66,14 +66,14 @@ def static_blocks(model, robot: np.ndarray, g: Geometry, margin: float):
     Returns
     -------
     reason : ndarray of object, shape (C,)
-        ``""`` for a usable candidate, else ``"fiducial"``, ``"offline_robot"`` or
+        ``""`` for a usable candidate, else ``"obstacle"``, ``"offline_robot"`` or
         ``"boundary"`` (the first that applies, in that order).
     fold_hits : ndarray of int, shape (H, 2)
         ``(candidate, robot index)``: the candidate touches that online robot's fold.
     """
     n_c = len(robot)
     reason = np.full(n_c, "", dtype=object)
-    # fiducials: rf_pairs are sorted by robot
+    # fixed obstacles: rf_pairs are sorted by robot
     rf = model.rf_pairs
     if len(rf) and n_c:
         indptr = np.searchsorted(rf[:, 0], np.arange(model.n_robots + 1))
@@ -81,7 +81,7 @@ def static_blocks(model, robot: np.ndarray, g: Geometry, margin: float):
         c = np.empty(len(rows))
         for sl in _chunks(len(rows)):
             c[sl] = model.rf_eval(rows[sl], take(g, cand[sl]), gradients=False)[0]
-        reason[np.unique(cand[c < margin])] = BLOCK_FIDUCIAL
+        reason[np.unique(cand[c < margin])] = BLOCK_OBSTACLE
     # neighbours standing still: offline robots at their parked angles, the others folded
     rr = model.rr_pairs
     fold_hits = np.zeros((0, 2), dtype=np.intp)

@@ -63,9 +63,9 @@ def assignment_figure(result, path_png: str | None = None):
         sel = result.idle == reason
         if sel.any():
             ax.scatter(*arr.base[sel].T, s=25, marker="x", c=colour, label=f"idle: {reason}")
-    fxy, _ = layout.fiducial_arrays
+    fxy = layout.obstacle_capsules.seg.mean(axis=1)
     if len(fxy):
-        ax.scatter(*fxy.T, s=6, c="tab:orange", marker="s", label="fiducials")
+        ax.scatter(*fxy.T, s=6, c="tab:orange", marker="s", label="obstacles")
     s = result.summary()
     comp = s["planned_completeness"]
     ax.set_title(

@@ -36,7 +36,7 @@ class Problem:
     geometry : Geometry
         Capsule axes of every candidate.
     block : ndarray of object, shape (C,)
-        ``""`` for usable candidates, else why not (``fiducial``, ``offline_robot``,
+        ``""`` for usable candidates, else why not (``obstacle``, ``offline_robot``,
         ``boundary``, ``fold_of_unassignable``).
     fold_hits : ndarray of int, shape (H, 2)
         ``(candidate, robot)``: choosing the candidate requires that robot to get a

@@ -192,9 +192,15 @@ def _preset(args: argparse.Namespace) -> int:
 def _write(layout: Layout, path: str, seconds: float) -> None:
     guarded_write(path, lambda: save_layout(layout, path))
     print(
-        f"wrote {path}: {layout.n_robots} robots, {len(layout.fiducials)} fiducials "
+        f"wrote {path}: {layout.n_robots} robots, {_obstacle_words(layout)} "
         f"(generated in {seconds:.2f} s)"
     )
+
+
+def _obstacle_words(layout: Layout) -> str:
+    kinds = layout.obstacle_kinds
+    detail = ", ".join(f"{n} {k}" for k, n in kinds.items())
+    return f"{len(layout.obstacles)} obstacles" + (f" ({detail})" if len(kinds) > 1 else "")
 
 
 def layout_summary(layout: Layout, with_coverage: bool = True) -> dict:
@@ -210,7 +216,8 @@ def layout_summary(layout: Layout, with_coverage: bool = True) -> dict:
         "name": layout.name,
         "robots": layout.n_robots,
         "robots_offline": int(arr.offline.sum()),
-        "fiducials": len(layout.fiducials),
+        "obstacles": len(layout.obstacles),
+        "obstacle_kinds": layout.obstacle_kinds,
         "pitch_mm": layout.estimated_pitch(),
         "field_radius_mm": layout.field_radius,
         "alpha_len_mm": span(arr.alpha_len),

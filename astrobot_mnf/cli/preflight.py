@@ -58,7 +58,7 @@ def check_run_outputs(args) -> None:
 
 
 def check_layout_start(model, layout_spec=None) -> None:
-    """The start configuration (fold, offline robots, fiducials, boundary) is collision-free."""
+    """The start configuration (fold, offline robots, obstacles, boundary) is collision-free."""
     check_start(model, source=str(layout_spec) if layout_spec else None)
 
 

@@ -30,7 +30,7 @@ class ModelCache:
     builds a new one.
 
     A layout is looked up by identity first, then by equality (the same robots,
-    fiducials, boundary and names), so a layout read twice from one file shares one
+    obstacles, boundary and names), so a layout read twice from one file shares one
     model: the comparison takes milliseconds on 5000 robots, building the model far
     longer. The cache is not locked; two threads that miss at once each build a
     model, and both models are correct.

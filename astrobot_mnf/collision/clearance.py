@@ -13,8 +13,8 @@ import numpy as np
 class Clearances:
     """Clearances of all neighbour pairs of one configuration, with gradients.
 
-    Clearance is the distance between the capsule axes (or axis and fiducial
-    centre) minus both radii, in mm: positive means free space, zero contact,
+    Clearance is the distance between the capsule axes (a robot's and another
+    robot's or an obstacle's) minus both radii, in mm: positive means free space, zero contact,
     negative penetration. Gradients are in mm/rad, columns ``(d/dalpha, d/dbeta)``
     of the robot named by the field; offline robots get zero rows.
 
@@ -28,7 +28,7 @@ class Clearances:
     rr_grad_i, rr_grad_j : ndarray, shape (P, 2)
         ``d rr / d (alpha, beta)`` of robot ``i`` resp. robot ``j``.
     rf : ndarray, shape (F,)
-        Robot-fiducial clearance of each ``CollisionModel.rf_pairs`` row.
+        Robot-obstacle clearance of each ``CollisionModel.rf_pairs`` row.
     rf_witness : ndarray, shape (F, 2)
         Witness point on the robot's capsule axis.
     rf_grad : ndarray, shape (F, 2)

@@ -6,7 +6,7 @@ them to 1e-9 mm), but computes the capsule axes, the closest points and the
 gradients inside one loop per pair kind, with no numpy temporaries: the numpy
 kernel spends most of its time allocating and copying ``(M, K, 2)`` arrays.
 
-The scalar code mirrors :mod:`astrobot_mnf.collision.segments` and
+The scalar code mirrors :mod:`astrobot_mnf.segments` and
 :meth:`CollisionModel.rr_eval` / ``rf_eval`` / ``boundary_eval`` operation by
 operation (same clamping order, same near-parallel refinement, first minimum on
 ties), so witness choices and gradients agree with the reference. Absent alpha
@@ -28,9 +28,9 @@ import numpy as np
 
 from astrobot_mnf.collision.clearance import PairClearances
 from astrobot_mnf.collision.model import ALPHA_SLOT, BETA_SLOT, NORMAL_EPS, CollisionModel
-from astrobot_mnf.collision.segments import NEAR_PARALLEL
 from astrobot_mnf.kernels import jit
 from astrobot_mnf.numerics_compiled import sincos_scalar as _sincos
+from astrobot_mnf.segments import NEAR_PARALLEL
 
 # per-robot geometry row: elbow (2), alpha segment ends (4), beta segment ends (4)
 _EX, _AX, _BX = 0, 2, 6
@@ -48,8 +48,8 @@ class KernelArrays:
     radius: np.ndarray  #: (N, 2) capsule radii, buffer included
     rr_pairs: np.ndarray  #: (P, 2)
     rf_pairs: np.ndarray  #: (F, 2)
-    fiducial_xy: np.ndarray  #: (K, 2)
-    fiducial_radius: np.ndarray  #: (K,)
+    obstacle_seg: np.ndarray  #: (K, 4) obstacle capsule axes x0, y0, x1, y1
+    obstacle_radius: np.ndarray  #: (K,)
     use_alpha: bool  #: some robot has an alpha capsule (else only beta combos)
     field_radius: float  #: nan without a field boundary
 
@@ -78,8 +78,8 @@ def kernel_arrays(model: CollisionModel) -> KernelArrays:
         radius=flat(model.radius),
         rr_pairs=flat(model.rr_pairs, np.intp).reshape(-1, 2),
         rf_pairs=flat(model.rf_pairs, np.intp).reshape(-1, 2),
-        fiducial_xy=flat(model.fiducial_xy).reshape(-1, 2),
-        fiducial_radius=flat(model.fiducial_radius).reshape(-1),
+        obstacle_seg=flat(model.obstacle_seg).reshape(-1, 4),
+        obstacle_radius=flat(model.obstacle_radius).reshape(-1),
         use_alpha=bool(model.has_alpha.any()),
         field_radius=np.nan if model.field_radius is None else float(model.field_radius),
     )
@@ -135,7 +135,7 @@ def compiled_pair_clearances(
     g_i, g_j, g_f, g_b = ng(len(rr_idx)), ng(len(rr_idx)), ng(len(rf_idx)), ng(nb)
     _all_pairs(
         ka.orientation, ka.base, ka.alpha_len, ka.span, ka.radius,
-        ka.rr_pairs, ka.rf_pairs, ka.fiducial_xy, ka.fiducial_radius,
+        ka.rr_pairs, ka.rf_pairs, ka.obstacle_seg, ka.obstacle_radius,
         ka.use_alpha, ka.field_radius, ang, rr_idx, rf_idx, bd_idx[:nb], gradients,
         rr, g_i, g_j, rf, g_f, bd, g_b,
     )  # fmt: skip
@@ -299,26 +299,33 @@ def _rr_loop(base, span, radius, rr_pairs, use_alpha, geo, rr_idx, grad, out, g_
 
 
 @jit
-def _rf_loop(base, span, radius, rf_pairs, fxy, frad, use_alpha, geo, rf_idx, grad, out, g_f):
+def _rf_loop(base, span, radius, rf_pairs, oseg, orad, use_alpha, geo, rf_idx, grad, out, g_f):
     s_lo = ALPHA_SLOT if use_alpha else BETA_SLOT
     for k in range(len(rf_idx)):
         p = rf_idx[k]
         i, f = rf_pairs[p, 0], rf_pairs[p, 1]
-        px, py = fxy[f, 0], fxy[f, 1]
-        best, bd, bwx, bwy, bs = np.inf, 0.0, 0.0, 0.0, 0
+        x0, y0, x1, y1 = oseg[f, 0], oseg[f, 1], oseg[f, 2], oseg[f, 3]
+        disc = x0 == x1 and y0 == y1
+        best, bd, bwx, bwy, bvx, bvy, bs = np.inf, 0.0, 0.0, 0.0, x0, y0, 0
         for s in range(s_lo, 2):
             if math.isnan(span[i, s, 0]):
                 continue
             o = _seg_off(s)
-            d, wx, wy = _point_segment(
-                px, py, geo[i, o], geo[i, o + 1], geo[i, o + 2], geo[i, o + 3]
-            )
-            c = d - radius[i, s] - frad[f]
+            if disc:
+                d, wx, wy = _point_segment(
+                    x0, y0, geo[i, o], geo[i, o + 1], geo[i, o + 2], geo[i, o + 3]
+                )
+                vx, vy = x0, y0
+            else:
+                d, wx, wy, vx, vy = _segment_segment(
+                    geo[i, o], geo[i, o + 1], geo[i, o + 2], geo[i, o + 3], x0, y0, x1, y1
+                )
+            c = d - radius[i, s] - orad[f]
             if c < best:
-                best, bd, bwx, bwy, bs = c, d, wx, wy, s
+                best, bd, bwx, bwy, bvx, bvy, bs = c, d, wx, wy, vx, vy, s
         out[k] = best
         if grad:
-            nx, ny = _unit(px - bwx, py - bwy, bd)
+            nx, ny = _unit(bvx - bwx, bvy - bwy, bd)
             g_f[k, 0], g_f[k, 1] = _grad(
                 -1.0, nx, ny, bwx, bwy, base[i, 0], base[i, 1], geo[i, 0], geo[i, 1], bs
             )
@@ -349,7 +356,7 @@ def _bd_loop(base, span, radius, field_r, geo, bd_idx, grad, out, g_b):
 
 @jit
 def _eval_rows(
-    ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
+    ori, base, alen, span, radius, rr_pairs, rf_pairs, oseg, orad, use_alpha, field_r,
     ang, rr_idx, rf_idx, bd_idx, grad, rr, g_i, g_j, rf, g_f, bd, g_b,
 ):  # fmt: skip
     # the body of _all_pairs, a helper so that other kernels (the guard's) can call it
@@ -372,17 +379,17 @@ def _eval_rows(
     geo = np.empty((n, _GEO))
     _place(robots[:m], ori, base, alen, span, ang, geo)
     _rr_loop(base, span, radius, rr_pairs, use_alpha, geo, rr_idx, grad, rr, g_i, g_j)
-    _rf_loop(base, span, radius, rf_pairs, fxy, frad, use_alpha, geo, rf_idx, grad, rf, g_f)
+    _rf_loop(base, span, radius, rf_pairs, oseg, orad, use_alpha, geo, rf_idx, grad, rf, g_f)
     if not math.isnan(field_r):
         _bd_loop(base, span, radius, field_r, geo, bd_idx, grad, bd, g_b)
 
 
 @jit
 def _all_pairs(
-    ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
+    ori, base, alen, span, radius, rr_pairs, rf_pairs, oseg, orad, use_alpha, field_r,
     ang, rr_idx, rf_idx, bd_idx, grad, rr, g_i, g_j, rf, g_f, bd, g_b,
 ):  # fmt: skip
     _eval_rows(
-        ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
+        ori, base, alen, span, radius, rr_pairs, rf_pairs, oseg, orad, use_alpha, field_r,
         ang, rr_idx, rf_idx, bd_idx, grad, rr, g_i, g_j, rf, g_f, bd, g_b,
     )  # fmt: skip

@@ -2,11 +2,11 @@
 
 FCL is the checker of record. Capsules live in 3-D along their local z axis,
 centred at the origin; each one is placed in the ``z = 0`` plane with a rotation
-taking z to the segment direction. Fiducials are placed as ``fcl.Sphere`` by
-default: in the ``z = 0`` plane its cross-section is exactly the fiducial disc,
-and FCL's sphere-capsule distance is analytic, while ``fcl.Cylinder`` (also
-available, ``fiducial_shape="cylinder"``) goes through GJK and is only good to
-about 1e-6 mm.
+taking z to the segment direction. Obstacle capsules of positive length are
+placed the same way; disc obstacles (zero length) are placed as ``fcl.Sphere`` by
+default: in the ``z = 0`` plane its cross-section is exactly the disc, and FCL's
+sphere-capsule distance is analytic, while ``fcl.Cylinder`` (also available,
+``fiducial_shape="cylinder"``) goes through GJK and is only good to about 1e-6 mm.
 
 What FCL returns (python-fcl 0.7, checked in the tests): nearest points are in the
 world frame, on the shapes' surfaces. Capsule-capsule distance is signed (axis
@@ -27,6 +27,7 @@ from astrobot_mnf import numerics as nm
 from astrobot_mnf.collision.clearance import Clearances
 from astrobot_mnf.collision.model import ALPHA_SLOT, BETA_SLOT, NORMAL_EPS, CollisionModel
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.segments import point_segment
 
 #: Radius (mm) of the thin "axis" shapes used to resolve penetrating pairs.
 CORE_RADIUS = 1e-12
@@ -44,9 +45,9 @@ class FCLBackend:
     Parameters
     ----------
     model : CollisionModel
-        The model whose capsules, fiducials and pairs to mirror.
+        The model whose capsules, obstacles and pairs to mirror.
     fiducial_shape : {"sphere", "cylinder"}
-        FCL shape standing for a fiducial disc.
+        FCL shape standing for a disc obstacle.
     """
 
     def __init__(self, model: CollisionModel, fiducial_shape: str = "sphere"):
@@ -68,16 +69,19 @@ class FCLBackend:
                     fcl.CollisionObject(fcl.Capsule(CORE_RADIUS, length)),
                 )
         self._fids = []
-        for (x, y), rad in zip(model.fiducial_xy, model.fiducial_radius, strict=True):
-            tf = fcl.Transform(np.array([x, y, 0.0]))
-            shape = (
-                fcl.Sphere(float(rad))
-                if fiducial_shape == "sphere"
-                else fcl.Cylinder(float(rad), 10.0 * float(rad))
-            )
-            self._fids.append(
-                (fcl.CollisionObject(shape, tf), fcl.CollisionObject(fcl.Sphere(CORE_RADIUS), tf))
-            )
+        for (p0, p1), rad in zip(model.obstacle_seg, model.obstacle_radius, strict=True):
+            rad, length = float(rad), float(nm.hypot(*(p1 - p0)))
+            centre = np.array([(p0[0] + p1[0]) / 2, (p0[1] + p1[1]) / 2, 0.0])
+            if length > 0:
+                tf = fcl.Transform(_rotation((p1 - p0) / length), centre)
+                shape, core = fcl.Capsule(rad, length), fcl.Capsule(CORE_RADIUS, length)
+            else:
+                tf = fcl.Transform(centre)
+                core = fcl.Sphere(CORE_RADIUS)
+                shape = (
+                    fcl.Sphere(rad) if fiducial_shape == "sphere" else fcl.Cylinder(rad, 10 * rad)
+                )
+            self._fids.append((fcl.CollisionObject(shape, tf), fcl.CollisionObject(core, tf)))
         self.n_queries = 0
 
     def place(self, robots, ang: np.ndarray) -> None:
@@ -134,7 +138,7 @@ class FCLBackend:
         return best
 
     def rf_pair(self, p: int) -> tuple[float, np.ndarray, int]:
-        """Clearance of placed robot-fiducial row ``p``: ``(c, w, slot)``."""
+        """Clearance of placed robot-obstacle row ``p``: ``(c, w, slot)``."""
         m = self.model
         i, f = m.rf_pairs[p]
         best = None
@@ -142,7 +146,7 @@ class FCLBackend:
             a = self._caps.get((i, s))
             if a is None:
                 continue
-            c, w, _ = self._distance(a, self._fids[f], m.radius[i, s], m.fiducial_radius[f])
+            c, w, _ = self._distance(a, self._fids[f], m.radius[i, s], m.obstacle_radius[f])
             if best is None or c < best[0]:
                 best = (c, w, s)
         return best
@@ -175,7 +179,9 @@ class FCLBackend:
         on = m.online
         gri = -m._grad(n, wi, sub(i), si) * on[i, None]
         grj = m._grad(n, wj, sub(j), sj) * on[j, None]
-        fxy = m.fiducial_xy[m.rf_pairs[:, 1]]
+        # the obstacle's axis point nearest the robot's witness (its centre for a disc)
+        o = m.obstacle_seg[m.rf_pairs[:, 1]]
+        fxy = point_segment(wf, o[:, 0], o[:, 1])[2]
         df = np.linalg.norm(fxy - wf, axis=1)
         nf = (fxy - wf) / np.where(df > NORMAL_EPS, df, np.inf)[:, None]
         grf = -m._grad(nf, wf, sub(fi), sf) * on[fi, None]
@@ -189,7 +195,7 @@ _BACKENDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def fcl_backend(model: CollisionModel) -> FCLBackend:
-    """The model's :class:`FCLBackend` (sphere fiducials), built on first use and kept
+    """The model's :class:`FCLBackend` (sphere discs), built on first use and kept
     while the model lives (building one places an FCL object per capsule)."""
     backend = _BACKENDS.get(model)
     if backend is None:

@@ -6,8 +6,13 @@ Shapes (all in the focal plane, mm):
   ``beta_capsule[0]`` to ``beta_capsule[1]`` mm past the elbow, radius
   ``beta_capsule[2] + buffer``; where the layout defines one, the alpha arm is a
   capsule along the alpha axis measured from the base;
-- fiducials are discs (cylinders seen from above) of their layout radius;
-- the optional field boundary is the circle of radius ``field_radius``.
+- every static obstacle (fiducial, GFA, ...) is a set of capsules (a disc is a
+  capsule of zero length; :mod:`astrobot_mnf.layout.obstacles`), radii as given;
+- the optional field boundary is the circle of radius ``field_radius``: the one
+  shape robots must stay *inside*, so it is its own pair kind.
+
+Pairs come in three kinds: robot-robot (``rr``), robot-obstacle capsule (``rf``,
+f for fixed) and robot-boundary (``bd``).
 
 Offline robots are fixed obstacles: whatever the ``angles`` array holds for
 them, they are placed at their ``parked`` angles, and their gradients are zero.
@@ -24,9 +29,9 @@ import numpy as np
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf import numerics as nm
 from astrobot_mnf.collision.clearance import Clearances
-from astrobot_mnf.collision.segments import point_segment, segment_segment
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout.model import Layout
+from astrobot_mnf.segments import point_segment, segment_segment
 from astrobot_mnf.spatial import close_pairs, cross_pairs
 
 ALPHA_SLOT, BETA_SLOT = 0, 1
@@ -38,7 +43,7 @@ class CollisionMasks(NamedTuple):
     """Boolean masks of ``clearance < 0`` for one configuration."""
 
     rr: np.ndarray  #: (P,) robot-robot pairs in collision
-    rf: np.ndarray  #: (F,) robot-fiducial pairs in collision
+    rf: np.ndarray  #: (F,) robot-obstacle pairs in collision
     boundary: np.ndarray  #: (N,) robots crossing the field boundary (all False if none)
 
 
@@ -63,7 +68,7 @@ class CollisionModel:
         The focal plane.
     buffer : float
         Extra clearance (mm, >= 0) added to every robot capsule radius (the layout's
-        radii already include the instrument's own buffer). Fiducial radii are
+        radii already include the instrument's own buffer). Obstacle radii are
         taken as they are.
 
     Attributes
@@ -71,7 +76,12 @@ class CollisionModel:
     rr_pairs : ndarray of int, shape (P, 2)
         Robot index pairs ``i < j`` whose capsules can touch for some angles.
     rf_pairs : ndarray of int, shape (F, 2)
-        ``(robot index, fiducial index)`` pairs that can touch.
+        ``(robot index, obstacle capsule row)`` pairs that can touch; rows index
+        ``obstacle_seg`` (``Layout.obstacle_capsules``).
+    obstacle_seg : ndarray, shape (K, 2, 2)
+        Obstacle capsule axes ``[row, end, xy]`` (both ends equal for a disc).
+    obstacle_radius : ndarray, shape (K,)
+        Obstacle capsule radii (mm).
     radius : ndarray, shape (N, 2)
         Capsule radii (buffer included), columns alpha (nan if absent), beta.
     reach_alpha : ndarray, shape (N,)
@@ -101,7 +111,11 @@ class CollisionModel:
         self.radius = np.stack([arr.alpha_capsule[:, 2], arr.beta_capsule[:, 2]], axis=1) + buffer
         self.online = ~arr.offline
         self._all_online = bool(self.online.all())
-        self.fiducial_xy, self.fiducial_radius = layout.fiducial_arrays
+        caps = layout.obstacle_capsules
+        self.obstacle_seg, self.obstacle_radius = caps.seg, caps.radius
+        self.obstacle_owner = caps.owner
+        # rows with a real segment; discs keep the point-to-segment kernel
+        self.obstacle_long = np.any(caps.seg[:, 0] != caps.seg[:, 1], axis=1)
         self.field_radius = layout.field_radius
         bs = np.abs(arr.beta_capsule[:, :2]).max(1)
         self.reach_beta = bs + self.radius[:, BETA_SLOT]
@@ -124,14 +138,22 @@ class CollisionModel:
             rr = rr[np.lexsort((rr[:, 1], rr[:, 0]))]
         else:
             rr = np.zeros((0, 2), dtype=int)
-        if len(self.fiducial_radius):
-            rf = cross_pairs(base, self.fiducial_xy, rmax + float(self.fiducial_radius.max()))
-            d = np.linalg.norm(base[rf[:, 0]] - self.fiducial_xy[rf[:, 1]], axis=1)
-            rf = rf[d < reach[rf[:, 0]] + self.fiducial_radius[rf[:, 1]]]
+        if len(self.obstacle_radius):
+            o0, o1 = self.obstacle_seg[:, 0], self.obstacle_seg[:, 1]
+            half = nm.norm(o1 - o0) / 2
+            grow = float((self.obstacle_radius + half).max())
+            rf = cross_pairs(base, (o0 + o1) / 2, rmax + grow)
+            d = point_segment(base[rf[:, 0]], o0[rf[:, 1]], o1[rf[:, 1]])[0]
+            rf = rf[d < reach[rf[:, 0]] + self.obstacle_radius[rf[:, 1]]]
             rf = rf[np.lexsort((rf[:, 1], rf[:, 0]))]
         else:
             rf = np.zeros((0, 2), dtype=int)
         return rr.astype(np.intp), rf.astype(np.intp)
+
+    def obstacle_of(self, row: int):
+        """The layout :class:`~astrobot_mnf.layout.obstacles.Obstacle` that owns
+        obstacle capsule ``row`` (the second column of ``rf_pairs``)."""
+        return self.layout.obstacles[int(self.obstacle_owner[row])]
 
     # -- input ---------------------------------------------------------------
     def prepare(self, angles) -> np.ndarray:
@@ -200,19 +222,30 @@ class CollisionModel:
         return c, wi, wj, -self._grad(n, wi, gi, si[k]), self._grad(n, wj, gj, sj[k])
 
     def rf_eval(self, pairs: np.ndarray, gi: Geometry, gradients: bool = True):
-        """Robot-fiducial clearance of rows ``pairs`` (M,): ``(clearance, witness, grad)``."""
+        """Robot-obstacle clearance of rows ``pairs`` (M,): ``(clearance, witness, grad)``.
+
+        The witness is the nearest point on the robot's capsule axis.
+        """
         i, f = self.rf_pairs[pairs, 0], self.rf_pairs[pairs, 1]
         slots = np.array(self.slots)
-        fxy = self.fiducial_xy[f][:, None]
-        d, _, w = point_segment(fxy, gi.seg[:, slots, 0], gi.seg[:, slots, 1])
-        c = d - self.radius[i][:, slots] - self.fiducial_radius[f][:, None]
+        a0, a1 = gi.seg[:, slots, 0], gi.seg[:, slots, 1]
+        o0 = self.obstacle_seg[f, 0][:, None]
+        d, _, w = point_segment(o0, a0, a1)
+        v = np.broadcast_to(o0, w.shape)
+        long = self.obstacle_long[f]
+        if long.any():  # segment obstacles: the exact segment-segment distance
+            o1 = self.obstacle_seg[f, 1][:, None]
+            ds, ws, vs = segment_segment(a0[long], a1[long], o0[long], o1[long])
+            d, w, v = d.copy(), w.copy(), v.copy()
+            d[long], w[long], v[long] = ds, ws, vs
+        c = d - self.radius[i][:, slots] - self.obstacle_radius[f][:, None]
         c = np.where(np.isnan(c), np.inf, c)
         k = np.argmin(c, axis=1)
         row = np.arange(len(pairs))
-        c, d, w = c[row, k], d[row, k], w[row, k]
+        c, d, w, v = c[row, k], d[row, k], w[row, k], v[row, k]
         if not gradients:
             return c, w, None
-        n = (fxy[:, 0] - w) / np.where(d > NORMAL_EPS, d, np.inf)[:, None]
+        n = (v - w) / np.where(d > NORMAL_EPS, d, np.inf)[:, None]
         return c, w, -self._grad(n, w, gi, slots[k])
 
     def boundary_eval(self, idx: np.ndarray, g: Geometry, gradients: bool = True):

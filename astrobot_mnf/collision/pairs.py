@@ -31,7 +31,7 @@ def pair_clearances(
     bd_idx: np.ndarray,
     gradients: bool = False,
 ) -> PairClearances:
-    """Clearances of robot-robot rows ``rr_idx``, robot-fiducial rows ``rf_idx`` and
+    """Clearances of robot-robot rows ``rr_idx``, robot-obstacle rows ``rf_idx`` and
     boundary robots ``bd_idx`` at angles ``ang`` (N, 2), already ``model.prepare``-d.
 
     Gradients are w.r.t. each robot's own ``(alpha, beta)`` and are not zeroed for
@@ -102,7 +102,7 @@ def robots_in_collision(model: CollisionModel, angles: np.ndarray) -> np.ndarray
 
 
 class PairSet(NamedTuple):
-    """Rows of the pairs evaluated at one step: robot-robot, robot-fiducial, boundary."""
+    """Rows of the pairs evaluated at one step: robot-robot, robot-obstacle, boundary."""
 
     rr: np.ndarray
     rf: np.ndarray

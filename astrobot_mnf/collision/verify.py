@@ -6,7 +6,7 @@ than ``B_i = |da| * R_alpha_i + |db| * R_beta_i``, where ``R_alpha`` is the larg
 distance of a capsule surface point from the base and ``R_beta`` from the elbow
 (the point's speed is at most ``|alpha'| |p - base| + |beta'| |p - elbow|``).
 Clearance is 1-Lipschitz in each body's displacement, so over an interval of
-pair bound ``B = B_i + B_j`` (``B_i`` for a fiducial or the boundary) with end
+pair bound ``B = B_i + B_j`` (``B_i`` for an obstacle or the boundary) with end
 clearances ``c0, c1``::
 
     min clearance >= (c0 + c1 - B) / 2
@@ -43,9 +43,9 @@ class Collision(NamedTuple):
     """First collision of one pair."""
 
     step: int  #: sample index at or just before the contact
-    kind: str  #: 'robot-robot', 'robot-fiducial' or 'boundary'
+    kind: str  #: 'robot-robot', 'robot-obstacle' or 'boundary'
     robot: int  #: robot id
-    other: int | None  #: other robot id, fiducial id, or None for the boundary
+    other: int | None  #: other robot id, obstacle id, or None for the boundary
     clearance: float  #: clearance (mm) where the collision was detected (< 0 or contact)
     time: float  #: fractional step of the detection (``step <= time < step + 1``)
 
@@ -107,7 +107,7 @@ class _Kind:
 def _kinds(model: CollisionModel, use_bd: bool) -> list[_Kind]:
     kinds = [
         _Kind("robot-robot", model.rr_pairs[:, 0], model.rr_pairs[:, 1]),
-        _Kind("robot-fiducial", model.rf_pairs[:, 0], None),
+        _Kind("robot-obstacle", model.rf_pairs[:, 0], None),
     ]
     if use_bd:
         kinds.append(_Kind("boundary", np.arange(model.n_robots), None))
@@ -243,8 +243,8 @@ def _collision(model: CollisionModel, kind: _Kind, p: int, hit) -> Collision:
     ids = model.arrays.ids
     if kind.name == "robot-robot":
         other = int(ids[kind.rj[p]])
-    elif kind.name == "robot-fiducial":
-        other = int(model.layout.fiducials[model.rf_pairs[p, 1]].id)
+    elif kind.name == "robot-obstacle":
+        other = int(model.obstacle_of(model.rf_pairs[p, 1]).id)
     else:
         other = None
     return Collision(t, kind.name, int(ids[kind.ri[p]]), other, cval, time_)
@@ -327,7 +327,7 @@ class _Checker:
             ij = m.rr_pairs[p]
             self.fcl.place(ij, self._angles(time, ij))
             c = self.fcl.rr_pair(p)[0]
-        elif kind == "robot-fiducial":
+        elif kind == "robot-obstacle":
             i = m.rf_pairs[p, :1]
             self.fcl.place(i, self._angles(time, i))
             c = self.fcl.rf_pair(p)[0]

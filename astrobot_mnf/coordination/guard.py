@@ -3,7 +3,7 @@
 A step of robot i from ``q_old`` to ``q_new`` (joint-linear) moves each of its
 capsule-axis points by at most ``B_i = |da| R_alpha,i + |db| R_beta,i``. For a pair
 with end clearances ``c0`` and ``c1`` the clearance during the step is at least
-``(c0 + c1 - B_i - B_j) / 2`` (for a fiducial or the boundary, ``B_j = 0``). The
+``(c0 + c1 - B_i - B_j) / 2`` (for an obstacle or the boundary, ``B_j = 0``). The
 guard accepts a set of moves only when every pair involving a moving robot has
 ``c1 > m`` and ``c0 + c1 - B > 2 m`` with ``m = min(margin, c0 / 4) > 0``, so the
 executed trajectory is collision-free by construction, and ``verify`` certifies it

@@ -52,7 +52,7 @@ def compiled_guard_step(model, q_old, q_prop, moving, reach, cache, margin, fall
     return _guard_step(
         q_old, q_prop, np.asarray(moving, dtype=bool), reach, cache.rr, cache.rf, cache.bd,
         float(margin), fallbacks, ka.orientation, ka.base, ka.alpha_len, ka.span, ka.radius,
-        ka.rr_pairs, ka.rf_pairs, ka.fiducial_xy, ka.fiducial_radius, ka.use_alpha,
+        ka.rr_pairs, ka.rf_pairs, ka.obstacle_seg, ka.obstacle_radius, ka.use_alpha,
         ka.field_radius,
     )  # fmt: skip
 
@@ -149,7 +149,7 @@ def _skip_still(level, bump, q_old, step, fb, stay):
 @jit
 def _settle(
     level, dirty, q_old, step, fb, reach, rr_all, rf_all, bd_near, c_rr, c_rf, c_bd, margin,
-    ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
+    ori, base, alen, span, radius, rr_pairs, rf_pairs, oseg, orad, use_alpha, field_r,
 ):  # fmt: skip
     n, n_lv = q_old.shape[0], fb.shape[0]
     stay = n_lv - 1
@@ -173,7 +173,7 @@ def _settle(
             bd_sel,
         )  # fmt: skip
         _eval_rows(
-            ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
+            ori, base, alen, span, radius, rr_pairs, rf_pairs, oseg, orad, use_alpha, field_r,
             q_try, rr_sel[:kr], rf_sel[:kf], bd_sel[:kb], False, c1_rr[:kr], no_grad, no_grad,
             c1_rf[:kf], no_grad, c1_bd[:kb], no_grad,
         )  # fmt: skip
@@ -216,7 +216,7 @@ def _settle(
 @jit
 def _guard_step(
     q_old, q_prop, moving, reach, c_rr, c_rf, c_bd, margin, fb,
-    ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha, field_r,
+    ori, base, alen, span, radius, rr_pairs, rf_pairs, oseg, orad, use_alpha, field_r,
 ):  # fmt: skip
     n, n_lv = q_old.shape[0], fb.shape[0]
     stay = n_lv - 1
@@ -237,7 +237,7 @@ def _guard_step(
     if near:
         level = _settle(
             level, moving, q_old, step, fb, reach, rr_all, rf_all, bd_near, c_rr, c_rf, c_bd,
-            margin, ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad, use_alpha,
+            margin, ori, base, alen, span, radius, rr_pairs, rf_pairs, oseg, orad, use_alpha,
             field_r,
         )  # fmt: skip
         for _ in range(2):
@@ -261,7 +261,7 @@ def _guard_step(
                     start[a] = 0
             level = _settle(
                 start, chosen, q_old, step, fb, reach, rr_all, rf_all, bd_near, c_rr, c_rf,
-                c_bd, margin, ori, base, alen, span, radius, rr_pairs, rf_pairs, fxy, frad,
+                c_bd, margin, ori, base, alen, span, radius, rr_pairs, rf_pairs, oseg, orad,
                 use_alpha, field_r,
             )  # fmt: skip
     q_new = np.empty((n, 2))

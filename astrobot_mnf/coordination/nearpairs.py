@@ -15,7 +15,7 @@ import numpy as np
 
 
 def near_pairs(model, moving, step, reach, cache, margin):
-    """Rows of the robot-robot and robot-fiducial pairs, and the boundary robots, near enough
+    """Rows of the robot-robot and robot-obstacle pairs, and the boundary robots, near enough
     to need checking.
 
     Parameters

@@ -10,12 +10,12 @@ from astrobot_mnf.layout.hexgrid import (
     preset_layout,
 )
 from astrobot_mnf.layout.io import layout_from_dict, layout_to_dict, load_layout, save_layout
-from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot, RobotArrays
+from astrobot_mnf.layout.model import Capsule, Layout, Obstacle, Robot, RobotArrays
 from astrobot_mnf.layout.presets import DEFAULT_LAYOUT, bundled_layout_path, bundled_layouts
 
 __all__ = [
     "Capsule",
-    "Fiducial",
+    "Obstacle",
     "Layout",
     "Robot",
     "RobotArrays",

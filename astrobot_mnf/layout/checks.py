@@ -1,8 +1,8 @@
-"""Is the start of every field collision-free? Folded robots, offline robots, fiducials.
+"""Is the start of every field collision-free? Folded robots, offline robots, obstacles.
 
 A layout is only usable if, with the collision buffer of the run, no two robots
 collide in the configuration every field starts from (online robots folded,
-offline robots at their parked angles), no robot touches a fiducial there and no
+offline robots at their parked angles), no robot touches an obstacle there and no
 robot crosses the field boundary. Such a layout would "plan" with collisions at
 step 0 and report them as a result; it is bad input instead, named here pair by
 pair. ``layout hex`` and every command that reads a layout call :func:`check_start`.
@@ -26,12 +26,12 @@ class StartCollision:
 
     Attributes
     ----------
-    kind : {"robot", "fiducial", "boundary"}
+    kind : {"robot", "obstacle", "boundary"}
         What robot ``robot`` touches.
     robot : int
         Robot id.
     other : int or None
-        The other robot's id, the fiducial id, or ``None`` for the boundary.
+        The other robot's id, the obstacle id, or ``None`` for the boundary.
     clearance : float
         Signed clearance (mm, buffer included); negative.
     """
@@ -68,7 +68,6 @@ def start_collisions(layout_or_model, buffer: float = 0.0) -> list[StartCollisio
     """
     model = _model(layout_or_model, buffer)
     ids = model.arrays.ids
-    fid_ids = [f.id for f in model.layout.fiducials]
     c = model.clearances(model.arrays.parked, gradients=False)
     out = []
     for p in np.flatnonzero(c.rr < 0):
@@ -76,7 +75,8 @@ def start_collisions(layout_or_model, buffer: float = 0.0) -> list[StartCollisio
         out.append(StartCollision("robot", int(ids[i]), int(ids[j]), float(c.rr[p])))
     for p in np.flatnonzero(c.rf < 0):
         i, f = model.rf_pairs[p]
-        out.append(StartCollision("fiducial", int(ids[i]), int(fid_ids[f]), float(c.rf[p])))
+        other = int(model.obstacle_of(f).id)
+        out.append(StartCollision("obstacle", int(ids[i]), other, float(c.rf[p])))
     if c.boundary is not None:
         for i in np.flatnonzero(c.boundary < 0):
             out.append(StartCollision("boundary", int(ids[i]), None, float(c.boundary[i])))
@@ -95,8 +95,9 @@ def describe(model, col: StartCollision) -> str:
     a = f"{col.robot} ({_pose(model, col.robot)})"
     if col.kind == "robot":
         return f"robots {a} and {col.other} ({_pose(model, col.other)}) overlap {depth}"
-    if col.kind == "fiducial":
-        return f"robot {a} overlaps fiducial {col.other} {depth}"
+    if col.kind == "obstacle":
+        kind = next(o.kind for o in model.layout.obstacles if o.id == col.other)
+        return f"robot {a} overlaps {kind} {col.other} {depth}"
     return f"robot {a} crosses the field boundary (radius {model.field_radius:g} mm) {depth}"
 
 

@@ -16,7 +16,7 @@ import numpy as np
 from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout.checks import check_start
-from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot, min_base_distance
+from astrobot_mnf.layout.model import Capsule, Layout, Obstacle, Robot, min_base_distance
 
 
 @dataclass(frozen=True)
@@ -225,7 +225,7 @@ def generate_hex(spec: HexSpec, name: str = "", description: str = "") -> Layout
         if not k:
             continue
         if f:
-            fiducials.append(Fiducial(id=len(fiducials), x=x, y=y, radius=geom.fiducial_radius))
+            fiducials.append(Obstacle.disc(len(fiducials), x, y, geom.fiducial_radius))
         else:
             robots.append(geom.to_robot(len(robots), x, y, hole=f"q{q}r{r}"))
     if spec.outer_fiducials:
@@ -235,7 +235,7 @@ def generate_hex(spec: HexSpec, name: str = "", description: str = "") -> Layout
         )
         outer = outer[ring == rings + 1][:: spec.outer_fiducials]
         for x, y in axial_to_xy(outer, spec.pitch, spec.rotation).tolist():
-            fiducials.append(Fiducial(id=len(fiducials), x=x, y=y, radius=geom.fiducial_radius))
+            fiducials.append(Obstacle.disc(len(fiducials), x, y, geom.fiducial_radius))
     if not robots:
         raise InputError("the grid parameters leave no robot")
     field_radius = None
@@ -243,7 +243,7 @@ def generate_hex(spec: HexSpec, name: str = "", description: str = "") -> Layout
         field_radius = spec.clip_radius + geom.alpha_len + geom.beta_len
     layout = Layout(
         robots=tuple(robots),
-        fiducials=tuple(fiducials),
+        obstacles=tuple(fiducials),
         field_radius=field_radius,
         name=name,
         description=description,

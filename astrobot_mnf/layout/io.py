@@ -14,7 +14,8 @@ from typing import Any
 
 from astrobot_mnf.atomic import write_text_atomic
 from astrobot_mnf.errors import InputError, LayoutError
-from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot
+from astrobot_mnf.layout.model import Capsule, Layout, Robot
+from astrobot_mnf.layout.obstacles import obstacle_from_json
 from astrobot_mnf.validation import parse_json, read_text
 
 FORMAT = "astrobot-mnf-layout"
@@ -31,6 +32,7 @@ _TOP_KEYS = {
     "field_radius",
     "robot_defaults",
     "robots",
+    "obstacles",
     "fiducials",
 }
 _ROBOT_KEYS = {
@@ -63,7 +65,6 @@ _REQUIRED_ROBOT = (
     "beta_collision",
 )
 _CAPSULE_KEYS = {"start", "end", "radius"}
-_FIDUCIAL_KEYS = {"id", "x", "y", "radius"}
 _OPTIONAL_DEFAULTS: dict[str, Any] = {
     "orientation": 0.0,
     "alpha_collision": None,
@@ -141,15 +142,18 @@ def layout_from_dict(doc: Any) -> Layout:
     memo: dict = {}  # values taken from robot_defaults, read once for all robots
     robots = [_robot(entry, defaults, f"$.robots[{k}]", memo) for k, entry in enumerate(robots_raw)]
 
-    fid_raw = doc.get("fiducials", [])
-    if not isinstance(fid_raw, list):
-        raise LayoutError(f"$.fiducials: expected a list, got {_kind(fid_raw)}")
-    fiducials = [_fiducial(entry, f"$.fiducials[{k}]") for k, entry in enumerate(fid_raw)]
+    obstacles = []
+    # "fiducials" is the name older files use for the same list (discs without a kind)
+    for key in ("obstacles", "fiducials"):
+        raw = doc.get(key, [])
+        if not isinstance(raw, list):
+            raise LayoutError(f"$.{key}: expected a list, got {_kind(raw)}")
+        obstacles += [obstacle_from_json(e, f"$.{key}[{k}]") for k, e in enumerate(raw)]
 
     try:
         return Layout(
             robots=tuple(robots),
-            fiducials=tuple(fiducials),
+            obstacles=tuple(obstacles),
             field_radius=field_radius,
             name=name or "",
             description=description or "",
@@ -272,23 +276,6 @@ def _capsule(raw: Any, path: str) -> Capsule:
         raise LayoutError(f"{path}.{exc.detail}") from None
 
 
-def _fiducial(raw: Any, path: str) -> Fiducial:
-    if not isinstance(raw, dict):
-        raise LayoutError(f"{path}: expected an object, got {_kind(raw)}")
-    _unknown(raw, _FIDUCIAL_KEYS, path)
-    for key in ("id", "x", "y", "radius"):
-        if key not in raw:
-            raise LayoutError(f"{path}.{key}: missing")
-    fid = raw["id"]
-    if isinstance(fid, bool) or not isinstance(fid, int):
-        raise LayoutError(f"{path}.id: expected an integer, got {fid!r}")
-    vals = {k: _num(raw[k], f"{path}.{k}") for k in ("x", "y", "radius")}
-    try:
-        return Fiducial(id=fid, **vals)
-    except LayoutError as exc:
-        raise LayoutError(f"{path}.{exc.detail}") from None
-
-
 def layout_to_dict(layout: Layout) -> dict:
     """Serialise a layout to a version-1 JSON document.
 
@@ -319,8 +306,10 @@ def layout_to_dict(layout: Layout) -> dict:
         if not (k in _OPTIONAL_DEFAULTS and v == _OPTIONAL_DEFAULTS[k])
     }
     doc["robots"] = entries
-    doc["fiducials"] = [
-        {"id": f.id, "x": _r(f.x), "y": _r(f.y), "radius": f.radius} for f in layout.fiducials
+    # positions to 1e-6 mm as for robots; radii as given
+    doc["obstacles"] = [
+        {k: _r(v) if isinstance(v, float) and k != "radius" else v for k, v in o.to_json().items()}
+        for o in layout.obstacles
     ]
     return doc
 

@@ -1,4 +1,4 @@
-"""Immutable, validated description of a focal plane: robots, fiducials, boundary.
+"""Immutable, validated description of a focal plane: robots, obstacles, boundary.
 
 All lengths are in millimetres and all angles in **radians** inside this module;
 the JSON format (``astrobot_mnf.layout.io``) stores degrees and converts at the
@@ -29,8 +29,12 @@ import numpy as np
 
 from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import LayoutError
-from astrobot_mnf.layout.parts import TWO_PI, Capsule, Fiducial, Robot, _finite  # noqa: F401
+from astrobot_mnf.layout.obstacles import CapsuleTable, Obstacle
+from astrobot_mnf.layout.parts import TWO_PI, Capsule, Robot, _finite  # noqa: F401
+from astrobot_mnf.segments import point_segment
 from astrobot_mnf.spatial import close_pairs, cross_pairs, nearest_distance
+
+__all__ = ["Capsule", "Layout", "Obstacle", "Robot", "RobotArrays", "min_base_distance"]
 
 
 @dataclass(frozen=True)
@@ -69,8 +73,9 @@ class Layout:
     ----------
     robots : tuple of Robot
         At least one robot; ids unique; bases may not overlap.
-    fiducials : tuple of Fiducial
-        Fixed disc obstacles; ids unique.
+    obstacles : tuple of Obstacle
+        Fixed obstacles (fiducials, GFA cameras, ...; see
+        :mod:`astrobot_mnf.layout.obstacles`); ids unique.
     field_radius : float or None
         Radius (mm) of the circular field boundary around the origin, if any.
     name, description : str
@@ -83,13 +88,14 @@ class Layout:
     Two robot bases *overlap* when they are closer than the sum of their alpha arms
     (:func:`min_base_distance`: the alpha arm turns inside the robot body, so no
     real plate can have that); ``layout hex`` applies the same rule to its pitch. A
-    robot base overlaps a fiducial when it lies within the fiducial radius plus the
-    robot's alpha length. Whether the folded robots collide (which depends on the
-    collision buffer of a run) is checked by :mod:`astrobot_mnf.layout.checks`.
+    robot base overlaps an obstacle when it lies within one of the obstacle's
+    capsules grown by the robot's alpha length. Whether the folded robots collide
+    (which depends on the collision buffer of a run) is checked by
+    :mod:`astrobot_mnf.layout.checks`.
     """
 
     robots: tuple[Robot, ...]
-    fiducials: tuple[Fiducial, ...] = ()
+    obstacles: tuple[Obstacle, ...] = ()
     field_radius: float | None = None
     name: str = ""
     description: str = ""
@@ -98,7 +104,7 @@ class Layout:
 
     def __post_init__(self):
         object.__setattr__(self, "robots", tuple(self.robots))
-        object.__setattr__(self, "fiducials", tuple(self.fiducials))
+        object.__setattr__(self, "obstacles", tuple(self.obstacles))
         if not self.robots:
             raise LayoutError("robots: the layout has no robots")
         if self.field_radius is not None:
@@ -116,10 +122,12 @@ class Layout:
             index[int(r.id)] = k
         object.__setattr__(self, "_index", index)
         seen: set[int] = set()
-        for k, f in enumerate(self.fiducials):
-            if f.id in seen:
-                raise LayoutError(f"fiducials[{k}].id: duplicate fiducial id {f.id}")
-            seen.add(f.id)
+        for k, o in enumerate(self.obstacles):
+            if not isinstance(o, Obstacle):
+                raise LayoutError(f"obstacles[{k}]: expected an Obstacle, got {type(o).__name__}")
+            if o.id in seen:
+                raise LayoutError(f"obstacles[{k}].id: duplicate obstacle id {o.id}")
+            seen.add(o.id)
         self._check_overlaps()
 
     def _check_overlaps(self):
@@ -135,16 +143,17 @@ class Layout:
                         f"robot {arr.ids[i]} at distance {d:.4g} mm (bases need at least "
                         f"{need:.4g} mm, the sum of their alpha arms)"
                     )
-        if self.fiducials:
-            fxy = np.array([(f.x, f.y) for f in self.fiducials])
-            frad = np.array([f.radius for f in self.fiducials])
-            reach = float(frad.max() + arr.alpha_len.max())
-            for i, k in cross_pairs(arr.base, fxy, reach).tolist():
-                d = float(nm.hypot(*(arr.base[i] - fxy[k])))
-                if d < frad[k] + arr.alpha_len[i]:
+        caps = self.obstacle_capsules
+        if len(caps.radius):
+            mid = caps.seg.mean(axis=1)
+            half = nm.norm(caps.seg[:, 1] - caps.seg[:, 0]) / 2
+            reach = float((caps.radius + half).max() + arr.alpha_len.max())
+            for i, k in cross_pairs(arr.base, mid, reach).tolist():
+                d = float(point_segment(arr.base[i], caps.seg[k, 0], caps.seg[k, 1])[0])
+                if d < caps.radius[k] + arr.alpha_len[i]:
+                    o = self.obstacles[caps.owner[k]]
                     raise LayoutError(
-                        f"robots[{i}]: base overlaps fiducial {self.fiducials[k].id} "
-                        f"at distance {d:.4g} mm"
+                        f"robots[{i}]: base overlaps {o.kind} {o.id} at distance {d:.4g} mm"
                     )
 
     # -- lookup --------------------------------------------------------------
@@ -193,11 +202,15 @@ class Layout:
         )
 
     @cached_property
-    def fiducial_arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """Fiducial centres ``(M, 2)`` and radii ``(M,)`` as arrays."""
-        xy = np.array([(f.x, f.y) for f in self.fiducials], dtype=float).reshape(-1, 2)
-        rad = np.array([f.radius for f in self.fiducials], dtype=float)
-        return xy, rad
+    def obstacle_capsules(self) -> CapsuleTable:
+        """Every obstacle capsule as arrays (computed once)."""
+        return CapsuleTable.of(self.obstacles)
+
+    @property
+    def obstacle_kinds(self) -> dict[str, int]:
+        """Number of obstacles of each kind (``{"fiducial": 60, "gfa": 6}``), sorted."""
+        kinds = [o.kind for o in self.obstacles]
+        return {k: kinds.count(k) for k in sorted(set(kinds))}
 
     @cached_property
     def fiber_names(self) -> tuple[str, ...]:

@@ -1,4 +1,4 @@
-"""The parts of a layout: robots (arms, limits, capsules, fibers) and fiducials.
+"""The parts of a robot: arms, joint limits, collision capsules, fibers.
 
 Frozen, validated dataclasses; angles in radians, lengths in millimetres (see
 ``astrobot_mnf.layout.model`` for the conventions). :class:`~astrobot_mnf.layout.model.Layout`
@@ -148,33 +148,6 @@ class Robot:
         if self.alpha_collision is not None:
             r = max(r, self.alpha_collision.end + self.alpha_collision.radius)
         return r
-
-
-@dataclass(frozen=True)
-class Fiducial:
-    """A fixed fiducial fiber: a disc (cylinder) obstacle in the focal plane.
-
-    Parameters
-    ----------
-    id : int
-        Unique fiducial id.
-    x, y : float
-        Centre (mm).
-    radius : float
-        Collision radius (mm), buffer included.
-    """
-
-    id: int
-    x: float
-    y: float
-    radius: float
-
-    def __post_init__(self):
-        _id(self.id)
-        for name in ("x", "y", "radius"):
-            _finite(getattr(self, name), name)
-        if self.radius <= 0:
-            raise LayoutError(f"radius: must be > 0, got {self.radius!r}")
 
 
 def _id(value) -> None:

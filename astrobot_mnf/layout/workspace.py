@@ -66,12 +66,12 @@ def field_region(layout: Layout):
     """The region coverage is measured over.
 
     The field-boundary disc when the layout has a ``field_radius``; otherwise the
-    convex hull of all robot and fiducial positions (the populated plate).
+    convex hull of all robot bases and obstacle axes (the populated plate).
     """
     if layout.field_radius is not None:
         return shapely.buffer(shapely.Point(0.0, 0.0), layout.field_radius, quad_segs=64)
     pts = layout.arrays.base
-    fxy, _ = layout.fiducial_arrays
+    fxy = layout.obstacle_capsules.seg.reshape(-1, 2)
     if len(fxy):
         pts = np.vstack([pts, fxy])
     return shapely.convex_hull(shapely.multipoints(pts))

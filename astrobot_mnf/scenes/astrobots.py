@@ -1,7 +1,7 @@
 """``AstrobotScene``: two-arm robots in joint space, seen through the scene interface.
 
 Each agent's configuration is its ``(alpha, beta)`` in radians; its "distance" to a
-neighbour or a fiducial is the arm-capsule clearance from the collision engine,
+neighbour or a fixed obstacle is the arm-capsule clearance from the collision engine,
 divided by ``length_scale`` (mm) so that the potentials see a dimensionless number;
 the gradient is the clearance gradient w.r.t. the robot's own joints (mm/rad,
 divided by the same scale). The field boundary, when the layout has one, is one

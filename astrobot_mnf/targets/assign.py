@@ -24,7 +24,7 @@ REASONS = {
     "no_fiber": "the target names a fiber the robot does not carry",
     "unreachable": "the fiber position lies outside the robot's patrol annulus",
     "outside_limits": "no elbow branch within the joint limits reaches it",
-    "collides_fiducial": "the robot at its target touches a fiducial",
+    "collides_obstacle": "the robot at its target touches a fixed obstacle (fiducial, GFA, ...)",
     "collides_boundary": "the robot at its target crosses the field boundary",
     "collides_robot": "the robot at its target touches another robot at its target or fold",
 }
@@ -95,7 +95,7 @@ def assign_targets(model: CollisionModel, targets: Targets) -> Assignment:
     (x/y targets: inverse kinematics on the branch the joint limits allow),
     joint limits (angle targets), then collisions of the whole field at its
     targets (robots without a target stand at their fold). Colliding targets are
-    dropped one at a time — fiducial and boundary collisions first, then for
+    dropped one at a time — obstacle and boundary collisions first, then for
     each colliding robot pair the robot with the larger id — until the field is
     collision-free, so that the kept targets can all be reached at once.
 
@@ -186,7 +186,6 @@ def _resolve(arr, targets, rows, slots, angles, has, problems, layout):
 
 def _drop_colliding(model: CollisionModel, angles, has, problems) -> None:
     ids = model.arrays.ids
-    fid_ids = [f.id for f in model.layout.fiducials]
     while has.any():
         c = model.clearances(angles, gradients=False)
         bad_rf = np.flatnonzero(c.rf < 0)
@@ -194,11 +193,12 @@ def _drop_colliding(model: CollisionModel, angles, has, problems) -> None:
         if bad_rf.size:
             for p in bad_rf:
                 i, f = model.rf_pairs[p]
+                o = model.obstacle_of(f)
                 if has[i]:
                     has[i] = False
                     angles[i] = model.arrays.parked[i]
                     problems.append(
-                        TargetProblem(int(ids[i]), "collides_fiducial", f"fiducial {fid_ids[f]}")
+                        TargetProblem(int(ids[i]), "collides_obstacle", f"{o.kind} {o.id}")
                     )
             continue
         if c.boundary is not None and np.any((c.boundary < 0) & has):

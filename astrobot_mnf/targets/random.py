@@ -21,7 +21,7 @@ def random_targets(
     Each online robot (a ``fraction`` of them, chosen at random) gets a fiber
     position drawn uniformly over the area of its patrol annulus (radius with
     density proportional to r, angle uniform) on the elbow branch its joint limits
-    allow. Robots whose targets collide — with each other, fiducials or the field
+    allow. Robots whose targets collide — with each other, fixed obstacles or the field
     boundary — draw again, all of them at once, until the field is clean; a robot
     still colliding after ``max_rounds`` draws gets no target.
 

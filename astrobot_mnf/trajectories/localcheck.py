@@ -4,7 +4,7 @@ The shortcut search (:mod:`astrobot_mnf.trajectories.shortcut`) tries many chang
 one robot at a time. Re-running :func:`astrobot_mnf.collision.verify` on the whole
 field for each try would be wasteful: only the pairs that involve the changed robot
 can change. :class:`LocalCheck` measures exactly those pairs (its robot-robot
-neighbours, its fiducials, the boundary), at all changed samples at once with the
+neighbours, its obstacles, the boundary), at all changed samples at once with the
 model's vectorized numpy clearances (which agree with FCL to 1e-9 mm), and certifies
 the motion between samples with the same Lipschitz bound as ``verify``: over an
 interval whose pair motion bound is ``B``, the clearance stays above
@@ -63,7 +63,7 @@ class LocalCheck:
 
     def _eval(self, i: int, cols: np.ndarray, ai: np.ndarray, ao: np.ndarray) -> np.ndarray:
         """Clearances of entries ``cols`` (M,) with robot ``i`` at ``ai`` (M, 2) and the
-        rr partner at ``ao`` (M, 2) (ignored for fiducial and boundary columns)."""
+        rr partner at ``ao`` (M, 2) (ignored for obstacle and boundary columns)."""
         m, n_rr, n_rf = self.model, len(self.rr), len(self.rf)
         self.n_checks += 1
         out = np.empty(len(cols))

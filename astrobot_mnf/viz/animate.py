@@ -1,7 +1,7 @@
 """Animate a planned field: GIF, self-contained HTML, or MP4 (with ffmpeg).
 
 Robots (beta-arm capsules drawn at their true width, alpha arms thin), fibers,
-targets and fiducials move through the plan; robots that miss their target are
+targets and obstacles move through the plan; robots that miss their target are
 red, robots without a target grey; a time stamp counts the motion. Figures are
 built with :class:`matplotlib.figure.Figure` on an Agg canvas, never through
 pyplot, so the caller's matplotlib state is untouched.
@@ -24,12 +24,11 @@ from matplotlib import rc_context
 from matplotlib.animation import FFMpegWriter, HTMLWriter, PillowWriter
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.patches import PathPatch
-from matplotlib.path import Path as MplPath
 from PIL import Image
 
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.viz.field import draw_obstacles
 
 #: Written into every GIF (comment) and HTML page (generator) this module makes, so that
 #: ``--animate`` replaces its own earlier output without ``--force`` and nothing else.
@@ -150,7 +149,7 @@ class _Scene:
         ax.set_aspect("equal")
         ax.set_axis_off()
         _, rmax = kin.patrol_radii(arr)
-        xy = np.vstack([arr.base, layout.fiducial_arrays[0]])
+        xy = np.vstack([arr.base, layout.obstacle_capsules.seg.reshape(-1, 2)])
         pad = float(rmax.max()) + 3.0
         lo, hi = xy.min(0) - pad, xy.max(0) + pad
         half = float((hi - lo).max()) / 2
@@ -161,13 +160,7 @@ class _Scene:
         has = np.asarray(outcome.has_target, bool)
         failed = has & ~np.asarray(outcome.reached, bool)
         colors = np.where(failed, _FAILED, np.where(has, _REACHED, _IDLE))
-        fxy, frad = layout.fiducial_arrays
-        if len(frad):
-            # one compound path: a collection of 750 discs costs ~10x more to draw
-            discs = MplPath.make_compound_path(
-                *(MplPath.circle(c, r) for c, r in zip(fxy, frad, strict=True))
-            )
-            ax.add_patch(PathPatch(discs, facecolor="tab:orange", edgecolor="none"))
+        draw_obstacles(ax, layout)
         tgt = kin.fiber(arr, np.asarray(outcome.target_angles, float))
         ax.plot(*tgt[has & ~failed].T, "x", color="tab:green", ms=3, mew=0.8, ls="none")
         ax.plot(*tgt[failed].T, "o", mfc="none", color=_FAILED, ms=7, mew=1.2, ls="none")

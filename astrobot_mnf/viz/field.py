@@ -5,10 +5,41 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle
+from matplotlib.patches import Circle, PathPatch
+from matplotlib.path import Path as MplPath
 
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.layout.model import Layout
+
+
+def obstacle_path(layout: Layout) -> MplPath | None:
+    """Every obstacle capsule of ``layout`` as one compound path (``None`` if none).
+
+    One path draws many times faster than a collection of hundreds of patches.
+    """
+    caps = layout.obstacle_capsules
+    parts = []
+    for (p0, p1), r in zip(caps.seg, caps.radius, strict=True):
+        d = p1 - p0
+        length = float(np.hypot(*d))
+        if length == 0:
+            parts.append(MplPath.circle(p0, r))
+            continue
+        # a stadium: two half circles joined along the segment
+        start = np.arctan2(d[1], d[0]) + np.pi / 2
+        t = start + np.linspace(0.0, np.pi, 17)
+        ring = np.concatenate(
+            [p0 + r * np.c_[np.cos(t), np.sin(t)], p1 - r * np.c_[np.cos(t), np.sin(t)]]
+        )
+        parts.append(MplPath(np.vstack([ring, ring[:1]]), closed=True))
+    return MplPath.make_compound_path(*parts) if parts else None
+
+
+def draw_obstacles(ax, layout: Layout, color="tab:orange", **kw) -> None:
+    """Fill every obstacle of ``layout`` on ``ax``."""
+    path = obstacle_path(layout)
+    if path is not None:
+        ax.add_patch(PathPatch(path, facecolor=color, edgecolor="none", **kw))
 
 
 def draw_arms(ax, layout: Layout, angles: np.ndarray, color="0.3", lw=None, robots=None):
@@ -46,9 +77,7 @@ def field_figure(layout: Layout, result, path_png: str, title: str = "") -> None
     rmin, rmax = kin.patrol_radii(arr)
     for (x, y), r in zip(arr.base, rmax, strict=True):
         ax.add_patch(Circle((x, y), r, fill=False, lw=0.2, color="0.85"))
-    fxy, frad = layout.fiducial_arrays
-    for (x, y), r in zip(fxy, frad, strict=True):
-        ax.add_patch(Circle((x, y), r, color="tab:orange", lw=0))
+    draw_obstacles(ax, layout)
     fib = np.stack(
         [kin.fiber(arr, q) for q in result.paths[:: max(1, len(result.paths) // 200)]], axis=0
     )

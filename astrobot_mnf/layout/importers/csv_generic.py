@@ -35,7 +35,7 @@ from pathlib import Path
 
 from astrobot_mnf.errors import LayoutError
 from astrobot_mnf.layout.importers.table import Row, Table, read_table
-from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot
+from astrobot_mnf.layout.model import Capsule, Layout, Obstacle, Robot
 
 _REQUIRED = ("id", "x", "y", "alpha_len", "beta_len")
 _OPTIONAL = {
@@ -103,7 +103,7 @@ def import_csv(
     try:
         return Layout(
             robots=tuple(out),
-            fiducials=tuple(fids),
+            obstacles=tuple(fids),
             field_radius=field_radius,
             name=name,
             description=description,
@@ -192,7 +192,7 @@ def _robot(row: Row, fiber_names: list[str], beta_fallback) -> Robot:
         raise LayoutError(f"line {row.line}: {exc.detail}", row.source) from None
 
 
-def _fiducials(table: Table, radius: float | None) -> list[Fiducial]:
+def _fiducials(table: Table, radius: float | None) -> list[Obstacle]:
     table.require("id", "x", "y")
     for col in table.columns:
         if col not in ("", "id", "x", "y", "radius"):
@@ -205,7 +205,7 @@ def _fiducials(table: Table, radius: float | None) -> list[Fiducial]:
             )
         r = row.num("radius", radius)
         try:
-            out.append(Fiducial(id=row.integer("id"), x=row.num("x"), y=row.num("y"), radius=r))
+            out.append(Obstacle.disc(row.integer("id"), row.num("x"), row.num("y"), r))
         except LayoutError as exc:
             raise LayoutError(f"line {row.line}: {exc.detail}", row.source) from None
     return out

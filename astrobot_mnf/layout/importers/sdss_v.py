@@ -36,8 +36,8 @@ Beta capsule from the beta axis to ``BETA_LEN - (sqrt(b^2 + (0.6/2)^2) - 0.55)``
 (``BETA_LEN`` = 16.2 mm, coordio; ``b`` = collision buffer 2 mm, the capsule radius;
 0.6 mm flat tip, 0.55 mm "corner protection"): 14.7276 mm. Fiducials: 3 mm (the
 buffer ``_load_from_tables`` gives them). The six GFA cameras (segments hard-coded
-in ``_load_from_tables``, buffer 3 mm) become chains of fiducial discs that cover
-their capsules (see :func:`gfa_discs`). The alpha arm is not a collision shape.
+in ``_load_from_tables``, buffer 3 mm) become segment obstacles of that radius
+(see :func:`gfa_obstacles`). The alpha arm is not a collision shape.
 """
 
 from __future__ import annotations
@@ -50,7 +50,7 @@ import numpy as np
 from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import LayoutError
 from astrobot_mnf.layout.importers.table import Row, Table, read_table
-from astrobot_mnf.layout.model import Capsule, Fiducial, Layout, Robot
+from astrobot_mnf.layout.model import Capsule, Layout, Obstacle, Robot
 
 #: coordio.defaults.BETA_LEN: beta axis to the flat top edge of the beta arm (mm).
 BETA_LEN = 16.2
@@ -92,23 +92,16 @@ def collision_end(buffer: float = ROBOT_BUFFER) -> float:
     return BETA_LEN - (float(nm.hypot(buffer, TIP_FLAT / 2)) - CORNER_PROTECTION)
 
 
-def gfa_discs(radius: float = GFA_BUFFER, spacing: float = 1.0) -> list[Fiducial]:
-    """The GFA capsules as chains of discs (our obstacles are discs).
+def gfa_obstacles(radius: float = GFA_BUFFER) -> list[Obstacle]:
+    """kaiju's six GFA collision segments as segment obstacles of ``radius`` (mm).
 
-    Disc centres lie on each segment at most ``spacing`` apart, with radius
-    ``sqrt(radius^2 + (spacing/2)^2)``: the union covers the capsule and exceeds it
-    by at most that minus ``radius`` (0.041 mm for 3 mm and 1 mm). GFA ``g``'s
-    disc ``k`` has id ``1000 (g + 1) + k``.
+    GFA ``g`` (0-5, in :data:`GFA_SEGMENTS` order) has id ``1000 (g + 1)`` and kind
+    ``gfa``.
     """
-    r = float(nm.hypot(radius, spacing / 2))
-    out = []
-    for g, (p0, p1) in enumerate(GFA_SEGMENTS):
-        p0, p1 = np.asarray(p0), np.asarray(p1)
-        n = int(math.ceil(float(nm.hypot(*(p1 - p0))) / spacing)) + 1
-        for k, t in enumerate(np.linspace(0.0, 1.0, n)):
-            x, y = p0 + t * (p1 - p0)
-            out.append(Fiducial(id=_GFA_ID_BASE * (g + 1) + k, x=float(x), y=float(y), radius=r))
-    return out
+    return [
+        Obstacle.segment(_GFA_ID_BASE * (g + 1), p0, p1, radius, kind="gfa")
+        for g, (p0, p1) in enumerate(GFA_SEGMENTS)
+    ]
 
 
 def import_sdss_v(
@@ -146,7 +139,7 @@ def import_sdss_v(
     fiducial_radius : float
         Fiducial collision radius (mm).
     gfa : bool
-        Add kaiju's six GFA segments as chains of discs (:func:`gfa_discs`).
+        Add kaiju's six GFA segments as segment obstacles (:func:`gfa_obstacles`).
     name : str
         Layout name.
 
@@ -179,24 +172,24 @@ def import_sdss_v(
         tilts.append(tilt)
     if not robots:
         raise LayoutError("no positioner rows", pos.source)
-    fids: list[Fiducial] = []
+    fids: list[Obstacle] = []
     if fiducials is not None:
         fids = _fiducials(
             read_table(fiducials), site if site is not None else chosen, fiducial_radius
         )
     n_fid = len(fids)
     if gfa:
-        fids += gfa_discs()
+        fids += gfa_obstacles()
     description = (
         f"SDSS-V focal plane, wok {chosen or 'of the tables'}, imported from the sdss-kaiju "
         f"1.4.1 tables (BSD 3-Clause, (c) 2017 SDSS): {len(robots)} robots, {n_fid} fiducials"
-        f"{', 6 GFAs as chains of discs' if gfa else ''}; kaiju collision defaults "
+        f"{', 6 GFA segments' if gfa else ''}; kaiju collision defaults "
         f"(beta capsule 0-{capsule.end:.4f} mm, radius {collision_buffer:g} mm; fiducials "
         f"{fiducial_radius:g} mm); largest hole tilt {max(tilts):.3g} deg"
     )
     try:
         return Layout(
-            robots=tuple(robots), fiducials=tuple(fids), name=name, description=description
+            robots=tuple(robots), obstacles=tuple(fids), name=name, description=description
         )
     except LayoutError as exc:
         raise LayoutError(f"imported layout is invalid: {exc.detail}", pos.source) from None
@@ -295,7 +288,7 @@ def _robot(row: Row, by_hole: dict, capsule: Capsule, beta_limits, fold) -> tupl
     return robot, math.degrees(float(nm.arccos(min(1.0, k[2]))))
 
 
-def _fiducials(table: Table, site: str | None, radius: float) -> list[Fiducial]:
+def _fiducials(table: Table, site: str | None, radius: float) -> list[Obstacle]:
     table.require("id", "xWok", "yWok")
     rows, _ = _select_site(table, site) if site is not None else (list(table.rows), None)
     out = []
@@ -307,5 +300,5 @@ def _fiducials(table: Table, site: str | None, radius: float) -> list[Fiducial]:
             raise LayoutError(
                 f"line {row.line}, column id: expected F<number>, got {raw!r}", table.source
             ) from None
-        out.append(Fiducial(id=fid, x=row.num("xWok"), y=row.num("yWok"), radius=radius))
+        out.append(Obstacle.disc(fid, row.num("xWok"), row.num("yWok"), radius))
     return out
