@@ -76,7 +76,7 @@ def test_the_flow_with_the_limit_stays_out_of_contact():
     cfg = FlowConfig(s_max=0.3, max_steps=400, deadlock_window=50, clearance_fraction=0.4)
     run = gradient_flow(scene, Attraction(scene.targets), cfg, q0)
     assert run.collisions == 0
-    d = scene.distances(run.q_end)
+    d = scene.distances(run.paths[-1])
     assert d.pair.min() > 0 and d.obstacle.min() > 0
 
 
@@ -117,7 +117,7 @@ def test_a_squeezed_pair_does_not_stop_the_flow_clock_for_the_others():
     cfg = FlowConfig(s_max=0.02, max_steps=5000, deadlock_window=200, clearance_fraction=0.4)
     run = gradient_flow(scene, Attraction(scene.targets), cfg, q0)
     assert run.collisions == 0 and not run.reached[:2].any() and run.reached[2]
-    assert run.times[2] == pytest.approx(np.log(3.0 / cfg.tolerance), rel=0.05)
+    assert run.convergence_time()[2] == pytest.approx(np.log(3.0 / cfg.tolerance), rel=0.05)
 
 
 def test_a_pair_pushing_for_hundreds_of_steps_never_reaches_round_off_contact():

@@ -16,15 +16,21 @@ from astrobot_mnf.paper.metrics import (
 
 def steps_run(steps, reached, dt=1.0, end=None):
     """An Algorithm-1-style outcome: convergence steps, -1 where not reached."""
-    conv = np.where(reached, steps, -1)
-    return SimpleNamespace(
-        reached=np.asarray(reached), convergence_step=conv, dt=dt, steps=end or max(steps)
-    )
+    from astrobot_mnf.coordination.outcome import FieldOutcome
+
+    reached = np.asarray(reached)
+    n, total = len(reached), end or max(steps)
+    return FieldOutcome(
+        robot_ids=np.arange(n), has_target=np.ones(n, bool), target_angles=np.zeros((n, 2)),
+        reached=reached, convergence_step=np.where(reached, steps, -1),
+        failure=np.where(reached, "", "deadlock"), blocking=np.full((n, 0), -1),
+        paths=np.zeros((total + 1, n, 2)), dt=dt,
+    )  # fmt: skip
 
 
 def flow_run(times, t_end):
     t = np.asarray(times, dtype=float)
-    return SimpleNamespace(reached=np.isfinite(t), times=t, t_end=t_end)
+    return SimpleNamespace(reached=np.isfinite(t), convergence_time=lambda: t, motion_time_s=t_end)
 
 
 def test_kappa_is_max_over_all_agents_when_both_complete():

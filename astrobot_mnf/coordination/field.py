@@ -24,8 +24,9 @@ from astrobot_mnf import seeds
 from astrobot_mnf.collision import CollisionModel, verify
 from astrobot_mnf.collision.pairs import all_clearances
 from astrobot_mnf.coordination.config import RunConfig
-from astrobot_mnf.coordination.guarded import descend, last_move_step
+from astrobot_mnf.coordination.guarded import GuardedDescent, last_move_step
 from astrobot_mnf.coordination.outcome import Failure, FieldOutcome
+from astrobot_mnf.coordination.planner import Problem
 from astrobot_mnf.targets import Assignment, assign_targets, random_targets
 
 log = logging.getLogger("astrobot_mnf")
@@ -68,18 +69,19 @@ RETRY_VARIANTS = ({"beta_weight": 3.0}, {"lambda2": 3.0}, {"max_escapes": 12})
 
 
 def _descend_with_retries(model, q0, goals, active, config: RunConfig, rng):
-    """``descend``, tried again with :data:`RETRY_VARIANTS` while robots deadlock.
+    """:class:`GuardedDescent`, tried again with :data:`RETRY_VARIANTS` while robots deadlock.
 
     Returns the descent with the fewest deadlocked robots (the first on ties) and
     the number of extra descents run.
     """
-    best = descend(model, q0, goals, active, config, rng)
+    problem = Problem(q0, goals, active)
+    best = GuardedDescent(model, config, rng).solve(problem)
     tries = 0
     for variant in RETRY_VARIANTS[: config.retries]:
         if not best.failed.size:
             break
         tries += 1
-        alt = descend(model, q0, goals, active, dataclasses.replace(config, **variant), rng)
+        alt = GuardedDescent(model, dataclasses.replace(config, **variant), rng).solve(problem)
         if alt.failed.size < best.failed.size:
             best = alt
     return best, tries
@@ -191,7 +193,7 @@ def _plan_reverse(model: CollisionModel, assignment: Assignment, config: RunConf
         if rounds >= config.max_rounds:
             failure[keep] = Failure.ROUND_LIMIT
             keep[:] = False
-            res = descend(model, fold, fold, keep, config, rng)  # all wait folded
+            res = GuardedDescent(model, config, rng).solve(Problem(fold, fold, keep))  # all folded
             break
     reached = keep & res.reached
     # where the failed robots stalled, with the others at their targets or folds

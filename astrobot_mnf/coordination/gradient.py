@@ -9,6 +9,7 @@ import numpy as np
 
 from astrobot_mnf.coordination.guard import Guard, Unguarded
 from astrobot_mnf.coordination.outcome import Failure, FieldOutcome
+from astrobot_mnf.coordination.planner import Problem, check_agents, check_fixed_goal
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.scenes.base import Scene
 from astrobot_mnf.validation import integer, positive
@@ -130,6 +131,62 @@ def safe_arrivals(scene: Scene, q, targets, arrive, fraction) -> np.ndarray:
     return arrive & (np.linalg.norm(q - targets, axis=1) <= room)
 
 
+def stalled(history: list, err: np.ndarray, step: int, window: int, threshold: float):
+    """The deadlock rule of the point-scene planners (Algorithm 1 and the flow).
+
+    An agent is stalled when its distance to the target shrank by no more than
+    ``threshold`` over the last ``window`` steps: ``history[step - window] - err``,
+    with ``history[k]`` the distances after step ``k``. ``None`` until ``window``
+    steps have run.
+    """
+    if step < window:
+        return None
+    return (history[step - window] - err) <= threshold
+
+
+def point_outcome(n, targets, reached, conv, dead, paths, dt, collisions, potential, **extra):
+    """The :class:`FieldOutcome` of a point-scene run (agent indices as ids)."""
+    failure = np.where(
+        reached, "", np.where(dead, Failure.DEADLOCK.value, Failure.STEP_LIMIT.value)
+    )
+    return FieldOutcome(
+        robot_ids=np.arange(n),
+        has_target=np.ones(n, dtype=bool),
+        target_angles=targets,
+        reached=reached,
+        convergence_step=conv,
+        failure=failure,
+        blocking=np.full((n, 0), -1, dtype=np.int64),
+        paths=np.array(paths),
+        dt=dt,
+        collisions=int(collisions),
+        method=getattr(potential, "name", "potential"),
+        **extra,
+    )
+
+
+class Algorithm1:
+    """The paper's Algorithm 1 (:func:`coordinate`) as a
+    :class:`~astrobot_mnf.coordination.planner.Planner` on a point or astrobot scene.
+
+    The scene carries the targets, so a problem's goal must be the scene's targets;
+    its start is the start configuration and every agent moves.
+    """
+
+    name = "algorithm-1"
+
+    def __init__(self, scene: Scene, potential, config: CoordinatorConfig, guard=None):
+        self.scene, self.potential, self.config, self.guard = scene, potential, config, guard
+
+    def solve(self, problem: Problem) -> FieldOutcome:
+        """:func:`coordinate` from ``problem.start``."""
+        check_agents(problem, self.scene.n_agents)
+        check_fixed_goal(problem, self.scene.targets)
+        if not problem.active.all():
+            raise InputError("active: Algorithm 1 moves every agent of its scene")
+        return coordinate(self.scene, self.potential, self.config, problem.start, self.guard)
+
+
 def coordinate(
     scene: Scene, potential, config: CoordinatorConfig, q0: np.ndarray, guard: Guard | None = None
 ) -> FieldOutcome:
@@ -188,30 +245,15 @@ def coordinate(
         err[snap] = 0.0
         reached |= arrive
         conv[arrive] = step_no
-        if step_no >= w:
-            # Progress over the window, for all agents at once.
-            stalled = (errs[step_no - w] - err) <= config.deadlock_threshold
-            dead |= stalled & ~reached
+        stall = stalled(errs, err, step_no, w, config.deadlock_threshold)
+        if stall is not None:
+            dead |= stall & ~reached
         dist = scene.distances(q)
         paths.append(q.copy())
         pots.append(potential.value(q, dist))
         errs.append(err)
         collisions += scene.collisions(q)
-    failure = np.where(
-        reached, "", np.where(dead, Failure.DEADLOCK.value, Failure.STEP_LIMIT.value)
-    )
-    return FieldOutcome(
-        robot_ids=np.arange(n),
-        has_target=np.ones(n, dtype=bool),
-        target_angles=targets,
-        reached=reached,
-        convergence_step=conv,
-        failure=failure,
-        blocking=np.full((n, 0), -1, dtype=np.int64),
-        paths=np.array(paths),
-        dt=config.dt,
-        wall_s=time.perf_counter() - t0,
-        collisions=int(collisions),
-        method=getattr(potential, "name", "potential"),
-        potentials=np.array(pots),
-    )
+    return point_outcome(
+        n, targets, reached, conv, dead, paths, config.dt, collisions, potential,
+        wall_s=time.perf_counter() - t0, potentials=np.array(pots),
+    )  # fmt: skip

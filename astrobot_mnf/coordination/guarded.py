@@ -19,6 +19,7 @@ from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.coordination.direction import propose
 from astrobot_mnf.coordination.guard import FALLBACKS, MotionGuard
 from astrobot_mnf.coordination.outcome import Failure, FieldOutcome
+from astrobot_mnf.coordination.planner import Problem, check_agents
 from astrobot_mnf.potentials import DNF, MNF, Association, DNFParams, MNFParams
 from astrobot_mnf.scenes.astrobots import AstrobotScene
 
@@ -139,6 +140,32 @@ def descend(
         method=config.method,
         strategy={"escapes": int(esc.count.sum()), "guard_levels": [int(v) for v in fallbacks]},
     )
+
+
+class GuardedDescent:
+    """The astrobot descent as a :class:`~astrobot_mnf.coordination.planner.Planner`.
+
+    Parameters
+    ----------
+    model : CollisionModel
+        The layout's collision model (robots, obstacles, boundary).
+    config : RunConfig
+        Potential, speeds, step limit and deadlock settings.
+    rng : numpy.random.Generator
+        Source of the escape directions (one stream per planning run).
+    """
+
+    name = "guarded-descent"
+
+    def __init__(self, model: CollisionModel, config: RunConfig, rng: np.random.Generator):
+        self.model, self.config, self.rng = model, config, rng
+
+    def solve(self, problem: Problem) -> FieldOutcome:
+        """:func:`descend` from ``problem.start`` to ``problem.goal`` (active robots)."""
+        check_agents(problem, self.model.n_robots)
+        return descend(
+            self.model, problem.start, problem.goal, problem.active, self.config, self.rng
+        )
 
 
 def potential_gradient(potential, scene: AstrobotScene):

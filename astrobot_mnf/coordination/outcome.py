@@ -1,7 +1,8 @@
 """``FieldOutcome``: the one result type of every planner, and its summary.
 
-Both planners (the paper's Algorithm 1 in ``gradient.py`` and the guarded astrobot
-descent in ``field.py``) return a :class:`FieldOutcome`. Its :meth:`~FieldOutcome.summary`
+Every planner of the :class:`~astrobot_mnf.coordination.planner.Planner` interface (the
+guarded astrobot descent, the paper's Algorithm 1, the paper's gradient flow) and the
+field planner ``plan_field`` return a :class:`FieldOutcome`. Its :meth:`~FieldOutcome.summary`
 is the single source of the CLI's ``--json`` output, the result file's attributes and
 the batch summary row; :meth:`~FieldOutcome.arrays` gives the per-robot datasets that
 the result file and the batch file store under the same names.
@@ -112,6 +113,9 @@ class FieldOutcome:
         Target validation problems.
     potentials : ndarray or None, shape (T+1, N)
         Each agent's potential at every step (the paper's coordinator records it).
+    clock : ndarray or None, shape (T+1,)
+        Time of every recorded configuration, for planners whose steps differ in
+        length (the gradient flow); ``None`` means step ``k`` is at ``k * dt``.
     layout : Layout or None
         The layout planned on (astrobot fields), used by :meth:`save` and :meth:`plot`.
     config : RunConfig or None
@@ -134,6 +138,7 @@ class FieldOutcome:
     strategy: dict = field(default_factory=dict)
     rejected: list = field(default_factory=list)
     potentials: np.ndarray | None = None
+    clock: np.ndarray | None = None
     layout: object = field(default=None, repr=False, compare=False)
     config: object = field(default=None, repr=False, compare=False)
 
@@ -144,7 +149,9 @@ class FieldOutcome:
 
     @property
     def motion_time_s(self) -> float:
-        """Duration of the motion: steps times dt."""
+        """Duration of the motion: steps times dt (the clock's last time if it has one)."""
+        if self.clock is not None:
+            return float(self.clock[-1])
         return self.steps * self.dt
 
     @property
@@ -169,7 +176,11 @@ class FieldOutcome:
         return np.where(moved.any(axis=0), np.argmax(moved, axis=0) - 1, -1)
 
     def convergence_time(self) -> np.ndarray:
-        """Per-robot convergence time (steps times dt), NaN for robots that never reached."""
+        """Per-robot convergence time (steps times dt, or the clock's time of that step),
+        NaN for robots that never reached."""
+        if self.clock is not None:
+            at = np.asarray(self.clock, float)[np.maximum(self.convergence_step, 0)]
+            return np.where(self.reached, at, np.nan)
         return np.where(self.reached, self.convergence_step * self.dt, np.nan)
 
     def summary(self) -> dict:

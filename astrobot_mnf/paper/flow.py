@@ -26,9 +26,14 @@ import numpy as np
 from astrobot_mnf.coordination.gradient import (
     check_fraction,
     limit_to_clearance,
+    point_outcome,
     safe_arrivals,
+    stalled,
     start,
 )
+from astrobot_mnf.coordination.outcome import FieldOutcome
+from astrobot_mnf.coordination.planner import Problem, check_agents, check_fixed_goal
+from astrobot_mnf.errors import InputError
 from astrobot_mnf.validation import integer, positive
 
 
@@ -85,37 +90,29 @@ class FlowConfig:
             integer(name, getattr(self, name), 1)
 
 
-@dataclass
-class FlowRun:
-    """Outcome of :func:`gradient_flow` (the same fields the paper metrics read).
+class GradientFlow:
+    """The paper's gradient flow (:func:`gradient_flow`) as a
+    :class:`~astrobot_mnf.coordination.planner.Planner` on a point scene.
 
-    Attributes
-    ----------
-    reached : ndarray of bool, shape (N,)
-    times : ndarray, shape (N,)
-        Flow time of each agent's arrival, NaN if it never arrived.
-    t_end : float
-        Flow time at which the run ended (the censoring time of the others).
-    steps : int
-    collisions : int
-        Contacts summed over the integration steps.
-    deadlocked : ndarray of bool, shape (N,)
-    method : str
-    q_end : ndarray, shape (N, 2)
-        Final configuration.
+    The scene carries the targets (a problem's goal must be them) and every agent
+    moves; the outcome's ``clock`` holds the flow time of every integration step.
     """
 
-    reached: np.ndarray
-    times: np.ndarray
-    t_end: float
-    steps: int
-    collisions: int
-    deadlocked: np.ndarray
-    method: str
-    q_end: np.ndarray | None = None
+    name = "gradient-flow"
+
+    def __init__(self, scene, potential, config: FlowConfig):
+        self.scene, self.potential, self.config = scene, potential, config
+
+    def solve(self, problem: Problem) -> FieldOutcome:
+        """:func:`gradient_flow` from ``problem.start``."""
+        check_agents(problem, self.scene.n_agents)
+        check_fixed_goal(problem, self.scene.targets)
+        if not problem.active.all():
+            raise InputError("active: the gradient flow moves every agent of its scene")
+        return gradient_flow(self.scene, self.potential, self.config, problem.start)
 
 
-def gradient_flow(scene, potential, config: FlowConfig, q0: np.ndarray) -> FlowRun:
+def gradient_flow(scene, potential, config: FlowConfig, q0: np.ndarray) -> FieldOutcome:
     """Integrate dq_i/dt = -g grad phi_i for every agent until all arrive or stall.
 
     Parameters
@@ -128,14 +125,18 @@ def gradient_flow(scene, potential, config: FlowConfig, q0: np.ndarray) -> FlowR
 
     Returns
     -------
-    FlowRun
+    FieldOutcome
+        ``paths`` at every integration step, ``clock`` their flow times (so
+        ``convergence_time()`` are arrival times and ``motion_time_s`` the end
+        time), ``failure`` ``deadlock`` or ``step-limit`` for agents that never
+        arrived, ``collisions`` the contacts summed over the steps.
     """
     q, targets = start(scene, potential, q0)
     n = scene.n_agents
     err = np.linalg.norm(q - targets, axis=1)
     reached = err <= config.tolerance
     q[reached] = targets[reached]
-    times = np.where(reached, 0.0, np.nan)
+    conv = np.where(reached, 0, -1)
     dead = np.zeros(n, dtype=bool)
     history, clock, where = [err.copy()], [0.0], [q.copy()]
     t, step, collisions, scale = 0.0, 0, 0, 1.0
@@ -163,26 +164,20 @@ def gradient_flow(scene, potential, config: FlowConfig, q0: np.ndarray) -> FlowR
         q[snap] = targets[snap]
         err[snap] = 0.0
         reached |= arrive
-        times[arrive] = t
+        conv[arrive] = step
         w = config.deadlock_window
-        if step >= w and t - clock[step - w] >= config.deadlock_time_fraction * t:
+        stall = stalled(history, err, step, w, config.deadlock_threshold)
+        if stall is not None and t - clock[step - w] >= config.deadlock_time_fraction * t:
             # Stalled: neither closer to the target nor anywhere else (an agent on a
             # detour round an obstacle gains no ground but does move).
-            thr = config.deadlock_threshold
-            still = np.linalg.norm(q - where[step - w], axis=1) <= thr
-            dead |= still & ((history[step - w] - err) <= thr) & ~reached
+            still = np.linalg.norm(q - where[step - w], axis=1) <= config.deadlock_threshold
+            dead |= still & stall & ~reached
         history.append(err)
         clock.append(t)
         where.append(q.copy())
         dist = scene.distances(q)
         collisions += int(np.count_nonzero(dist.pair <= 0) + np.count_nonzero(dist.obstacle <= 0))
-    return FlowRun(
-        reached=reached,
-        times=times,
-        t_end=t,
-        steps=step,
-        collisions=int(collisions),
-        deadlocked=dead,
-        method=getattr(potential, "name", "potential"),
-        q_end=q,
-    )
+    return point_outcome(
+        n, targets, reached, conv, dead, where, config.dt_max, collisions, potential,
+        clock=np.array(clock),
+    )  # fmt: skip

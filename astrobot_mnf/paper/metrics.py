@@ -1,9 +1,9 @@
 """Comparison metrics between coordination runs, and confidence intervals over seeds.
 
-A run is anything with ``reached`` (N,) and either ``times`` (N,) plus ``t_end``
-(a :class:`~astrobot_mnf.paper.flow.FlowRun`) or ``convergence_step`` (N,), ``dt``
-and ``steps`` (the outcome of Algorithm 1). :func:`arrival_times` turns both into
-per-agent times, NaN for agents that never arrived.
+A run is a :class:`~astrobot_mnf.coordination.outcome.FieldOutcome` (of Algorithm 1
+or of the gradient flow, whose ``clock`` holds its flow times), or anything with
+``reached`` (N,), ``convergence_time()`` and ``motion_time_s``. :func:`arrival_times`
+gives per-agent times, NaN for agents that never arrived.
 """
 
 from __future__ import annotations
@@ -17,12 +17,8 @@ from scipy import stats
 def arrival_times(run) -> tuple[np.ndarray, float]:
     """Per-agent arrival times (NaN if never) and the time at which the run ended."""
     reached = np.asarray(run.reached, dtype=bool)
-    if hasattr(run, "times"):
-        times = np.where(reached, np.asarray(run.times, dtype=float), np.nan)
-        return times, float(run.t_end)
-    dt = float(run.dt)
-    steps = np.asarray(run.convergence_step, dtype=float)
-    return np.where(reached, steps * dt, np.nan), float(run.steps) * dt
+    times = np.where(reached, np.asarray(run.convergence_time(), dtype=float), np.nan)
+    return times, float(run.motion_time_s)
 
 
 def completeness(run) -> float:
