@@ -68,9 +68,14 @@ def test_bad_sweeps_are_input_errors(text):
 
 
 def test_sweep_values_take_the_setting_type():
-    assert parse_assignment("confinement=1.5,none", True) == ("confinement", [1.5, None])
+    assert parse_assignment("mnf.alpha=1.5,none", True) == ("mnf.alpha", [1.5, None])
     assert parse_assignment("method=mnf,dnf", True) == ("method", ["mnf", "dnf"])
     assert parse_assignment("max_steps=10", False) == ("max_steps", [10])
+    assert parse_assignment("dnf.sensing_radius=2,4", True) == ("dnf.sensing_radius", [2.0, 4.0])
+    with pytest.raises(InputError, match=r"unknown setting 'lambda2' \(it is 'mnf.lambda2'\)"):
+        parse_assignment("lambda2=3", False)
+    with pytest.raises(InputError, match=r"mnf\.alpha: the confinement factor must be > 1"):
+        parse_assignment("mnf.alpha=0.9", False)
 
 
 def test_spec_validation(demo_layout):

@@ -160,7 +160,7 @@ def test_report_of_a_batch_with_a_none_sweep_value(capsys, demo_layout, tmp_path
     spec = BatchSpec(
         layout=layout_to_dict(demo_layout),
         fields=2,
-        sweep=(("confinement", (None, 2.0)),),
+        sweep=(("mnf.alpha", (None, 2.0)),),
         solver=SOLVER,
     )
     run_batch(spec, out, workers=1, quiet=True)

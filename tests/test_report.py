@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import shlex
 
@@ -22,7 +21,7 @@ from astrobot_mnf.viz.report_repro import config_overrides, reproduce_command
 from tests.conftest import run_cli
 
 N = 19  # demo-19
-BASE = {**dataclasses.asdict(RunConfig()), "retries": 1, "escape_single_joint": False}
+BASE = {**RunConfig().to_dict(), "retries": 1, "escape_single_joint": False}
 
 
 def _record(job, n_failed=0, steps=100, start=True, paths=False, seed=None, max_steps=300):
@@ -174,12 +173,12 @@ def test_custom_layout_written_beside_the_report(tmp_path):
 
 
 def test_config_overrides_read_back_as_the_same_values():
-    base = {**BASE, "lambda3": 0.0025, "association": "3", "method": "dnf"}
+    base = {**BASE, "mnf.lambda3": 0.0025, "association": "3", "method": "dnf"}
     ov = config_overrides(base, {"max_steps": 900})
     assert ov == {
         "method": "dnf",
         "max_steps": 900,
-        "lambda3": 0.0025,
+        "mnf.lambda3": 0.0025,
         "association": "3",
         "escape_single_joint": False,
         "retries": 1,

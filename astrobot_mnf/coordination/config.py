@@ -1,12 +1,34 @@
-"""The validated, frozen configuration of one astrobot coordination run."""
+"""The validated, frozen configuration of one astrobot coordination run.
+
+:class:`RunConfig` nests the potentials' own parameter sets
+(:class:`~astrobot_mnf.potentials.MNFParams` as ``mnf``,
+:class:`~astrobot_mnf.potentials.DNFParams` as ``dnf``) under their own names. On the
+command line, in files and in :meth:`RunConfig.to_dict` a nested setting is written
+with a dot: ``mnf.lambda2``, ``mnf.alpha``, ``dnf.sensing_radius``.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, field, fields
 
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.potentials.params import DNFParams, MNFParams
 from astrobot_mnf.validation import integer, positive
+
+#: Settings of each nested parameter set, by its RunConfig field name.
+NESTED = {"mnf": MNFParams, "dnf": DNFParams}
+#: Names files written before the nesting used (read by :meth:`RunConfig.from_dict`).
+LEGACY_NAMES = {
+    "lambda1": "mnf.lambda1",
+    "lambda2": "mnf.lambda2",
+    "lambda3": "mnf.lambda3",
+    "kernel_beta": "mnf.beta",
+    "confinement": "mnf.alpha",
+    "dnf_k": "dnf.k",
+    "dnf_sensing_mm": "dnf.sensing_radius",
+}
 
 METHODS = ("mnf", "dnf")
 DIRECTIONS = ("reverse", "forward")
@@ -29,18 +51,20 @@ class RunConfig:
         Largest joint move per step (deg); the time step is ``step_deg / speed_deg_s``.
     max_steps : int
         Step limit of one descent.
-    lambda1, lambda2, lambda3, kernel_beta : float
-        MNF attractive, repulsive, associative and kernel factors (joint-space errors
-        in rad, clearances in units of ``length_scale_mm``).
-    confinement : float or None
-        MNF confinement factor (the paper's alpha, > 1; not the joint angle);
-        ``None`` solves alpha-dagger per robot (slow).
+    mnf : MNFParams
+        The MNF's parameters: ``lambda1``, ``lambda2``, ``lambda3`` (attractive,
+        repulsive, associative factors; joint-space errors in rad, clearances in
+        units of ``length_scale_mm``), ``beta`` (kernel factor), ``alpha`` (the
+        confinement factor, > 1; ``None`` solves alpha-dagger per robot, slow),
+        ``d_floor``. Defaults: 1, 1, 0.001, 10, 2, 1e-3.
     association : str
         ``"total"``, ``"none"`` or ``"K"`` (an integer string): K uniform coalitions.
     length_scale_mm : float
         Clearances are divided by this before entering the potentials.
-    dnf_k, dnf_sensing_mm : float
-        DNF exponent and sensing radius (mm).
+    dnf : DNFParams
+        The DNF's parameters: ``k`` (exponent, default 2), ``sensing_radius`` (in
+        mm here, default 3; the planner divides it by ``length_scale_mm``),
+        ``scale``, ``d_floor``.
     beta_weight : float
         Preconditioner of the descent: the beta component of the negative gradient
         is multiplied by this (> 0). Values above 1 retract the beta arm before the
@@ -74,15 +98,12 @@ class RunConfig:
     speed_deg_s: float = 30.0
     step_deg: float = 1.0
     max_steps: int = 1500
-    lambda1: float = 1.0
-    lambda2: float = 1.0
-    lambda3: float = 0.001
-    kernel_beta: float = 10.0
-    confinement: float | None = 2.0
+    mnf: MNFParams = field(
+        default_factory=lambda: MNFParams(lambda1=1.0, lambda2=1.0, lambda3=0.001, alpha=2.0)
+    )
     association: str = "total"
     length_scale_mm: float = 1.0
-    dnf_k: float = 2.0
-    dnf_sensing_mm: float = 3.0
+    dnf: DNFParams = field(default_factory=lambda: DNFParams(k=2.0, sensing_radius=3.0))
     beta_weight: float = 1.0
     deadlock_window: int = 30
     perturb_steps: int = 12
@@ -100,30 +121,20 @@ class RunConfig:
             raise InputError(
                 f"direction: expected one of {', '.join(DIRECTIONS)}, got {self.direction!r}"
             )
-        for name in (
-            "speed_deg_s",
-            "step_deg",
-            "lambda1",
-            "lambda2",
-            "kernel_beta",
-            "length_scale_mm",
-            "dnf_k",
-            "dnf_sensing_mm",
-            "beta_weight",
-        ):
+        for name, kind in NESTED.items():
+            if not isinstance(getattr(self, name), kind):
+                raise InputError(
+                    f"{name}: expected a {kind.__name__}, got {type(getattr(self, name)).__name__}"
+                )
+        for name in ("speed_deg_s", "step_deg", "length_scale_mm", "beta_weight"):
             positive(name, getattr(self, name))
-        for name in ("lambda3", "buffer_mm"):
-            positive(name, getattr(self, name), strict=False)
+        positive("buffer_mm", self.buffer_mm, strict=False)
         if not isinstance(self.escape_single_joint, bool):
             raise InputError(
                 f"escape_single_joint: must be true or false, got {self.escape_single_joint!r}"
             )
         if self.step_deg > 10:
             raise InputError(f"step_deg: at most 10 deg per step, got {self.step_deg!r}")
-        if self.confinement is not None:
-            positive("confinement", self.confinement)
-            if self.confinement <= 1:
-                raise InputError(f"confinement: must be > 1, got {self.confinement!r}")
         for name in ("max_steps", "deadlock_window", "perturb_steps", "max_rounds"):
             integer(name, getattr(self, name), 1)
         for name in ("max_escapes", "retries", "seed"):
@@ -145,14 +156,61 @@ class RunConfig:
         return math.radians(self.step_deg)
 
     def to_dict(self) -> dict:
-        """JSON-ready dictionary of every field."""
-        return asdict(self)
+        """JSON-ready flat dictionary of every setting; nested ones as ``mnf.lambda2``."""
+        out = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in NESTED:
+                out.update({f"{f.name}.{k}": v for k, v in dataclasses.asdict(value).items()})
+            else:
+                out[f.name] = value
+        return out
 
     @classmethod
     def from_dict(cls, d: dict) -> RunConfig:
-        """Build from a dictionary, rejecting unknown keys."""
-        known = {f.name for f in fields(cls)}
-        extra = sorted(set(d) - known)
-        if extra:
-            raise InputError(f"config: unknown setting {extra[0]!r}")
-        return cls(**d)
+        """Build from a flat dictionary (as :meth:`to_dict` writes), rejecting unknown keys.
+
+        Missing settings take their defaults; the names of older files
+        (:data:`LEGACY_NAMES`: ``lambda2``, ``confinement``, ...) are read as their
+        nested settings.
+        """
+        return cls().with_values(d)
+
+    def with_values(self, values: dict) -> RunConfig:
+        """A copy with the settings of ``values`` (flat names, ``mnf.lambda2`` for nested).
+
+        Raises
+        ------
+        InputError
+            Unknown name, or a value the settings' validation refuses (the message
+            names the setting as written, e.g. ``mnf.alpha``).
+        """
+        top: dict = {}
+        nested: dict[str, dict] = {name: {} for name in NESTED}
+        for key, value in values.items():
+            name = LEGACY_NAMES.get(key, key)
+            head, dot, sub = name.partition(".")
+            if dot and head in NESTED and sub in {f.name for f in fields(NESTED[head])}:
+                nested[head][sub] = value
+            elif not dot and name in {f.name for f in fields(self)} and name not in NESTED:
+                top[name] = value
+            else:
+                raise InputError(f"config: unknown setting {key!r}")
+        for head, sub in nested.items():
+            if sub:
+                try:
+                    top[head] = dataclasses.replace(getattr(self, head), **sub)
+                except InputError as exc:
+                    raise InputError(f"{head}.{exc.detail}") from None
+        return dataclasses.replace(self, **top)
+
+
+def setting_names() -> dict[str, str]:
+    """Every setting's flat name and its type (as written in the dataclasses)."""
+    out = {}
+    for f in fields(RunConfig):
+        if f.name in NESTED:
+            out.update({f"{f.name}.{g.name}": str(g.type) for g in fields(NESTED[f.name])})
+        else:
+            out[f.name] = str(f.type)
+    return out

@@ -65,7 +65,7 @@ def _blocking(model: CollisionModel, q: np.ndarray, robots: np.ndarray) -> np.nd
 #: Other settings a descent is tried again with when robots deadlock, in this order
 #: (measured on the 9 incomplete fields of a 200-field sdss-v-like batch, see
 #: docs/method-astrobots.md): beta folds first; weaker repulsion; more escapes.
-RETRY_VARIANTS = ({"beta_weight": 3.0}, {"lambda2": 3.0}, {"max_escapes": 12})
+RETRY_VARIANTS = ({"beta_weight": 3.0}, {"mnf.lambda2": 3.0}, {"max_escapes": 12})
 
 
 def _descend_with_retries(model, q0, goals, active, config: RunConfig, rng):
@@ -81,7 +81,7 @@ def _descend_with_retries(model, q0, goals, active, config: RunConfig, rng):
         if not best.failed.size:
             break
         tries += 1
-        alt = GuardedDescent(model, dataclasses.replace(config, **variant), rng).solve(problem)
+        alt = GuardedDescent(model, config.with_values(variant), rng).solve(problem)
         if alt.failed.size < best.failed.size:
             best = alt
     return best, tries

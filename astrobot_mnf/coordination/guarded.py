@@ -9,6 +9,8 @@ and pairs; only pairs with a moving robot are evaluated.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from astrobot_mnf import kernels
@@ -20,16 +22,16 @@ from astrobot_mnf.coordination.direction import propose
 from astrobot_mnf.coordination.guard import FALLBACKS, MotionGuard
 from astrobot_mnf.coordination.outcome import Failure, FieldOutcome
 from astrobot_mnf.coordination.planner import Problem, check_agents
-from astrobot_mnf.potentials import DNF, MNF, Association, DNFParams, MNFParams
+from astrobot_mnf.potentials import DNF, MNF, Association
 from astrobot_mnf.scenes.astrobots import AstrobotScene
 
 
 def make_potential(config: RunConfig, n: int):
     """The potential object of ``config.method`` for ``n`` robots."""
     if config.method == "dnf":
-        return DNF(
-            DNFParams(k=config.dnf_k, sensing_radius=config.dnf_sensing_mm / config.length_scale_mm)
-        )
+        # the scene's clearances are in units of length_scale_mm; the radius is in mm
+        radius = config.dnf.sensing_radius / config.length_scale_mm
+        return DNF(dataclasses.replace(config.dnf, sensing_radius=radius))
     a = config.association
     assoc = (
         Association.total(n)
@@ -38,16 +40,7 @@ def make_potential(config: RunConfig, n: int):
         if a == "none"
         else Association.uniform(n, min(int(a), n))
     )
-    return MNF(
-        MNFParams(
-            lambda1=config.lambda1,
-            lambda2=config.lambda2,
-            lambda3=config.lambda3,
-            beta=config.kernel_beta,
-            alpha=config.confinement,
-        ),
-        assoc,
-    )
+    return MNF(config.mnf, assoc)
 
 
 def descend(

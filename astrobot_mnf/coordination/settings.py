@@ -1,26 +1,26 @@
 """Settings typed on the command line: ``NAME=VALUE`` for ``--set``, ``NAME=V1,V2`` for ``--sweep``.
 
 Values are converted to the type of the :class:`~astrobot_mnf.coordination.RunConfig`
-field of that name and validated by it, so ``run`` and ``batch`` accept exactly the
-same settings with the same messages.
+setting of that name (``mnf.lambda2`` for a nested one) and validated by it, so
+``run`` and ``batch`` accept exactly the same settings with the same messages.
 """
 
 from __future__ import annotations
 
-import dataclasses
-
-from astrobot_mnf.coordination.config import RunConfig
+from astrobot_mnf.coordination.config import LEGACY_NAMES, RunConfig, setting_names
 from astrobot_mnf.errors import InputError
 
 
 def _setting_kind(name: str) -> str:
-    # RunConfig uses postponed annotations, so its field types are strings.
-    types = {f.name: str(f.type) for f in dataclasses.fields(RunConfig)}
+    # the dataclasses use postponed annotations, so their field types are strings
+    types = setting_names()
     if name == "seed":
         raise InputError(
             "--sweep/--set: 'seed' is not a setting here; use --seed (each field's seed "
             "draws its targets and seeds its planner)"
         )
+    if name in LEGACY_NAMES:
+        raise InputError(f"--sweep/--set: unknown setting {name!r} (it is {LEGACY_NAMES[name]!r})")
     if name not in types:
         known = ", ".join(n for n in types if n != "seed")
         raise InputError(f"--sweep/--set: unknown setting {name!r} (known: {known})")
@@ -33,7 +33,8 @@ def parse_value(name: str, text: str):
     Parameters
     ----------
     name : str
-        A :class:`~astrobot_mnf.coordination.RunConfig` field name.
+        A :class:`~astrobot_mnf.coordination.RunConfig` setting (``mnf.alpha`` for a
+        nested one).
     text : str
         The value as typed on the command line.
 
@@ -64,7 +65,7 @@ def parse_value(name: str, text: str):
             value = t
     except ValueError:
         raise InputError(f"{name}: cannot read {text!r} as {kind}") from None
-    dataclasses.replace(RunConfig(), **{name: value})  # validates; raises InputError
+    RunConfig().with_values({name: value})  # validates; raises InputError
     return value
 
 

@@ -13,7 +13,6 @@ field: same targets, same per-robot outcome, same step count
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import shlex
 from pathlib import Path
@@ -95,7 +94,7 @@ def config_overrides(base: dict, params: dict) -> dict:
     """
     from astrobot_mnf.coordination.config import RunConfig
 
-    defaults = dataclasses.asdict(RunConfig())
+    defaults = RunConfig().to_dict()
     merged = {**base, **params}
     return {
         k: merged[k]
