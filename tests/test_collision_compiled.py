@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import gc
+import weakref
 
 import numpy as np
 import pytest
@@ -16,6 +17,7 @@ from astrobot_mnf import kernels
 from astrobot_mnf.collision import CollisionModel  # noqa: E402
 from astrobot_mnf.collision import compiled as C  # noqa: E402
 from astrobot_mnf.collision import pairs as P  # noqa: E402
+from astrobot_mnf.collision.clearance import Clearances  # noqa: E402
 from astrobot_mnf.kinematics import random_angles  # noqa: E402
 from astrobot_mnf.layout import preset_layout  # noqa: E402
 from astrobot_mnf.layout.hexgrid import GEOMETRIES, HexSpec, generate_hex  # noqa: E402
@@ -50,8 +52,8 @@ def models():
     }
 
 
-def _assert_same(ref: P.PairClearances, got: P.PairClearances):
-    for name in ref._fields:
+def _assert_same(ref: Clearances, got: Clearances):
+    for name in (f.name for f in dataclasses.fields(ref)):
         a, b = getattr(ref, name), getattr(got, name)
         if a is None:
             assert b is None, name
@@ -126,21 +128,42 @@ def test_dispatch_and_numpy_override(models, monkeypatch):
 
 
 def test_model_cache_follows_the_model(models):
+    """``kernel_arrays`` keeps one entry per live model ("built on first use and kept
+    while the model lives"): the same object for the same model, another for another
+    model, and the entry goes when its model is collected (weak keys)."""
     a, b = models["demo-19"], models["sdss-v-like"]
     ka, kb = C.kernel_arrays(a), C.kernel_arrays(b)
+    assert C.kernel_arrays(a) is ka and C.kernel_arrays(b) is kb  # built once per model
+    assert C._CACHE[a] is ka and C._CACHE[b] is kb
+    assert ka is not kb
+    # each entry holds its own model's arrays
     assert ka.orientation.shape == (a.n_robots,) and kb.rr_pairs.shape == b.rr_pairs.shape
+    np.testing.assert_array_equal(ka.base, a.arrays.base)
     np.testing.assert_array_equal(kb.base, b.arrays.base)
-    # another model, even of the same layout, gets its own entry, dropped with its model
+    np.testing.assert_array_equal(kb.rr_pairs, b.rr_pairs)
+    # another model, even of the same layout, gets its own entry
     buffered = CollisionModel(a.layout, buffer=0.5)
     kc = C.kernel_arrays(buffered)
-    assert kc is not ka and np.all(kc.radius[:, 1] == ka.radius[:, 1] + 0.5)
+    assert kc is not ka and C.kernel_arrays(buffered) is kc
+    assert np.all(kc.radius[:, 1] == ka.radius[:, 1] + 0.5)
+    twin = CollisionModel(a.layout)  # equal in every array, but another model
+    kt = C.kernel_arrays(twin)
+    assert kt is not ka and C.kernel_arrays(twin) is kt
+    np.testing.assert_array_equal(kt.radius, ka.radius)
+    # a dropped model is freed (the cache holds no strong reference to it) and so is
+    # its entry; the entries of the live models stay
     n = len(C._CACHE)
-    for _ in range(5):
-        C.kernel_arrays(CollisionModel(a.layout))  # collected at once: its entry goes too
+    model_ref, arrays_ref = weakref.ref(twin), weakref.ref(kt)
+    del twin, kt
     gc.collect()
-    assert len(C._CACHE) == n
-    np.testing.assert_array_equal(C.kernel_arrays(b).rr_pairs, b.rr_pairs)
-    assert np.all(C.kernel_arrays(buffered).radius[:, 1] == ka.radius[:, 1] + 0.5)
+    assert model_ref() is None and arrays_ref() is None
+    assert len(C._CACHE) == n - 1
+    for _ in range(3):  # a model made and dropped at once leaves nothing behind either
+        C.kernel_arrays(CollisionModel(a.layout))
+    gc.collect()
+    assert len(C._CACHE) == n - 1
+    assert C.kernel_arrays(a) is ka and C.kernel_arrays(b) is kb
+    assert C.kernel_arrays(buffered) is kc
 
 
 def test_empty_selection(models):
@@ -148,7 +171,7 @@ def test_empty_selection(models):
     ang = m.prepare(m.arrays.fold)
     e = np.zeros(0, dtype=int)
     got = C.compiled_pair_clearances(m, ang, e, e, e, gradients=True)
-    assert got.rr.shape == (0,) and got.rf_grad.shape == (0, 2) and got.bd.shape == (0,)
+    assert got.rr.shape == (0,) and got.rf_grad.shape == (0, 2) and got.boundary.shape == (0,)
 
 
 # -- segment level: degenerate cases -------------------------------------------

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from astrobot_mnf.collision.clearance import PairClearances
+from astrobot_mnf.collision.clearance import Clearances
 from astrobot_mnf.collision.model import ALPHA_SLOT, BETA_SLOT, NORMAL_EPS, CollisionModel
 from astrobot_mnf.kernels import jit
 from astrobot_mnf.numerics_compiled import sincos_scalar as _sincos
@@ -119,7 +119,7 @@ def compiled_pair_clearances(
 
     Returns
     -------
-    PairClearances
+    Clearances
     """
     ka = kernel_arrays(model)
     gradients = bool(gradients)  # one compiled signature: np.bool_ would compile again
@@ -143,7 +143,7 @@ def compiled_pair_clearances(
         g_i = g_j = g_f = g_b = None
     if not has_bd:
         bd = g_b = None
-    return PairClearances(rr, g_i, g_j, rf, g_f, bd, g_b)
+    return Clearances(rr, g_i, g_j, rf, g_f, bd, g_b)
 
 
 # -- scalar geometry ----------------------------------------------------------

@@ -188,7 +188,7 @@ class FCLBackend:
         bd, gbd = m.boundary_eval(allr, g, True)
         if gbd is not None:
             gbd = gbd * on[:, None]
-        return Clearances(rr, wi, wj, gri, grj, rf, wf, grf, bd, gbd)
+        return Clearances(rr, gri, grj, rf, grf, bd, gbd, wi, wj, wf)
 
 
 _BACKENDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

@@ -302,4 +302,4 @@ class CollisionModel:
         else:
             gri, grj, grf = np.zeros((P, 2)), np.zeros((P, 2)), np.zeros((F, 2))
             gbd = np.zeros((self.n_robots, 2)) if bd is not None else None
-        return Clearances(rr, wi, wj, gri, grj, rf, wf, grf, bd, gbd)
+        return Clearances(rr, gri, grj, rf, grf, bd, gbd, wi, wj, wf)

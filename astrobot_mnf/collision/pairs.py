@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from astrobot_mnf import kernels
-from astrobot_mnf.collision.clearance import PairClearances
+from astrobot_mnf.collision.clearance import Clearances
 from astrobot_mnf.collision.model import CollisionMasks, CollisionModel, Geometry
 
 
@@ -30,7 +30,7 @@ def pair_clearances(
     rf_idx: np.ndarray,
     bd_idx: np.ndarray,
     gradients: bool = False,
-) -> PairClearances:
+) -> Clearances:
     """Clearances of robot-robot rows ``rr_idx``, robot-obstacle rows ``rf_idx`` and
     boundary robots ``bd_idx`` at angles ``ang`` (N, 2), already ``model.prepare``-d.
 
@@ -52,7 +52,7 @@ def numpy_pair_clearances(
     rf_idx: np.ndarray,
     bd_idx: np.ndarray,
     gradients: bool = False,
-) -> PairClearances:
+) -> Clearances:
     """The numpy reference of :func:`pair_clearances` (same arguments and result)."""
     i, j = model.rr_pairs[rr_idx, 0], model.rr_pairs[rr_idx, 1]
     f = model.rf_pairs[rf_idx, 0]
@@ -68,14 +68,14 @@ def numpy_pair_clearances(
     bd, gb = (None, None)
     if model.field_radius is not None:
         bd, gb = model.boundary_eval(bd_idx, _take(g, pos[bd_idx]), gradients)
-    return PairClearances(rr, gi, gj, rf, gf, bd, gb)
+    return Clearances(rr, gi, gj, rf, gf, bd, gb)
 
 
-def all_clearances(model: CollisionModel, angles: np.ndarray) -> PairClearances:
+def all_clearances(model: CollisionModel, angles: np.ndarray) -> Clearances:
     """Clearances (mm, no gradients) of every pair of the model at ``angles`` (N, 2).
 
-    The same values as ``model.clearances(angles, gradients=False)`` (``rr``, ``rf``,
-    ``bd`` for ``boundary``), through the compiled kernel when it is enabled.
+    The same values as ``model.clearances(angles, gradients=False)`` (without the
+    witnesses), through the compiled kernel when it is enabled.
     """
     rows = (np.arange(len(model.rr_pairs)), np.arange(len(model.rf_pairs)))
     return pair_clearances(model, model.prepare(angles), *rows, np.arange(model.n_robots))
@@ -88,7 +88,7 @@ def colliding(model: CollisionModel, angles: np.ndarray) -> CollisionMasks:
     compiled kernel when it runs.
     """
     c = all_clearances(model, angles)
-    bd = c.bd < 0 if c.bd is not None else np.zeros(model.n_robots, bool)
+    bd = c.boundary < 0 if c.boundary is not None else np.zeros(model.n_robots, bool)
     return CollisionMasks(c.rr < 0, c.rf < 0, bd)
 
 
@@ -124,7 +124,7 @@ class Measurement(NamedTuple):
     """Clearances (mm) of a :class:`PairSet` at one configuration."""
 
     pairs: PairSet
-    values: PairClearances
+    values: Clearances
 
 
 class ClearanceCache:
@@ -145,8 +145,8 @@ class ClearanceCache:
         """Store the values of measurement ``m``."""
         self.rr[m.pairs.rr] = m.values.rr
         self.rf[m.pairs.rf] = m.values.rf
-        if m.values.bd is not None:
-            self.bd[m.pairs.bd] = m.values.bd
+        if m.values.boundary is not None:
+            self.bd[m.pairs.bd] = m.values.boundary
 
     def refresh(self, q: np.ndarray, live: np.ndarray | None = None) -> Measurement:
         """Measure the pairs of the ``live`` robots (default: all) at ``q`` and store them."""

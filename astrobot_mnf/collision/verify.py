@@ -273,7 +273,7 @@ class _Screen:
     def _eval(self, ang: np.ndarray, rows) -> list[np.ndarray]:
         rows = list(rows) + [self.empty] * (3 - len(rows))
         c = pair_clearances(self.model, ang, *rows, gradients=False)
-        return [c.rr, c.rf, c.bd][: self.n_kinds]
+        return [c.rr, c.rf, c.boundary][: self.n_kinds]
 
     def sample(self, ang: np.ndarray) -> list[np.ndarray]:
         """Clearances of every pair of every kind at one prepared sample."""

@@ -185,7 +185,7 @@ class MotionGuard:
             f = m.rf_pairs[rf_idx, 0]
             bad_rf[rf_idx] = mov[f] & self._bad(c0[1], c1.rf, bound[f])
             if self.has_bd:
-                bad_bd[bd_idx] = mov[bd_idx] & self._bad(c0[2], c1.bd, bound[bd_idx])
+                bad_bd[bd_idx] = mov[bd_idx] & self._bad(c0[2], c1.boundary, bound[bd_idx])
             bump = np.zeros(n, dtype=bool)
             if bad_rr.any():
                 # both robots of a violating pair shorten their moves: conflicts are

@@ -54,10 +54,10 @@ class CompiledMNFGradient:
         e = np.asarray(q, dtype=float) - mnf.targets
         en2 = e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1]  # what einsum("ij,ij->i") computes
         peer = mnf.association.peer_sum(en2)
-        bd = c.bd is not None
+        bd = c.boundary is not None
         v_rr, s_rr = _terms(c.rr, scale, prm.d_floor)
         v_rf, s_rf = _terms(c.rf, scale, prm.d_floor)
-        v_bd, s_bd = _terms(c.bd if bd else _EMPTY, scale, prm.d_floor)
+        v_bd, s_bd = _terms(c.boundary if bd else _EMPTY, scale, prm.d_floor)
         en = np.sqrt(en2)
         ia = self.ia
         eia = np.empty_like(en)
@@ -67,7 +67,7 @@ class CompiledMNFGradient:
             e, en, peer, ia, radial, eia, mnf.radius,
             self.rr_pairs, p.rr, v_rr, s_rr, c.rr_grad_i, c.rr_grad_j,
             self.rf_pairs, p.rf, v_rf, s_rf, c.rf_grad,
-            self.bd_rows, p.bd if bd else _NO_ROWS, v_bd, s_bd, c.bd_grad if bd else _NO_GRAD,
+            self.bd_rows, p.bd if bd else _NO_ROWS, v_bd, s_bd, c.boundary_grad if bd else _NO_GRAD,
             scale, prm.lambda1, prm.lambda2, prm.lambda3, prm.beta,
         )  # fmt: skip
 

@@ -99,7 +99,7 @@ class AstrobotScene(Scene):
         og[p.rf] = c.rf_grad / s
         if self._has_bd:
             obs[F + p.bd] = c.bd / s
-            og[F + p.bd] = c.bd_grad / s
+            og[F + p.bd] = c.boundary_grad / s
         # offline robots never move: they are never live, so their own gradient rows
         # are never read; their neighbours see them through the shared pairs
         return SceneDistances(pair, gi, gj, obs, og)
@@ -158,8 +158,8 @@ class AstrobotScene(Scene):
         np.minimum.at(cmin, self.model.rr_pairs[:, 0], c.rr)
         np.minimum.at(cmin, self.model.rr_pairs[:, 1], c.rr)
         np.minimum.at(cmin, self.model.rf_pairs[:, 0], c.rf)
-        if c.bd is not None:
-            cmin = np.minimum(cmin, c.bd)
+        if c.boundary is not None:
+            cmin = np.minimum(cmin, c.boundary)
         lever = nm.hypot(self.model.reach_alpha, self.model.reach_beta)
         # an isolated robot: bound r by a full turn so omega stays meaningful
         r = np.minimum(cmin / lever, 2 * np.pi)
@@ -172,5 +172,5 @@ class AstrobotScene(Scene):
     def collisions(self, q: np.ndarray) -> int:
         """Number of pairs in contact (clearance <= 0) at ``q``, over all pairs."""
         c = all_clearances(self.model, q)
-        bd = 0 if c.bd is None else int(np.count_nonzero(c.bd <= 0))
+        bd = 0 if c.boundary is None else int(np.count_nonzero(c.boundary <= 0))
         return int(np.count_nonzero(c.rr <= 0) + np.count_nonzero(c.rf <= 0)) + bd
