@@ -10,16 +10,27 @@ Batch fields (:func:`astrobot_mnf.batch.engines.run_pool`) and the paper's seeds
   kernel's parent-death signal, and a watchdog thread polling the caller's pid);
 - ignore SIGINT, which reaches the whole process group: the caller alone decides
   what stops, and when it stops early (Ctrl-C, an error, the consumer closing the
-  iterator) it terminates the workers instead of waiting for their current tasks.
+  iterator) it terminates the workers instead of waiting for their current tasks;
+- never run the caller's main module. multiprocessing prepares a forkserver (or
+  spawn) child by running the caller's ``__main__`` again in it, as ``__mp_main__``,
+  so that functions defined there can be unpickled; for a script without an
+  ``if __name__ == "__main__":`` guard that runs the whole script, a batch on the
+  same file included, in every worker (and ``python - < script`` names a file,
+  ``<stdin>``, that does not exist). The pool runs package functions only, so its
+  workers are started without the main module (:class:`_Worker`), and
+  :func:`imap_unordered` refuses a function defined in ``__main__``.
 """
 
 from __future__ import annotations
 
+import functools
+import io
 import multiprocessing
 import os
 import signal
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from multiprocessing import process
 
 from astrobot_mnf import orphans
 
@@ -39,12 +50,75 @@ def _init(parent_pid: int, initializer: Callable | None, initargs: tuple) -> Non
         initializer(*initargs)
 
 
+#: The preparation data that makes a new process run the caller's main module.
+_MAIN_KEYS = ("init_main_from_name", "init_main_from_path")
+
+
+class _Worker(process.BaseProcess):
+    """A pool worker: a forkserver child that does not run the caller's main module."""
+
+    _start_method = "forkserver"
+
+    @staticmethod
+    def _Popen(process_obj):
+        return _launcher()(process_obj)
+
+
+@functools.cache
+def _launcher() -> type:
+    """The forkserver ``Popen`` of :class:`_Worker` (built on first use: POSIX only)."""
+    from multiprocessing import context, forkserver, popen_forkserver, spawn, util
+
+    class Launch(popen_forkserver.Popen):
+        # the standard library's ``_launch`` (as in CPython 3.11 up to its main
+        # branch), with the main module left out of the preparation data
+        def _launch(self, process_obj):
+            prep_data = spawn.get_preparation_data(process_obj._name)
+            for key in _MAIN_KEYS:
+                prep_data.pop(key, None)
+            buf = io.BytesIO()
+            context.set_spawning_popen(self)
+            try:
+                context.reduction.dump(prep_data, buf)
+                context.reduction.dump(process_obj, buf)
+            finally:
+                context.set_spawning_popen(None)
+            self.sentinel, w = forkserver.connect_to_new_process(self._fds)
+            # the child watches this duplicate of the data pipe to learn of our death
+            parent_w = os.dup(w)
+            self.finalizer = util.Finalize(self, util.close_fds, (parent_w, self.sentinel))
+            with open(w, "wb", closefd=True) as f:
+                f.write(buf.getbuffer())
+            self.pid = forkserver.read_signed(self.sentinel)
+
+    return Launch
+
+
+@functools.cache
+def _context() -> multiprocessing.context.BaseContext:
+    """The forkserver context whose processes are :class:`_Worker` objects."""
+    base = type(multiprocessing.get_context("forkserver"))
+    return type("WorkerContext", (base,), {"Process": _Worker})()
+
+
+def _check_importable(objs: Iterable) -> None:
+    """Refuse a function or class of ``__main__``: the workers do not import it."""
+    for obj in objs:
+        if callable(obj) and getattr(obj, "__module__", None) == "__main__":
+            name = getattr(obj, "__qualname__", repr(obj))
+            raise ValueError(
+                f"{name} is defined in __main__, which pool workers do not import; "
+                "define it in an importable module"
+            )
+
+
 def _executor(workers: int, initializer, initargs) -> ProcessPoolExecutor:
-    ctx = multiprocessing.get_context("forkserver")
+    ctx = _context()
     # a forkserver started from here dies with this process (see astrobot_mnf.orphans;
-    # a light module, imported first, so that this holds from the forkserver's start)
+    # a light module, imported first, so that this holds from the forkserver's start);
+    # not "__main__" (the default): the forkserver must not run the caller's script
     os.environ[orphans.ENV_BATCH_PID] = str(os.getpid())
-    ctx.set_forkserver_preload(["astrobot_mnf.orphans", "__main__"])
+    ctx.set_forkserver_preload(["astrobot_mnf.orphans"])
     return ProcessPoolExecutor(
         max_workers=workers,
         initializer=_init,
@@ -80,7 +154,8 @@ def imap_unordered(
     Parameters
     ----------
     fn : callable
-        A module-level (picklable) function.
+        A module-level (picklable) function of an importable module, not of
+        ``__main__`` (which the workers do not run).
     tasks : iterable of tuple
         The arguments of each call.
     workers : int
@@ -95,8 +170,14 @@ def imap_unordered(
     ------
     object
         ``fn``'s return values, in completion order.
+
+    Raises
+    ------
+    ValueError
+        ``fn``, ``initializer`` or a callable argument is defined in ``__main__``.
     """
     tasks = list(tasks)
+    _check_importable([fn, initializer, *initargs, *(arg for task in tasks for arg in task)])
     ex = _executor(workers, initializer, initargs)
     pending, nxt, clean = set(), 0, False
     try:

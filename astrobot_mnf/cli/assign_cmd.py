@@ -61,7 +61,7 @@ def add_solve_options(p) -> None:
 
 def _assign(args: argparse.Namespace) -> int:
     from astrobot_mnf.assignment import AssignConfig, assign_catalog, load_catalog, write_targets
-    from astrobot_mnf.cli.common import print_json, read_layout
+    from astrobot_mnf.cli.common import count, print_json, read_layout
     from astrobot_mnf.collision import CollisionModel
     from astrobot_mnf.coordination import RunConfig
 
@@ -100,7 +100,7 @@ def _assign(args: argparse.Namespace) -> int:
             f"{len(s['given_up'])} target(s) given up"
         )
     idle = ", ".join(f"{k} {v}" for k, v in s["idle"].items()) or "none"
-    print(f"idle        {len(s['idle_robots'])} robots ({idle})")
+    print(f"idle        {count(len(s['idle_robots']), 'robot')} ({idle})")
     print(f"wall time   {s['wall_s']:.2f} s")
     print(f"targets     {args.output}")
     if args.plot:

@@ -14,6 +14,11 @@ def read_layout(spec: str | None) -> Layout:
     return load_layout(resolve_layout_path(spec))
 
 
+def count(n: int, noun: str) -> str:
+    """``"1 robot"``, ``"2 robots"``: a count and its noun in the right number."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
 def print_json(obj) -> None:
     """Write one JSON object on stdout."""
     json.dump(obj, sys.stdout, indent=2, sort_keys=False)

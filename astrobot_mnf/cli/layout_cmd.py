@@ -175,8 +175,11 @@ def _hex(args: argparse.Namespace) -> int:
         clip_radius=args.clip_radius,
         sector=tuple(args.sector) if args.sector else None,
     )
+    # without --name, a name from the grid's parameters: hex-sdss-v-r5, hex-moons-d300
+    size = f"r{args.rings}" if args.rings is not None else f"d{args.diameter:g}"
+    name = args.name or f"hex-{args.geometry}-{size}"
     t0 = time.perf_counter()
-    layout = generate_hex(spec, name=args.name)
+    layout = generate_hex(spec, name=name)
     _write(layout, args.output, time.perf_counter() - t0)
     return 0
 

@@ -3,14 +3,18 @@
 Each subcommand lives in its own module under ``astrobot_mnf.cli`` exposing
 ``register(subparsers)``, which adds its parser and sets ``func`` — a callable
 taking the parsed namespace and returning the exit code. A first argument that
-is not a subcommand name (``astrobot-mnf LAYOUT.json``) means ``run``.
+is not a subcommand name but a layout (``astrobot-mnf LAYOUT.json``, a bundled
+layout's name) or an option means ``run``; any other word is an unknown command.
+``-v/--verbose`` and ``-q/--quiet`` go before the command or after it.
 """
 
 from __future__ import annotations
 
 import argparse
+import difflib
 import importlib
 import importlib.util
+import re
 import sys
 
 from astrobot_mnf.errors import InputError
@@ -31,7 +35,11 @@ COMMANDS = {
     "build-kernels": "build the compiled kernels ahead of time (faster start, no numba)",
 }
 COMMAND_MODULES = tuple(COMMANDS)
+#: Commands of this module itself (no module of their own), listed after the others.
+BUILTIN_COMMANDS = {"version": "show the version and exit (the same as --version)"}
 EXIT_BAD_INPUT = 2
+#: The options of the whole command line, accepted before the command too.
+_GLOBAL_OPTION = re.compile(r"-[vq]+|--verbose|--quiet")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -42,9 +50,16 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
+def _print_version() -> None:
+    # reads the installed version only when asked (importlib.metadata costs 40 ms to
+    # import, a tenth of a run's start)
+    import astrobot_mnf
+
+    sys.stdout.write(f"astrobot-mnf {astrobot_mnf.__version__}\n")
+
+
 class _Version(argparse.Action):
-    """``--version``, reading the installed version only when asked (importlib.metadata
-    costs 40 ms to import, a tenth of a run's start)."""
+    """``--version``: print the version and exit."""
 
     def __init__(
         self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None
@@ -52,10 +67,13 @@ class _Version(argparse.Action):
         super().__init__(option_strings, dest, nargs=0, default=default, help=help)
 
     def __call__(self, parser, namespace, values, option_string=None):
-        import astrobot_mnf
-
-        sys.stdout.write(f"astrobot-mnf {astrobot_mnf.__version__}\n")
+        _print_version()
         parser.exit()
+
+
+def _version(args: argparse.Namespace) -> int:
+    _print_version()
+    return 0
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
@@ -69,28 +87,44 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         "'astrobot-mnf LAYOUT.json [options]' is short for 'astrobot-mnf run ...'.",
     )
     parser.add_argument("--version", action=_Version, help="show the version and exit")
+    # their own names: a subcommand's defaults would overwrite the same ones
+    _add_verbosity(parser, dest_prefix="top_")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in available_commands():
         if command is None or name == command:
             importlib.import_module(command_module(name)).register(sub)
-            _add_verbosity(sub.choices[name])
+            for leaf in _leaves(sub.choices[name]):
+                _add_verbosity(leaf)
+                _show_defaults(leaf)
         else:
             sub.add_parser(name, help=COMMANDS[name], add_help=False)
+    for name, text in BUILTIN_COMMANDS.items():
+        builtin = sub.add_parser(name, help=text, description=text[:1].upper() + text[1:] + ".")
+        builtin.set_defaults(func=_version)
+        _add_verbosity(builtin)
     return parser
 
 
-def _add_verbosity(parser: argparse.ArgumentParser) -> None:
-    """``-v/--verbose`` and ``-q/--quiet`` on every leaf command (``layout hex`` too)."""
+def _leaves(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+    """The parsers under ``parser`` that take options (``layout hex``, not ``layout``)."""
     subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
-    if subs:
-        for child in subs[0].choices.values():
-            _add_verbosity(child)
-        return
+    if not subs:
+        return [parser]
+    return [leaf for child in subs[0].choices.values() for leaf in _leaves(child)]
+
+
+def _add_verbosity(parser: argparse.ArgumentParser, dest_prefix: str = "") -> None:
+    """Add ``-v/--verbose`` and ``-q/--quiet`` to ``parser`` (every leaf command has them).
+
+    ``dest_prefix`` names the destinations: the top-level parser's are ``top_verbose``
+    and ``top_quiet``, which :func:`main` adds to the command's ``verbose`` and ``quiet``.
+    """
     have = parser._option_string_actions
     if "-v" not in have:
         parser.add_argument(
             "-v",
             "--verbose",
+            dest=f"{dest_prefix}verbose",
             action="count",
             default=0,
             help="progress on stderr: every stage line at once (-vv: debug records too)",
@@ -98,8 +132,24 @@ def _add_verbosity(parser: argparse.ArgumentParser) -> None:
     quiet = [f for f in ("-q", "--quiet") if f not in have]
     if quiet:
         parser.add_argument(
-            *quiet, dest="quiet", action="store_true", help="no progress lines on stderr"
+            *quiet,
+            dest=f"{dest_prefix}quiet",
+            action="store_true",
+            help="no progress lines on stderr",
         )
+
+
+def _show_defaults(parser: argparse.ArgumentParser) -> None:
+    """Every option of ``parser`` that takes a value and has a number or a word as its
+    default shows it in ``--help`` (flags and counters, such as ``-v``, show none)."""
+    for action in parser._actions:
+        value = action.default
+        shown = isinstance(value, int | float | str) and not isinstance(value, bool)
+        shown = shown and value not in ("", argparse.SUPPRESS) and action.nargs != 0
+        text = action.help
+        if action.option_strings and shown and text and text != argparse.SUPPRESS:
+            if "default" not in text:
+                action.help = text + " (default: %(default)s)"
 
 
 def command_module(name: str) -> str:
@@ -117,24 +167,66 @@ def available_commands() -> list[str]:
 
 
 def _normalise(argv: list[str], commands: list[str]) -> list[str]:
-    if not argv:
-        return ["run"]
-    first = argv[0]
+    """``argv`` with the implicit ``run`` made explicit; an unknown command is a usage error."""
+    start = 0
+    while start < len(argv) and _GLOBAL_OPTION.fullmatch(argv[start]):
+        start += 1
+    head, rest = argv[:start], argv[start:]
+    if not rest:
+        return [*head, "run"]
+    first = rest[0]
     if first in commands or first in ("-h", "--help", "--version"):
         return argv
-    return ["run", *argv]
+    if not first.startswith("-") and not _is_layout(first):
+        build_parser("").error(_unknown_command(first, commands))
+    return [*head, "run", *rest]
+
+
+def _is_layout(word: str) -> bool:
+    """Whether ``run`` would read ``word`` as a layout: a path, or a bundled layout's name."""
+    from astrobot_mnf.layout.presets import resolve_layout_path
+
+    try:
+        resolve_layout_path(word)
+    except InputError:
+        return False
+    return True
+
+
+def _unknown_command(word: str, commands: list[str]) -> str:
+    """The message for a first argument that is neither a command nor a layout."""
+    from astrobot_mnf.layout.presets import bundled_layouts
+
+    try:
+        layouts = bundled_layouts()
+    except InputError:  # a broken installation: the commands alone
+        layouts = []
+    close = difflib.get_close_matches(word, commands + layouts, n=1)
+    if close and close[0] in commands:
+        return f"unknown command {word!r} (did you mean {close[0]!r}?)"
+    if close:
+        return f"unknown command or layout {word!r} (did you mean {close[0]!r}?)"
+    return (
+        f"unknown command or layout {word!r} (commands: {', '.join(commands)}; "
+        f"a layout is a .json file or a bundled name: {', '.join(layouts)})"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the process exit code."""
     limit_threads()  # before any subcommand imports numpy (its BLAS reads them once)
     argv = list(sys.argv[1:] if argv is None else argv)
-    argv = _normalise(argv, available_commands())
-    parser = build_parser(argv[0] if argv[0] in COMMANDS else "")
+    commands = [*available_commands(), *BUILTIN_COMMANDS]
+    argv = _normalise(argv, commands)
+    command = next((a for a in argv if not a.startswith("-")), "")
+    parser = build_parser(command if command in COMMANDS else "")
     args = parser.parse_args(argv)
+    # -v/-q before the command count as if given after it
+    args.quiet = args.top_quiet or getattr(args, "quiet", False)
+    args.verbose = args.top_verbose + getattr(args, "verbose", 0)
     from astrobot_mnf import progress
 
-    progress.set_verbosity(-1 if getattr(args, "quiet", False) else getattr(args, "verbose", 0))
+    progress.set_verbosity(-1 if args.quiet else args.verbose)
     progress.configure_stderr()  # stage lines of long work, for every command
     try:
         return int(args.func(args) or 0)

@@ -6,7 +6,7 @@ import argparse
 import shlex
 import sys
 
-from astrobot_mnf.cli.common import print_json, read_layout
+from astrobot_mnf.cli.common import count, print_json, read_layout
 from astrobot_mnf.cli.outputs import add_force_option
 from astrobot_mnf.cli.trajectory_options import (
     add_trajectory_options,
@@ -195,7 +195,7 @@ def _print_summary(layout, s: dict, targets_src: str, out, plot) -> None:
     done = f"{s['completeness']:.2%}" if s["completeness"] is not None else "n/a"
     print(f"complete    {done} ({s['reached']}/{s['targets']} reached)")
     if s["failed"]:
-        print(f"failed      {len(s['failed'])} robots:")
+        print(f"failed      {count(len(s['failed']), 'robot')}:")
         for rid, info in list(s["failures"].items())[:50]:
             print(
                 f"            robot {rid}: {info['reason']}, nearest neighbours "

@@ -29,6 +29,9 @@ VERSION = 1
 _ENTRY_KEYS = {"robot", "x", "y", "alpha", "beta", "fiber"}
 #: Accepted and ignored: ``catalog_id`` is written by ``astrobot-mnf assign`` for the user.
 _IGNORED_KEYS = {"catalog_id"}
+#: CSV columns that describe the file, not a target: the layout it was made for (the
+#: JSON's ``layout`` and ``robots``), the same value on every row that fills them.
+_FILE_COLUMNS = ("layout", "layout_robots")
 _TOP_KEYS = {"format", "version", "units", "layout", "robots", "seed", "targets"}
 
 
@@ -151,19 +154,22 @@ def parse_json(text: str, source: str = "targets") -> Targets:
 def parse_csv(text: str, source: str = "targets") -> Targets:
     """Parse a targets CSV: header with ``robot`` and ``x,y`` and/or ``alpha,beta``.
 
-    Each row fills either its x/y cells or its alpha/beta cells (deg). Lines
-    starting with ``#`` are comments; ``# layout: NAME`` and ``# robots: N`` (as
-    :func:`save_targets` writes them) name the layout the file was made for.
+    Each row fills either its x/y cells or its alpha/beta cells (deg). The optional
+    ``layout`` and ``layout_robots`` columns (as :func:`save_targets` writes them)
+    name the layout the file was made for; every row that fills them gives the same
+    value. Lines starting with ``#`` are comments; ``# layout: NAME`` and
+    ``# robots: N`` comments (files written before those columns) say the same.
     """
     table = csvfile.parse(text, source, TargetsError)
-    meta = _csv_meta(table.comments, source)
+    found = _comment_meta(table.comments)
     if not table.header:
         raise TargetsError("empty CSV (expected a header line)", source)
     header = table.header
-    unknown = sorted(set(header) - _ENTRY_KEYS - _IGNORED_KEYS)
+    unknown = sorted(set(header) - _ENTRY_KEYS - _IGNORED_KEYS - set(_FILE_COLUMNS))
     if "robot" not in header or unknown:
         what = f"unknown column {unknown[0]!r}" if unknown else "missing robot"
-        raise TargetsError(f"header: {what} (columns: robot, x, y, alpha, beta, fiber)", source)
+        columns = "robot, x, y, alpha, beta, fiber, layout, layout_robots"
+        raise TargetsError(f"header: {what} (columns: {columns})", source)
     entries = []
     for line, cells in table.rows:
         if len(cells) > len(header):
@@ -172,6 +178,9 @@ def parse_csv(text: str, source: str = "targets") -> Targets:
         for key, cell in dict(zip(header, cells, strict=False)).items():
             cell = cell.strip()
             if not cell or key in _IGNORED_KEYS:
+                continue
+            if key in _FILE_COLUMNS:
+                found.append((key, cell, f"line {line}, column {key}"))
                 continue
             try:
                 raw[key] = cell if key == "fiber" else int(cell) if key == "robot" else float(cell)
@@ -183,25 +192,45 @@ def parse_csv(text: str, source: str = "targets") -> Targets:
             entries.append(_entry(raw, f"line {line}"))
         except TargetsError as exc:
             raise TargetsError(exc.detail, source) from None
-    return _build(entries, meta.get("layout", ""), None, meta.get("robots"))
+    meta = _file_meta(found, source)
+    return _build(entries, meta.get("layout", ""), None, meta.get("layout_robots"))
 
 
-def _csv_meta(comments: tuple[str, ...], source: str) -> dict:
-    meta: dict = {}
+#: The comment lines of files written before the ``layout`` / ``layout_robots`` columns.
+_COMMENT_KEYS = {"layout": "layout", "robots": "layout_robots"}
+
+
+def _comment_meta(comments: tuple[str, ...]) -> list[tuple[str, str, str]]:
+    """The ``# layout: NAME`` and ``# robots: N`` comments as (column, text, where).
+
+    An empty ``# layout:`` names no layout, like an empty ``layout`` cell.
+    """
+    found = []
     for comment in comments:
         key, sep, value = comment.partition(":")
-        if not sep:
-            continue
-        key, value = key.strip(), value.strip()
-        if key == "layout":
-            meta["layout"] = value
-        elif key == "robots":
+        column = _COMMENT_KEYS.get(key.strip())
+        if sep and column and (value.strip() or column != "layout"):
+            found.append((column, value.strip(), f"'#{comment.rstrip()}' comment"))
+    return found
+
+
+def _file_meta(found: list[tuple[str, str, str]], source: str) -> dict:
+    """Fold (column, text, where) into ``{column: value}``; every place says the same."""
+    meta: dict = {}
+    first: dict = {}
+    for key, text, where in found:
+        value: str | int = text
+        if key == "layout_robots":
             try:
-                meta["robots"] = int(value)
+                value = int(text)
             except ValueError:
-                raise TargetsError(f"'# robots:' comment: not a count: {value!r}", source) from None
-            if meta["robots"] < 1:
-                raise TargetsError(f"'# robots:' comment: must be >= 1, got {value!r}", source)
+                raise TargetsError(f"{where}: not a robot count: {text!r}", source) from None
+            if value < 1:
+                raise TargetsError(f"{where}: must be >= 1, got {text!r}", source)
+        if key in meta and meta[key] != value:
+            raise TargetsError(f"{where}: {text!r} differs from {first[key]}", source)
+        meta.setdefault(key, value)
+        first.setdefault(key, f"{text!r} ({where})")
     return meta
 
 
@@ -252,21 +281,24 @@ def write_target_rows(
     """Write target rows (dicts with ``robot`` and ``x, y`` or ``alpha, beta`` in degrees,
     optionally ``fiber`` and ``catalog_id``) as a targets file, atomically.
 
-    CSV when ``path`` ends in ``.csv`` (columns in the documented order, the layout name
-    and robot count as ``#`` comment lines), JSON otherwise.
+    CSV when ``path`` ends in ``.csv``, JSON otherwise. The CSV is a plain table that
+    ``csv.DictReader`` and ``pandas.read_csv`` read as it is: a header line, no
+    comment lines, the columns in the documented order; the layout's name and robot
+    count, when known, fill the ``layout`` and ``layout_robots`` columns of every row.
     """
     path = Path(path)
     if path.suffix.lower() == ".csv":
         buf = io.StringIO()
         cols = ["robot", "x", "y", "alpha", "beta"]
         cols += [c for c in ("fiber", "catalog_id") if any(c in r for r in rows)]
-        writer = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
+        file_cells = {}
         if layout_name:
-            buf.write(f"# layout: {layout_name}\n")
+            file_cells["layout"] = layout_name
         if layout_robots is not None:
-            buf.write(f"# robots: {int(layout_robots)}\n")
+            file_cells["layout_robots"] = int(layout_robots)
+        writer = csv.DictWriter(buf, fieldnames=cols + list(file_cells), lineterminator="\n")
         writer.writeheader()
-        writer.writerows(rows)
+        writer.writerows({**row, **file_cells} for row in rows)
         text = buf.getvalue()
     else:
         doc = {
