@@ -239,7 +239,8 @@ def _finite_number(v) -> bool:
     if isinstance(v, bool) or not isinstance(v, int | float):
         return False
     try:
-        return math.isfinite(float(v))
+        # docs/formats.md: coordinates (mm) and angles (deg) within 1e6 in magnitude
+        return math.isfinite(float(v)) and abs(float(v)) <= 1e6
     except OverflowError:  # an integer beyond every float: no usable coordinate
         return False
 
@@ -473,11 +474,6 @@ def test_fuzz_targets_long(capsys, tmp, targets_doc, demo_model, data, command):
 # Found by reading the format independently (docs/formats.md): the toolkit's answers
 # fall short of "a one-line message and exit code 2". strict: when one is fixed, its
 # test passes and this mark must go.
-@pytest.mark.xfail(
-    strict=True,
-    reason="targets/io.py _entry: math.isfinite() of a JSON integer beyond every float "
-    "raises OverflowError: a traceback and exit 1, not a one-line exit 2",
-)
 def test_a_coordinate_beyond_every_float_is_refused_in_one_line(capsys, tmp):
     path = _write(tmp, ".json", '[{"robot": 0, "x": 1' + "0" * 400 + ', "y": 0}]')
     assert _json_verdict(Path(path).read_text()) is False
@@ -485,11 +481,6 @@ def test_a_coordinate_beyond_every_float_is_refused_in_one_line(capsys, tmp):
     assert_one_line_error(rc, err, path)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="targets/assign.py _resolve: np.linalg.norm of an x, y near 1e308 overflows and "
-    "numpy's RuntimeWarning reaches stderr before the one-line error",
-)
 def test_an_overflowing_coordinate_leaves_one_line_on_stderr(tmp_path):
     path = tmp_path / "t.json"
     path.write_text('[{"robot": 0, "x": 1e308, "y": 1e308}]')

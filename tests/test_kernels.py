@@ -4,7 +4,9 @@ modules, numba's cache keyed by their sources, the numpy fallback without numba.
 from __future__ import annotations
 
 import ast
+import functools
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -64,22 +66,42 @@ def test_numpy_mode_decides_without_numba(monkeypatch):
     assert kernels.compiled() is False
 
 
+@functools.cache
+def _jit_functions() -> frozenset[tuple[Path, str, int]]:
+    """Every function of the package decorated with ``jit``, read from the source:
+    (file, name, line of its first decorator, the line numba names its cache files by)."""
+    found = set()
+    for path in PACKAGE.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.FunctionDef):
+                names = {d.id for d in node.decorator_list if isinstance(d, ast.Name)}
+                if "jit" in names:
+                    found.add((path, node.name, min(d.lineno for d in node.decorator_list)))
+    return frozenset(found)
+
+
+def _module(path: Path) -> str:
+    return ".".join(path.relative_to(REPO).with_suffix("").parts)
+
+
+def _kernel_files() -> list[str]:
+    """The package's files named ``compiled.py`` or ``*_compiled.py``, as module names."""
+    paths = {*PACKAGE.glob("**/compiled.py"), *PACKAGE.glob("**/*_compiled.py")}
+    return sorted(_module(p) for p in paths)
+
+
 def test_kernel_modules_are_discovered():
-    assert kernels.kernel_modules() == KERNEL_MODULES
+    """The discovered list is the files of kernel-module name (a glob of the tree), the
+    modules that define kernels (the source's ``@jit`` functions), and the list here."""
+    found = kernels.kernel_modules()
+    assert found == _kernel_files()
+    assert found == sorted({_module(path) for path, _, _ in _jit_functions()})
+    assert found == KERNEL_MODULES  # a new kernel module is a deliberate change
 
 
 def test_every_jit_function_lives_in_a_discovered_module():
     """A kernel outside a ``compiled`` / ``*_compiled`` module would escape the cache key."""
-    found = set()
-    for path in PACKAGE.rglob("*.py"):
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            if isinstance(node, ast.FunctionDef):
-                names = {d.id for d in node.decorator_list if isinstance(d, ast.Name)}
-                if "jit" in names:
-                    rel = path.relative_to(REPO).with_suffix("")
-                    found.add(".".join(rel.parts))
-    assert found == set(KERNEL_MODULES)
+    assert {_module(path) for path, _, _ in _jit_functions()} == set(KERNEL_MODULES)
 
 
 def test_cache_key_follows_every_kernel_source(monkeypatch, tmp_path):
@@ -128,11 +150,66 @@ def test_without_numba_a_run_notes_it_once_and_plans_the_same(tmp_path):
         assert runs["none"][0][key] == runs["numba"][0][key]
 
 
-def test_build_kernels_fills_the_cache(capsys, tmp_path, monkeypatch):
+def _cache_entries(directory) -> dict[tuple[str, str, str, int], Path]:
+    """numba's index files under ``directory``, by (source folder, module file stem,
+    function, line); numba names its folders ``<source folder>_<hash of its path>``."""
+    out = {}
+    for p in Path(directory).rglob("*.nbi"):
+        m = re.fullmatch(r"(\w+)\.(\w+)-(\d+)\.py\d+\.nbi", p.name)
+        assert m, p
+        out[(p.parent.name.rsplit("_", 1)[0], m[1], m[2], int(m[3]))] = p
+    return out
+
+
+def _whole(path: Path) -> bool:
+    data = path.read_bytes()  # a pickle: the protocol opcode first, STOP last
+    return data[:1] == b"\x80" and data[-1:] == b"."
+
+
+def _jit_keys() -> set[tuple[str, str, str, int]]:
+    return {(p.parent.name, p.stem, name, line) for p, name, line in _jit_functions()}
+
+
+def test_build_kernels_fills_the_cache(capsys):
     assert main(["build-kernels"]) == 0
     out = capsys.readouterr().out
-    assert out.startswith(f"kernels: {len(KERNEL_MODULES)} modules compiled or loaded in ")
-    assert kernels.cache_dir() in out and Path(kernels.cache_dir()).is_dir()
+    assert out.startswith(f"kernels: {len(_kernel_files())} modules compiled or loaded in ")
+    directory = kernels.cache_dir()
+    assert out.rstrip().endswith(f"cache {directory}") and Path(directory).is_dir()
+    # every kernel of the source has a whole index in this version's cache (compiled now
+    # or by an earlier process of the same sources)
+    entries = _cache_entries(directory)
+    missing = _jit_keys() - set(entries)
+    assert not missing, sorted(missing)
+    assert all(_whole(entries[k]) for k in _jit_keys())
+
+
+@pytest.mark.slow
+def test_a_fresh_build_compiles_every_kernel_and_the_next_run_loads_them(tmp_path):
+    """build-kernels into an empty cache (measured: 46 s on 2 shared cores) leaves an
+    index for exactly the source's 28 ``@jit`` functions; a second run (1 s) adds or
+    changes nothing: it loads them."""
+    env = {**_env(), kernels.CACHE_ENV: str(tmp_path / "cache")}
+
+    def build():
+        return subprocess.run(
+            [sys.executable, "-m", "astrobot_mnf.cli.main", "build-kernels"],
+            capture_output=True, text=True, cwd=REPO, env=env, timeout=600,
+        )  # fmt: skip
+
+    first = build()
+    assert first.returncode == 0, first.stderr
+    assert first.stdout.startswith(f"kernels: {len(_kernel_files())} modules compiled or loaded")
+    directory = first.stdout.rstrip().rsplit("cache ", 1)[1]
+    assert Path(directory).parent == tmp_path / "cache"
+    entries = _cache_entries(directory)
+    assert set(entries) == _jit_keys()  # no kernel left out, nothing else compiled
+    assert all(_whole(p) for p in Path(directory).rglob("*.nb[ic]"))
+    files = {p: p.read_bytes() for p in Path(directory).rglob("*") if p.is_file()}
+    again = build()
+    assert again.returncode == 0, again.stderr
+    assert again.stdout.rstrip().endswith(f"cache {directory}")
+    assert {p: p.read_bytes() for p in Path(directory).rglob("*") if p.is_file()} == files
 
 
 def test_build_kernels_without_numba_is_a_note_or_strict_failure(tmp_path):

@@ -16,6 +16,7 @@ from astrobot_mnf.coordination import (
     plan_transition,
     run_random_field,
 )
+from astrobot_mnf.coordination.gradient import CoordinatorConfig, coordinate
 from astrobot_mnf.coordination.guard import STAY
 from astrobot_mnf.coordination.outcome import FAILURES
 from astrobot_mnf.errors import InputError
@@ -78,7 +79,9 @@ def test_confinement_radius_is_object_free(model):
 
 def test_mnf_runs_unchanged_on_astrobot_scene(model, field):
     """The paper's MNF, unchanged, on the joint-space scene: its gradient is the
-    derivative of its value (each robot's own, the others held), by central differences."""
+    derivative of its value (each robot's own, the others held), by central differences,
+    and the paper's Algorithm 1 (``coordinate``, unguarded) drives it from the targets to
+    the fold: the same bits twice, every robot home, no contact on the way."""
     scene = AstrobotScene(model, model.arrays.fold)
     mnf = MNF(MNFParams(lambda1=1.0, lambda2=1.0, alpha=2.0))
     mnf.prepare(scene, field.angles)
@@ -97,6 +100,30 @@ def test_mnf_runs_unchanged_on_astrobot_scene(model, field):
             vd = mnf.value(qd, scene.distances(qd))[i]
             fd[i, k] = (vu - vd) / (2 * h)
     np.testing.assert_allclose(g[outside], fd[outside], rtol=1e-5, atol=1e-6)
+
+    def run():
+        s = AstrobotScene(model, model.arrays.fold)
+        potential = MNF(MNFParams(lambda1=1.0, lambda2=1.0, alpha=2.0))
+        return coordinate(s, potential, CoordinatorConfig(), q)
+
+    res, again = run(), run()
+    np.testing.assert_array_equal(res.paths, again.paths)  # deterministic, bit for bit
+    np.testing.assert_array_equal(res.convergence_step, again.convergence_step)
+    np.testing.assert_array_equal(res.paths[0], q)
+    # measured: all 19 robots reach the fold, the last after 127 steps (0.3 s)
+    assert res.reached.all() and set(res.failure) == {""}
+    # within the tolerance an arrival is snapped onto its target: exactly home
+    np.testing.assert_array_equal(res.paths[-1], model.arrays.fold)
+    for i in range(model.n_robots):  # each one stays put once it has arrived
+        c = res.convergence_step[i]
+        assert 0 < c <= res.steps
+        assert (res.paths[c:, i] == res.paths[-1, i]).all()
+    # clearance along the path: every sample (the compiled pair kernel) and, provably,
+    # between samples (verify); measured minimum 0.135 mm
+    assert res.collisions == 0
+    assert not any(robots_in_collision(model, qt).any() for qt in res.paths)
+    report = verify(model, res.paths)
+    assert report.ok and report.min_clearance >= 0.0
 
 
 def test_guard_never_accepts_a_colliding_step(model):
@@ -138,21 +165,39 @@ def test_deterministic(model):
     np.testing.assert_array_equal(a.paths, b.paths)
 
 
+# Robots (of the 19 with targets) each method brings to its target on this field,
+# measured: forward 18 (robot 6 deadlocks), dnf 19, association none 19, association 3
+# 19. Plans are the same bits everywhere (docs/reproducibility.md), so the bound is the
+# measured count itself: a planner that loses one robot fails, a better one passes.
+MIN_REACHED = {"forward": 18, "dnf": 19, "none": 19, "3": 19}
+
+
 @pytest.mark.parametrize(
     "kw",
     [{"direction": "forward"}, {"method": "dnf"}, {"association": "none"}, {"association": "3"}],
+    ids=["forward", "dnf", "association-none", "association-3"],
 )
 def test_other_methods_are_collision_free(model, field, kw):
-    res = plan_field(model, field, dataclasses.replace(RunConfig(), max_steps=600, **kw))
-    assert res.collisions == 0
-    assert verify(model, res.paths).ok  # an independent check of the whole path
+    config = dataclasses.replace(RunConfig(), max_steps=600, **kw)
+    res = plan_field(model, field, config)
+    # the method asked for is the one that ran
+    assert res.strategy["direction"] == config.direction
+    assert res.strategy["method"] == res.method == config.method
+    np.testing.assert_array_equal(res.paths[0], model.arrays.fold)
+    # every recorded configuration is collision-free (the pair kernel, all pairs, the
+    # boundary included), and the whole path between samples too (verify, FCL)
+    colliding = [t for t, q in enumerate(res.paths) if robots_in_collision(model, q).any()]
+    assert colliding == [], f"steps with a collision: {colliding[:10]}"
+    report = verify(model, res.paths)
+    assert res.collisions == 0 and report.ok and report.min_clearance >= 0.0
     # reached robots end on their targets; whatever failed is reported with a reason
-    np.testing.assert_allclose(res.paths[-1][res.reached], field.angles[res.reached])
+    np.testing.assert_array_equal(res.paths[-1][res.reached], field.angles[res.reached])
     failed = res.has_target & ~res.reached
     assert set(res.failure[failed]) <= set(FAILURES) and all(res.failure[failed] != "")
+    assert all(res.failure[res.reached] == "")
     assert res.completeness == res.reached.sum() / res.has_target.sum()
-    # plans are bit-identical everywhere (docs/reproducibility.md): the exact outcome
-    assert res.completeness == {"direction": 18 / 19}.get(next(iter(kw)), 1.0)
+    assert res.has_target.sum() == 19
+    assert res.reached.sum() >= MIN_REACHED[next(iter(kw.values()))]
 
 
 def test_field_to_field(model):
@@ -187,7 +232,7 @@ def test_offline_robot_is_an_obstacle():
         ({"step_deg": 0}, "step_deg"),
         ({"max_steps": 0}, "max_steps"),
         ({"association": "some"}, "association"),
-        ({"confinement": 0.5}, "confinement"),
+        ({"mnf": "strong"}, "mnf: expected a MNFParams"),
     ],
 )
 def test_bad_config(kw, name):
@@ -241,9 +286,22 @@ def test_probe_matches_generic_probe(model, field):
 
 
 def test_alpha_dagger_on_astrobots(model, field):
-    res = plan_field(model, field, RunConfig(confinement=None, max_steps=500))
+    """``mnf.alpha=None`` solves alpha-dagger per robot instead of the fixed alpha = 2.
+
+    Measured on this field: all 19 robots reach, in 342 steps with 5 escapes; the fixed
+    alpha = 2 plans 365 steps without escapes. The outcome is deterministic.
+    """
+    res = plan_field(model, field, RunConfig(max_steps=500).with_values({"mnf.alpha": None}))
+    fixed = plan_field(model, field, RunConfig(max_steps=500))
+    assert res.strategy["method"] == "mnf"
+    # the solved alphas steer: not the fixed-alpha plan under another name
+    assert res.steps != fixed.steps or not np.array_equal(res.paths, fixed.paths)
+    assert int(res.has_target.sum()) == 19 and int(res.reached.sum()) == 19
+    assert res.completeness == 1.0 and set(res.failure) == {""}
+    np.testing.assert_array_equal(res.paths[0], model.arrays.fold)
+    np.testing.assert_array_equal(res.paths[-1][res.reached], field.angles[res.reached])
+    assert not any(robots_in_collision(model, q).any() for q in res.paths)
     assert res.collisions == 0 and verify(model, res.paths).ok
-    assert res.completeness == 1.0 and res.strategy["method"] == "mnf"
 
 
 def test_guard_separates_a_pair_that_starts_almost_touching(model):
@@ -278,3 +336,26 @@ def test_guard_separates_a_pair_that_starts_almost_touching(model):
         traj.append(q.copy())
     assert model.clearances(q, gradients=False).rr[p] > 0.5
     assert verify(model, np.array(traj)).ok
+
+
+def test_config_nests_the_potential_parameters():
+    from astrobot_mnf.potentials import DNFParams, MNFParams
+
+    c = RunConfig()
+    assert c.mnf == MNFParams(lambda1=1.0, lambda2=1.0, lambda3=0.001, beta=10.0, alpha=2.0)
+    assert c.dnf == DNFParams(k=2.0, sensing_radius=3.0)
+    flat = c.to_dict()
+    assert flat["mnf.lambda2"] == 1.0 and flat["dnf.sensing_radius"] == 3.0
+    assert "mnf" not in flat and "lambda2" not in flat
+    assert RunConfig.from_dict(flat) == c
+    strong = c.with_values({"mnf.lambda2": 3.0, "max_steps": 10})
+    assert strong.mnf.lambda2 == 3.0 and strong.mnf.alpha == 2.0 and strong.max_steps == 10
+    # files written before the nesting name the same settings flat
+    old = RunConfig.from_dict({"lambda2": 3.0, "confinement": None, "dnf_sensing_mm": 2.0})
+    assert (old.mnf.lambda2, old.mnf.alpha, old.dnf.sensing_radius) == (3.0, None, 2.0)
+    with pytest.raises(InputError, match=r"mnf\.alpha: the confinement factor must be > 1"):
+        c.with_values({"mnf.alpha": 0.5})
+    with pytest.raises(InputError, match="unknown setting 'mnf.gamma'"):
+        c.with_values({"mnf.gamma": 1.0})
+    with pytest.raises(InputError, match="unknown setting 'mnf'"):
+        c.with_values({"mnf": 1.0})

@@ -108,14 +108,19 @@ class Obstacle:
             raise LayoutError(f"id: must be an integer, got {self.id!r}")
         if not -(2**63) <= int(self.id) < 2**63:  # ids live in int64 arrays
             raise LayoutError(f"id: out of range, got {self.id!r}")
-        if self.shape not in SHAPES:
+        if not isinstance(self.shape, str) or self.shape not in SHAPES:
             raise LayoutError(f"shape: expected one of {sorted(SHAPES)}, got {self.shape!r}")
         if not isinstance(self.kind, str) or not _KIND.match(self.kind):
             raise LayoutError(
                 f"kind: expected a short lower-case word (a-z, 0-9, _, -), got {self.kind!r}"
             )
         spec = SHAPES[self.shape]
-        given = dict(self.params)
+        try:
+            given = dict(self.params)
+        except (TypeError, ValueError):
+            raise LayoutError(
+                f"params: expected (name, value) pairs, got {self.params!r}"
+            ) from None
         missing = [k for k in spec.keys if k not in given]
         extra = sorted(set(given) - set(spec.keys))
         if missing:
@@ -172,7 +177,7 @@ def obstacle_from_json(raw: Any, path: str) -> Obstacle:
     if not isinstance(raw, dict):
         raise LayoutError(f"{path}: expected an object, got {type(raw).__name__}")
     shape = raw.get("shape", "disc")
-    if shape not in SHAPES:
+    if not isinstance(shape, str) or shape not in SHAPES:
         raise LayoutError(f"{path}.shape: expected one of {sorted(SHAPES)}, got {shape!r}")
     allowed = {"id", "kind", "shape", *SHAPES[shape].keys}
     for key in raw:

@@ -76,6 +76,16 @@ class Targets:
         return ~np.isnan(self.angles[:, 0])
 
 
+#: Largest target coordinate (mm) and joint angle (deg) a file may give: far beyond any
+#: focal plane, and small enough that the kinematics never overflow.
+MAX_MAGNITUDE = {"x": 1e6, "y": 1e6, "alpha": 1e6, "beta": 1e6}
+
+
+def _short(v) -> str:
+    text = repr(v)
+    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
+
+
 def _entry(raw, path: str) -> tuple[int, tuple, tuple]:
     if not isinstance(raw, dict):
         raise TargetsError(f"{path}: expected an object, got {type(raw).__name__}")
@@ -99,9 +109,18 @@ def _entry(raw, path: str) -> tuple[int, tuple, tuple]:
         v = raw.get(key)
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise TargetsError(f"{path}.{key}: expected a number, got {v!r}")
-        if not math.isfinite(v):
-            raise TargetsError(f"{path}.{key}: must be finite, got {v!r}")
-        vals.append(float(v))
+        try:
+            f = float(v)
+        except OverflowError:  # a JSON integer beyond every float
+            f = math.inf
+        if not math.isfinite(f):
+            raise TargetsError(f"{path}.{key}: must be finite, got {_short(v)}")
+        if abs(f) > MAX_MAGNITUDE[key]:
+            raise TargetsError(
+                f"{path}.{key}: {f:g} is beyond any focal plane (|{key}| <= "
+                f"{MAX_MAGNITUDE[key]:g} {'mm' if key in 'xy' else 'deg'})"
+            )
+        vals.append(f)
     nan2 = (math.nan, math.nan)
     fiber = raw.get("fiber", "")
     if not isinstance(fiber, str) or (fiber and not fiber.strip()) or fiber != fiber.strip():
