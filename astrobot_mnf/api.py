@@ -10,12 +10,27 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.seeds import SeedLike, as_seed
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from astrobot_mnf.batch.runner import BatchOutcome
+    from astrobot_mnf.collision.model import CollisionModel
+    from astrobot_mnf.collision.verify import VerifyReport
+    from astrobot_mnf.coordination.config import RunConfig
+    from astrobot_mnf.coordination.outcome import FieldOutcome
+    from astrobot_mnf.layout.model import Layout
+    from astrobot_mnf.store.batch_file import Batch
+    from astrobot_mnf.targets.io import Targets
 
 
-def load_layout(spec: str | Path | None = None):
+def load_layout(spec: str | Path | None = None) -> Layout:
     """A layout from a JSON file or a bundled name.
 
     Parameters
@@ -34,34 +49,60 @@ def load_layout(spec: str | Path | None = None):
     return _load(resolve_layout_path(None if spec is None else str(spec)))
 
 
-def load_targets(path: str | Path):
-    """A targets file (JSON or CSV; see ``docs/formats.md``) as a ``Targets`` object."""
+def load_targets(path: str | Path) -> Targets:
+    """A targets file (JSON or CSV; see ``docs/formats.md``).
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``.json`` or ``.csv`` targets file.
+
+    Returns
+    -------
+    Targets
+    """
     from astrobot_mnf.targets import load_targets as _load
 
     return _load(path)
 
 
-def collision_model(layout, buffer_mm: float = 0.0):
+def collision_model(layout: Layout, buffer_mm: float = 0.0) -> CollisionModel:
     """The :class:`~astrobot_mnf.collision.CollisionModel` of ``layout`` (cached).
 
     Building a model computes the neighbour lists once; the package's one model
     cache (:mod:`astrobot_mnf.collision.cache`) holds the four most recently used
     models, so calling the API functions repeatedly on one layout pays for it once.
+
+    Parameters
+    ----------
+    layout : Layout
+    buffer_mm : float
+        Extra collision buffer (mm).
+
+    Returns
+    -------
+    CollisionModel
     """
     from astrobot_mnf.collision.cache import collision_model as _cached
 
     return _cached(layout, buffer_mm)
 
 
-def random_targets(layout, seed: int = 0, fraction: float = 1.0, buffer_mm: float = 0.0):
+def random_targets(
+    layout: Layout, seed: SeedLike = 0, fraction: float = 1.0, buffer_mm: float = 0.0
+) -> Targets:
     """A random collision-free field: one reachable target per online robot.
 
     Parameters
     ----------
     layout : Layout
-    seed : int
+    seed : None, int, numpy.random.SeedSequence or numpy.random.Generator
         The field seed; ``plan`` of these targets with ``RunConfig(seed=seed)`` is the
-        field that ``astrobot-mnf run LAYOUT --seed SEED`` plans.
+        field that ``astrobot-mnf run LAYOUT --seed SEED`` plans. An integer is the
+        field seed itself; ``None`` (fresh entropy), a ``SeedSequence`` or a
+        ``Generator`` (which advances) become an integer field seed first
+        (:func:`astrobot_mnf.seeds.as_seed`), kept in ``targets.seed`` so the field
+        can be planned and repeated like any other.
     fraction : float
         Fraction of online robots that get a target, in (0, 1].
     buffer_mm : float
@@ -73,10 +114,16 @@ def random_targets(layout, seed: int = 0, fraction: float = 1.0, buffer_mm: floa
     """
     from astrobot_mnf.targets import random_targets as _random
 
-    return _random(collision_model(layout, buffer_mm), seed, fraction)
+    field = as_seed(seed)
+    return _random(collision_model(layout, buffer_mm), field, fraction)
 
 
-def plan(layout, targets=None, config=None, start_targets=None):
+def plan(
+    layout: Layout,
+    targets: Targets | None = None,
+    config: RunConfig | None = None,
+    start_targets: Targets | None = None,
+) -> FieldOutcome:
     """Plan collision-free moves from the fold onto ``targets`` and verify them.
 
     Parameters
@@ -113,7 +160,7 @@ def plan(layout, targets=None, config=None, start_targets=None):
     return plan_field(model, goal, config)
 
 
-def save(result, path, command: str = "") -> None:
+def save(result: FieldOutcome, path: str | Path, command: str = "") -> None:
     """Write a planned field to an HDF5 result file (the file of ``run --out``).
 
     Parameters
@@ -131,14 +178,56 @@ def save(result, path, command: str = "") -> None:
     write_result(path, result.planned_layout(), result.config or RunConfig(), result, command)
 
 
-def plot(result, path, title: str = "") -> None:
-    """Draw layout, targets, fiber paths and failed robots to an image (PNG, SVG, PDF)."""
+def load_result(path: str | Path) -> FieldOutcome:
+    """Read a result file (of :func:`save` or ``run --out``) back as a ``FieldOutcome``.
+
+    The object :func:`plan` returned, with its layout and configuration: its
+    ``summary()``, :func:`verify`, :func:`plot` and :func:`save` work on it. Angles
+    are stored in degrees and the paths as float32, so ``paths`` and
+    ``target_angles`` come back to float32 precision (about 1e-7 rad); the other
+    arrays and the summary come back as written.
+
+    Parameters
+    ----------
+    path : str or Path
+        A result HDF5 file.
+
+    Returns
+    -------
+    FieldOutcome
+
+    Raises
+    ------
+    InputError
+        Missing, unreadable or not a result file.
+    """
+    from astrobot_mnf.store.result_file import read_outcome
+
+    return read_outcome(path)
+
+
+def plot(result: FieldOutcome, path: str | Path, title: str = "") -> None:
+    """Draw layout, targets, fiber paths and failed robots to an image (PNG, SVG, PDF).
+
+    Parameters
+    ----------
+    result : FieldOutcome
+        A planned field.
+    path : str or Path
+        The image; its suffix chooses the format.
+    title : str
+        Figure title.
+    """
     from astrobot_mnf.viz.field import field_figure
 
     field_figure(result.planned_layout(), result, path, title)
 
 
-def verify(result, layout=None, buffer_mm: float | None = None):
+def verify(
+    result: FieldOutcome | ArrayLike,
+    layout: Layout | None = None,
+    buffer_mm: float | None = None,
+) -> VerifyReport:
     """Prove a planned field collision-free again, between samples included.
 
     Parameters
@@ -167,16 +256,16 @@ def verify(result, layout=None, buffer_mm: float | None = None):
 
 
 def run_batch(
-    layout,
+    layout: Layout,
     out: str | Path,
     fields: int,
-    seed: int = 0,
-    config=None,
-    sweep: dict | None = None,
+    seed: SeedLike = 0,
+    config: RunConfig | None = None,
+    sweep: Mapping[str, Sequence[object]] | None = None,
     workers: int | None = None,
     keep_paths: bool = False,
     quiet: bool = True,
-):
+) -> BatchOutcome:
     """Plan ``fields`` random fields (times every sweep combination) into a batch file.
 
     Parameters
@@ -186,8 +275,10 @@ def run_batch(
         The batch HDF5 file; resumed when it exists with the same settings.
     fields : int
         Fields per parameter combination.
-    seed : int
-        Batch seed; field ``i``'s seed is ``batch.field_seed(seed, i)``.
+    seed : None, int, numpy.random.SeedSequence or numpy.random.Generator
+        Batch seed; field ``i``'s seed is ``seeds.field_seed(seed, i)``. Other forms
+        than an integer become an integer batch seed first
+        (:func:`astrobot_mnf.seeds.as_seed`), which the batch file records.
     config : RunConfig, optional
         Base settings.
     sweep : dict, optional
@@ -211,7 +302,7 @@ def run_batch(
     spec = BatchSpec(
         layout=layout_to_dict(layout),
         fields=fields,
-        seed=seed,
+        seed=as_seed(seed),
         config=(config or RunConfig()).to_dict(),
         sweep=tuple((k, tuple(v)) for k, v in (sweep or {}).items()),
         keep_paths=keep_paths,
@@ -219,8 +310,19 @@ def run_batch(
     return _run(spec, out, workers=workers, quiet=quiet)
 
 
-def load_batch(path: str | Path):
-    """Read a batch file's attributes and summary table (see ``docs/batch.md``)."""
+def load_batch(path: str | Path) -> Batch:
+    """Read a batch file's attributes and summary table (see ``docs/batch.md``).
+
+    Parameters
+    ----------
+    path : str or Path
+        A file of :func:`run_batch` or ``astrobot-mnf batch``.
+
+    Returns
+    -------
+    Batch
+        ``batch.summary()``: the summary columns, one entry per finished field.
+    """
     from astrobot_mnf.store.batch_file import load_batch as _load
 
     return _load(path)

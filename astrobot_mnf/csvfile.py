@@ -66,7 +66,9 @@ def parse(text: str, source: str = "csv", error: type[InputError] = InputError) 
     InputError
         Of type ``error``, naming ``source`` and the line: a quoted cell that spans
         lines (comment and blank lines inside it could not be told apart from the
-        file's own, nor its rows numbered) or a line the csv module refuses.
+        file's own, nor its rows numbered), a cell longer than the csv module's
+        field limit (``csv.field_size_limit()``, 131072 characters unless changed)
+        or a line the csv module refuses.
     """
     numbers, lines, comments = [], [], []
     for number, line in enumerate(text.removeprefix("\ufeff").splitlines(), start=1):
@@ -88,6 +90,12 @@ def parse(text: str, source: str = "csv", error: type[InputError] = InputError) 
                 )
             rows.append(CsvRow(numbers[len(rows)], cells))
     except csv.Error as exc:
+        if "field limit" in str(exc):
+            raise error(
+                f"line {numbers[len(rows)]}: a cell is longer than the {csv.field_size_limit()} "
+                "characters a cell may hold",
+                source,
+            ) from None
         raise error(f"line {numbers[len(rows)]}: {exc}", source) from None
     if not rows:
         return CsvTable((), (), tuple(comments))
@@ -101,7 +109,8 @@ def read(path: str | Path, error: type[InputError] = InputError) -> CsvTable:
     Raises
     ------
     InputError
-        Of type ``error``, naming the file: missing, unreadable, not UTF-8 or empty
-        (:func:`astrobot_mnf.validation.read_text`), or refused by :func:`parse`.
+        Of type ``error``, naming the file: missing, not a regular file, over
+        :data:`astrobot_mnf.validation.MAX_INPUT_BYTES`, unreadable, not UTF-8 or
+        empty (:func:`astrobot_mnf.validation.read_text`), or refused by :func:`parse`.
     """
     return parse(read_text(path, error), str(path), error)

@@ -11,11 +11,26 @@ scenarios) takes one stream of its own seed through :func:`generator` as well.
 numpy's ``Generator`` with its default bit generator (PCG64) and the methods the toolkit
 uses (``uniform``, ``integers``, ``choice``, ``permutation``, ``random``) give the same
 numbers on every machine (docs/reproducibility.md).
+
+The public API takes seeds the scikit-learn way (:func:`as_seed`): ``None``, an integer,
+a ``numpy.random.SeedSequence`` or a ``numpy.random.Generator``. Files and the command
+line record a seed as an integer, so each of these becomes one integer seed at the API
+boundary, and the rest of the toolkit only ever sees integers.
 """
 
 from __future__ import annotations
 
+from typing import TypeAlias
+
 import numpy as np
+
+from astrobot_mnf.errors import InputError
+
+#: What a public ``seed`` argument accepts (see :func:`as_seed`).
+SeedLike: TypeAlias = int | np.integer | np.random.SeedSequence | np.random.Generator | None
+#: Integer seeds made up from ``None``, a ``SeedSequence`` or a ``Generator`` lie in
+#: ``[0, SEED_BOUND)``, the range of :func:`field_seed`.
+SEED_BOUND = 2**32
 
 #: Stream numbers of a field seed (``SeedSequence(seed).spawn`` order).
 TARGETS, PLANNER = 0, 1
@@ -58,3 +73,51 @@ def field_stream(seed: int, stream: int) -> np.random.Generator:
 def generator(seed: int) -> np.random.Generator:
     """The one stream of a single-purpose seed (catalogs, shortener, paper scenarios)."""
     return np.random.default_rng(int(seed))
+
+
+def as_seed(seed: SeedLike, name: str = "seed") -> int:
+    """The integer seed that a public ``seed`` argument stands for.
+
+    Files, batch specifications and the command line record seeds as integers, so every
+    accepted form becomes one integer here, at the API boundary:
+
+    - an integer ``>= 0`` (a Python or numpy integer) is itself: the same integer gives
+      the same field, bit for bit, as ``--seed`` with that integer;
+    - ``None`` draws a fresh seed from the operating system's entropy (the result
+      records it, so the run can still be repeated);
+    - a ``numpy.random.SeedSequence`` gives its first 32-bit state word
+      (``generate_state(1)``): the same sequence always gives the same seed;
+    - a ``numpy.random.Generator`` draws the seed from itself
+      (``integers(0, 2**32)``), so it advances: successive calls with one generator
+      give different seeds, in a sequence fixed by the generator's own seed.
+
+    Parameters
+    ----------
+    seed : None, int, numpy.random.SeedSequence or numpy.random.Generator
+        The seed as the caller gave it.
+    name : str
+        The argument's name, for the error message.
+
+    Returns
+    -------
+    int
+        A seed ``>= 0`` (in ``[0, 2**32)`` when made up).
+
+    Raises
+    ------
+    InputError
+        Anything else (a float, a bool, a negative integer, a legacy ``RandomState``),
+        with a message naming ``name`` and the value.
+    """
+    if seed is None:
+        seed = np.random.SeedSequence()
+    if isinstance(seed, np.random.SeedSequence):
+        return int(seed.generate_state(1, dtype=np.uint32)[0])
+    if isinstance(seed, np.random.Generator):
+        return int(seed.integers(0, SEED_BOUND, dtype=np.uint64))
+    if isinstance(seed, int | np.integer) and not isinstance(seed, bool | np.bool_) and seed >= 0:
+        return int(seed)
+    raise InputError(
+        f"{name}: expected None, an integer >= 0, a numpy SeedSequence or a numpy "
+        f"Generator, got {seed!r}"
+    )

@@ -8,6 +8,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import stat
+import sys
 from pathlib import Path
 
 from astrobot_mnf.errors import InputError
@@ -28,24 +31,90 @@ def integer(name: str, value, minimum: int) -> None:
         raise InputError(f"{name}: must be an integer >= {minimum}, got {value!r}")
 
 
-def read_text(path: str | Path, error: type[InputError] = InputError) -> str:
-    """The text of an input file, or ``error`` naming the file and what is wrong.
+#: The largest input file any reader accepts (bytes): layouts, targets files,
+#: catalogs and CSV tables. A 108 000-robot hex layout is 9 MB (about 25 MB with
+#: every robot's geometry written out) and a 1 000 000-row catalog about 95 MB
+#: (JSON) or 47 MB (CSV); 256 MiB leaves room for wider files while keeping the
+#: parse of one within a few GB of memory.
+MAX_INPUT_BYTES = 256 * 2**20
+_CHUNK = 2**20
 
-    Missing files, directories, unreadable or non-UTF-8 files and empty files are
-    all reported as one-line errors.
+
+def _size(n: int) -> str:
+    return f"{n / 2**20:.0f} MiB" if n >= 2**20 else f"{n} bytes"
+
+
+def read_bytes(
+    path: str | Path, error: type[InputError] = InputError, limit: int = MAX_INPUT_BYTES
+) -> bytes:
+    """The bytes of an input file, read in chunks and never more than ``limit`` of them.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    error : type of InputError
+        The exception to raise.
+    limit : int
+        The largest accepted size in bytes (default :data:`MAX_INPUT_BYTES`).
+
+    Returns
+    -------
+    bytes
+
+    Raises
+    ------
+    InputError
+        Of type ``error``, naming the file: missing, a directory, not a regular file
+        (a device such as ``/dev/zero``, a pipe or a socket: refused before a byte is
+        read, and opened without blocking so that a pipe with no writer cannot hang),
+        unreadable, or larger than ``limit`` (by its size, or while reading a file
+        that grows or reports no size).
     """
-    path = Path(path)
     src = str(path)
+    too_big = f"larger than the {_size(limit)} limit of an input file"
     try:
-        text = path.read_text(encoding="utf-8")
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except FileNotFoundError:
         raise error("no such file", src) from None
     except IsADirectoryError:
         raise error("is a directory, not a file", src) from None
-    except UnicodeDecodeError:
-        raise error("not a UTF-8 text file (binary file?)", src) from None
     except OSError as exc:
         raise error(f"cannot read: {exc.strerror or exc}", src) from None
+    with os.fdopen(fd, "rb", buffering=0) as f:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise error("is a directory, not a file", src)
+        if not stat.S_ISREG(st.st_mode):
+            raise error("not a regular file (a device, pipe or socket)", src)
+        if st.st_size > limit:
+            raise error(f"{_size(st.st_size)}, {too_big}", src)
+        chunks, total = [], 0
+        try:
+            while chunk := f.read(min(_CHUNK, limit + 1 - total)):
+                chunks.append(chunk)
+                total += len(chunk)
+                if total > limit:
+                    raise error(too_big, src)
+        except OSError as exc:
+            raise error(f"cannot read: {exc.strerror or exc}", src) from None
+    return b"".join(chunks)
+
+
+def read_text(path: str | Path, error: type[InputError] = InputError) -> str:
+    """The text of an input file, or ``error`` naming the file and what is wrong.
+
+    Missing files, directories, devices, pipes, files over :data:`MAX_INPUT_BYTES`,
+    unreadable or non-UTF-8 files and empty files are all reported as one-line
+    errors (:func:`read_bytes`). Line ends are read as Python's text mode reads
+    them (``\\r\\n`` and ``\\r`` become ``\\n``).
+    """
+    src = str(path)
+    try:
+        text = read_bytes(path, error).decode("utf-8")
+    except UnicodeDecodeError:
+        raise error("not a UTF-8 text file (binary file?)", src) from None
+    text = text.replace("\r\n", "\n").replace("\r", "\n")
     if not text.strip():
         raise error("empty file", src)
     return text
@@ -58,7 +127,8 @@ def _reject_constant(name: str):
 def parse_json(text: str, source: str, error: type[InputError] = InputError):
     """Parse JSON text strictly: ``NaN`` and ``Infinity`` literals are rejected.
 
-    Raises ``error`` naming ``source`` and, for syntax errors, the line and column.
+    Raises ``error`` naming ``source`` and, for syntax errors, the line and column;
+    also for a document nested too deeply for the parser (``RecursionError``).
     """
     try:
         return json.loads(text, parse_constant=_reject_constant)
@@ -66,8 +136,12 @@ def parse_json(text: str, source: str, error: type[InputError] = InputError):
         raise error(
             f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})", source
         ) from None
-    except ValueError as exc:  # NaN / Infinity literals
+    except ValueError as exc:  # NaN / Infinity literals, integers of > 4300 digits
         raise error(str(exc), source) from None
+    except RecursionError:
+        raise error(
+            f"not usable JSON: nested deeper than {sys.getrecursionlimit()} levels", source
+        ) from None
 
 
 def target_list_document(doc, fmt: str, version: int, keys: set, units: dict, error):

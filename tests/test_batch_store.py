@@ -34,7 +34,7 @@ def _writer(spec, path):
     return BatchWriter(
         path,
         spec.identity(),
-        {"spec_json": json.dumps(spec.to_dict())},
+        {"spec_json": json.dumps(spec.to_dict()), "layout_json": json.dumps(spec.layout)},
         spec.sweep,
         len(spec.jobs()),
     )
@@ -150,7 +150,7 @@ def test_a_batch_begun_under_the_old_seed_streams_is_not_resumed(spec, tmp_path)
     would mix two rules in one file, so the identity names the rule and resume refuses."""
     path = tmp_path / "old.h5"
     old = {k: v for k, v in spec.identity().items() if k != "field_streams"}
-    attrs = {"spec_json": json.dumps(spec.to_dict())}
+    attrs = {"spec_json": json.dumps(spec.to_dict()), "layout_json": json.dumps(spec.layout)}
     with BatchWriter(path, old, attrs, spec.sweep, len(spec.jobs())) as w:
         w.write(next(_records(spec)))
     with pytest.raises(InputError, match=r"differs in: field_streams\)"):

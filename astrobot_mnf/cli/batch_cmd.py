@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import shlex
 import sys
 
 from astrobot_mnf.batch import BatchSpec, parse_assignment, run_batch
 from astrobot_mnf.batch.jobs import target_files
-from astrobot_mnf.cli.common import resolve_layout_path
+from astrobot_mnf.cli.common import print_json, resolve_layout_path
 from astrobot_mnf.cli.outputs import HDF5_SUFFIXES, add_force_option, check_output
 from astrobot_mnf.coordination.config import METHODS, RunConfig
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import layout_to_dict, load_layout
+from astrobot_mnf.store.batch_check import MAX_JOBS
 
 
 def register(sub) -> None:
@@ -60,7 +63,34 @@ def register(sub) -> None:
         "--keep-paths", action="store_true", help="store every field's joint paths (compressed)"
     )
     add_force_option(p)
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object on stdout: the run's counts and the batch file's "
+        "summary columns (one entry per finished field)",
+    )
     p.set_defaults(func=_batch)
+
+
+def batch_json(out, outcome) -> dict:
+    """The object ``batch --json`` prints: this call's counts and ``load_batch(out).summary()``.
+
+    Columns become lists; NaN becomes ``null`` (the output is strict JSON).
+    """
+    from astrobot_mnf.store.batch_file import load_batch
+
+    columns = {
+        name: [None if isinstance(x, float) and not math.isfinite(x) else x for x in col.tolist()]
+        for name, col in load_batch(out).summary().items()
+    }
+    return {
+        "out": str(out),
+        "total": outcome.total,
+        "skipped": outcome.skipped,
+        "planned": outcome.planned,
+        "wall_s": outcome.wall_s,
+        "summary": columns,
+    }
 
 
 def add_engine_options(p) -> None:
@@ -123,15 +153,15 @@ def run_spec(spec: BatchSpec, args: argparse.Namespace, inputs: list) -> int:
     from astrobot_mnf import progress
     from astrobot_mnf.batch.runner import Terminated
 
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers: must be >= 1, got {args.workers}")
+    check_size(spec)
+    workers = cap_workers(args.workers, args.scheduler)
     # a non-batch file is refused by the writer, with or without --force
     check_output(args.out, "--out", HDF5_SUFFIXES, inputs)
     try:
         outcome = run_batch(
             spec,
             args.out,
-            workers=args.workers,
+            workers=workers,
             scheduler=args.scheduler,
             quiet=args.quiet,
             command_line=shlex.join(["astrobot-mnf", *sys.argv[1:]]),
@@ -142,10 +172,66 @@ def run_spec(spec: BatchSpec, args: argparse.Namespace, inputs: list) -> int:
         return 143
     finally:
         progress.end_stages()
-    if not args.quiet:
+    if getattr(args, "json", False):
+        print_json(batch_json(args.out, outcome))
+    elif not args.quiet:
         print(
             f"{args.out}: {outcome.skipped + outcome.planned}/{outcome.total} fields "
             f"({outcome.skipped} already done, {outcome.planned} planned in "
             f"{outcome.wall_s:.1f} s, {outcome.fields_per_minute:.1f} fields/min)"
         )
     return 0
+
+
+def check_size(spec: BatchSpec) -> None:
+    """Refuse a batch of more than :data:`MAX_JOBS` jobs before any is listed.
+
+    Raises
+    ------
+    InputError
+        Naming ``--fields`` (and the sweep's combinations when there is one).
+    """
+    combos = math.prod(len(values) for _, values in spec.sweep)
+    jobs = spec.fields * combos
+    if jobs <= MAX_JOBS:
+        return
+    if combos == 1:
+        raise InputError(f"--fields: at most {MAX_JOBS} fields in one batch file, got {jobs}")
+    raise InputError(
+        f"--fields: {spec.fields} fields x {combos} --sweep combinations = {jobs} jobs; "
+        f"at most {MAX_JOBS} in one batch file"
+    )
+
+
+def cpu_count() -> int:
+    """The CPUs this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0)) or 1
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def cap_workers(workers: int | None, scheduler: str | None) -> int | None:
+    """``--workers`` checked, and capped at :func:`cpu_count` for local processes.
+
+    A larger value runs ``cpu_count()`` workers and says so in one line on stderr.
+    With a Dask scheduler address the workers are the cluster's, and the value is
+    left alone.
+
+    Raises
+    ------
+    InputError
+        ``workers < 1``.
+    """
+    if workers is None:
+        return None
+    if workers < 1:
+        raise InputError(f"--workers: must be >= 1, got {workers}")
+    cpus = cpu_count()
+    if workers > cpus and scheduler in (None, "local"):
+        sys.stderr.write(
+            f"astrobot-mnf: warning: --workers {workers} is more than the {cpus} CPUs "
+            f"available; using {cpus}\n"
+        )
+        return cpus
+    return workers

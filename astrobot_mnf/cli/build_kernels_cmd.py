@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import shutil
 import sys
+import tempfile
+
+from astrobot_mnf import kernels
 
 
 def register(sub) -> None:
@@ -17,17 +21,21 @@ def register(sub) -> None:
         "cache (ASTROBOT_MNF_CACHE_DIR, else $XDG_CACHE_HOME/astrobot-mnf/numba), in a "
         "directory keyed by the kernels' source and the numba, numpy and Python versions. "
         "Later runs load the cache. Without numba this prints a note and exits 0: the "
-        "numpy reference kernels run (slower, the same results).",
+        "numpy reference kernels run (slower, the same results). When the cache directory "
+        "cannot be written (an unwritable HOME, a read-only ASTROBOT_MNF_CACHE_DIR) it "
+        "prints one line and exits 0: runs compile the kernels in each process instead.",
     )
     p.add_argument("--force", action="store_true", help="drop this version's cache first")
-    p.add_argument("--strict", action="store_true", help="exit 1 when numba is not installed")
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit 1 when numba is not installed or the cache directory cannot be written",
+    )
     p.set_defaults(func=_build)
 
 
 def _build(args: argparse.Namespace) -> int:
     import time
-
-    from astrobot_mnf import kernels
 
     if not kernels._numba_installed():
         print(
@@ -38,11 +46,31 @@ def _build(args: argparse.Namespace) -> int:
     directory = kernels.cache_dir()
     if args.force:
         shutil.rmtree(directory, ignore_errors=True)
+    problem = _unwritable(directory)
+    if problem:
+        return _no_cache(directory, problem, args.strict)
+    t0 = time.perf_counter()
+    try:
+        names = _compile_all()
+    except OSError as exc:  # the disk filled up, the directory went away
+        return _no_cache(directory, exc.strerror or str(exc), args.strict)
+    except RuntimeError as exc:  # numba found no cache location it can write
+        if "cannot cache" not in str(exc):
+            raise
+        return _no_cache(directory, str(exc), args.strict)
+    print(
+        f"kernels: {len(names)} modules compiled or loaded in {time.perf_counter() - t0:.1f} s, "
+        f"cache {directory}"
+    )
+    return 0
+
+
+def _compile_all() -> list[str]:
+    """Import every kernel module and run one small field; the modules' names."""
     from astrobot_mnf.collision import CollisionModel
     from astrobot_mnf.coordination import RunConfig, run_random_field
     from astrobot_mnf.layout import preset_layout
 
-    t0 = time.perf_counter()
     names = kernels.load_all()
     if kernels.compiled():
         # one small planned and verified field calls every kernel with the types a run
@@ -55,8 +83,25 @@ def _build(args: argparse.Namespace) -> int:
             run_random_field(CollisionModel(preset_layout("demo-19")), 0, RunConfig())
         finally:
             log.setLevel(level)
+    return names
+
+
+def _no_cache(directory: str, problem: str, strict: bool) -> int:
+    """One line saying that the cache cannot be written; exit 1 with ``--strict``, else 0."""
     print(
-        f"kernels: {len(names)} modules compiled or loaded in {time.perf_counter() - t0:.1f} s, "
-        f"cache {directory}"
+        f"astrobot-mnf: cannot write the kernel cache {directory} ({problem}); nothing "
+        f"was cached (set {kernels.CACHE_ENV} to a writable directory)",
+        file=sys.stderr,
     )
-    return 0
+    return 1 if strict else 0
+
+
+def _unwritable(directory: str) -> str:
+    """Why a file cannot be created in ``directory`` (made if missing), or ``""``."""
+    try:
+        os.makedirs(directory, exist_ok=True)
+        with tempfile.TemporaryFile(dir=directory):
+            pass
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return ""

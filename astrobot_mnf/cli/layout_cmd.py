@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import json
 import time
-from pathlib import Path
 
 from astrobot_mnf.cli.common import print_json, read_layout
 from astrobot_mnf.cli.outputs import JSON_SUFFIXES, add_force_option, check_output, guarded_write
@@ -25,6 +23,7 @@ from astrobot_mnf.layout import (
 from astrobot_mnf.layout.checks import check_start
 from astrobot_mnf.layout.io import FORMAT as LAYOUT_FORMAT
 from astrobot_mnf.layout.workspace import coverage
+from astrobot_mnf.validation import parse_json, read_text
 
 
 def register(sub) -> None:
@@ -142,9 +141,10 @@ def _check_output(args: argparse.Namespace) -> None:
 
 
 def _is_layout_file(path) -> bool:
+    # the bounded reader: an existing -o that is a pipe or a huge file is no layout
     try:
-        return json.loads(Path(path).read_text(encoding="utf-8")).get("format") == LAYOUT_FORMAT
-    except (OSError, ValueError, AttributeError):
+        return parse_json(read_text(path), str(path)).get("format") == LAYOUT_FORMAT
+    except (InputError, AttributeError):
         return False
 
 

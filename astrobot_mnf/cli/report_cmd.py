@@ -29,6 +29,12 @@ def register(sub) -> None:
         default=None,
         help="output directory (default: BATCH_report next to the file)",
     )
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object on stdout (the report's summary, as in report.json) "
+        "instead of the headline",
+    )
     p.set_defaults(func=_report)
 
 
@@ -41,8 +47,13 @@ def _report(args: argparse.Namespace) -> int:
     outdir = Path(args.outdir) if args.outdir else path.with_name(path.stem + "_report")
     check_output_dir(outdir, "-o", inputs=[path])
     try:
-        _, line = report_and_headline(path, outdir)
+        report, line = report_and_headline(path, outdir)
     except OSError as exc:  # the directory was checked; this is a full disk or a race
         raise InputError(f"cannot write: {exc.strerror or exc}", str(outdir)) from None
-    print(line)
+    if args.json:
+        from astrobot_mnf.cli.common import print_json
+
+        print_json(report)
+    else:
+        print(line)
     return 0

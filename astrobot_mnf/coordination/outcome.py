@@ -219,6 +219,45 @@ class FieldOutcome:
             "strategy": self.strategy,
         }
 
+    def __repr__(self) -> str:
+        """One line: method, robots, reached/targets, steps, motion time, collisions.
+
+        The arrays are left out (a notebook cell shows this line, not every path);
+        ``result.paths`` and the other attributes hold them.
+        """
+        return (
+            f"FieldOutcome(method={self.method!r}, robots={len(self.robot_ids)}, "
+            f"reached={self._reached_of_targets()}, steps={self.steps}, "
+            f"motion_time_s={self.motion_time_s:.3g}, collisions={int(self.collisions)})"
+        )
+
+    def _repr_html_(self) -> str:
+        """A small table of the summary's headline numbers (Jupyter's rich display)."""
+        from html import escape
+
+        c = self.completeness
+        failed = [int(i) for i in self.robot_ids[self.failed]]
+        shown = ", ".join(map(str, failed[:20])) + (" ..." if len(failed) > 20 else "")
+        rows = [
+            ("method", self.method or "-"),
+            ("robots", str(len(self.robot_ids))),
+            ("reached / targets", self._reached_of_targets()),
+            ("completeness", "-" if not np.isfinite(c) else f"{100 * c:.1f} %"),
+            ("failed robots", shown or "none"),
+            ("steps", str(self.steps)),
+            ("motion time", f"{self.motion_time_s:.3g} s"),
+            ("collisions", str(int(self.collisions))),
+            ("wall time", f"{self.wall_s:.3g} s"),
+        ]
+        body = "".join(
+            f"<tr><th style='text-align:left'>{escape(k)}</th><td>{escape(v)}</td></tr>"
+            for k, v in rows
+        )
+        return f"<table><caption>FieldOutcome</caption>{body}</table>"
+
+    def _reached_of_targets(self) -> str:
+        return f"{int((self.reached & self.has_target).sum())}/{int(self.has_target.sum())}"
+
     def arrays(self, degrees: bool = True) -> dict:
         """Per-robot arrays under their file names (:data:`ARRAY_NAMES`).
 

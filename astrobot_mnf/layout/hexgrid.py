@@ -83,6 +83,10 @@ GEOMETRIES: dict[str, RobotGeometry] = {
 #: Nominal lattice pitch (mm) of each geometry.
 PITCHES = {"sdss-v": 22.4, "moons": 25.0, "desi": 10.4}
 
+#: The largest hexagon a grid is cut from: ``--rings`` at most, and the rings a
+#: ``--diameter`` needs at its pitch (120 601 sites).
+MAX_RINGS = 200
+
 
 @dataclass(frozen=True)
 class HexSpec:
@@ -95,10 +99,11 @@ class HexSpec:
     pitch : float
         Distance between neighbouring lattice sites (mm).
     rings : int or None
-        Number of hexagonal rings around the centre site. Exactly one of
-        ``rings`` and ``diameter`` is given.
+        Number of hexagonal rings around the centre site, at most
+        :data:`MAX_RINGS`. Exactly one of ``rings`` and ``diameter`` is given.
     diameter : float or None
-        Keep the sites within ``diameter/2`` of the centre (mm).
+        Keep the sites within ``diameter/2`` of the centre (mm). Like ``rings``, it
+        may need at most :data:`MAX_RINGS` rings at the ``pitch``.
     rotation : float
         Rotation of the lattice (deg).
     fiducial_every : int
@@ -134,12 +139,22 @@ class HexSpec:
             raise InputError("rings/diameter: give exactly one of them")
         if self.rings is not None and (not isinstance(self.rings, int) or self.rings < 0):
             raise InputError(f"rings: must be an integer >= 0, got {self.rings!r}")
-        if self.rings is not None and self.rings > 200:
-            raise InputError(f"rings: at most 200 supported, got {self.rings!r}")
+        if self.rings is not None and self.rings > MAX_RINGS:
+            raise InputError(f"rings: at most {MAX_RINGS} supported, got {self.rings!r}")
         for name in ("pitch", "diameter", "clip_radius"):
             v = getattr(self, name)
-            if v is not None and not (math.isfinite(v) and v > 0):
+            number = isinstance(v, int | float) and not isinstance(v, bool)
+            if v is not None and not (number and math.isfinite(v) and v > 0):
                 raise InputError(f"{name}: must be a finite number > 0, got {v!r}")
+        if self.diameter is not None and self.grid_rings > MAX_RINGS:
+            # the same bound as --rings: the hexagon the diameter needs at this pitch
+            largest = math.floor(2 * (MAX_RINGS - 1) * self.pitch * math.sqrt(3) / 2)
+            need = f"{self.grid_rings}" if self.grid_rings < 10**6 else "more than a million"
+            raise InputError(
+                f"diameter: {self.diameter!r} mm needs {need} rings at a {self.pitch:g} mm "
+                f"pitch; at most {MAX_RINGS} are supported (a diameter of at most "
+                f"{largest} mm at this pitch)"
+            )
         need = min_base_distance(self.geometry.alpha_len, self.geometry.alpha_len)
         if self.pitch < need:
             raise InputError(
@@ -150,6 +165,14 @@ class HexSpec:
             v = getattr(self, name)
             if not isinstance(v, int) or v < 0:
                 raise InputError(f"{name}: must be an integer >= 0, got {v!r}")
+
+    @property
+    def grid_rings(self) -> int:
+        """Rings of the hexagon the sites are taken from (``rings``, or enough to hold
+        the ``diameter``)."""
+        if self.rings is not None:
+            return self.rings
+        return int(math.ceil(self.diameter / 2 / (self.pitch * math.sqrt(3) / 2))) + 1
 
 
 def hex_sites(rings: int) -> np.ndarray:
@@ -194,10 +217,7 @@ def generate_hex(spec: HexSpec, name: str = "", description: str = "") -> Layout
         Bad parameters, no robot left, or folded robots that collide with each
         other, a fiducial or the boundary (see :mod:`astrobot_mnf.layout.checks`).
     """
-    if spec.rings is not None:
-        rings = spec.rings
-    else:
-        rings = int(math.ceil(spec.diameter / 2 / (spec.pitch * math.sqrt(3) / 2))) + 1
+    rings = spec.grid_rings
     qr = hex_sites(rings)
     xy = axial_to_xy(qr, spec.pitch, spec.rotation)
     rad = nm.hypot(xy[:, 0], xy[:, 1])

@@ -42,12 +42,17 @@ import h5py
 import numpy as np
 
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.store.batch_check import (
+    FORMAT,
+    FORMAT_VERSION,
+    check_file,
+    check_group,
+    group_attrs,
+)
 from astrobot_mnf.store.hdf5 import STR, read_field, write_field
 from astrobot_mnf.store.hdf5 import UNITS as FIELD_UNITS
 from astrobot_mnf.version import package_version
 
-FORMAT = "astrobot-mnf-batch"
-FORMAT_VERSION = 2
 #: Fixed summary columns and their dtypes (swept settings add ``param_<name>``); the
 #: scalar columns are ``FieldOutcome.summary()`` keys (``outcome.SCALARS``).
 SUMMARY_COLUMNS = (
@@ -200,12 +205,13 @@ class BatchWriter:
         self.f.flush()
 
     def _check_resumable(self, identity):
-        a = self.f.attrs
-        if a.get("format") != FORMAT:
+        if self.f.attrs.get("format") != FORMAT:
             raise InputError(
                 f"{self.path}: exists and is not an astrobot-mnf batch file; choose another --out"
             )
-        old = json.loads(a["identity_json"])
+        old = check_file(self.f, self.path)["identity"]
+        if self.f["summary"].dtype.names != self._dtype.names:
+            raise InputError(f"{self.path}: summary: its columns are not this batch's")
         if old != json.loads(self._identity):
             diff = sorted(k for k in set(old) | set(identity) if old.get(k) != identity.get(k))
             raise InputError(
@@ -221,7 +227,8 @@ class BatchWriter:
         for name in list(fields):
             g = fields[name]
             if g.attrs.get("finished", False):
-                done[int(g.attrs["job"])] = json.loads(g.attrs["summary_json"])
+                job, attrs = group_attrs(g, self.path)
+                done[job] = attrs["summary"]
             else:
                 del fields[name]
         table = self.f["summary"][:]
@@ -292,6 +299,18 @@ class BatchWriter:
         self.close()
 
 
+class SummaryTable(dict[str, np.ndarray]):
+    """A batch's summary columns: name -> numpy array, one entry per finished field.
+
+    Called, it returns itself: ``batch.summary()`` is the spelling of
+    ``FieldOutcome.summary()``. Indexed directly (``batch.summary["job"]``), it is the
+    older attribute spelling, kept because the documentation and the reports use it.
+    """
+
+    def __call__(self) -> SummaryTable:
+        return self
+
+
 @dataclass
 class Batch:
     """A batch file read into memory (see :func:`load_batch`).
@@ -302,17 +321,22 @@ class Batch:
         The file.
     attrs : dict
         Root attributes (``spec``, ``layout`` and ``identity`` decoded from JSON).
-    summary : dict of str to numpy.ndarray
-        Summary columns, one entry per finished field, sorted by job;
-        ``pandas.DataFrame(batch.summary)`` gives a table.
+    summary : SummaryTable
+        ``batch.summary()``: the summary columns (dict of str to numpy.ndarray), one
+        entry per finished field, sorted by job; ``pandas.DataFrame(batch.summary())``
+        gives a table. ``batch.summary["job"]`` (no call) reads the same columns.
     sweep_names : list of str
         Swept settings; their columns are ``param_<name>``.
     """
 
     path: str
     attrs: dict
-    summary: dict
+    summary: SummaryTable
     sweep_names: list
+
+    def __post_init__(self):
+        if not isinstance(self.summary, SummaryTable):
+            self.summary = SummaryTable(self.summary)
 
     @property
     def kind(self) -> str:
@@ -320,16 +344,17 @@ class Batch:
         return str(self.attrs.get("kind", "field"))
 
     def field(self, job: int) -> dict:
-        """Arrays and attributes of one field (``paths`` when stored)."""
-        with h5py.File(self.path, "r") as f:
-            return read_field(f["fields"][f"{job:06d}"])
+        """Arrays and attributes of one field (``paths`` when stored), checked first
+        (:func:`check_group`)."""
+        with _open(self.path, "r") as f:
+            return read_field(check_group(f, job, self.path))
 
     def failures(self) -> dict:
         """Count of each failure reason over all finished fields (robots with a target)."""
         counts: dict = {}
-        with h5py.File(self.path, "r") as f:
+        with _open(self.path, "r") as f:
             for job in self.summary["job"]:
-                g = f["fields"][f"{int(job):06d}"]
+                g = check_group(f, int(job), self.path)
                 if "failure" not in g:  # an assignment job that was not planned
                     continue
                 fail = g["failure"].asstr()[()]
@@ -354,17 +379,17 @@ def load_batch(path) -> Batch:
     Raises
     ------
     InputError
-        Missing, unreadable or not a batch file.
+        Missing, unreadable, not a batch file, of another format version, or not as
+        the format says (:func:`check_file`).
     """
     f = _open(path, "r")
     with f:
-        a = dict(f.attrs)
-        if a.get("format") != FORMAT:
-            raise InputError(f"{path}: not an astrobot-mnf batch file")
-        for key in ("spec_json", "layout_json", "identity_json", "units_json"):
-            if key in a:
-                a[key[:-5]] = json.loads(a.pop(key))
-        done = {int(g.attrs["job"]) for g in f["fields"].values() if g.attrs.get("finished", False)}
+        a = check_file(f, str(path))
+        done = {
+            group_attrs(g, str(path))[0]
+            for g in f["fields"].values()
+            if isinstance(g, h5py.Group) and g.attrs.get("finished", False)
+        }
         table = f["summary"][:]
     keep, seen = [], set()
     for i, j in enumerate(table["job"] if len(table) else []):
@@ -373,7 +398,7 @@ def load_batch(path) -> Batch:
             keep.append(i)
     table = table[keep]
     table = table[np.argsort(table["job"], kind="stable")]
-    summary = {}
+    summary = SummaryTable()
     for name in table.dtype.names:
         col = table[name]
         summary[name] = (

@@ -87,3 +87,58 @@ def read_result(path: str | Path) -> dict:
         if f.attrs.get("format") != FORMAT:
             raise InputError(f"not an {FORMAT} file", str(path))
         return read_field(f)
+
+
+def read_outcome(path: str | Path):
+    """Read a result file back as the :class:`~astrobot_mnf.coordination.FieldOutcome`
+    that was written (``astrobot_mnf.load_result``).
+
+    The per-robot arrays, ``dt``, the verification, the summary's scalars (``method``,
+    ``wall_s``, ``collisions``, ``strategy``, rejected targets), the layout and the
+    configuration come back as written. Files store angles in degrees and ``paths`` as
+    float32, so ``paths`` and ``target_angles`` equal the planned radians to float32
+    precision (about 1e-7 rad), not bit for bit. The potentials and the clock are not
+    stored (``None``); exported trajectories stay in the file (``trajectories`` group).
+
+    Parameters
+    ----------
+    path : str or Path
+        A file written by ``astrobot-mnf run --out`` or ``astrobot_mnf.save``.
+
+    Returns
+    -------
+    FieldOutcome
+
+    Raises
+    ------
+    InputError
+        Missing, unreadable or not a result file, or one without the paths.
+    """
+    from astrobot_mnf.coordination.config import RunConfig
+    from astrobot_mnf.coordination.outcome import FieldOutcome
+    from astrobot_mnf.layout import layout_from_dict
+
+    d = read_result(path)
+    missing = [k for k in ("paths", "robot_ids", "summary", "dt_s") if k not in d]
+    if missing:
+        raise InputError(f"not a complete result file (no {', '.join(missing)})", str(path))
+    summary = d["summary"]
+    return FieldOutcome(
+        robot_ids=np.asarray(d["robot_ids"]),
+        has_target=np.asarray(d["has_target"], dtype=bool),
+        target_angles=np.radians(np.asarray(d["target_angles"], dtype=float)),
+        reached=np.asarray(d["reached"], dtype=bool),
+        convergence_step=np.asarray(d["convergence_step"]),
+        failure=np.asarray(d["failure"], dtype=str),
+        blocking=np.asarray(d["blocking"]),
+        paths=np.radians(np.asarray(d["paths"], dtype=float)),
+        dt=float(d["dt_s"]),
+        wall_s=float(summary.get("wall_s", 0.0)),
+        collisions=int(summary.get("collisions", 0)),
+        method=str(summary.get("method", "")),
+        verification=d.get("verification", {}),
+        strategy=summary.get("strategy", {}),
+        rejected=summary.get("rejected_targets", []),
+        layout=layout_from_dict(d["layout"]) if "layout" in d else None,
+        config=RunConfig.from_dict(d["config"]) if "config" in d else None,
+    )

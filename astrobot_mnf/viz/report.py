@@ -35,6 +35,7 @@ import numpy as np
 
 from astrobot_mnf.batch import kinds
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.store.batch_check import check_columns
 from astrobot_mnf.store.batch_file import load_batch
 from astrobot_mnf.viz import report_common as rc
 from astrobot_mnf.viz import report_figures as rf
@@ -151,9 +152,11 @@ def report_and_headline(batch_path, outdir) -> tuple[dict, str]:
     The batch file's kind chooses the section (its ``draw`` and ``headline``).
     """
     batch = load_batch(batch_path)
+    kind = kinds.get(batch.kind, str(batch_path))
+    check_columns(batch, kind.columns)  # a file edited, or a wrong kind attribute
     if len(batch.summary["job"]) == 0:
         raise InputError(f"{batch_path}: no finished field to report on")
-    section = kinds.get(batch.kind, str(batch_path)).report_section()
+    section = kind.report_section()
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     report = section.draw(batch, batch_path, out)
@@ -208,9 +211,10 @@ def draw(batch, batch_path, out: Path) -> dict:
 
 def headline(report: dict, outdir) -> str:
     """The line ``astrobot-mnf report`` prints about a field batch's report."""
-    c = report["completeness"]
+    c = report["completeness"]  # no mean when no field has one (NaN in every row)
+    mean = f"{100 * c['mean']:.2f} %" if c.get("n") else "n/a"
     return (
         f"{outdir}: {len(report['figures'])} figures, report.md, report.html, report.json "
-        f"({report['fields_finished']} fields, mean completeness {100 * c['mean']:.2f} %, "
+        f"({report['fields_finished']} fields, mean completeness {mean}, "
         f"{report['fields_incomplete']} incomplete)"
     )

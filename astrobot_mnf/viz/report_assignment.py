@@ -229,14 +229,14 @@ def assignment_intro(r: dict) -> str:
 
 def _md_table(header, rows) -> list[str]:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    return lines + ["| " + " | ".join(map(str, row)) + " |" for row in rows] + [""]
+    return lines + ["| " + " | ".join(map(rc.md_text, row)) + " |" for row in rows] + [""]
 
 
 def assignment_markdown(r: dict) -> str:
     """The report of an assignment batch as Markdown (figures referenced by file name)."""
-    lines = [f"# Assignment batch report: {r['batch']}", "", assignment_intro(r), ""]
+    lines = [f"# Assignment batch report: {rc.md_text(r['batch'])}", "", assignment_intro(r), ""]
     if r["command_line"]:
-        lines += [f"Made by `{r['command_line']}`.", ""]
+        lines += [f"Made by {rc.md_code(r['command_line'])}.", ""]
     lines += _md_table(GROUP_HEADER, [group_cells(g) for g in r["groups"]])
     lines += [
         paired_text(r),

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import base64
 import json
+import re
 from html import escape
 from pathlib import Path
 
@@ -27,6 +28,36 @@ code { font-family: ui-monospace, monospace; font-size: .85em; background: #f6f6
 img { max-width: 100%; display: block; margin: .5em 0; }
 .note { color: #555; font-size: .9em; }
 """
+
+
+# an underscore inside a word (max_steps) never starts emphasis in CommonMark: left as is
+_MD_SPECIAL = re.compile(r"([\\`*\[\]|~]|(?<!\w)_|_(?!\w))")
+
+
+def md_text(value) -> str:
+    """``value`` as literal Markdown text, safe in a table cell or a heading.
+
+    ``&``, ``<`` and ``>`` become entities (no raw HTML such as ``<img onerror=...>``
+    reaches the page), the Markdown punctuation that could change the rendering
+    (``|`` that would split a table cell, backticks, ``*``, ``_`` at a word's edge,
+    ``~``, brackets and the backslash) is backslash-escaped and line breaks become
+    spaces.
+    """
+    text = " ".join(str(value).splitlines())
+    return _MD_SPECIAL.sub(r"\\\1", escape(text, quote=False))
+
+
+def md_code(value) -> str:
+    """``value`` as one Markdown code span, safe in a table cell.
+
+    The fence is one backtick longer than the longest run of backticks in the text,
+    ``|`` is escaped (GitHub tables split cells at it even inside code) and line
+    breaks become spaces; code spans show ``<`` and ``&`` literally.
+    """
+    text = " ".join(str(value).splitlines()).replace("|", "\\|")
+    fence = "`" * (max((len(m) for m in re.findall("`+", text)), default=0) + 1)
+    pad = " " if text.startswith("`") or text.endswith("`") else ""
+    return f"{fence}{pad}{text}{pad}{fence}"
 
 
 def stats(x) -> dict:

@@ -9,6 +9,7 @@ target and (with kept paths) how much of their joint travel they have done.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -78,10 +79,15 @@ def _cat(xs) -> np.ndarray:
 
 
 def _dt(summary: dict, i: int, config: dict) -> float:
-    steps = int(summary["steps"][i])
-    if steps > 0:
-        return float(summary["motion_time_s"][i]) / steps
-    return float(config.get("step_deg", 1.0)) / float(config.get("speed_deg_s", 30.0))
+    """Seconds per step of field ``i``: its motion time over its steps, else (no step,
+    or a motion time that is not a finite number >= 0) the configured step over the
+    speed, else the defaults' 1 deg at 30 deg/s."""
+    steps, motion = int(summary["steps"][i]), float(summary["motion_time_s"][i])
+    if steps > 0 and math.isfinite(motion) and motion >= 0:
+        return motion / steps
+    step, speed = config.get("step_deg", 1.0), config.get("speed_deg_s", 30.0)
+    ok = all(isinstance(v, int | float) and math.isfinite(v) and v > 0 for v in (step, speed))
+    return float(step) / float(speed) if ok else 1.0 / 30.0
 
 
 def start_steps(data: dict) -> tuple[np.ndarray | None, str]:

@@ -21,6 +21,12 @@ from matplotlib.ticker import (
 GOOD, BAD, MEAN = "0.6", "tab:red", "tab:blue"
 
 
+def _finite(x) -> np.ndarray:
+    """The finite values of ``x`` (an edited file's NaN would stop a histogram)."""
+    x = np.asarray(x, dtype=float)
+    return x[np.isfinite(x)]
+
+
 def save(fig: Figure, path) -> None:
     """Lay out and write ``fig`` as PNG."""
     fig.tight_layout()
@@ -103,8 +109,8 @@ def timing_figure(timing, summary: dict) -> Figure:
     fig = Figure(figsize=(12, 3.8))
     a1, a2, a3 = fig.subplots(1, 3)
     if timing.source:
-        a1.hist(timing.start_s, bins=40, color="tab:purple", edgecolor="white")
-        a2.hist(timing.moving_s, bins=40, color="tab:olive", edgecolor="white")
+        a1.hist(_finite(timing.start_s), bins=40, color="tab:purple", edgecolor="white")
+        a2.hist(_finite(timing.moving_s), bins=40, color="tab:olive", edgecolor="white")
         for ax in (a1, a2):
             ax.yaxis.set_major_locator(MaxNLocator(integer=True))
             ax.set_ylabel("robots")
@@ -123,7 +129,7 @@ def timing_figure(timing, summary: dict) -> Figure:
     a1.set_title("Start of motion (robots that reach)")
     a2.set_xlabel("time from its start to its arrival (s)")
     a2.set_title("Moving time per robot")
-    a3.hist(summary["motion_time_s"], bins=30, color="tab:green", edgecolor="white")
+    a3.hist(_finite(summary["motion_time_s"]), bins=30, color="tab:green", edgecolor="white")
     a3.yaxis.set_major_locator(MaxNLocator(integer=True))
     a3.set_xlabel("field motion time (s)")
     a3.set_ylabel("fields")

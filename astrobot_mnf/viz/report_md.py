@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from astrobot_mnf.viz.report_common import pct
+from astrobot_mnf.viz.report_common import md_code, md_text, pct
 
 
 def fmt_stats(st: dict, scale=1.0, unit="", digits=2) -> str:
@@ -96,7 +96,7 @@ def _incomplete_md(r: dict) -> list[str]:
     lines += [f"{len(r['incomplete'])} {INCOMPLETE_INTRO}", ""]
     lines += ["| " + " | ".join(INCOMPLETE_HEADER) + " |", "|---|---|---|---|---|"]
     for e in r["incomplete"]:
-        cells = [*field_cells(e), f"`{e['command']}`"]
+        cells = [*map(md_text, field_cells(e)), md_code(e["command"])]
         lines.append("| " + " | ".join(cells) + " |")
     return lines + [""]
 
@@ -104,35 +104,35 @@ def _incomplete_md(r: dict) -> list[str]:
 def markdown_report(r: dict) -> str:
     """The whole report as Markdown (figures referenced by file name)."""
     lines = [
-        f"# Batch report: {r['batch']}",
+        f"# Batch report: {md_text(r['batch'])}",
         "",
         f"{r['fields_finished']} of {r['fields_total']} fields finished "
-        f"(astrobot-mnf {r['package_version']}); layout `{r['layout']}`.",
+        f"(astrobot-mnf {md_text(r['package_version'])}); layout {md_code(r['layout'])}.",
         "",
     ]
     if r["command_line"]:
-        lines += [f"Made by `{r['command_line']}`.", ""]
+        lines += [f"Made by {md_code(r['command_line'])}.", ""]
     lines += ["| quantity | value |", "|---|---|"]
     lines += [f"| {q} | {v} |" for q, v in summary_rows(r)] + ["", timing_note(r), ""]
     lines += _incomplete_md(r)
     lines += ["## Failure reasons", ""]
     if r["failures"]:
         lines += ["| reason | robots |", "|---|---|"]
-        lines += [f"| {k} | {v} |" for k, v in r["failures"].items()]
+        lines += [f"| {md_text(k)} | {v} |" for k, v in r["failures"].items()]
     else:
         lines.append("None.")
     lines.append("")
     for name, rows in r["sweeps"].items():
         lines += [
-            f"## Completeness versus {name}",
+            f"## Completeness versus {md_text(name)}",
             "",
-            f"| {name} | fields | incomplete | mean | median | 10 % | 90 % |",
+            f"| {md_text(name)} | fields | incomplete | mean | median | 10 % | 90 % |",
             "|---|---|---|---|---|---|---|",
         ]
         for row in rows:
-            value = "none" if row["value"] is None else row["value"]
+            value = "none" if row["value"] is None else md_text(row["value"])
             q = [pct(row.get(k)) for k in ("mean", "median", "p10", "p90")]
             lines.append(f"| {value} | {row['n']} | {row['incomplete']} | " + " | ".join(q) + " |")
         lines.append("")
-    lines += ["## Figures", ""] + [f"![{f[:-4]}]({f})" for f in r["figures"]] + [""]
+    lines += ["## Figures", ""] + [f"![{md_text(f[:-4])}]({f})" for f in r["figures"]] + [""]
     return "\n".join(lines)

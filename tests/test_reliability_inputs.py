@@ -1,0 +1,132 @@
+"""Issue 26 items 6, 7 and 14: bounded layouts and input files, pathological text.
+
+Every case ends in one line on stderr and exit 2 (or an ``InputError``), fast and
+without reading what a device or a huge file would give.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+import tracemalloc
+
+import pytest
+
+from astrobot_mnf import csvfile
+from astrobot_mnf.errors import InputError
+from astrobot_mnf.layout.hexgrid import GEOMETRIES, MAX_RINGS, PITCHES, HexSpec
+from astrobot_mnf.validation import MAX_INPUT_BYTES, parse_json, read_bytes, read_text
+from tests.hardening_support import assert_one_line_error, cli
+
+# --- item 6: --diameter is bounded like --rings ---------------------------------
+
+
+@pytest.mark.parametrize("diameter", [1e6, 1e5, 1e300])
+def test_huge_diameter_is_refused_at_once(diameter, tmp_path, capsys):
+    t0 = time.perf_counter()
+    rc, _, err = cli(capsys, "layout", "hex", "--diameter", diameter, "-o", tmp_path / "h.json")
+    assert_one_line_error(rc, err, "diameter", f"at most {MAX_RINGS}", "mm at this pitch")
+    assert time.perf_counter() - t0 < 1.0
+    assert not (tmp_path / "h.json").exists()
+
+
+def test_diameter_bound_matches_rings_bound():
+    geom, pitch = GEOMETRIES["sdss-v"], PITCHES["sdss-v"]
+    largest = 2 * (MAX_RINGS - 1) * pitch * math.sqrt(3) / 2
+    assert HexSpec(geom, pitch, diameter=math.floor(largest)).grid_rings <= MAX_RINGS
+    with pytest.raises(InputError, match="diameter"):
+        HexSpec(geom, pitch, diameter=largest + 1)
+    with pytest.raises(InputError, match=f"rings: at most {MAX_RINGS}"):
+        HexSpec(geom, pitch, rings=MAX_RINGS + 1)
+    # a tiny pitch (with tiny arms) needs many rings for a small diameter
+    tiny = geom.__class__(alpha_len=1e-3, beta_len=1e-3, beta_collision=(0.0, 1e-3, 1e-4))
+    with pytest.raises(InputError, match="diameter"):
+        HexSpec(tiny, 2e-3, diameter=10.0)
+
+
+# --- item 7: every file read is bounded -----------------------------------------
+
+
+def _fifo(tmp_path):
+    path = tmp_path / "pipe.json"
+    os.mkfifo(path)
+    return path
+
+
+def _sparse(tmp_path, suffix=".json"):
+    path = tmp_path / f"huge{suffix}"
+    with open(path, "wb") as f:
+        f.truncate(MAX_INPUT_BYTES + 1)  # sparse: no disk used
+    return path
+
+
+@pytest.mark.parametrize("source", ["/dev/zero", "/dev/urandom", "fifo", "sparse"])
+@pytest.mark.parametrize("command", ["layout", "targets", "catalog"])
+def test_devices_pipes_and_huge_files_are_refused(source, command, tmp_path, capsys):
+    path = {"fifo": _fifo, "sparse": _sparse}.get(source, lambda _: source)(tmp_path)
+    argv = {
+        "layout": ("layout", "info", path, "--no-coverage"),
+        "targets": ("targets", "check", "demo-19", path),
+        "catalog": ("assign", "demo-19", path, "-o", tmp_path / "out.json"),
+    }[command]
+    t0 = time.perf_counter()
+    rc, _, err = cli(capsys, *argv)
+    why = "limit" if source == "sparse" else "not a regular file"
+    assert_one_line_error(rc, err, str(path), why)
+    assert time.perf_counter() - t0 < 1.0
+
+
+def test_a_growing_or_sizeless_file_is_cut_at_the_limit():
+    # /proc files report size 0: read in chunks, refused once past the limit
+    assert read_bytes("/proc/self/status").startswith(b"Name:")
+    with pytest.raises(InputError, match="limit"):
+        read_bytes("/proc/self/status", limit=10)
+
+
+def test_refusal_reads_nothing(tmp_path):
+    huge = _sparse(tmp_path, ".csv")
+    tracemalloc.start()
+    try:
+        for path in ("/dev/zero", huge, _fifo(tmp_path)):
+            with pytest.raises(InputError):
+                csvfile.read(path)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 2**20
+
+
+def test_limit_fits_a_large_catalog():
+    # 1 000 000 catalog rows are about 95 MiB of JSON (see validation.MAX_INPUT_BYTES)
+    assert MAX_INPUT_BYTES >= 2 * 100 * 2**20
+
+
+def test_line_ends_read_as_text_mode(tmp_path):
+    path = tmp_path / "t.csv"
+    path.write_bytes(b"a,b\r\n1,2\r3,4\n")
+    assert read_text(path) == "a,b\n1,2\n3,4\n"
+
+
+# --- item 14: pathological but well-formed text ---------------------------------
+
+
+def test_deeply_nested_json_is_one_line(tmp_path, capsys):
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100_000 + "]" * 100_000)
+    for argv in (("layout", "info", deep), ("targets", "check", "demo-19", deep)):
+        rc, _, err = cli(capsys, *argv)
+        assert_one_line_error(rc, err, "nested deeper")
+    with pytest.raises(InputError, match="nested deeper"):
+        parse_json('{"a":' * 50_000 + "1" + "}" * 50_000, "x")
+
+
+def test_very_long_csv_cell_is_one_line(tmp_path, capsys):
+    long = tmp_path / "long.csv"
+    long.write_text("robot,x,y\n0," + "1" * 200_000 + ",2\n")
+    rc, _, err = cli(capsys, "targets", "check", "demo-19", long)
+    assert_one_line_error(rc, err, "line 2", "longer than")
+    cat = tmp_path / "cat.csv"
+    cat.write_text("id,x,y\nt0," + "1" * 200_000 + ",1\n")
+    rc, _, err = cli(capsys, "assign", "demo-19", cat, "-o", tmp_path / "a.json")
+    assert_one_line_error(rc, err, "line 2", "longer than")
