@@ -190,3 +190,25 @@ def test_a_new_shape_is_one_entry_in_the_shape_table(monkeypatch, tmp_path):
     from astrobot_mnf.viz.field import obstacle_path
 
     assert len(obstacle_path(lay).to_polygons()) == 3
+
+
+def test_the_table_of_pair_kinds(seg_model):
+    from astrobot_mnf.collision.kinds import BD, PAIR_KINDS, RF, RR, kinds_of
+
+    m = seg_model
+    assert kinds_of(m) == (RR, RF) and m.field_radius is None
+    assert [k.name for k in PAIR_KINDS] == ["robot-robot", "robot-obstacle", "boundary"]
+    c = m.clearances(m.arrays.fold, gradients=False)
+    for kind in kinds_of(m):
+        ri, rj = kind.robots(m)
+        assert len(ri) == len(kind.values(c))
+        assert (rj is None) == (kind is not RR)
+    disc_row = int(np.flatnonzero(~m.obstacle_long[m.rf_pairs[:, 1]])[0])
+    owner = m.layout.obstacles[m.obstacle_owner[m.rf_pairs[disc_row, 1]]]
+    assert RF.other(m, disc_row) == ("fiducial", owner.id) and owner.shape == "disc"
+    seg_row = int(np.flatnonzero(m.obstacle_long[m.rf_pairs[:, 1]])[0])
+    assert RF.other(m, seg_row)[0] == "gfa"
+    assert RR.other(m, 0) == ("robot", int(m.arrays.ids[m.rr_pairs[0, 1]]))
+    assert BD.other(m, 3) == ("boundary", None)
+    bounded = CollisionModel(dataclasses.replace(preset_layout("demo-19"), field_radius=200.0))
+    assert kinds_of(bounded) == PAIR_KINDS and kinds_of(bounded, boundary=False) == (RR, RF)

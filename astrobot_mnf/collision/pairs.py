@@ -16,6 +16,7 @@ import numpy as np
 
 from astrobot_mnf import kernels
 from astrobot_mnf.collision.clearance import Clearances
+from astrobot_mnf.collision.kinds import kinds_of
 from astrobot_mnf.collision.model import CollisionMasks, CollisionModel, Geometry
 
 
@@ -94,10 +95,14 @@ def colliding(model: CollisionModel, angles: np.ndarray) -> CollisionMasks:
 
 def robots_in_collision(model: CollisionModel, angles: np.ndarray) -> np.ndarray:
     """Boolean ``(N,)``: the robot takes part in at least one collision at ``angles``."""
-    m = colliding(model, angles)
-    out = m.boundary.copy()
-    out[model.rr_pairs[m.rr].ravel()] = True
-    out[model.rf_pairs[m.rf, 0]] = True
+    c = all_clearances(model, angles)
+    out = np.zeros(model.n_robots, dtype=bool)
+    for kind in kinds_of(model):
+        bad = kind.values(c) < 0
+        ri, rj = kind.robots(model)
+        out[ri[bad]] = True
+        if rj is not None:
+            out[rj[bad]] = True
     return out
 
 

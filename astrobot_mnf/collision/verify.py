@@ -30,6 +30,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from astrobot_mnf.collision.kinds import PAIR_KINDS, RF, RR, PairKind, kinds_of
 from astrobot_mnf.collision.model import CollisionModel
 from astrobot_mnf.collision.pairs import pair_clearances
 from astrobot_mnf.errors import InputError
@@ -94,9 +95,10 @@ def _validate(model: CollisionModel, trajectory) -> np.ndarray:
 class _Kind:
     """One kind of pair: name, robot columns, and which pairs already collided."""
 
-    def __init__(self, name: str, ri: np.ndarray, rj: np.ndarray | None):
-        self.name, self.ri, self.rj = name, ri, rj
-        self.done = np.zeros(len(ri), dtype=bool)
+    def __init__(self, kind: PairKind, model: CollisionModel):
+        self.kind, self.name = kind, kind.name
+        self.ri, self.rj = kind.robots(model)
+        self.done = np.zeros(len(self.ri), dtype=bool)
 
     def bound(self, rb: np.ndarray, cols=slice(None)) -> np.ndarray:
         """Pair motion bounds from per-robot bounds ``rb`` (..., N), pair rows ``cols``."""
@@ -104,14 +106,8 @@ class _Kind:
         return b + rb[..., self.rj[cols]] if self.rj is not None else b
 
 
-def _kinds(model: CollisionModel, use_bd: bool) -> list[_Kind]:
-    kinds = [
-        _Kind("robot-robot", model.rr_pairs[:, 0], model.rr_pairs[:, 1]),
-        _Kind("robot-obstacle", model.rf_pairs[:, 0], None),
-    ]
-    if use_bd:
-        kinds.append(_Kind("boundary", np.arange(model.n_robots), None))
-    return kinds
+def _kinds(model: CollisionModel, boundary: bool) -> list[_Kind]:
+    return [_Kind(k, model) for k in kinds_of(model, boundary)]
 
 
 def verify(
@@ -161,7 +157,7 @@ def verify(
     if not (isinstance(stride, int) and stride >= 1):
         raise InputError(f"stride: must be an integer >= 1, got {stride!r}")
     T = len(traj)
-    kinds = _kinds(model, boundary and model.field_radius is not None)
+    kinds = _kinds(model, boundary)
     scr = _Screen(model, traj, kinds)
     checker = _Checker(model, traj)
     collisions: list[Collision] = []
@@ -240,14 +236,8 @@ def _record(hit, kind: _Kind, p: int, out: list) -> None:
 
 def _collision(model: CollisionModel, kind: _Kind, p: int, hit) -> Collision:
     t, time_, cval = hit
-    ids = model.arrays.ids
-    if kind.name == "robot-robot":
-        other = int(ids[kind.rj[p]])
-    elif kind.name == "robot-obstacle":
-        other = int(model.obstacle_of(model.rf_pairs[p, 1]).id)
-    else:
-        other = None
-    return Collision(t, kind.name, int(ids[kind.ri[p]]), other, cval, time_)
+    _, other = kind.kind.other(model, p)
+    return Collision(t, kind.name, int(model.arrays.ids[kind.ri[p]]), other, cval, time_)
 
 
 class _Screen:
@@ -259,7 +249,7 @@ class _Screen:
         self.online = model.online
         self.parked = model.arrays.parked
         self.rows = [np.arange(len(k.ri)) for k in kinds]
-        self.n_kinds = len(kinds)
+        self.kinds = [k.kind for k in kinds]
         self.empty = np.zeros(0, dtype=np.intp)
 
     def prepared(self, t0: int, t1: int) -> np.ndarray:
@@ -271,9 +261,9 @@ class _Screen:
         return (np.abs(np.diff(block, axis=0)) * self.reach).sum(axis=-1)
 
     def _eval(self, ang: np.ndarray, rows) -> list[np.ndarray]:
-        rows = list(rows) + [self.empty] * (3 - len(rows))
+        rows = list(rows) + [self.empty] * (len(PAIR_KINDS) - len(rows))
         c = pair_clearances(self.model, ang, *rows, gradients=False)
-        return [c.rr, c.rf, c.boundary][: self.n_kinds]
+        return [k.values(c) for k in self.kinds]
 
     def sample(self, ang: np.ndarray) -> list[np.ndarray]:
         """Clearances of every pair of every kind at one prepared sample."""
@@ -323,11 +313,11 @@ class _Checker:
         """Clearance of pair ``p`` of ``kind`` at fractional step ``time`` (FCL)."""
         m = self.model
         self.n_checks += 1
-        if kind == "robot-robot":
+        if kind == RR.name:
             ij = m.rr_pairs[p]
             self.fcl.place(ij, self._angles(time, ij))
             c = self.fcl.rr_pair(p)[0]
-        elif kind == "robot-obstacle":
+        elif kind == RF.name:
             i = m.rf_pairs[p, :1]
             self.fcl.place(i, self._angles(time, i))
             c = self.fcl.rf_pair(p)[0]

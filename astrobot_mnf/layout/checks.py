@@ -66,20 +66,18 @@ def start_collisions(layout_or_model, buffer: float = 0.0) -> list[StartCollisio
     list of StartCollision
         Empty when the start is collision-free.
     """
+    from astrobot_mnf.collision.kinds import kinds_of
+
     model = _model(layout_or_model, buffer)
     ids = model.arrays.ids
     c = model.clearances(model.arrays.parked, gradients=False)
     out = []
-    for p in np.flatnonzero(c.rr < 0):
-        i, j = model.rr_pairs[p]
-        out.append(StartCollision("robot", int(ids[i]), int(ids[j]), float(c.rr[p])))
-    for p in np.flatnonzero(c.rf < 0):
-        i, f = model.rf_pairs[p]
-        other = int(model.obstacle_of(f).id)
-        out.append(StartCollision("obstacle", int(ids[i]), other, float(c.rf[p])))
-    if c.boundary is not None:
-        for i in np.flatnonzero(c.boundary < 0):
-            out.append(StartCollision("boundary", int(ids[i]), None, float(c.boundary[i])))
+    for kind in kinds_of(model):
+        values = kind.values(c)
+        ri, _ = kind.robots(model)
+        for p in np.flatnonzero(values < 0):
+            _, other = kind.other(model, p)
+            out.append(StartCollision(kind.meets, int(ids[ri[p]]), other, float(values[p])))
     out.sort(key=lambda s: s.clearance)
     return out
 

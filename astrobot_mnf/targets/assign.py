@@ -12,6 +12,7 @@ import numpy as np
 
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.collision import CollisionModel
+from astrobot_mnf.collision.kinds import RF
 from astrobot_mnf.errors import TargetsError
 from astrobot_mnf.targets.fibers import apply_fibers
 from astrobot_mnf.targets.io import Targets
@@ -193,12 +194,12 @@ def _drop_colliding(model: CollisionModel, angles, has, problems) -> None:
         if bad_rf.size:
             for p in bad_rf:
                 i, f = model.rf_pairs[p]
-                o = model.obstacle_of(f)
+                kind, oid = RF.other(model, p)
                 if has[i]:
                     has[i] = False
                     angles[i] = model.arrays.parked[i]
                     problems.append(
-                        TargetProblem(int(ids[i]), "collides_obstacle", f"{o.kind} {o.id}")
+                        TargetProblem(int(ids[i]), "collides_obstacle", f"{kind} {oid}")
                     )
             continue
         if c.boundary is not None and np.any((c.boundary < 0) & has):
