@@ -67,14 +67,39 @@ def compiled() -> bool:
         ok = m == "auto" and _numba_installed()
         if ok:
             repair_cache()
+            _announce()
             with without_blas_probe():  # numba's first compile or cache load imports it
                 import numba.np.arraymath  # noqa: F401
+        if m == "numpy":
+            logging.getLogger("astrobot_mnf").debug(
+                "kernels: the numpy references (%s=numpy)", KERNEL_ENV
+            )
         if m == "auto" and not ok:
             logging.getLogger("astrobot_mnf").warning(
                 "numba is not installed; running the numpy reference kernels (slower)"
             )
         _DECIDED[m] = ok
     return _DECIDED[m]
+
+
+def _announce() -> None:
+    """The stage line (``-v``) and debug record (``-vv``) of the kernels' first use:
+    compiling them (an empty cache: the first run after an install or an upgrade) or
+    loading them from numba's cache."""
+    log = logging.getLogger("astrobot_mnf")
+    if not log.isEnabledFor(logging.INFO):
+        return
+    directory = cache_dir()
+    cached = sum(1 for _ in Path(directory).rglob("*.nbi")) if os.path.isdir(directory) else 0
+    if cached:
+        log.info("loading the compiled kernels from the cache %s", directory)
+    else:
+        log.info(
+            "compiling the kernels with numba into %s (30-80 s, once per install; "
+            "'astrobot-mnf build-kernels' does it ahead)",
+            directory,
+        )
+    log.debug("kernels: numba (%s), %d cached functions in %s", mode(), cached, directory)
 
 
 def _numba_installed() -> bool:

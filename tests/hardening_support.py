@@ -41,6 +41,16 @@ def digest(path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+def default_sigint() -> None:
+    """``preexec_fn`` giving the child Python's own Ctrl-C handling.
+
+    A command started in the background of a non-interactive shell (a CI runner's
+    ``cmd &``) inherits SIGINT ignored, and Python keeps an ignored SIGINT ignored:
+    a test that sends SIGINT must not depend on how the suite itself was started.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def popen_cli(args, cwd=None, env=None, script=None, stderr=None):
     """Start the CLI (or a ``-c`` script) in its own session (process group)."""
     cmd = [sys.executable, "-c", script, *map(str, args)] if script else None
@@ -50,6 +60,7 @@ def popen_cli(args, cwd=None, env=None, script=None, stderr=None):
         cwd=cwd or REPO,
         env={**os.environ, **(env or {})},
         start_new_session=True,
+        preexec_fn=default_sigint,
         stdout=subprocess.DEVNULL,
         stderr=stderr,
     )

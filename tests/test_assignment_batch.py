@@ -174,7 +174,7 @@ def test_cli_runs_resumes_and_reports(tmp_path):
     argv = ["assign-batch", "demo-19", "-o", out, "--densities", "0.5,2", "--fields", "1"]
     first = run_cli(*argv, "--workers", "1", timeout=120)
     assert first.returncode == 0, first.stderr
-    assert "4/4 fields (0 already done, 4 planned" in first.stdout
+    assert "4/4 catalogs (0 already done, 4 planned" in first.stdout
     again = run_cli(*argv, "--workers", "1", timeout=120)
     assert again.returncode == 0 and "(4 already done, 0 planned" in again.stdout
     rep = run_cli("report", out, "-o", tmp_path / "rep", timeout=120)

@@ -16,6 +16,7 @@ import pytest
 from astrobot_mnf.batch import BatchSpec, load_batch, run_batch
 from astrobot_mnf.layout import layout_to_dict
 from tests.conftest import REPO, run_cli
+from tests.hardening_support import default_sigint
 from tests.test_batch_support import SOLVER
 
 # Small real runs: 19 robots, short descents.
@@ -163,7 +164,9 @@ def test_killed_run_keeps_finished_fields_and_resumes(tmp_path, sig):
     out = tmp_path / "b.h5"
     env = {**os.environ, "FAKE_SOLVER_SLEEP": "0.1"}
     cmd = [sys.executable, "-c", _KILL_SCRIPT, str(out), str(n)]
-    proc = subprocess.Popen(cmd, cwd=REPO, env=env, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        cmd, cwd=REPO, env=env, stderr=subprocess.PIPE, preexec_fn=default_sigint
+    )
     deadline = time.monotonic() + 60
     while _n_finished(out) < 6 and time.monotonic() < deadline:
         time.sleep(0.05)

@@ -181,7 +181,14 @@ def test_bad_options_exit_2(argv, capsys):
 KAIJU, _WHY = kf.load_kaiju(os.environ.get("KAIJU_PATH", REPO / ".peers" / "kaiju"))
 
 
-@pytest.mark.skipif(KAIJU is None, reason=f"kaiju not importable: {_WHY}")
+def skip_reason(why: str) -> str:
+    """The skip message: what is missing, named inside the repository (the build script
+    lives outside it; docs/performance.md says how to build kaiju)."""
+    cause = why.split(";")[0].replace(f"{REPO}{os.sep}", "")
+    return f"kaiju not built (see docs/performance.md, Versus kaiju): {cause}"
+
+
+@pytest.mark.skipif(KAIJU is None, reason=skip_reason(_WHY))
 def test_against_compiled_kaiju(demo_layout):
     """kaiju's own fiber positions and its drawn field, through our conversion."""
     settings_ = kf.KaijuSettings()

@@ -187,7 +187,7 @@ def test_a_new_shape_is_one_entry_in_the_shape_table(monkeypatch, tmp_path):
                                              m.arrays.fold)])  # fmt: skip
     rep = verify(m, traj)
     assert not rep.ok and any(k.kind == "robot-obstacle" and k.other == 1 for k in rep.collisions)
-    from astrobot_mnf.viz.field import obstacle_path
+    from astrobot_mnf.viz.draw import obstacle_path
 
     assert len(obstacle_path(lay).to_polygons()) == 3
 

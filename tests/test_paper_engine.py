@@ -13,6 +13,7 @@ import pytest
 
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.paper.engine import load, pending, run_seeds, seed_path
+from tests.hardening_support import default_sigint
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -68,7 +69,9 @@ def test_ctrl_c_leaves_no_process(tmp_path):
     env = dict(os.environ, PAPER_ENGINE_TEST=marker.split("=")[1])
     cmd = [sys.executable, "-m", "astrobot_mnf.cli.main", "paper", "table1"]
     cmd += ["--seeds", "4", "--workers", "2", "--out", str(tmp_path)]
-    proc = subprocess.Popen(cmd, env=env, cwd=ROOT, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        cmd, env=env, cwd=ROOT, stderr=subprocess.PIPE, preexec_fn=default_sigint
+    )
     deadline = time.time() + 60
     while len(_marked(marker)) < 4 and time.time() < deadline:  # parent, server, 2 workers
         time.sleep(0.2)

@@ -128,7 +128,8 @@ def test_incomplete_field_named_with_robots_reasons_and_command(synthetic):
 def test_html_is_one_self_contained_page(synthetic):
     _, rep, out = synthetic
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == len(rep["figures"]) == 5
+    # the four batch figures, the failures figure and the zoom of the incomplete field
+    assert html.count("data:image/png;base64,") == len(rep["figures"]) == 6
     assert "http://" not in html and "https://" not in html and "<script" not in html
     assert "Incomplete fields" in html and "displaced" in html and "--seed 1002" in html
 

@@ -114,9 +114,45 @@ def run_inline(layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob]) -> Ite
 def run_pool(
     layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob], workers: int
 ) -> Iterator[FieldRecord]:
-    """Solve the jobs on the local process pool (:mod:`.pool`), yielding each as it completes."""
+    """Solve the jobs on the local process pool (:mod:`.pool`), yielding each as it completes.
+
+    A field whose worker process dies (out of memory, ``kill -9``) is planned again
+    on a new worker; one whose worker dies ``pool.MAX_ATTEMPTS`` times is given up,
+    and :class:`~astrobot_mnf.batch.pool.WorkerLost` naming it is raised once every
+    other field has been yielded.
+    """
+    jobs = list(jobs)
     tasks = [(ctx, job) for job in jobs]
-    return pool.imap_unordered(_pool_solve, tasks, workers, _keep_layout, (layout,))
+    results = pool.imap_unordered(_pool_solve, tasks, workers, _keep_layout, (layout,))
+    try:
+        yield from results
+    except pool.WorkerLost as exc:
+        raise pool.WorkerLost(_lost_message(jobs, exc), exc.tasks, exc.causes) from None
+    finally:
+        results.close()
+
+
+def _lost_message(jobs: list, exc: pool.WorkerLost) -> str:
+    """:class:`~astrobot_mnf.batch.pool.WorkerLost` in terms of the batch's fields."""
+    keep = "the finished fields are kept in the batch file"
+    if not exc.tasks:
+        return f"{exc}; {keep}: rerun the same command to resume"
+    lost = [jobs[i] for i in exc.tasks]
+    first = lost[0]
+    which = f"targets {first.targets}" if first.targets else f"seed {first.seed}"
+    causes = ", ".join(exc.causes.get(exc.tasks[0], ()))
+    hint = "; the out-of-memory killer sends SIGKILL" if "SIGKILL" in causes else ""
+    if len(lost) == 1:
+        what, it, them, how = f"job {first.job}, {which}", "it", "it", causes
+    else:
+        names = ", ".join(str(j.job) for j in lost[:5]) + (", ..." if len(lost) > 5 else "")
+        what, it, them = f"jobs {names}", "each", "them"
+        how = f"job {first.job}, {which}: {causes}"
+    return (
+        f"{len(lost)} of {len(jobs)} fields given up ({what}): the worker process planning "
+        f"{it} died {pool.MAX_ATTEMPTS} times ({how}{hint}); the other fields are kept in "
+        f"the batch file, and rerunning the same command tries {them} again"
+    )
 
 
 def stream(

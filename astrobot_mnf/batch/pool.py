@@ -18,7 +18,11 @@ Batch fields (:func:`astrobot_mnf.batch.engines.run_pool`) and the paper's seeds
   same file included, in every worker (and ``python - < script`` names a file,
   ``<stdin>``, that does not exist). The pool runs package functions only, so its
   workers are started without the main module (:class:`_Worker`), and
-  :func:`imap_unordered` refuses a function defined in ``__main__``.
+  :func:`imap_unordered` refuses a function defined in ``__main__``;
+- may die (the out-of-memory killer, ``kill -9``) without ending the run: the
+  tasks a dead worker's pool lost are run again on a fresh pool, and a task whose
+  worker dies :data:`MAX_ATTEMPTS` times is given up (:class:`WorkerLost`, raised
+  once every other task is done).
 """
 
 from __future__ import annotations
@@ -28,14 +32,48 @@ import io
 import multiprocessing
 import os
 import signal
+from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from multiprocessing import process
 
 from astrobot_mnf import orphans
+from astrobot_mnf.errors import InputError
+
+#: Deaths of its worker process after which a task is given up (not run again).
+MAX_ATTEMPTS = 2
 
 
-def _init(parent_pid: int, initializer: Callable | None, initargs: tuple) -> None:
+class WorkerLost(InputError):
+    """Tasks given up because their worker process died :data:`MAX_ATTEMPTS` times.
+
+    A fault, not bad input, but reported the same way (one line, exit code 2, from
+    the command line). Raised by :func:`imap_unordered` after every other task has
+    finished and been yielded.
+
+    Attributes
+    ----------
+    tasks : tuple of int
+        Positions (in the ``tasks`` given) of the tasks given up; empty when workers
+        died :data:`MAX_ATTEMPTS` times in a row with no task to blame (then every
+        unfinished task is left undone).
+    causes : dict
+        Task position (``-1`` for deaths blamed on no task) to the list of its
+        workers' deaths, e.g. ``["killed by SIGKILL", "killed by SIGKILL"]``.
+    """
+
+    def __init__(self, message: str, tasks: Iterable[int] = (), causes: dict | None = None):
+        super().__init__(message)
+        self.tasks = tuple(tasks)
+        self.causes = dict(causes or {})
+
+
+#: In a worker: the write end of its pool's "started" pipe (see :class:`_Pool`).
+_STARTED: list = []
+
+
+def _init(parent_pid: int, started, initializer: Callable | None, initargs: tuple) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # SIGTERM from the caller's cleanup ends a worker at once, mid-task.
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
@@ -46,8 +84,20 @@ def _init(parent_pid: int, initializer: Callable | None, initargs: tuple) -> Non
     # and exit when it is gone, which in turn lets the forkserver and the resource
     # tracker exit
     orphans.exit_with_parent(parent_pid)
+    _STARTED[:] = [started]
     if initializer is not None:
         initializer(*initargs)
+
+
+def _call(index: int, fn: Callable, args: tuple):
+    """Run task ``index`` in a worker, having told the caller which process runs it.
+
+    One message of a few dozen bytes is a single ``write`` to the pipe, atomic
+    between the workers that share it; it is sent before the task starts, so a
+    worker killed in the middle of its task has named it.
+    """
+    _STARTED[0].send((index, os.getpid()))
+    return fn(*args)
 
 
 #: The preparation data that makes a new process run the caller's main module.
@@ -112,7 +162,7 @@ def _check_importable(objs: Iterable) -> None:
             )
 
 
-def _executor(workers: int, initializer, initargs) -> ProcessPoolExecutor:
+def _executor(workers: int, initializer, initargs, started) -> ProcessPoolExecutor:
     ctx = _context()
     # a forkserver started from here dies with this process (see astrobot_mnf.orphans;
     # a light module, imported first, so that this holds from the forkserver's start);
@@ -122,7 +172,7 @@ def _executor(workers: int, initializer, initargs) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(
         max_workers=workers,
         initializer=_init,
-        initargs=(os.getpid(), initializer, initargs),
+        initargs=(os.getpid(), started, initializer, initargs),
         mp_context=ctx,
     )
 
@@ -138,6 +188,56 @@ def _terminate(ex: ProcessPoolExecutor) -> None:
         proc.join(timeout=5)
 
 
+def _describe(exitcode: int) -> str:
+    """How a worker process ended, in words (``killed by SIGKILL``, ``exit code 3``)."""
+    if exitcode < 0:
+        try:
+            return f"killed by {signal.Signals(-exitcode).name}"
+        except ValueError:
+            return f"killed by signal {-exitcode}"
+    return f"exit code {exitcode}"
+
+
+def _broken(fut) -> bool:
+    """Whether a future of a broken executor is lost (failed or never resolved)."""
+    return not fut.done() or isinstance(fut.exception(), BrokenProcessPool)
+
+
+class _Pool:
+    """One executor and the pipe on which its workers name the task they start.
+
+    When a worker dies, :class:`ProcessPoolExecutor` fails every unfinished future
+    with :class:`BrokenProcessPool` and terminates (SIGTERM) the other workers;
+    the pipe says which task the dead one (ended any other way) was running.
+    """
+
+    def __init__(self, workers: int, initializer, initargs):
+        self.reader, self.writer = _context().Pipe(duplex=False)
+        self.ex = _executor(workers, initializer, initargs, self.writer)
+        self.running: dict[int, int] = {}  # worker pid -> the task it started last
+
+    def drain(self) -> None:
+        """Read the workers' messages (often, so that the pipe never fills)."""
+        while self.reader.poll():
+            index, pid = self.reader.recv()
+            self.running[pid] = index
+
+    def deaths(self) -> tuple[dict[int, int], dict[int, int]]:
+        """After a breakage: ``{pid: exit code}`` of the workers that died by
+        themselves (not terminated by the executor), and of all its workers."""
+        procs = dict(self.ex._processes or {})  # no public handle on them exists
+        # wait for the manager thread to fail the futures and reap the workers
+        self.ex.shutdown(wait=True)
+        self.drain()
+        codes = {pid: p.exitcode for pid, p in procs.items() if p.exitcode is not None}
+        dead = {pid: c for pid, c in codes.items() if c != -signal.SIGTERM}
+        return dead, codes
+
+    def close(self) -> None:
+        self.reader.close()
+        self.writer.close()
+
+
 def imap_unordered(
     fn: Callable,
     tasks: Iterable[tuple],
@@ -150,6 +250,13 @@ def imap_unordered(
     At most ``2 * workers`` tasks are in flight, so results (a field's paths are
     large) never pile up in memory. A worker's exception is raised here; it, an
     interrupt or closing the iterator early terminates the workers.
+
+    A worker process that dies (the out-of-memory killer, ``kill -9``) breaks its
+    executor, which fails every unfinished task: those are run again on a fresh
+    one (tasks must therefore be deterministic and safe to repeat). The task that
+    was running on the dead worker is blamed; one blamed :data:`MAX_ATTEMPTS`
+    times is not run again, and :class:`WorkerLost` is raised after every other
+    task has been yielded.
 
     Parameters
     ----------
@@ -175,21 +282,81 @@ def imap_unordered(
     ------
     ValueError
         ``fn``, ``initializer`` or a callable argument is defined in ``__main__``.
+    WorkerLost
+        Tasks whose worker died :data:`MAX_ATTEMPTS` times (after the other
+        tasks), or workers that died that many times in a row with no task to
+        blame (at once).
     """
     tasks = list(tasks)
     _check_importable([fn, initializer, *initargs, *(arg for task in tasks for arg in task)])
-    ex = _executor(workers, initializer, initargs)
-    pending, nxt, clean = set(), 0, False
+    todo = deque(range(len(tasks)))
+    deaths: dict[int, list[str]] = {}  # task -> its workers' deaths; -1: blamed on none
+    given_up: list[int] = []
+    blind = 0  # deaths in a row blamed on no task, with no task finished since
+    pending: dict = {}  # future -> task
+    cur = _Pool(workers, initializer, initargs)
+    clean = False
     try:
-        while nxt < len(tasks) or pending:
-            while nxt < len(tasks) and len(pending) < 2 * workers:
-                pending.add(ex.submit(fn, *tasks[nxt]))
-                nxt += 1
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in done:
+        while todo or pending:
+            broken = False
+            while todo and len(pending) < 2 * workers:
+                try:
+                    fut = cur.ex.submit(_call, todo[0], fn, tasks[todo[0]])
+                except BrokenProcessPool:
+                    broken = True
+                    break
+                pending[fut] = todo.popleft()
+            if not broken:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                cur.drain()
+                broken = any(_broken(f) for f in done)
+                if not broken:
+                    for fut in done:
+                        del pending[fut]
+                        blind = 0
+                        yield fut.result()  # a task's own exception is raised here
+                    continue
+            # a worker died: the executor fails every unfinished future
+            dead, codes = cur.deaths()
+            ok = [f for f in pending if not _broken(f)]
+            results = sorted(((pending[f], f) for f in ok), key=lambda r: r[0])
+            lost = sorted(pending[f] for f in pending if _broken(f))
+            pending.clear()
+            blamed = {cur.running.get(pid): code for pid, code in dead.items()}
+            blamed = {i: code for i, code in blamed.items() if i in lost}
+            for i, code in blamed.items():
+                deaths.setdefault(i, []).append(_describe(code))
+            if not blamed:  # killed while idle or starting, or by SIGTERM from outside
+                how = sorted({_describe(c) for c in (dead or codes).values()})
+                deaths.setdefault(-1, []).append(" or ".join(how) or "ended")
+            blind = 0 if blamed or ok else blind + 1
+            retry = [i for i in lost if len(deaths.get(i, ())) < MAX_ATTEMPTS]
+            given_up += [i for i in lost if i not in retry]
+            todo.extendleft(reversed(retry))
+            cur.close()
+            cur = _Pool(workers, initializer, initargs)
+            for _, fut in results:
                 yield fut.result()
-        ex.shutdown(wait=True)
+            if blind >= MAX_ATTEMPTS:
+                raise WorkerLost(
+                    f"worker processes died {blind} times in a row with no task to blame "
+                    f"({', '.join(deaths[-1][-blind:])}); "
+                    f"{len(todo) + len(given_up)} of {len(tasks)} tasks not done",
+                    (),
+                    deaths,
+                )
+        cur.ex.shutdown(wait=True)
         clean = True
     finally:
         if not clean:
-            _terminate(ex)
+            _terminate(cur.ex)
+        cur.close()
+    if given_up:
+        given_up.sort()
+        first = given_up[0]
+        raise WorkerLost(
+            f"{len(given_up)} of {len(tasks)} tasks given up: their worker process died "
+            f"{MAX_ATTEMPTS} times (task {first}: {', '.join(deaths[first])})",
+            given_up,
+            {i: deaths[i] for i in given_up},
+        )

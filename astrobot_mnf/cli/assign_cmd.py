@@ -92,7 +92,8 @@ def _assign(args: argparse.Namespace) -> int:
     print(f"catalog     {s['catalog']} targets, {s['reachable']} reachable")
     print(
         f"assigned    {s['assigned']} (weight {s['weight']:g}, upper bound "
-        f"{s['weight_upper_bound']:.6g}, gap {s['gap']:.2%}, {s['method']}: {s['status']})"
+        f"{s['weight_upper_bound']:.6g}, gap {s['gap']:.2%} to the {_bound_name(s['method'])}, "
+        f"{s['method']}: {s['status']})"
     )
     if comp is not None:
         print(
@@ -106,3 +107,9 @@ def _assign(args: argparse.Namespace) -> int:
     if args.plot:
         print(f"plot        {args.plot}")
     return 0
+
+
+def _bound_name(method: str) -> str:
+    """What the upper bound of the ``assigned`` line is: greedy's is its own LP relaxation's
+    (not tight, so greedy shows a gap even where it is optimal), the ILP's the solver's."""
+    return "LP bound" if method == "greedy" else "proven bound"

@@ -175,10 +175,11 @@ def run_spec(spec: BatchSpec, args: argparse.Namespace, inputs: list) -> int:
     if getattr(args, "json", False):
         print_json(batch_json(args.out, outcome))
     elif not args.quiet:
+        unit = "catalogs" if getattr(args, "command", None) == "assign-batch" else "fields"
         print(
-            f"{args.out}: {outcome.skipped + outcome.planned}/{outcome.total} fields "
+            f"{args.out}: {outcome.skipped + outcome.planned}/{outcome.total} {unit} "
             f"({outcome.skipped} already done, {outcome.planned} planned in "
-            f"{outcome.wall_s:.1f} s, {outcome.fields_per_minute:.1f} fields/min)"
+            f"{outcome.wall_s:.1f} s, {outcome.fields_per_minute:.1f} {unit}/min)"
         )
     return 0
 

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import logging
 import os
 import shutil
 import sys
 import tempfile
+from pathlib import Path
 
 from astrobot_mnf import kernels
 
@@ -67,12 +69,25 @@ def _build(args: argparse.Namespace) -> int:
 
 def _compile_all() -> list[str]:
     """Import every kernel module and run one small field; the modules' names."""
+    from astrobot_mnf import progress
     from astrobot_mnf.collision import CollisionModel
     from astrobot_mnf.coordination import RunConfig, run_random_field
     from astrobot_mnf.layout import preset_layout
 
-    names = kernels.load_all()
+    names = kernels.kernel_modules()
+    for k, name in enumerate(names):
+        progress.stage("build-kernels: importing %s (%d/%d modules)", name, k + 1, len(names))
+        importlib.import_module(name)
     if kernels.compiled():
+        cached = sum(1 for _ in Path(kernels.cache_dir()).rglob("*.nbi"))
+        if cached:
+            progress.stage(
+                "build-kernels: running every kernel on a 19-robot field (%d cached "
+                "functions load, any missing one compiles)",
+                cached,
+            )
+        else:
+            progress.stage("build-kernels: compiling every kernel on a 19-robot field (30-80 s)")
         # one small planned and verified field calls every kernel with the types a run
         # passes (each dispatcher compiles per argument types); its stage lines would
         # only talk about a field nobody asked for
@@ -83,6 +98,7 @@ def _compile_all() -> list[str]:
             run_random_field(CollisionModel(preset_layout("demo-19")), 0, RunConfig())
         finally:
             log.setLevel(level)
+            progress.end_stages()
     return names
 
 

@@ -127,7 +127,8 @@ def _add_verbosity(parser: argparse.ArgumentParser, dest_prefix: str = "") -> No
             dest=f"{dest_prefix}verbose",
             action="count",
             default=0,
-            help="progress on stderr: every stage line at once (-vv: debug records too)",
+            help="progress on stderr: every stage line at once (-vv: debug records too: versions, "
+            "kernels, the duration of each stage)",
         )
     quiet = [f for f in ("-q", "--quiet") if f not in have]
     if quiet:
@@ -227,7 +228,9 @@ def main(argv: list[str] | None = None) -> int:
     from astrobot_mnf import progress
 
     progress.set_verbosity(-1 if args.quiet else args.verbose)
-    progress.configure_stderr()  # stage lines of long work, for every command
+    # stage lines of long work, for every command, and a line at least every 10 s
+    progress.configure_stderr(command=_command_name(args))
+    _debug_context(argv)
     try:
         return int(args.func(args) or 0)
     except InputError as exc:
@@ -240,6 +243,42 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     finally:
         progress.remove_stderr()
+        progress.set_verbosity(0)  # an in-process caller's later work: the default again
+
+
+def _command_name(args: argparse.Namespace) -> str:
+    """The words naming the command being run (``paper table1``, ``layout import sdss-v``)."""
+    words = [args.command or "run"]
+    for dest in ("layout_command", "import_kind", "paper_command", "targets_command"):
+        if getattr(args, dest, None):
+            words.append(getattr(args, dest))
+    return " ".join(words)
+
+
+def _debug_context(argv: list[str]) -> None:
+    """``-vv``: debug records of the version, the arguments and the kernel choice."""
+    import logging
+
+    log = logging.getLogger("astrobot_mnf")
+    if not log.isEnabledFor(logging.DEBUG):
+        return
+    import os
+    import platform
+
+    import astrobot_mnf
+
+    log.debug(
+        "astrobot-mnf %s, Python %s on %s, arguments %s",
+        astrobot_mnf.__version__,
+        platform.python_version(),
+        sys.platform,
+        " ".join(argv),
+    )
+    log.debug(
+        "ASTROBOT_MNF_KERNEL=%s, ASTROBOT_MNF_CACHE_DIR=%s",
+        os.environ.get("ASTROBOT_MNF_KERNEL", "(unset: auto)"),
+        os.environ.get("ASTROBOT_MNF_CACHE_DIR", "(unset: the user cache)"),
+    )
 
 
 if __name__ == "__main__":

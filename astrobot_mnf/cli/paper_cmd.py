@@ -16,6 +16,7 @@ def _positive_int(name: str, value: int) -> int:
 
 def _table(which: int):
     def run(args) -> int:
+        from astrobot_mnf import progress
         from astrobot_mnf.paper.tables import format_table, run_table
 
         options = {
@@ -23,13 +24,13 @@ def _table(which: int):
             "flow_max_steps": _positive_int("flow-max-steps", args.flow_max_steps),
             "ablation_seeds": max(0, args.ablation_seeds),
         }
-        data = run_table(
-            which,
-            _positive_int("seeds", args.seeds),
-            _positive_int("workers", args.workers),
-            args.out,
-            options,
-        )
+        seeds = _positive_int("seeds", args.seeds)
+        workers = _positive_int("workers", args.workers)
+        progress.stage("table %d: loading the scenarios", which)
+        try:
+            data = run_table(which, seeds, workers, args.out, options)
+        finally:
+            progress.end_stages()
         sys.stdout.write((json.dumps(data) if args.json else format_table(data)) + "\n")
         return 0
 
@@ -37,12 +38,17 @@ def _table(which: int):
 
 
 def _figures(args) -> int:
+    from astrobot_mnf import progress
     from astrobot_mnf.cli.outputs import check_output_dir
     from astrobot_mnf.paper.figures import make_figures
 
     check_output_dir(args.output, "-o")
-
-    for p in make_figures(args.output):
+    progress.stage("drawing the paper's figures into %s", args.output)
+    try:
+        paths = make_figures(args.output)
+    finally:
+        progress.end_stages()
+    for p in paths:
         sys.stdout.write(f"{p}\n")
     return 0
 

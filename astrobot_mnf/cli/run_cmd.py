@@ -197,10 +197,8 @@ def _print_summary(layout, s: dict, targets_src: str, out, plot) -> None:
     if s["failed"]:
         print(f"failed      {count(len(s['failed']), 'robot')}:")
         for rid, info in list(s["failures"].items())[:50]:
-            print(
-                f"            robot {rid}: {info['reason']}, nearest neighbours "
-                f"{', '.join(map(str, info['blocking']))}"
-            )
+            by = f", blocked by {', '.join(map(str, info['blocking']))}" if info["blocking"] else ""
+            print(f"            robot {rid}: {info['reason']}{by}")
     print(f"steps       {s['steps']} ({s['motion_time_s']:.1f} s of motion)")
     print(f"collisions  {s['collisions']} (verified with FCL)")
     print(f"wall time   {s['wall_s']:.2f} s")

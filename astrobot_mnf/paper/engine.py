@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import contextlib
 import json
-import sys
 import time
 from pathlib import Path
 
+from astrobot_mnf import progress
 from astrobot_mnf.atomic import write_text_atomic
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.threads import limit_threads
@@ -60,7 +60,7 @@ def pending(table: int, seeds, out, options: dict | None = None) -> list[int]:
 
 
 def run_seeds(
-    table: int, seeds, workers: int, out, options: dict, log=sys.stderr, task=None
+    table: int, seeds, workers: int, out, options: dict, log=None, task=None
 ) -> list[int]:
     """Run every pending seed; returns the seeds run now.
 
@@ -75,8 +75,11 @@ def run_seeds(
         Results folder.
     options : dict
         Passed to :func:`astrobot_mnf.paper.experiment.run_seed`.
-    log : file
-        Progress lines go here.
+    log : file, optional
+        A line per finished seed also goes here. Progress is announced as stage
+        lines of the package logger (:func:`astrobot_mnf.progress.stage`): the command
+        line shows them on stderr, repeated with the elapsed time at least every 10 s,
+        and hides them with ``-q``.
     task : callable, optional
         ``task(table, seed, options, path)`` that writes one seed's file; a picklable
         module-level function (tests use a cheap one). Default: the paper's seed run.
@@ -84,6 +87,7 @@ def run_seeds(
     task = task or _task
     if table not in (1, 2):
         raise InputError(f"table: expected 1 or 2, got {table!r}")
+    seeds = list(seeds)
     todo = pending(table, seeds, out, options)
     t0 = time.perf_counter()
     tasks = [(task, table, s, options, str(seed_path(out, table, s))) for s in todo]
@@ -94,12 +98,34 @@ def run_seeds(
 
         # numpy in the workers would otherwise oversubscribe the cores
         finished = imap_unordered(_run_one, tasks, workers, initializer=limit_threads)
+    _announce(table, todo, 0, workers, len(seeds) - len(todo))
     # closed on the way out, so that an error or Ctrl-C here ends the workers at once
     with contextlib.closing(finished):
         for k, s in enumerate(finished):
-            log.write(f"table {table}: seed {s} done ({k + 1}/{len(todo)}, "
-                      f"{time.perf_counter() - t0:.0f} s)\n")  # fmt: skip
+            if log is not None:
+                log.write(f"table {table}: seed {s} done ({k + 1}/{len(todo)}, "
+                          f"{time.perf_counter() - t0:.0f} s)\n")  # fmt: skip
+            _announce(table, todo, k + 1, workers, len(seeds) - len(todo))
     return todo
+
+
+def _announce(table: int, todo: list, done: int, workers: int, kept: int) -> None:
+    """The stage line of a table run: the seed running (one worker) or the count done."""
+    if done >= len(todo):
+        if todo:
+            progress.stage("table %d: %d/%d seeds done, aggregating", table, done, len(todo))
+        return
+    resumed = f", {kept} already done" if kept else ""
+    if workers == 1:
+        progress.stage(
+            "table %d: seed %d running (%d/%d seeds done%s)",
+            table, todo[done], done, len(todo), resumed,
+        )  # fmt: skip
+    else:
+        progress.stage(
+            "table %d: %d/%d seeds done on %d workers%s",
+            table, done, len(todo), workers, resumed,
+        )  # fmt: skip
 
 
 def load(table: int, seeds, out, options: dict | None = None) -> list[dict]:

@@ -12,8 +12,6 @@ steps, always including the first and the last.
 
 from __future__ import annotations
 
-import base64
-import re
 import shutil
 import time
 from io import BytesIO
@@ -21,32 +19,23 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib import rc_context
-from matplotlib.animation import FFMpegWriter, HTMLWriter, PillowWriter
+from matplotlib.animation import FFMpegWriter, PillowWriter
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from PIL import Image
 
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.errors import InputError
-from astrobot_mnf.viz.field import draw_obstacles
+from astrobot_mnf.viz.draw import FAILED, OBSTACLE, TARGET, draw_obstacles
+from astrobot_mnf.viz.player import player_html, png_data_url
 
 #: Written into every GIF (comment) and HTML page (generator) this module makes, so that
 #: ``--animate`` replaces its own earlier output without ``--force`` and nothing else.
 ANIMATION_MARK = b"astrobot-mnf animation"
 
 FORMATS = (".gif", ".html", ".mp4")
-_REACHED, _FAILED, _IDLE = "tab:blue", "tab:red", "0.6"
+_REACHED, _FAILED, _IDLE = "tab:blue", FAILED, "0.6"
 _COLORS = 96  # palette size of GIF and HTML frames
-_ICONS = {
-    "minus": "&minus;",
-    "plus": "+",
-    "fast-backward": "&#x23EE;",
-    "step-backward": "|&#x25C0;",
-    "play": "&#x25B6;",
-    "pause": "&#x23F8;",
-    "step-forward": "&#x25B6;|",
-    "fast-forward": "&#x23ED;",
-}
 
 
 def frame_steps(steps: int, max_frames: int) -> np.ndarray:
@@ -92,21 +81,24 @@ class _GifWriter(PillowWriter):
         )
 
 
-class _HtmlWriter(HTMLWriter):
-    """matplotlib's HTMLWriter (what ``Animation.to_jshtml`` uses), frames embedded as
-    palette PNGs: some 4 times smaller than full-colour ones."""
+class _HtmlWriter:
+    """Frames as palette PNGs (some 4 times smaller than full-colour ones) into our own
+    player page (:mod:`.player`): no matplotlib template, no icon font."""
 
-    _pal = None
+    def __init__(self, fps: float):
+        self.fps, self.frames, self._pal = fps, [], None
 
-    def grab_frame(self, **savefig_kwargs):
-        if not hasattr(self, "_saved_frames"):  # another matplotlib: plain frames
-            return super().grab_frame(**savefig_kwargs)
-        im = _rgb_frame(self.fig, self.dpi)
+    def grab(self, fig, dpi: int) -> None:
+        im = _rgb_frame(fig, dpi)
         if self._pal is None:
             self._pal = _palette([im])
         png = BytesIO()
         im.quantize(palette=self._pal, dither=Image.Dither.NONE).save(png, format="png")
-        self._saved_frames.append(base64.encodebytes(png.getvalue()).decode("ascii"))
+        self.frames.append(png_data_url(png.getvalue()))
+
+    def write(self, path: Path, title: str) -> None:
+        page = player_html(self.frames, self.fps, title, ANIMATION_MARK.decode())
+        path.write_text(page, encoding="utf-8")
 
 
 def _check(layout, outcome, path, fps, max_frames) -> tuple[Path, str]:
@@ -162,8 +154,10 @@ class _Scene:
         colors = np.where(failed, _FAILED, np.where(has, _REACHED, _IDLE))
         draw_obstacles(ax, layout)
         tgt = kin.fiber(arr, np.asarray(outcome.target_angles, float))
-        ax.plot(*tgt[has & ~failed].T, "x", color="tab:green", ms=3, mew=0.8, ls="none")
+        ax.plot(*tgt[has & ~failed].T, "x", color=TARGET, ms=3, mew=0.8, ls="none")
         ax.plot(*tgt[failed].T, "o", mfc="none", color=_FAILED, ms=7, mew=1.2, ls="none")
+        # a ring of fixed size on screen round each failed robot: visible on 500 robots
+        ax.plot(*arr.base[failed].T, "o", mfc="none", mec=_FAILED, ms=16, mew=1.8, ls="none")
         ax.plot(*arr.base.T, ".", color="k", ms=1.0, ls="none")
         # one line per (colour, capsule width), its robots' segments separated by nan:
         # a single path draws far faster than a collection of 500 small ones
@@ -171,7 +165,9 @@ class _Scene:
         self.groups = []
         for color, width in sorted(set(zip(colors.tolist(), widths.tolist(), strict=True))):
             idx = np.flatnonzero((colors == color) & (widths == width))
-            kw = dict(color=color, lw=width, alpha=0.75, solid_capstyle="round")
+            bad = color == _FAILED  # opaque and on top: not blended into a neighbour
+            kw = dict(color=color, lw=width, alpha=1.0 if bad else 0.75, zorder=4 if bad else 2)
+            kw["solid_capstyle"] = "round"
             self.groups.append((idx, ax.plot([], [], **kw)[0]))
         (self.alpha,) = ax.plot([], [], color="0.25", lw=max(0.4, 0.6 * pts_per_mm))
         (self.fiber,) = ax.plot([], [], ".", color="k", ms=1.5, ls="none")
@@ -180,6 +176,7 @@ class _Scene:
         if failed.any():
             head += f", {int(failed.sum())} missed (red)"
         fig.suptitle(head, fontsize=10, y=0.985)
+        _legend(ax, failed.any(), (~has).any())
         self.clock = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", fontsize=9)
         self.fig, self.ax = fig, ax
 
@@ -193,6 +190,23 @@ class _Scene:
         self.fiber.set_data(*kin.fiber(self.arr, q).T)
         steps = len(self.paths) - 1
         self.clock.set_text(f"t = {step * self.dt:6.2f} s   step {step}/{steps}")
+
+
+def _legend(ax, failed: bool, idle: bool) -> None:
+    """What the colours mean (the failed entry only when a robot failed)."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    items = [(Line2D([], [], color=_REACHED, lw=3), "robot")]
+    if failed:
+        ring = Line2D([], [], color=_FAILED, lw=3, marker="o", ms=9, mfc="none")
+        items.append((ring, "FAILED robot"))
+    if idle:
+        items.append((Line2D([], [], color=_IDLE, lw=3), "no target"))
+    items.append((Line2D([], [], color=TARGET, marker="x", ls="none"), "target"))
+    items.append((Patch(color=OBSTACLE), "fiducial / GFA"))
+    handles, labels = zip(*items, strict=True)
+    ax.legend(handles, labels, loc="lower left", fontsize=7, framealpha=0.85)
 
 
 def _polyline(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -255,22 +269,16 @@ def animate(
     t0 = time.perf_counter()
     scene = _Scene(layout, outcome, title, size_in, dpi)
     frames = frame_steps(len(scene.paths) - 1, max_frames)
-    if kind == ".gif":
-        writer = _GifWriter(fps=fps)
-    elif kind == ".mp4":
-        writer = FFMpegWriter(fps=fps)
-    else:
-        # what Animation.to_jshtml writes: matplotlib's HTMLWriter with the frames
-        # embedded (base64), so the page needs no other file
-        writer = _HtmlWriter(fps=fps, embed_frames=True, default_mode="once", embed_limit=1e4)
     try:
-        with rc_context({"animation.frame_format": "png"}):
-            with writer.saving(scene.fig, path, dpi=dpi):
-                for step in frames:
-                    scene.draw(int(step))
-                    writer.grab_frame()
         if kind == ".html":
-            _wrap_html(path, scene.fig.texts[0].get_text() if scene.fig.texts else "")
+            _write_html(scene, frames, path, fps, dpi)
+        else:
+            writer = _GifWriter(fps=fps) if kind == ".gif" else FFMpegWriter(fps=fps)
+            with rc_context({"animation.frame_format": "png"}):
+                with writer.saving(scene.fig, path, dpi=dpi):
+                    for step in frames:
+                        scene.draw(int(step))
+                        writer.grab_frame()
     except OSError as exc:
         raise InputError(f"--animate: cannot write: {exc.strerror or exc}", str(path)) from None
     return {
@@ -288,25 +296,10 @@ def render_frame(layout, outcome, step: int, path, dpi: int = 80, size_in: float
     scene.fig.savefig(path, dpi=dpi)
 
 
-def _wrap_html(path: Path, title: str) -> None:
-    """Make HTMLWriter's page fragment a complete document that names the field."""
-    body = path.read_text(encoding="utf-8")
-    # matplotlib's player fetches its button icons (Font Awesome) from a CDN: use
-    # plain characters instead, so the page works offline and loads nothing
-    body = re.sub(r'<link rel="stylesheet"\s+href="https?://[^"]*font-awesome[^"]*">', "", body)
-    body = re.sub(
-        r'<i class="fa fa-([a-z-]+)[^"]*"></i>',
-        lambda m: "&#x25C0;" if "flip" in m.group(0) else _ICONS.get(m.group(1), m.group(1)),
-        body,
-    )
-    path.write_text(
-        "<!DOCTYPE html>\n<html><head><meta charset='utf-8'>"
-        f"<meta name='generator' content='{ANIMATION_MARK.decode()}'>"
-        f"<title>{_escape(title or 'astrobot-mnf')}</title></head>\n<body>\n"
-        f"{body}\n</body></html>\n",
-        encoding="utf-8",
-    )
-
-
-def _escape(text: str) -> str:
-    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+def _write_html(scene, frames, path: Path, fps: float, dpi: int) -> None:
+    """Every frame into one self-contained player page that names the field."""
+    writer = _HtmlWriter(fps)
+    for step in frames:
+        scene.draw(int(step))
+        writer.grab(scene.fig, dpi)
+    writer.write(path, scene.fig.texts[0].get_text() if scene.fig.texts else "")

@@ -10,6 +10,9 @@ one self-contained HTML page and JSON.
   travel done).
 - ``completeness_vs_<name>.png``: per swept setting, every field's completeness.
 - ``failures.png``: failure reasons summed over fields.
+- ``field_JOB.png`` per incomplete field (the first 12): the field, its failed robots
+  ringed, and a zoom panel per failed robot (its blockers, nearby obstacles, its missed
+  target; the final configuration with ``--keep-paths``, else the target one).
 - ``report.md``, ``report.html``, ``report.json``: the summary table, the incomplete
   fields (seed or targets file, failed robots with reasons and blocking neighbours,
   the command that plans that field alone) and the figures.
@@ -117,7 +120,37 @@ def _figures(batch, facts, out: Path) -> list:
     figs.append(("failures.png", rf.failures_figure(batch.failures())))
     for fname, fig in figs:
         rf.save(fig, out / fname)
-    return [f for f, _ in figs]
+    return [f for f, _ in figs] + _field_figures(batch, facts.incomplete, out)
+
+
+def _field_figures(batch, incomplete: list, out: Path) -> list:
+    """``field_JOB.png`` per incomplete field (the first ``MAX_FIELD_FIGURES``): the field
+    and a zoom panel per failed robot. Each entry gets ``figure`` (its file) or ``note``
+    (why there is none)."""
+    from astrobot_mnf.layout import layout_from_dict
+
+    if not incomplete:
+        return []
+    try:
+        layout = layout_from_dict(batch.attrs.get("layout", {}))
+    except (InputError, KeyError, TypeError, ValueError) as exc:
+        for e in incomplete:
+            e["note"] = f"no field figure: the batch's layout cannot be rebuilt ({exc})"
+        return []
+    names = []
+    for k, e in enumerate(incomplete):
+        if k >= rf.MAX_FIELD_FIGURES:
+            e["note"] = f"no field figure (only the first {rf.MAX_FIELD_FIGURES} are drawn)"
+            continue
+        data = batch.field(e["job"])
+        if not np.array_equal(np.asarray(data["robot_ids"]), layout.arrays.ids):
+            e["note"] = "no field figure: the field's robots differ from the layout's"
+            continue
+        name = f"field_{e['job']}.png"
+        rf.save(rf.incomplete_field_figure(layout, data, e), out / name)
+        e["figure"] = name
+        names.append(name)
+    return names
 
 
 def make_report(batch_path, outdir) -> dict:

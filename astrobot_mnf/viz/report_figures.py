@@ -294,3 +294,24 @@ def assignment_quality_figure(summary: dict) -> Figure:
     a3.yaxis.set_minor_formatter(NullFormatter())
     a3.set_title("Build + solve + plan (median, every catalog)")
     return fig
+
+
+#: Incomplete fields that get a zoomed figure (``field_JOB.png``); the rest are named.
+MAX_FIELD_FIGURES = 12
+
+
+def incomplete_field_figure(layout, data: dict, entry: dict) -> Figure:
+    """One incomplete field: the whole field (failed robots ringed) and a zoom panel per
+    failed robot with its blockers and nearby obstacles.
+
+    ``data`` is the stored field (:meth:`Batch.field`, angles in degrees); without
+    ``paths`` (no ``--keep-paths``) robots are drawn in the target configuration and the
+    panels say that the failed robots' final positions were not stored.
+    """
+    from astrobot_mnf.viz.zoom import FieldView, failure_figure
+
+    view = FieldView.of_stored(layout, data)
+    pct = "n/a" if entry["completeness"] is None else f"{100 * entry['completeness']:.2f} %"
+    where = "final" if view.final_known else "target"
+    title = f"job {entry['job']} (seed {entry['seed']}): {pct}, {where} configuration"
+    return failure_figure(view, title)

@@ -84,6 +84,7 @@ def html_report(r: dict, outdir) -> str:
         figs.get("completeness.png", ""),
         "<h2>Incomplete fields</h2>",
         _incomplete(r),
+        *[v for k, v in figs.items() if k.startswith("field_")],  # zooms on the failures
         "<h2>Convergence</h2>",
         figs.get("convergence.png", ""),
         figs.get("progress.png", ""),
