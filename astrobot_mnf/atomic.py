@@ -9,9 +9,40 @@ from __future__ import annotations
 
 import contextlib
 import os
-import secrets
+import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+
+
+def _umask() -> int:
+    """The process umask, read without changing it where the system allows."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    old = os.umask(0o022)  # elsewhere: read it by setting it (briefly)
+    os.umask(old)
+    return old
+
+
+def _create_beside(path: Path) -> tuple[int, Path]:
+    """Create a new, empty temporary file beside ``path``; its descriptor and path.
+
+    ``tempfile.mkstemp`` opens with ``O_CREAT | O_EXCL | O_NOFOLLOW``: the name is
+    new, never an existing file nor a symbolic link someone placed there, so the
+    write can clobber nothing. It is made with the permissions an ordinary
+    ``open`` would give (``0o666`` less the umask), not ``mkstemp``'s ``0o600``.
+    """
+    directory = path.parent if str(path.parent) else Path(".")
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=directory)
+    try:
+        os.fchmod(fd, 0o666 & ~_umask())
+    except OSError:  # a filesystem without modes (some mounts): keep mkstemp's
+        pass
+    return fd, Path(name)
 
 
 @contextlib.contextmanager
@@ -26,15 +57,22 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     Yields
     ------
     Path
-        ``.{name}.{pid}.{random}.tmp`` in the directory of ``path``, not yet created;
-        the block writes the whole content there.
+        ``.{name}.{pid}.{random}.tmp`` in the directory of ``path``, already created
+        (empty) by this process; the block writes the whole content there.
 
     Notes
     -----
     The temporary file lies in the target's directory so that the rename stays on
     one filesystem, where ``os.replace`` is atomic. Its name holds the pid and a
-    random part, so concurrent writers of one path never share it, and ends in
+    random part, and it is created with ``O_EXCL | O_NOFOLLOW``
+    (``tempfile.mkstemp``), so concurrent writers of one path never share it and
+    no existing file or symbolic link of that name is ever opened; it ends in
     ``.tmp``, so no ``*.json`` or ``*.h5`` pattern takes it for a finished file.
+
+    The rename replaces the directory entry ``path`` itself: when ``path`` is a
+    symbolic link, the link is replaced by the new file and the file it pointed
+    to is left untouched (the command line refuses such an output path unless
+    ``--force``: :func:`astrobot_mnf.cli.outputs.check_output`).
 
     When the block or the rename raises, the temporary file is removed, the
     exception propagates and ``path`` is left as it was. The removal itself never
@@ -48,7 +86,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     ...         f["x"] = data
     """
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+    fd, tmp = _create_beside(path)
+    os.close(fd)
     try:
         yield tmp
         os.replace(tmp, path)
@@ -59,7 +98,10 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` as UTF-8 to ``path`` through :func:`atomic_path`.
+    """Write ``text`` as UTF-8 to ``path`` through a new temporary file and a rename.
+
+    The text goes through the descriptor that created the temporary file (see
+    :func:`atomic_path`), so nothing is ever opened by name twice.
 
     Raises
     ------
@@ -67,5 +109,13 @@ def write_text_atomic(path: str | Path, text: str) -> None:
         The write or the rename failed; ``path`` is unchanged and no temporary
         file is left behind.
     """
-    with atomic_path(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+    path = Path(path)
+    fd, tmp = _create_beside(path)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+        raise

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import asdict, dataclass
 
@@ -97,13 +98,16 @@ class AssignResult:
             "weight": weight,
             "solver_weight": sol.weight,
             "weight_upper_bound": sol.upper_bound,
-            "solver_gap": sol.gap,
-            "gap": max(0.0, (sol.upper_bound - weight) / max(sol.upper_bound, 1e-12)),
+            # a bound that overflowed (weights near 1e308) proves nothing: its gap is
+            # undefined (NaN, "n/a" on the command line), never a false 0 %
+            "solver_gap": sol.gap if np.isfinite(sol.upper_bound) else math.nan,
+            "gap": _gap_to(weight, sol.upper_bound),
             "nodes": sol.nodes,
             "robots": int(p.n_robots),
             "robots_used": int(len(np.unique(c.robot[self.choice]))),
             "planned": out is not None,
-            "planned_completeness": float(out.completeness) if out is not None else None,
+            # an empty catalog plans nothing: its completeness is undefined (None), not NaN
+            "planned_completeness": _completeness(out),
             "collisions": int(out.collisions) if out is not None else None,
             "rounds": self.loop.rounds if self.loop else 0,
             "given_up": self.loop.given_up if self.loop else [],
@@ -117,6 +121,21 @@ class AssignResult:
             "rounds_detail": self.loop.history if self.loop else [],
             "config": asdict(self.config),
         }
+
+
+def _gap_to(weight: float, bound: float) -> float:
+    """``(bound - weight) / bound`` (at least 0); NaN when either is not finite."""
+    if not (np.isfinite(weight) and np.isfinite(bound)):
+        return math.nan
+    return max(0.0, (bound - weight) / max(bound, 1e-12))
+
+
+def _completeness(outcome) -> float | None:
+    """The planned completeness, or None when unplanned or undefined (no target)."""
+    if outcome is None:
+        return None
+    value = float(outcome.completeness)
+    return value if math.isfinite(value) else None
 
 
 def solver_for(problem: Problem, config: AssignConfig):

@@ -156,24 +156,116 @@ def _lost_message(jobs: list, exc: pool.WorkerLost) -> str:
 
 
 def stream(
-    layout: dict, ctx: SolveContext, jobs: list, workers: int, scheduler: str | None
+    layout: dict,
+    ctx: SolveContext,
+    jobs: list,
+    workers: int,
+    scheduler: str | None,
+    connection: DaskConnection | None = None,
 ) -> Iterator[FieldRecord]:
     """The records of ``jobs`` from the engine the options choose, as they complete.
 
-    ``scheduler`` set: Dask (:func:`run_dask`); else ``workers == 1`` or a single
-    job: this process; else a local pool of at most one worker per job.
+    ``scheduler`` set: Dask (:func:`run_dask`, on ``connection`` when given); else
+    ``workers == 1`` or a single job: this process; else a local pool of at most one
+    worker per job.
     """
     if not jobs:
         return iter(())
     if scheduler:
-        return run_dask(layout, ctx, jobs, scheduler, workers)
+        return run_dask(layout, ctx, jobs, scheduler, workers, connection)
     if workers == 1 or len(jobs) == 1:
         return run_inline(layout, ctx, jobs)
     return run_pool(layout, ctx, jobs, min(workers, len(jobs)))
 
 
+#: How long ``Client("tcp://...")`` waits for the scheduler before ``--scheduler`` fails.
+CONNECT_TIMEOUT = "10s"
+
+
+class DaskConnection:
+    """A Dask client (and, for ``local``, its ``LocalCluster``), opened once on demand.
+
+    ``run_batch`` opens it before it creates a new batch file, so that a scheduler
+    that cannot be reached leaves no file behind; :func:`run_dask` opens it itself
+    otherwise. :meth:`close` is idempotent; leaving the ``with`` block closes it.
+    """
+
+    def __init__(self, scheduler: str, workers: int):
+        self.scheduler = scheduler
+        self.workers = workers
+        self.client = None
+        self.cluster = None
+        self.quiet = _QuietDask()
+
+    def open(self):
+        """The client, connecting first if needed.
+
+        Raises
+        ------
+        InputError
+            ``distributed`` is missing, or the scheduler cannot be reached (one line).
+        """
+        if self.client is not None:
+            return self.client
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise InputError(
+                "--scheduler needs dask[distributed] (pip install 'astrobot-mnf[dask]')"
+            ) from None
+        try:
+            if self.scheduler == "local":
+                # Workers spawned while SIGINT is ignored keep ignoring it (Python leaves
+                # an ignored SIGINT alone at start-up): Ctrl-C reaches the whole process
+                # group, and only this process should decide what stops.
+                # Their warnings about cancelled tasks would flood the terminal after an
+                # interrupt; errors still show (the environment reaches spawned workers).
+                with _sigint_ignored(), _env(DASK_LOGGING__DISTRIBUTED="error"):
+                    self.cluster = LocalCluster(
+                        n_workers=self.workers,
+                        threads_per_worker=1,
+                        processes=True,
+                        dashboard_address=None,
+                        host="127.0.0.1",
+                    )
+                self.client = Client(self.cluster)
+            else:
+                self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT)
+        except (OSError, TimeoutError, ValueError) as exc:
+            self.close()
+            raise InputError(f"--scheduler: cannot connect to {self.scheduler!r} ({exc})") from None
+        except BaseException:  # Ctrl-C while connecting: no cluster left running
+            self.quiet.silence()
+            self.close()
+            raise
+        return self.client
+
+    def close(self) -> None:
+        """Close the client, then the cluster (quietly after an interrupt; see below)."""
+        # Closing a cluster whose tasks are cancelled logs pages of warnings and
+        # tracebacks from distributed; the interrupted user gets one line instead.
+        client, cluster, self.client, self.cluster = self.client, self.cluster, None, None
+        if client is not None:
+            _close_quietly(client, self.quiet)
+        if cluster is not None:
+            _close_quietly(cluster, self.quiet)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if exc[0] is not None:
+            self.quiet.silence()
+        self.close()
+
+
 def run_dask(
-    layout: dict, ctx: SolveContext, jobs: Iterable[FieldJob], scheduler: str, workers: int
+    layout: dict,
+    ctx: SolveContext,
+    jobs: Iterable[FieldJob],
+    scheduler: str,
+    workers: int,
+    connection: DaskConnection | None = None,
 ) -> Iterator[FieldRecord]:
     """Plan the fields on Dask distributed, yielding each as it completes.
 
@@ -182,38 +274,15 @@ def run_dask(
     scheduler : str
         ``tcp://HOST:PORT`` of a running scheduler, or ``local`` to start a
         ``LocalCluster`` of ``workers`` single-threaded processes on loopback.
+    connection : DaskConnection, optional
+        Already made (or to be made) by the caller; closed here when the generator
+        ends, like one made here.
     """
+    conn = connection if connection is not None else DaskConnection(scheduler, workers)
     try:
-        from distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise InputError(
-            "--scheduler needs dask[distributed] (pip install 'astrobot-mnf[dask]')"
-        ) from None
-    cluster = None
-    quiet = _QuietDask()
-    try:
-        if scheduler == "local":
-            # Workers spawned while SIGINT is ignored keep ignoring it (Python leaves
-            # an ignored SIGINT alone at start-up): Ctrl-C reaches the whole process
-            # group, and only this process should decide what stops.
-            # Their warnings about cancelled tasks would flood the terminal after an
-            # interrupt; errors still show (the environment reaches spawned workers).
-            with _sigint_ignored(), _env(DASK_LOGGING__DISTRIBUTED="error"):
-                cluster = LocalCluster(
-                    n_workers=workers,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                    host="127.0.0.1",
-                )
-            client = Client(cluster)
-        else:
-            client = Client(scheduler, timeout="10s")
-    except (OSError, TimeoutError, ValueError) as exc:
-        if cluster is not None:
-            _close_quietly(cluster, quiet)
-        raise InputError(f"--scheduler: cannot connect to {scheduler!r} ({exc})") from None
-    try:
+        client = conn.open()
+        from distributed import as_completed
+
         # The layout travels to each worker once, not with every field.
         lay = client.scatter(layout, broadcast=True, hash=False)
         tag = os.urandom(4).hex()
@@ -226,11 +295,7 @@ def run_dask(
             fut.release()
             yield rec
     finally:
-        # Closing a cluster whose tasks are cancelled logs pages of warnings and
-        # tracebacks from distributed; the interrupted user gets one line instead.
-        _close_quietly(client, quiet)
-        if cluster is not None:
-            _close_quietly(cluster, quiet)
+        conn.close()
 
 
 class _QuietDask:

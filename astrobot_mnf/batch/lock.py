@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 
 from astrobot_mnf.errors import InputError
 
@@ -52,7 +53,12 @@ class BatchLock:
             return self
         for _ in range(10):  # retried only while another holder removes the file
             try:
-                fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+                # never through a link planted at the lock's name (it would truncate
+                # the link's target): O_NOFOLLOW refuses it, and a regular file only
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+                if not stat.S_ISREG(os.fstat(fd).st_mode):
+                    os.close(fd)
+                    raise OSError(0, "not a regular file")
             except OSError as exc:
                 raise InputError(
                     f"cannot create the lock file {self.path} ({exc.strerror})", self.out

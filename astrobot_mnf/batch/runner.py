@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -162,19 +163,36 @@ def run_batch(
         "kind": spec.kind,
     }
     identity = preflight.resume_identity(spec)
+    connection = engines.DaskConnection(scheduler, workers) if scheduler else None
     with (
         _Signals() as signals,
         BatchLock(out),
+        _connected_first(connection, out),
         BatchWriter(out, identity, attrs, spec.sweep, len(jobs), spec.job_kind.columns) as writer,
     ):
         preflight.check_finished_targets(writer.f, spec, digests)
         todo = [j for j in jobs if j.job not in writer.finished]
         skipped = len(jobs) - len(todo)
-        run = _Run(spec, workers, scheduler, quiet, signals, writer, digests, on_field)
+        run = _Run(spec, workers, scheduler, quiet, signals, writer, digests, on_field, connection)
         planned = _plan(run, todo, total=len(jobs))
     return BatchOutcome(
         total=len(jobs), skipped=skipped, planned=planned, wall_s=time.perf_counter() - t0
     )
+
+
+def _connected_first(connection, out):
+    """With ``--scheduler`` and no batch file yet: connect now, before the file is created.
+
+    A scheduler that cannot be reached then raises its one line (``InputError``)
+    with no file left behind (the lock file goes with the lock). A batch file that
+    exists is resumed as before: the connection is made when there are fields to
+    plan. Returns the context manager that closes the connection (or a no-op).
+    """
+    if connection is None:
+        return contextlib.nullcontext()
+    if not os.path.lexists(out):
+        connection.open()
+    return connection
 
 
 @dataclass(frozen=True)
@@ -189,12 +207,13 @@ class _Run:
     writer: BatchWriter
     digests: list
     on_field: Callable | None
+    connection: engines.DaskConnection | None = None
 
 
 def _plan(run: _Run, todo: list, total: int) -> int:
     """Solve the ``todo`` jobs of ``total`` and write each as it comes; how many were."""
     ctx = engines.SolveContext.of(run.spec)
-    stream = engines.stream(run.spec.layout, ctx, todo, run.workers, run.scheduler)
+    stream = engines.stream(run.spec.layout, ctx, todo, run.workers, run.scheduler, run.connection)
     bar = progress_bar(total, initial=total - len(todo), quiet=run.quiet)
     planned = 0
     try:

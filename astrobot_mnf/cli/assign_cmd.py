@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from astrobot_mnf.cli.outputs import (
     PLOT_SUFFIXES,
@@ -11,6 +12,7 @@ from astrobot_mnf.cli.outputs import (
     check_output,
     is_targets_file,
 )
+from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout.presets import resolve_layout_path
 
 
@@ -75,6 +77,8 @@ def _assign(args: argparse.Namespace) -> int:
     _check_outputs(args)
     layout = read_layout(args.layout)
     catalog = load_catalog(args.catalog)
+    if len(catalog) == 0:  # nothing to assign: bad input, not "planned nan%"
+        raise InputError("the catalog has no targets; nothing to assign", args.catalog)
     model = CollisionModel(layout)
     result = assign_catalog(model, catalog, config, run_config)
     write_targets(result.problem, result.choice, args.output)
@@ -85,20 +89,20 @@ def _assign(args: argparse.Namespace) -> int:
     s = result.summary()
     s["output"] = args.output
     if args.json:
-        print_json(s)
+        print_json(_finite(s))  # JSON has no inf / NaN: an undefined value is null
         return 0
     comp = s["planned_completeness"]
     print(f"layout      {layout.name or '?'}: {s['robots']} robots")
     print(f"catalog     {s['catalog']} targets, {s['reachable']} reachable")
     print(
-        f"assigned    {s['assigned']} (weight {s['weight']:g}, upper bound "
-        f"{s['weight_upper_bound']:.6g}, gap {s['gap']:.2%} to the {_bound_name(s['method'])}, "
-        f"{s['method']}: {s['status']})"
+        f"assigned    {s['assigned']} (weight {_num(s['weight'], 'g')}, upper bound "
+        f"{_num(s['weight_upper_bound'], '.6g')}, gap {_num(s['gap'], '.2%')} to the "
+        f"{_bound_name(s['method'])}, {s['method']}: {s['status']})"
     )
-    if comp is not None:
+    if s["planned"]:
         print(
-            f"planned     {comp:.2%} in {s['rounds']} round(s), {s['collisions']} collisions, "
-            f"{len(s['given_up'])} target(s) given up"
+            f"planned     {_num(comp, '.2%')} in {s['rounds']} round(s), "
+            f"{s['collisions']} collisions, {len(s['given_up'])} target(s) given up"
         )
     idle = ", ".join(f"{k} {v}" for k, v in s["idle"].items()) or "none"
     print(f"idle        {count(len(s['idle_robots']), 'robot')} ({idle})")
@@ -107,6 +111,24 @@ def _assign(args: argparse.Namespace) -> int:
     if args.plot:
         print(f"plot        {args.plot}")
     return 0
+
+
+def _num(value, spec: str) -> str:
+    """``value`` formatted with ``spec``, or ``n/a`` for None, an infinite value or NaN."""
+    if value is None or not math.isfinite(value):
+        return "n/a"
+    return format(value, spec)
+
+
+def _finite(obj):
+    """``obj`` with every infinite or NaN float replaced by None (for JSON)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_finite(v) for v in obj]
+    return obj
 
 
 def _bound_name(method: str) -> str:

@@ -245,11 +245,26 @@ def _info(args: argparse.Namespace) -> int:
     print(f"layout {layout.name or args.layout}: valid")
     for key, value in summary.items():
         if key == "coverage":
-            value = ", ".join(f"{k} robots {v:.1%}" for k, v in value.items())
+            value = ", ".join(f"{k} robots {_share(v)}" for k, v in value.items())
+        elif value is None and key in _COVERAGE_MEANS:  # every robot offline
+            value = "n/a"
         elif isinstance(value, float):
             value = f"{value:.4g}"
         print(f"  {key:26s} {value}")
     return 0
+
+
+#: Coverage entries that are means over the online robots (None when all are offline).
+_COVERAGE_MEANS = (
+    "mean_multiplicity",
+    "patrol_area_mean_mm2",
+    "overlap_neighbours_mean",
+    "overlap_fraction_mean",
+)
+
+
+def _share(value) -> str:
+    return "n/a" if value is None else f"{value:.1%}"
 
 
 # -- layout import ------------------------------------------------------------

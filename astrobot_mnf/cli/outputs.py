@@ -14,7 +14,12 @@ Rules of :func:`check_output`:
   from permission bits: root ignores them, a read-only mount does not);
 - the path is not one of the command's input files — never, ``--force`` or not;
 - an existing file is replaced only when it is of the kind the command writes
-  (an HDF5 file for ``--out``), or with ``--force``.
+  (an HDF5 file for ``--out``), or with ``--force``;
+- a symbolic link is refused unless ``--force`` (never followed: with ``--force``
+  the link itself is removed here, before the work, and the writer creates a new
+  file; the file it pointed to is not touched). ``batch --out`` passes no ``force`` (its file is
+  appended to in place, and its lock is named after the path), so there a link is
+  always refused.
 """
 
 from __future__ import annotations
@@ -161,16 +166,30 @@ def check_output(
             f"{option}: unsupported file type {p.suffix or '(none)'!r} (use {', '.join(allowed)})",
             src,
         )
-    if p.exists() or p.is_symlink():
-        if p.is_dir():
-            raise InputError(f"{option}: is a directory", src)
-        if not force and replaceable is not None and not replaceable(p):
+    if p.is_dir():
+        raise InputError(f"{option}: is a directory", src)
+    if p.is_symlink():
+        if not force:
             raise InputError(
-                f"{option}: exists and is not a file this command writes; "
-                "use --force to replace it",
+                f"{option}: is a symbolic link (to {os.readlink(p)!r}); outputs are never "
+                "written through a link: name the real file, or use --force (where the "
+                "command has it) to replace the link itself",
                 src,
             )
+    elif p.exists() and not force and replaceable is not None and not replaceable(p):
+        raise InputError(
+            f"{option}: exists and is not a file this command writes; use --force to replace it",
+            src,
+        )
     _probe_directory(p.parent if str(p.parent) else Path("."), option, src)
+    if p.is_symlink():
+        # --force: the link goes now (never its target), so that every writer, atomic
+        # or not (a figure, an animation), creates a new file of its own
+        try:
+            os.unlink(p)
+        except OSError as exc:
+            why = exc.strerror or exc
+            raise InputError(f"{option}: cannot remove the link ({why})", src) from None
     return p
 
 

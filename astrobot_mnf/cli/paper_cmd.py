@@ -17,8 +17,11 @@ def _positive_int(name: str, value: int) -> int:
 def _table(which: int):
     def run(args) -> int:
         from astrobot_mnf import progress
+        from astrobot_mnf.cli.outputs import check_output_dir
         from astrobot_mnf.paper.tables import format_table, run_table
 
+        # before any work: a file here would only fail inside a worker, at its write
+        check_output_dir(args.out, "--out")
         options = {
             "max_steps": _positive_int("max-steps", args.max_steps),
             "flow_max_steps": _positive_int("flow-max-steps", args.flow_max_steps),

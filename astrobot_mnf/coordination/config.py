@@ -30,6 +30,13 @@ LEGACY_NAMES = {
     "dnf_sensing_mm": "dnf.sensing_radius",
 }
 
+#: Physically meaningful joint speeds (deg/s): a 1e-300 deg/s speed would report a
+#: motion time of 300 digits, 1e300 deg/s one of zero.
+SPEED_RANGE_DEG_S = (1e-3, 1e4)
+#: Largest joint move per step (deg): below 1e-3 deg a field needs millions of steps,
+#: above 10 deg the step would jump over a capsule.
+STEP_RANGE_DEG = (1e-3, 10.0)
+
 METHODS = ("mnf", "dnf")
 DIRECTIONS = ("reverse", "forward")
 
@@ -46,9 +53,11 @@ class RunConfig:
         ``reverse``: plan targets -> fold, then play it backwards (all robots share
         one collision-free destination); ``forward``: plan fold -> targets directly.
     speed_deg_s : float
-        Joint speed limit (deg/s), the same for alpha and beta.
+        Joint speed limit (deg/s), the same for alpha and beta; from 1e-3 to 1e4
+        (:data:`SPEED_RANGE_DEG_S`).
     step_deg : float
-        Largest joint move per step (deg); the time step is ``step_deg / speed_deg_s``.
+        Largest joint move per step (deg), from 1e-3 to 10 (:data:`STEP_RANGE_DEG`);
+        the time step is ``step_deg / speed_deg_s``.
     max_steps : int
         Step limit of one descent.
     mnf : MNFParams
@@ -133,8 +142,13 @@ class RunConfig:
             raise InputError(
                 f"escape_single_joint: must be true or false, got {self.escape_single_joint!r}"
             )
-        if self.step_deg > 10:
-            raise InputError(f"step_deg: at most 10 deg per step, got {self.step_deg!r}")
+        for name, (lo, hi), unit in (
+            ("speed_deg_s", SPEED_RANGE_DEG_S, "deg/s"),
+            ("step_deg", STEP_RANGE_DEG, "deg per step"),
+        ):
+            value = getattr(self, name)
+            if not lo <= value <= hi:
+                raise InputError(f"{name}: must be from {lo:g} to {hi:g} {unit}, got {value!r}")
         for name in ("max_steps", "deadlock_window", "perturb_steps", "max_rounds"):
             integer(name, getattr(self, name), 1)
         for name in ("max_escapes", "retries", "seed"):

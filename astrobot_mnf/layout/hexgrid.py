@@ -17,6 +17,7 @@ from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout.checks import check_start
 from astrobot_mnf.layout.model import Capsule, Layout, Obstacle, Robot, min_base_distance
+from astrobot_mnf.layout.parts import MAX_COORD_MM, MAX_LENGTH_MM
 
 
 @dataclass(frozen=True)
@@ -155,6 +156,27 @@ class HexSpec:
                 f"pitch; at most {MAX_RINGS} are supported (a diameter of at most "
                 f"{largest} mm at this pitch)"
             )
+        for name, v, limit in (
+            ("pitch", self.pitch, MAX_LENGTH_MM),
+            ("diameter", self.diameter, 2 * MAX_COORD_MM),
+            ("clip_radius", self.clip_radius, MAX_COORD_MM),
+        ):
+            if v is not None and v > limit:
+                raise InputError(f"{name}: {v:g} mm is out of range (at most {limit:g} mm)")
+        if self.rings is not None and self.rings * self.pitch > MAX_COORD_MM:
+            raise InputError(
+                f"rings/pitch: {self.rings} rings at a {self.pitch:g} mm pitch reach "
+                f"{self.rings * self.pitch:g} mm from the centre; robots must lie within "
+                f"{MAX_COORD_MM:g} mm"
+            )
+        if not _is_finite_number(self.rotation):
+            raise InputError(f"rotation: must be a finite number (deg), got {self.rotation!r}")
+        if self.sector is not None:
+            pair = isinstance(self.sector, tuple | list) and len(self.sector) == 2
+            if not (pair and all(_is_finite_number(v) for v in self.sector)):
+                raise InputError(
+                    f"sector: must be two finite angles (start, end) in deg, got {self.sector!r}"
+                )
         need = min_base_distance(self.geometry.alpha_len, self.geometry.alpha_len)
         if self.pitch < need:
             raise InputError(
@@ -173,6 +195,10 @@ class HexSpec:
         if self.rings is not None:
             return self.rings
         return int(math.ceil(self.diameter / 2 / (self.pitch * math.sqrt(3) / 2))) + 1
+
+
+def _is_finite_number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def hex_sites(rings: int) -> np.ndarray:

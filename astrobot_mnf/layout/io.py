@@ -16,11 +16,14 @@ from astrobot_mnf.atomic import write_text_atomic
 from astrobot_mnf.errors import InputError, LayoutError
 from astrobot_mnf.layout.model import Capsule, Layout, Robot
 from astrobot_mnf.layout.obstacles import obstacle_from_json
+from astrobot_mnf.layout.parts import MAX_COORD_MM, MAX_LENGTH_MM
 from astrobot_mnf.validation import parse_json, read_text
 
 FORMAT = "astrobot-mnf-layout"
 VERSION = 1
 UNITS = {"length": "mm", "angle": "deg"}
+#: The widest joint range (deg), with the model's 1e-9 rad tolerance.
+_MAX_RANGE_DEG = 360.0 + math.degrees(1e-9)
 
 _TOP_KEYS = {
     "format",
@@ -124,8 +127,8 @@ def layout_from_dict(doc: Any) -> Layout:
         raise LayoutError(f"$.units: only {UNITS} is supported, got {units!r}")
     name = _opt_str(doc, "name", "$")
     description = _opt_str(doc, "description", "$")
-    pitch = _opt_num(doc, "pitch", "$")
-    field_radius = _opt_num(doc, "field_radius", "$")
+    pitch = _opt_num(doc, "pitch", "$", MAX_LENGTH_MM)
+    field_radius = _opt_num(doc, "field_radius", "$", MAX_COORD_MM)
 
     defaults = doc.get("robot_defaults", {})
     if not isinstance(defaults, dict):
@@ -201,6 +204,8 @@ def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> R
         lo, hi = merged[key]
         if hi <= lo:
             raise LayoutError(f"{where(key)}: empty joint range [{lo!r}, {hi!r}] (need min < max)")
+        if hi - lo > _MAX_RANGE_DEG:  # in the file's degrees, not the model's radians
+            raise LayoutError(f"{where(key)}: joint range [{lo!r}, {hi!r}] deg is over 360 deg")
     off_angles = merged["offline_angles"]
     if off_angles is not None:
         off_angles = read("offline_angles", _deg_pair)
@@ -385,9 +390,14 @@ def _deg_pair(v: Any, path: str) -> tuple[float, float]:
     return math.radians(a), math.radians(b)
 
 
-def _opt_num(d: dict, key: str, path: str) -> float | None:
+def _opt_num(d: dict, key: str, path: str, limit: float | None = None) -> float | None:
     v = d.get(key)
-    return None if v is None else _num(v, f"{path}.{key}")
+    if v is None:
+        return None
+    value = _num(v, f"{path}.{key}")
+    if limit is not None and abs(value) > limit:
+        raise LayoutError(f"{path}.{key}: {value:g} mm is out of range (at most {limit:g} mm)")
+    return value
 
 
 def _opt_str(d: dict, key: str, path: str) -> str | None:

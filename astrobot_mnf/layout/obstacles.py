@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from astrobot_mnf.errors import LayoutError
+from astrobot_mnf.layout.parts import MAX_COORD_MM, MAX_LENGTH_MM
 
 #: Columns of a capsule row: segment ends and radius (mm).
 CAPSULE_COLUMNS = ("x0", "y0", "x1", "y1", "radius")
@@ -130,6 +131,10 @@ class Obstacle:
         if extra:
             raise LayoutError(f"{extra[0]}: not a parameter of a {self.shape}")
         clean = tuple(sorted((k, _number(v, k)) for k, v in given.items()))
+        for key, value in clean:  # far beyond any focal plane: a unit or typing error
+            limit = MAX_LENGTH_MM if key == "radius" else MAX_COORD_MM
+            if abs(value) > limit:
+                raise LayoutError(f"{key}: {value:g} mm is out of range (|{key}| <= {limit:g} mm)")
         object.__setattr__(self, "params", clean)
         for row in self.capsules:
             if not row[4] > 0:

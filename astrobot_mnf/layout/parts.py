@@ -15,6 +15,12 @@ import numpy as np
 from astrobot_mnf.errors import LayoutError
 
 TWO_PI = 2.0 * math.pi
+#: Largest robot or obstacle coordinate (mm) from the focal-plane centre: 100 m, far
+#: beyond any focal plane, and small enough that float64 positions keep
+#: sub-nanometre resolution (at 1e308 mm a float's step is 1e292 mm).
+MAX_COORD_MM = 1e5
+#: Largest arm, capsule or fiber length (mm): 10 m.
+MAX_LENGTH_MM = 1e4
 
 
 @dataclass(frozen=True)
@@ -37,6 +43,8 @@ class Capsule:
         _finite(self.start, "start")
         _finite(self.end, "end")
         _finite(self.radius, "radius")
+        for name in ("start", "end", "radius"):
+            _bounded(getattr(self, name), name, MAX_LENGTH_MM)
         if self.radius <= 0:
             raise LayoutError(f"radius: must be > 0, got {self.radius!r}")
         if self.end <= self.start:
@@ -57,9 +65,11 @@ class Robot:
     id : int
         Unique robot id.
     x, y : float
-        Base (alpha axis) position in the focal-plane frame (mm).
+        Base (alpha axis) position in the focal-plane frame (mm); at most
+        :data:`MAX_COORD_MM` (1e5) in absolute value.
     alpha_len, beta_len : float
-        Alpha arm length (base to elbow) and elbow-to-fiber distance (mm).
+        Alpha arm length (base to elbow) and elbow-to-fiber distance (mm); at most
+        :data:`MAX_LENGTH_MM` (1e4), as are capsule distances and fiber offsets.
     alpha_limits, beta_limits : tuple of float
         ``(min, max)`` joint ranges (rad). Alpha is measured from ``orientation``.
     fold : tuple of float
@@ -104,15 +114,21 @@ class Robot:
         _id(self.id)
         for name in ("x", "y", "alpha_len", "beta_len", "orientation"):
             _finite(getattr(self, name), name)
+        for name in ("x", "y"):
+            _bounded(getattr(self, name), name, MAX_COORD_MM)
         for name in ("alpha_len", "beta_len"):
             if getattr(self, name) <= 0:
                 raise LayoutError(f"{name}: must be > 0, got {getattr(self, name)!r}")
+            _bounded(getattr(self, name), name, MAX_LENGTH_MM)
         for name in ("alpha_limits", "beta_limits"):
             lo, hi = _pair(getattr(self, name), name)
             if hi <= lo:
-                raise LayoutError(f"{name}: empty range [{lo!r}, {hi!r}] (need min < max)")
+                raise LayoutError(f"{name}: empty range [{lo!r}, {hi!r}] rad (need min < max)")
             if hi - lo > TWO_PI + 1e-9:
-                raise LayoutError(f"{name}: range wider than 360 deg: [{lo!r}, {hi!r}]")
+                raise LayoutError(
+                    f"{name}: range wider than 360 deg: [{math.degrees(lo):.6g}, "
+                    f"{math.degrees(hi):.6g}] deg ([{lo:.6g}, {hi:.6g}] rad)"
+                )
         for name in ("fold", "offline_angles"):
             value = getattr(self, name)
             if value is None:
@@ -164,6 +180,15 @@ def _finite(value, name):
         raise LayoutError(f"{name}: must be finite, got {value!r}")
 
 
+def _bounded(value, name: str, limit: float) -> None:
+    """``|value| <= limit`` (mm): coordinates within :data:`MAX_COORD_MM` of the centre,
+    lengths at most :data:`MAX_LENGTH_MM`."""
+    if abs(value) > limit:
+        raise LayoutError(
+            f"{name}: {value:g} mm is out of range (at most {limit:g} mm in absolute value)"
+        )
+
+
 def _check_fibers(value) -> tuple[tuple[str, float, float], ...]:
     """Validate ``Robot.fibers`` and return it as a tuple of ``(name, x, y)``."""
     if not isinstance(value, tuple | list):
@@ -180,6 +205,8 @@ def _check_fibers(value) -> tuple[tuple[str, float, float], ...]:
         seen.add(fname)
         _finite(fx, "fibers")
         _finite(fy, "fibers")
+        _bounded(fx, "fibers", MAX_LENGTH_MM)
+        _bounded(fy, "fibers", MAX_LENGTH_MM)
         if fx == 0 and fy == 0:
             raise LayoutError(
                 f"fibers: fiber {fname!r} lies on the beta rotation axis (offset 0, 0)"

@@ -66,7 +66,9 @@ def field_region(layout: Layout):
     """The region coverage is measured over.
 
     The field-boundary disc when the layout has a ``field_radius``; otherwise the
-    convex hull of all robot bases and obstacle axes (the populated plate).
+    convex hull of all robot bases and obstacle axes (the populated plate). When that
+    hull has no area (one robot, or all of them on a line) it is grown by the largest
+    robot reach, so the region is the disc or stadium the robots can reach.
     """
     if layout.field_radius is not None:
         return shapely.buffer(shapely.Point(0.0, 0.0), layout.field_radius, quad_segs=64)
@@ -74,7 +76,11 @@ def field_region(layout: Layout):
     fxy = layout.obstacle_capsules.seg.reshape(-1, 2)
     if len(fxy):
         pts = np.vstack([pts, fxy])
-    return shapely.convex_hull(shapely.multipoints(pts))
+    hull = shapely.convex_hull(shapely.multipoints(pts))
+    if hull.area > 0:
+        return hull
+    _, rmax = kin.patrol_radii(layout.arrays)
+    return shapely.buffer(hull, float(rmax.max()), quad_segs=_QUAD_SEGS)
 
 
 @dataclass(frozen=True)
@@ -87,23 +93,24 @@ class Coverage:
         Area of :func:`field_region` (mm^2).
     fractions : dict
         ``{1: f1, 2: f2, 3: f3}``: fraction of the field reachable by at least
-        1, 2, 3 robots.
-    mean_multiplicity : float
+        1, 2, 3 robots (0 when every robot is offline; None when no sample point
+        lies in the field).
+    mean_multiplicity : float or None
         Mean number of robots that can reach a point of the field.
-    patrol_area_mean : float
-        Mean patrol-zone area (mm^2).
-    overlap_neighbours_mean : float
+    patrol_area_mean : float or None
+        Mean patrol-zone area (mm^2) of the online robots (None: all offline).
+    overlap_neighbours_mean : float or None
         Mean number of other robots whose patrol zone overlaps a robot's.
-    overlap_fraction_mean : float
+    overlap_fraction_mean : float or None
         Mean fraction of a robot's patrol zone that some other robot also reaches.
     """
 
     field_area: float
     fractions: dict
-    mean_multiplicity: float
-    patrol_area_mean: float
-    overlap_neighbours_mean: float
-    overlap_fraction_mean: float
+    mean_multiplicity: float | None
+    patrol_area_mean: float | None
+    overlap_neighbours_mean: float | None
+    overlap_fraction_mean: float | None
 
     def to_dict(self) -> dict:
         """A JSON-ready dictionary."""
@@ -156,8 +163,10 @@ def coverage(layout: Layout, samples_per_pitch: int = 24) -> Coverage:
         if cand and not arr.offline[i]:
             cand = np.asarray(cand)
             counts[cand] += shapely.contains_xy(zones[i], px[cand], py[cand])
-    n = max(px.size, 1)
-    fractions = {k: float(np.count_nonzero(counts >= k)) / n for k in (1, 2, 3)}
+    # no sample point in the field (a sliver of a field): the fractions are undefined
+    fractions = {
+        k: float(np.count_nonzero(counts >= k)) / px.size if px.size else None for k in (1, 2, 3)
+    }
 
     areas = shapely.area(zones)
     online = np.flatnonzero(~arr.offline)
@@ -172,11 +181,15 @@ def coverage(layout: Layout, samples_per_pitch: int = 24) -> Coverage:
             mask = overlapping & ((pairs[:, 0] == i) | (pairs[:, 1] == i))
             if mask.any():
                 shared[i] = shapely.area(shapely.union_all(inter[mask])) / max(areas[i], 1e-12)
+
+    def mean(values):  # over the online robots; None when every robot is offline
+        return float(values[online].mean()) if online.size else None
+
     return Coverage(
         field_area=float(region.area),
         fractions=fractions,
-        mean_multiplicity=float(counts.mean()) if counts.size else 0.0,
-        patrol_area_mean=float(areas[online].mean()),
-        overlap_neighbours_mean=float(nb[online].mean()),
-        overlap_fraction_mean=float(shared[online].mean()),
+        mean_multiplicity=float(counts.mean()) if counts.size else None,
+        patrol_area_mean=mean(areas),
+        overlap_neighbours_mean=mean(nb),
+        overlap_fraction_mean=mean(shared),
     )

@@ -88,6 +88,7 @@ def run_seeds(
     if table not in (1, 2):
         raise InputError(f"table: expected 1 or 2, got {table!r}")
     seeds = list(seeds)
+    _results_folder(out, table)  # before any work: a worker would only raise there
     todo = pending(table, seeds, out, options)
     t0 = time.perf_counter()
     tasks = [(task, table, s, options, str(seed_path(out, table, s))) for s in todo]
@@ -107,6 +108,27 @@ def run_seeds(
                           f"{time.perf_counter() - t0:.0f} s)\n")  # fmt: skip
             _announce(table, todo, k + 1, workers, len(seeds) - len(todo))
     return todo
+
+
+def _results_folder(out, table: int) -> Path:
+    """Create ``out/table{T}`` (``mkdir -p``) or refuse in one line; the folder.
+
+    Raises
+    ------
+    InputError
+        ``out`` (or ``out/table{T}``) exists and is not a directory, or cannot be
+        created.
+    """
+    folder = seed_path(out, table, 0).parent
+    for p in (Path(out), folder):
+        if p.exists() and not p.is_dir():
+            raise InputError("--out: exists and is not a directory", str(p))
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        why = exc.strerror or exc
+        raise InputError(f"--out: cannot create {str(folder)!r} ({why})", str(out)) from None
+    return folder
 
 
 def _announce(table: int, todo: list, done: int, workers: int, kept: int) -> None:

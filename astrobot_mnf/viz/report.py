@@ -111,15 +111,17 @@ def _figures(batch, facts, out: Path) -> list:
         ("convergence.png", rf.timing_figure(facts.timing, s)),
         ("progress.png", rf.progress_figure(facts.timeline)),
     ]
+    taken = {f for f, _ in figs} | {"failures.png"}
     for name in batch.sweep_names:
         col = s[f"param_{name}"]
         values = sweep_values(col)
         masks = [sweep_mask(col, v) for v in values]
         fig = rf.sweep_figure(name, values, masks, s["completeness"])
-        figs.append((f"completeness_vs_{name}.png", fig))
+        # the swept name comes from the file: never a path (``../x``, ``a/b``)
+        figs.append((rc.unique_name(f"completeness_vs_{rc.name_part(name)}.png", taken), fig))
     figs.append(("failures.png", rf.failures_figure(batch.failures())))
     for fname, fig in figs:
-        rf.save(fig, out / fname)
+        rc.save_png(fig, out, fname)
     return [f for f, _ in figs] + _field_figures(batch, facts.incomplete, out)
 
 
@@ -146,8 +148,8 @@ def _field_figures(batch, incomplete: list, out: Path) -> list:
         if not np.array_equal(np.asarray(data["robot_ids"]), layout.arrays.ids):
             e["note"] = "no field figure: the field's robots differ from the layout's"
             continue
-        name = f"field_{e['job']}.png"
-        rf.save(rf.incomplete_field_figure(layout, data, e), out / name)
+        name = f"field_{int(e['job'])}.png"
+        rc.save_png(rf.incomplete_field_figure(layout, data, e), out, name)
         e["figure"] = name
         names.append(name)
     return names

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from astrobot_mnf.atomic import atomic_path, write_text_atomic
+
 _CSS = """
 body { font-family: system-ui, sans-serif; margin: 1.5em auto; max-width: 1150px;
        color: #222; line-height: 1.35; }
@@ -100,11 +102,55 @@ def write(report: dict, out: Path, markdown, html) -> dict:
     """Write ``report.json``, ``report.md`` and ``report.html`` into ``out``; return ``report``.
 
     ``markdown(report)`` gives the Markdown page, ``html(report, out)`` the HTML one.
+    Each is written atomically (a new temporary file and a rename): a symbolic link
+    of that name in ``out`` is replaced, never written through.
     """
-    (out / "report.json").write_text(json.dumps(report, indent=2, default=_jsonable) + "\n")
-    (out / "report.md").write_text(markdown(report))
-    (out / "report.html").write_text(html(report, out))
+    write_text_atomic(out / "report.json", json.dumps(report, indent=2, default=_jsonable) + "\n")
+    write_text_atomic(out / "report.md", markdown(report))
+    write_text_atomic(out / "report.html", html(report, out))
     return report
+
+
+_UNSAFE_NAME = re.compile(r"[^A-Za-z0-9._-]+")
+
+
+def name_part(value, limit: int = 80) -> str:
+    """``value`` (a name read from a batch file) made safe inside one file name.
+
+    Every run of characters other than letters, digits, ``.``, ``_`` and ``-``
+    becomes ``_`` (so no ``/`` and no NUL), leading dots are dropped (no ``..``, no
+    hidden file) and the result is cut to ``limit`` characters; never empty.
+    """
+    part = _UNSAFE_NAME.sub("_", str(value)).lstrip(".")[:limit]
+    return part or "_"
+
+
+def unique_name(name: str, taken: set) -> str:
+    """``name``, or ``stem_2.ext``, ``stem_3.ext``, ... when it is in ``taken``; added to it."""
+    stem, dot, ext = name.rpartition(".") if "." in name else (name, "", "")
+    candidate, k = name, 1
+    while candidate in taken:
+        k += 1
+        candidate = f"{stem}_{k}{dot}{ext}"
+    taken.add(candidate)
+    return candidate
+
+
+def save_png(fig, out: Path, name: str) -> Path:
+    """Write ``fig`` as the PNG ``out / name`` atomically; the path.
+
+    ``name`` must be a plain file name (:func:`name_part`); a path that would leave
+    ``out`` is refused with ``ValueError``. Like ``report_figures.save``, the figure
+    is laid out and drawn at 100 dpi; the temporary file ends in ``.tmp``, hence the
+    explicit format.
+    """
+    path = out / name
+    if Path(name).name != name or name in ("", ".", ".."):
+        raise ValueError(f"not a plain file name: {name!r}")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=100, format="png")
+    return path
 
 
 def _jsonable(x):

@@ -17,6 +17,8 @@ import json
 import shlex
 from pathlib import Path
 
+from astrobot_mnf.atomic import write_text_atomic
+
 #: Name of the layout file written beside the report when the batch's layout is not
 #: one of the bundled presets.
 LAYOUT_FILE = "layout.json"
@@ -62,7 +64,7 @@ def layout_argument(layout_doc: dict, outdir: Path) -> str:
     if name is not None:
         return name
     path = Path(outdir) / LAYOUT_FILE
-    path.write_text(json.dumps(layout_doc, indent=1) + "\n")
+    write_text_atomic(path, json.dumps(layout_doc, indent=1) + "\n")  # never through a link
     return str(path)
 
 
