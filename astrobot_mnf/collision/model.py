@@ -32,7 +32,7 @@ from astrobot_mnf.collision.clearance import Clearances
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout.model import Layout
 from astrobot_mnf.segments import point_segment, segment_segment
-from astrobot_mnf.spatial import close_pairs, cross_pairs
+from astrobot_mnf.spatial import close_pairs
 
 ALPHA_SLOT, BETA_SLOT = 0, 1
 #: Axis distances below this (mm) have no defined normal: gradients there are 0.
@@ -138,16 +138,8 @@ class CollisionModel:
             rr = rr[np.lexsort((rr[:, 1], rr[:, 0]))]
         else:
             rr = np.zeros((0, 2), dtype=int)
-        if len(self.obstacle_radius):
-            o0, o1 = self.obstacle_seg[:, 0], self.obstacle_seg[:, 1]
-            half = nm.norm(o1 - o0) / 2
-            grow = float((self.obstacle_radius + half).max())
-            rf = cross_pairs(base, (o0 + o1) / 2, rmax + grow)
-            d = point_segment(base[rf[:, 0]], o0[rf[:, 1]], o1[rf[:, 1]])[0]
-            rf = rf[d < reach[rf[:, 0]] + self.obstacle_radius[rf[:, 1]]]
-            rf = rf[np.lexsort((rf[:, 1], rf[:, 0]))]
-        else:
-            rf = np.zeros((0, 2), dtype=int)
+        rf, _ = self.layout.obstacle_capsules.near(base, reach)
+        rf = rf[np.lexsort((rf[:, 1], rf[:, 0]))]
         return rr.astype(np.intp), rf.astype(np.intp)
 
     def obstacle_of(self, row: int):

@@ -31,8 +31,7 @@ from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import LayoutError
 from astrobot_mnf.layout.obstacles import CapsuleTable, Obstacle
 from astrobot_mnf.layout.parts import TWO_PI, Capsule, Robot, _finite  # noqa: F401
-from astrobot_mnf.segments import point_segment
-from astrobot_mnf.spatial import close_pairs, cross_pairs, nearest_distance
+from astrobot_mnf.spatial import close_pairs, nearest_distance
 
 __all__ = ["Capsule", "Layout", "Obstacle", "Robot", "RobotArrays", "min_base_distance"]
 
@@ -144,17 +143,11 @@ class Layout:
                         f"{need:.4g} mm, the sum of their alpha arms)"
                     )
         caps = self.obstacle_capsules
-        if len(caps.radius):
-            mid = caps.seg.mean(axis=1)
-            half = nm.norm(caps.seg[:, 1] - caps.seg[:, 0]) / 2
-            reach = float((caps.radius + half).max() + arr.alpha_len.max())
-            for i, k in cross_pairs(arr.base, mid, reach).tolist():
-                d = float(point_segment(arr.base[i], caps.seg[k, 0], caps.seg[k, 1])[0])
-                if d < caps.radius[k] + arr.alpha_len[i]:
-                    o = self.obstacles[caps.owner[k]]
-                    raise LayoutError(
-                        f"robots[{i}]: base overlaps {o.kind} {o.id} at distance {d:.4g} mm"
-                    )
+        pairs, dist = caps.near(arr.base, arr.alpha_len)
+        if len(pairs):
+            (i, k), d = pairs[0], float(dist[0])
+            o = self.obstacles[caps.owner[k]]
+            raise LayoutError(f"robots[{i}]: base overlaps {o.kind} {o.id} at distance {d:.4g} mm")
 
     # -- lookup --------------------------------------------------------------
     def index_of(self, robot_id: int) -> int:

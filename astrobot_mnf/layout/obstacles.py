@@ -20,7 +20,6 @@ messages, reports and plots name it, the planner does not read it.
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -29,20 +28,15 @@ from typing import Any
 
 import numpy as np
 
+from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import LayoutError
-from astrobot_mnf.layout.parts import MAX_COORD_MM, MAX_LENGTH_MM
+from astrobot_mnf.layout.parts import MAX_COORD_MM, MAX_LENGTH_MM, _bounded, _finite, _id
+from astrobot_mnf.segments import point_segment
+from astrobot_mnf.spatial import cross_pairs
 
 #: Columns of a capsule row: segment ends and radius (mm).
 CAPSULE_COLUMNS = ("x0", "y0", "x1", "y1", "radius")
 _KIND = re.compile(r"^[a-z][a-z0-9_-]{0,31}$")
-
-
-def _number(value: Any, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise LayoutError(f"{name}: must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise LayoutError(f"{name}: must be finite, got {value!r}")
-    return float(value)
 
 
 @dataclass(frozen=True)
@@ -105,10 +99,7 @@ class Obstacle:
     kind: str = "fiducial"
 
     def __post_init__(self):
-        if isinstance(self.id, bool) or not isinstance(self.id, int | np.integer):
-            raise LayoutError(f"id: must be an integer, got {self.id!r}")
-        if not -(2**63) <= int(self.id) < 2**63:  # ids live in int64 arrays
-            raise LayoutError(f"id: out of range, got {self.id!r}")
+        _id(self.id)
         if not isinstance(self.shape, str) or self.shape not in SHAPES:
             raise LayoutError(f"shape: expected one of {sorted(SHAPES)}, got {self.shape!r}")
         if not isinstance(self.kind, str) or not _KIND.match(self.kind):
@@ -130,11 +121,10 @@ class Obstacle:
             )
         if extra:
             raise LayoutError(f"{extra[0]}: not a parameter of a {self.shape}")
-        clean = tuple(sorted((k, _number(v, k)) for k, v in given.items()))
-        for key, value in clean:  # far beyond any focal plane: a unit or typing error
-            limit = MAX_LENGTH_MM if key == "radius" else MAX_COORD_MM
-            if abs(value) > limit:
-                raise LayoutError(f"{key}: {value:g} mm is out of range (|{key}| <= {limit:g} mm)")
+        for key, value in given.items():  # beyond any focal plane: a unit or typing error
+            _finite(value, key)
+            _bounded(value, key, MAX_LENGTH_MM if key == "radius" else MAX_COORD_MM)
+        clean = tuple(sorted((k, float(v)) for k, v in given.items()))
         object.__setattr__(self, "params", clean)
         for row in self.capsules:
             if not row[4] > 0:
@@ -220,6 +210,32 @@ class CapsuleTable:
     seg: np.ndarray
     radius: np.ndarray
     owner: np.ndarray
+
+    def near(self, points: np.ndarray, reach: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The capsules within ``reach`` of each point, measured from their surface.
+
+        Parameters
+        ----------
+        points : ndarray, shape (N, 2)
+        reach : ndarray, shape (N,)
+            Per point, mm.
+
+        Returns
+        -------
+        pairs : ndarray of int, shape (P, 2)
+            ``(point index, capsule row)`` with axis distance ``< reach + radius``, in
+            the grid search's order.
+        distance : ndarray, shape (P,)
+            Their axis distances (mm).
+        """
+        if not len(self.radius) or not len(points):
+            return np.zeros((0, 2), dtype=np.intp), np.zeros(0)
+        o0, o1 = self.seg[:, 0], self.seg[:, 1]
+        grow = float((self.radius + nm.norm(o1 - o0) / 2).max())
+        pairs = cross_pairs(points, (o0 + o1) / 2, float(reach.max()) + grow)
+        d = point_segment(points[pairs[:, 0]], o0[pairs[:, 1]], o1[pairs[:, 1]])[0]
+        keep = d < reach[pairs[:, 0]] + self.radius[pairs[:, 1]]
+        return pairs[keep], d[keep]
 
     @classmethod
     def of(cls, obstacles: tuple[Obstacle, ...]) -> CapsuleTable:

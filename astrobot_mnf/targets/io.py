@@ -81,11 +81,6 @@ class Targets:
 MAX_MAGNITUDE = {"x": 1e6, "y": 1e6, "alpha": 1e6, "beta": 1e6}
 
 
-def _short(v) -> str:
-    text = repr(v)
-    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
-
-
 def _entry(raw, path: str) -> tuple[int, tuple, tuple]:
     if not isinstance(raw, dict):
         raise TargetsError(f"{path}: expected an object, got {type(raw).__name__}")
@@ -114,7 +109,7 @@ def _entry(raw, path: str) -> tuple[int, tuple, tuple]:
         except OverflowError:  # a JSON integer beyond every float
             f = math.inf
         if not math.isfinite(f):
-            raise TargetsError(f"{path}.{key}: must be finite, got {_short(v)}")
+            raise TargetsError(f"{path}.{key}: must be finite, got {v!r:.40}")
         if abs(f) > MAX_MAGNITUDE[key]:
             raise TargetsError(
                 f"{path}.{key}: {f:g} is beyond any focal plane (|{key}| <= "
