@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from astrobot_mnf.coordination.config import RunConfig
     from astrobot_mnf.coordination.outcome import FieldOutcome
     from astrobot_mnf.layout.model import Layout
-    from astrobot_mnf.store.batch_file import Batch
+    from astrobot_mnf.store.batch_read import Batch
     from astrobot_mnf.targets.io import Targets
 
 
@@ -323,6 +323,6 @@ def load_batch(path: str | Path) -> Batch:
     Batch
         ``batch.summary()``: the summary columns, one entry per finished field.
     """
-    from astrobot_mnf.store.batch_file import load_batch as _load
+    from astrobot_mnf.store.batch_read import load_batch as _load
 
     return _load(path)

@@ -8,6 +8,7 @@ never half of one. Every writer of the package that replaces a file goes through
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import tempfile
 from collections.abc import Iterator
@@ -97,11 +98,36 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         raise
 
 
-def write_text_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` as UTF-8 to ``path`` through a new temporary file and a rename.
+def write_bytes_atomic(path: str | Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a new temporary file, ``fsync`` and a rename.
 
-    The text goes through the descriptor that created the temporary file (see
-    :func:`atomic_path`), so nothing is ever opened by name twice.
+    The bytes go through the descriptor that created the temporary file (see
+    :func:`atomic_path`), so nothing is ever opened by name twice. The ``fsync``
+    before the rename makes a full disk (or a quota) fail here, on the temporary
+    file, rather than leave a renamed file whose end was never stored.
+
+    Raises
+    ------
+    OSError
+        The write, the sync or the rename failed (``ENOSPC`` on a full disk);
+        ``path`` is unchanged and no temporary file is left behind.
+    """
+    path = Path(path)
+    fd, tmp = _create_beside(path)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_text_atomic(path: str | Path, text: str) -> None:
+    """Write ``text`` as UTF-8 to ``path`` atomically (:func:`write_bytes_atomic`).
 
     Raises
     ------
@@ -109,13 +135,30 @@ def write_text_atomic(path: str | Path, text: str) -> None:
         The write or the rename failed; ``path`` is unchanged and no temporary
         file is left behind.
     """
+    write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def save_figure_atomic(fig, path: str | Path, **savefig) -> None:
+    """Render a matplotlib figure in memory, then write it with :func:`write_bytes_atomic`.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        Anything with matplotlib's ``savefig(file, format=..., **kw)``.
+    path : str or Path
+        The image file; its suffix names the format (``.png``, ``.svg``, ``.pdf``)
+        unless ``format`` is given.
+    **savefig
+        Passed to ``fig.savefig`` (``dpi``, ``format``, ...).
+
+    Notes
+    -----
+    Rendering first means a figure that cannot be drawn leaves no file, and a full
+    disk leaves the old file (if any) in place: every figure the package writes is
+    whole or absent.
+    """
     path = Path(path)
-    fd, tmp = _create_beside(path)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink(missing_ok=True)
-        raise
+    savefig.setdefault("format", path.suffix.lstrip(".").lower() or "png")
+    buf = io.BytesIO()
+    fig.savefig(buf, **savefig)
+    write_bytes_atomic(path, buf.getvalue())

@@ -56,7 +56,7 @@ def test_run_human_summary_states_the_json_numbers():
 
 def test_run_seed_reproduces_the_batch_field_of_that_seed(tmp_path):
     from astrobot_mnf.batch import field_seed
-    from astrobot_mnf.store.batch_file import load_batch
+    from astrobot_mnf.store.batch_read import load_batch
 
     out = tmp_path / "b.h5"
     proc = run_cli(

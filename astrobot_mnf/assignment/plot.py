@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf import kinematics as kin
+from astrobot_mnf.atomic import save_figure_atomic
 
 #: Colours of idle robots by reason.
 IDLE_COLOURS = {
@@ -79,5 +80,5 @@ def assignment_figure(result, path_png: str | None = None):
     ax.set_ylabel("y (mm)")
     ax.legend(loc="upper right", fontsize=7, markerscale=1.5)
     if path_png:
-        fig.savefig(path_png)
+        save_figure_atomic(fig, path_png)
     return fig

@@ -8,7 +8,8 @@ reads it back; ``make_report(path, outdir)`` draws the figures. See ``docs/batch
 from astrobot_mnf.batch.jobs import BatchSpec, FieldJob, field_seed
 from astrobot_mnf.batch.runner import BatchOutcome, run_batch
 from astrobot_mnf.coordination.settings import parse_assignment
-from astrobot_mnf.store.batch_file import FORMAT, FORMAT_VERSION, Batch, BatchWriter, load_batch
+from astrobot_mnf.store.batch_file import FORMAT, FORMAT_VERSION, BatchWriter
+from astrobot_mnf.store.batch_read import Batch, load_batch
 
 __all__ = [
     "BatchSpec",

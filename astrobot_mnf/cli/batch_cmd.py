@@ -77,7 +77,7 @@ def batch_json(out, outcome) -> dict:
 
     Columns become lists; NaN becomes ``null`` (the output is strict JSON).
     """
-    from astrobot_mnf.store.batch_file import load_batch
+    from astrobot_mnf.store.batch_read import load_batch
 
     columns = {
         name: [None if isinstance(x, float) and not math.isfinite(x) else x for x in col.tolist()]

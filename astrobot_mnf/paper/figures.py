@@ -8,6 +8,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
+from astrobot_mnf.atomic import save_figure_atomic
 from astrobot_mnf.coordination.gradient import coordinate
 from astrobot_mnf.paper import scenarios as sc
 from astrobot_mnf.potentials import MNF, Association, MNFParams
@@ -51,7 +52,7 @@ def make_figures(outdir: str | Path) -> list[Path]:
         ax.set_title(f"MNF trajectories, {name} association")
         ax.legend(fontsize=7, loc="upper center", ncol=3)
         p = out / f"trajectories_{name}.png"
-        fig.savefig(p, dpi=120)
+        save_figure_atomic(fig, p, dpi=120)
         written.append(p)
         fig = Figure(figsize=(7, 4))
         ax = fig.subplots()
@@ -63,6 +64,6 @@ def make_figures(outdir: str | Path) -> list[Path]:
         ax.set_title(f"MNF potentials, {name} association")
         ax.legend(fontsize=7)
         p = out / f"potentials_{name}.png"
-        fig.savefig(p, dpi=120)
+        save_figure_atomic(fig, p, dpi=120)
         written.append(p)
     return written

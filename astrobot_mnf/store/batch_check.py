@@ -1,7 +1,7 @@
 """Checks of a batch file against its format, before anything it claims is read.
 
 A batch file may have been edited, cut short or written by another version. Every
-reader (:func:`~astrobot_mnf.store.batch_file.load_batch`, the report, a resumed
+reader (:func:`~astrobot_mnf.store.batch_read.load_batch`, the report, a resumed
 run's :class:`~astrobot_mnf.store.batch_file.BatchWriter`) checks what it is about
 to read here first: the format and its version (only :data:`FORMAT_VERSION` is read
 or appended to), the root attributes, the sizes that the header and the datasets
@@ -190,7 +190,7 @@ def check_columns(batch, columns) -> None:
 
     Parameters
     ----------
-    batch : astrobot_mnf.store.batch_file.Batch
+    batch : astrobot_mnf.store.batch_read.Batch
         A loaded batch.
     columns : tuple of (str, str)
         ``JobKind.columns`` of the batch's kind.
@@ -210,3 +210,14 @@ def check_columns(batch, columns) -> None:
                 "batch (is the file's kind attribute right?)",
                 batch.path,
             )
+
+
+def open_batch(path, mode: str) -> h5py.File:
+    """``h5py.File(path, mode)``, a failure to open as one :class:`InputError`."""
+    try:
+        return h5py.File(path, mode)
+    except OSError as exc:
+        raise InputError(
+            f"{path}: cannot open the batch file ({exc}); it may be in use by "
+            "another run, or not an HDF5 file"
+        ) from None

@@ -1,4 +1,4 @@
-"""The HDF5 batch file: schema, the single writer, validation on open, ``load_batch``.
+"""The HDF5 batch file: schema and the single writer (the reader: :mod:`.batch_read`).
 
 Layout of a batch file (format ``astrobot-mnf-batch``, version 2; see
 ``docs/formats.md``)::
@@ -38,7 +38,6 @@ import json
 import os
 from dataclasses import dataclass
 
-import h5py
 import numpy as np
 
 from astrobot_mnf.errors import InputError
@@ -46,11 +45,12 @@ from astrobot_mnf.store.batch_check import (
     FORMAT,
     FORMAT_VERSION,
     check_file,
-    check_group,
     group_attrs,
+    open_batch,
 )
-from astrobot_mnf.store.hdf5 import STR, read_field, write_field
+from astrobot_mnf.store.hdf5 import STR, write_field
 from astrobot_mnf.store.hdf5 import UNITS as FIELD_UNITS
+from astrobot_mnf.store.reserve import OVERHEAD, SpaceReserve, field_bytes
 from astrobot_mnf.version import package_version
 
 #: Fixed summary columns and their dtypes (swept settings add ``param_<name>``); the
@@ -134,16 +134,6 @@ def _utcnow() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
-def _open(path, mode):
-    try:
-        return h5py.File(path, mode)
-    except OSError as exc:
-        raise InputError(
-            f"{path}: cannot open the batch file ({exc}); it may be in use by "
-            "another run, or not an HDF5 file"
-        ) from None
-
-
 class BatchWriter:
     """The only writer of a batch file; creates it or reopens it to resume.
 
@@ -176,7 +166,13 @@ class BatchWriter:
         self._dtype = summary_dtype(sweep, columns)
         self.resumed = os.path.exists(self.path)
         self.done: set[int] = set()
-        self.f = _open(self.path, "a" if self.resumed else "x")
+        self._reserve = SpaceReserve(self.path)
+        try:
+            self._reserve.probe(OVERHEAD)  # a full disk: refused before HDF5 writes a byte
+            self.f = open_batch(self.path, "a" if self.resumed else "x")
+        except BaseException:
+            self._reserve.close()
+            raise
         try:
             if self.resumed:
                 self._check_resumable(identity)
@@ -185,6 +181,7 @@ class BatchWriter:
                 self._create(attrs, n_jobs)
         except BaseException:
             self.f.close()
+            self._reserve.close()
             raise
 
     def _create(self, attrs, n_jobs):
@@ -258,7 +255,12 @@ class BatchWriter:
         return out
 
     def write(self, rec: FieldRecord) -> None:
-        """Append one finished field, then flush (see the module notes on ordering)."""
+        """Append one finished field, then flush (see the module notes on ordering).
+
+        A full disk raises :class:`~astrobot_mnf.store.reserve.DiskFull` before any of
+        the field is written (the file keeps every earlier field).
+        """
+        self._reserve.probe(field_bytes(rec.arrays))
         name = f"{rec.job:06d}"
         fields = self.f["fields"]
         if name in fields:  # an unfinished leftover of this same job
@@ -288,123 +290,15 @@ class BatchWriter:
 
     def close(self) -> None:
         """Flush and close the file."""
-        if self.f.id.valid:
-            self.f.flush()
-            self.f.close()
+        try:
+            if self.f.id.valid:
+                self.f.flush()
+                self.f.close()
+        finally:
+            self._reserve.close()
 
     def __enter__(self):
         return self
 
     def __exit__(self, *exc):
         self.close()
-
-
-class SummaryTable(dict[str, np.ndarray]):
-    """A batch's summary columns: name -> numpy array, one entry per finished field.
-
-    Called, it returns itself: ``batch.summary()`` is the spelling of
-    ``FieldOutcome.summary()``. Indexed directly (``batch.summary["job"]``), it is the
-    older attribute spelling, kept because the documentation and the reports use it.
-    """
-
-    def __call__(self) -> SummaryTable:
-        return self
-
-
-@dataclass
-class Batch:
-    """A batch file read into memory (see :func:`load_batch`).
-
-    Attributes
-    ----------
-    path : str
-        The file.
-    attrs : dict
-        Root attributes (``spec``, ``layout`` and ``identity`` decoded from JSON).
-    summary : SummaryTable
-        ``batch.summary()``: the summary columns (dict of str to numpy.ndarray), one
-        entry per finished field, sorted by job; ``pandas.DataFrame(batch.summary())``
-        gives a table. ``batch.summary["job"]`` (no call) reads the same columns.
-    sweep_names : list of str
-        Swept settings; their columns are ``param_<name>``.
-    """
-
-    path: str
-    attrs: dict
-    summary: SummaryTable
-    sweep_names: list
-
-    def __post_init__(self):
-        if not isinstance(self.summary, SummaryTable):
-            self.summary = SummaryTable(self.summary)
-
-    @property
-    def kind(self) -> str:
-        """``"field"`` or ``"assignment"`` (files without the attribute are field batches)."""
-        return str(self.attrs.get("kind", "field"))
-
-    def field(self, job: int) -> dict:
-        """Arrays and attributes of one field (``paths`` when stored), checked first
-        (:func:`check_group`)."""
-        with _open(self.path, "r") as f:
-            return read_field(check_group(f, job, self.path))
-
-    def failures(self) -> dict:
-        """Count of each failure reason over all finished fields (robots with a target)."""
-        counts: dict = {}
-        with _open(self.path, "r") as f:
-            for job in self.summary["job"]:
-                g = check_group(f, int(job), self.path)
-                if "failure" not in g:  # an assignment job that was not planned
-                    continue
-                fail = g["failure"].asstr()[()]
-                for reason, n in zip(*np.unique(fail[fail != ""], return_counts=True), strict=True):
-                    counts[str(reason)] = counts.get(str(reason), 0) + int(n)
-        return dict(sorted(counts.items(), key=lambda kv: -kv[1]))
-
-
-def load_batch(path) -> Batch:
-    """Read a batch file's attributes and summary table (finished fields only).
-
-    Parameters
-    ----------
-    path : str or Path
-        A file written by ``astrobot-mnf batch``.
-
-    Returns
-    -------
-    Batch
-        Summary columns as numpy arrays sorted by job, plus decoded attributes.
-
-    Raises
-    ------
-    InputError
-        Missing, unreadable, not a batch file, of another format version, or not as
-        the format says (:func:`check_file`).
-    """
-    f = _open(path, "r")
-    with f:
-        a = check_file(f, str(path))
-        done = {
-            group_attrs(g, str(path))[0]
-            for g in f["fields"].values()
-            if isinstance(g, h5py.Group) and g.attrs.get("finished", False)
-        }
-        table = f["summary"][:]
-    keep, seen = [], set()
-    for i, j in enumerate(table["job"] if len(table) else []):
-        if int(j) in done and int(j) not in seen:
-            seen.add(int(j))
-            keep.append(i)
-    table = table[keep]
-    table = table[np.argsort(table["job"], kind="stable")]
-    summary = SummaryTable()
-    for name in table.dtype.names:
-        col = table[name]
-        summary[name] = (
-            np.array([x.decode() if isinstance(x, bytes) else x for x in col], dtype=str)
-            if col.dtype == object
-            else np.asarray(col)
-        )
-    names = [n[len("param_") :] for n in table.dtype.names if n.startswith("param_")]
-    return Batch(path=str(path), attrs=a, summary=summary, sweep_names=names)

@@ -7,10 +7,15 @@ and read by the functions here. See ``docs/formats.md``.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
+from collections.abc import Iterator
 
 import h5py
 import numpy as np
+
+from astrobot_mnf.atomic import write_bytes_atomic
 
 STR = h5py.string_dtype("utf-8")
 #: Units attribute of the datasets that carry one.
@@ -21,6 +26,29 @@ UNITS = {
     "convergence_step": "steps",
     "start_step": "steps",
 }
+
+
+@contextlib.contextmanager
+def new_file(path) -> Iterator[h5py.File]:
+    """A new HDF5 file built in memory, written to ``path`` atomically when the block ends.
+
+    HDF5 never touches the disk itself: the whole image is written by
+    :func:`astrobot_mnf.atomic.write_bytes_atomic`, so a full disk or a quota is one
+    clean ``OSError`` and ``path`` keeps its old content. (When the HDF5 library's
+    own writes fail, it is left in a state in which closing the file can end the
+    process with a segmentation fault.) For files of one field, whose size is that
+    of their arrays; the batch file, appended field by field, reserves its space
+    instead (:mod:`astrobot_mnf.store.reserve`).
+
+    Raises
+    ------
+    OSError
+        The file could not be written; nothing is left behind.
+    """
+    image = io.BytesIO()
+    with h5py.File(image, "w") as f:
+        yield f
+    write_bytes_atomic(path, image.getbuffer())
 
 
 def write_field(group: h5py.Group, arrays: dict) -> None:

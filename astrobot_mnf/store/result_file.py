@@ -2,8 +2,8 @@
 
 Self-describing: root attributes carry the format, versions, units, the command
 line and the full configuration and layout as JSON. See ``docs/formats.md``.
-The file is written through :func:`astrobot_mnf.atomic.atomic_path`, so a crash
-never leaves a half-written result behind.
+The file is built in memory and written atomically (:func:`astrobot_mnf.store.hdf5.new_file`),
+so neither a crash nor a full disk leaves a half-written result behind.
 """
 
 from __future__ import annotations
@@ -16,10 +16,9 @@ import h5py
 import numpy as np
 
 from astrobot_mnf import kinematics as kin
-from astrobot_mnf.atomic import atomic_path
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import Layout, layout_to_dict
-from astrobot_mnf.store.hdf5 import read_field, write_field
+from astrobot_mnf.store.hdf5 import new_file, read_field, write_field
 from astrobot_mnf.version import package_version
 
 FORMAT = "astrobot-mnf-result"
@@ -49,7 +48,7 @@ def write_result(
     """
     summary = result.summary()
     try:
-        with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+        with new_file(path) as f:
             a = f.attrs
             a["format"], a["format_version"], a["package_version"] = (
                 FORMAT,
@@ -74,7 +73,7 @@ def write_result(
 
                 write_trajectories(f.create_group("trajectories"), trajectories)
     except OSError as exc:
-        raise InputError(f"cannot write: {exc}", str(path)) from None
+        raise InputError(f"cannot write: {exc.strerror or exc}", str(path)) from None
 
 
 def read_result(path: str | Path) -> dict:

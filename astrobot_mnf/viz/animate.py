@@ -25,6 +25,12 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from astrobot_mnf import kinematics as kin
+from astrobot_mnf.atomic import (
+    atomic_path,
+    save_figure_atomic,
+    write_bytes_atomic,
+    write_text_atomic,
+)
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.viz.draw import FAILED, OBSTACLE, TARGET, draw_obstacles
 from astrobot_mnf.viz.player import player_html, png_data_url
@@ -71,14 +77,17 @@ class _GifWriter(PillowWriter):
         frames = self._frames
         pal = _palette([frames[0], frames[len(frames) // 2], frames[-1]])
         quant = [f.quantize(palette=pal, dither=Image.Dither.NONE) for f in frames]
+        buf = BytesIO()  # whole in memory first: a full disk never leaves half a GIF
         quant[0].save(
-            self.outfile,
+            buf,
+            format="GIF",
             save_all=True,
             append_images=quant[1:],
             duration=int(1000 / self.fps),
             loop=0,
             comment=ANIMATION_MARK,  # lets a later run recognise its own file
         )
+        write_bytes_atomic(self.outfile, buf.getvalue())
 
 
 class _HtmlWriter:
@@ -98,7 +107,7 @@ class _HtmlWriter:
 
     def write(self, path: Path, title: str) -> None:
         page = player_html(self.frames, self.fps, title, ANIMATION_MARK.decode())
-        path.write_text(page, encoding="utf-8")
+        write_text_atomic(path, page)
 
 
 def _check(layout, outcome, path, fps, max_frames) -> tuple[Path, str]:
@@ -272,13 +281,13 @@ def animate(
     try:
         if kind == ".html":
             _write_html(scene, frames, path, fps, dpi)
-        else:
-            writer = _GifWriter(fps=fps) if kind == ".gif" else FFMpegWriter(fps=fps)
-            with rc_context({"animation.frame_format": "png"}):
-                with writer.saving(scene.fig, path, dpi=dpi):
-                    for step in frames:
-                        scene.draw(int(step))
-                        writer.grab_frame()
+        elif kind == ".gif":
+            _write_frames(_GifWriter(fps=fps), scene, frames, path, dpi)
+        else:  # ffmpeg writes a file of its own: into a temporary one, renamed when whole
+            with atomic_path(path) as tmp:
+                _write_frames(
+                    FFMpegWriter(fps=fps, extra_args=["-f", "mp4"]), scene, frames, tmp, dpi
+                )
     except OSError as exc:
         raise InputError(f"--animate: cannot write: {exc.strerror or exc}", str(path)) from None
     return {
@@ -293,7 +302,16 @@ def render_frame(layout, outcome, step: int, path, dpi: int = 80, size_in: float
     """Write one frame (the plan at ``step``; ``-1`` for the last) as a PNG."""
     scene = _Scene(layout, outcome, "", size_in, dpi)
     scene.draw(int(np.arange(len(scene.paths))[step]))
-    scene.fig.savefig(path, dpi=dpi)
+    save_figure_atomic(scene.fig, path, dpi=dpi)
+
+
+def _write_frames(writer, scene, frames, path, dpi: int) -> None:
+    """Draw every frame into a matplotlib movie writer that writes ``path``."""
+    with rc_context({"animation.frame_format": "png"}):
+        with writer.saving(scene.fig, path, dpi=dpi):
+            for step in frames:
+                scene.draw(int(step))
+                writer.grab_frame()
 
 
 def _write_html(scene, frames, path: Path, fps: float, dpi: int) -> None:

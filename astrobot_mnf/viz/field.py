@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from matplotlib.figure import Figure
 
+from astrobot_mnf.atomic import save_figure_atomic
 from astrobot_mnf.layout.model import Layout
 from astrobot_mnf.viz.draw import draw_overview
 from astrobot_mnf.viz.zoom import MAX_PANELS, FieldView, zoom_column
@@ -28,7 +29,7 @@ def field_figure(layout: Layout, result, path_png: str, title: str = "") -> None
         Figure title.
     """
     fig = draw_field(layout, result, title)
-    fig.savefig(path_png)
+    save_figure_atomic(fig, path_png)
 
 
 def draw_field(layout: Layout, result, title: str = "") -> Figure:

@@ -39,7 +39,7 @@ import numpy as np
 from astrobot_mnf.batch import kinds
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.store.batch_check import check_columns
-from astrobot_mnf.store.batch_file import load_batch
+from astrobot_mnf.store.batch_read import load_batch
 from astrobot_mnf.viz import report_common as rc
 from astrobot_mnf.viz import report_figures as rf
 from astrobot_mnf.viz.report_common import stats
@@ -203,7 +203,7 @@ def draw(batch, batch_path, out: Path) -> dict:
 
     Parameters
     ----------
-    batch : astrobot_mnf.store.batch_file.Batch
+    batch : astrobot_mnf.store.batch_read.Batch
         A field batch with finished fields.
     batch_path : str or Path
         Its file, as the report names it.

@@ -98,7 +98,7 @@ def assignment_facts(batch) -> dict:
 
     Parameters
     ----------
-    batch : astrobot_mnf.store.batch_file.Batch
+    batch : astrobot_mnf.store.batch_read.Batch
         An assignment batch with finished jobs.
     """
     s = batch.summary
@@ -182,7 +182,7 @@ def draw(batch, batch_path, out: Path) -> dict:
 
     Parameters
     ----------
-    batch : astrobot_mnf.store.batch_file.Batch
+    batch : astrobot_mnf.store.batch_read.Batch
         An assignment batch with finished jobs.
     batch_path : str or Path
         Its file, as the report names it.

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from astrobot_mnf.atomic import atomic_path, write_text_atomic
+from astrobot_mnf.atomic import save_figure_atomic, write_text_atomic
 
 _CSS = """
 body { font-family: system-ui, sans-serif; margin: 1.5em auto; max-width: 1150px;
@@ -141,15 +141,13 @@ def save_png(fig, out: Path, name: str) -> Path:
 
     ``name`` must be a plain file name (:func:`name_part`); a path that would leave
     ``out`` is refused with ``ValueError``. Like ``report_figures.save``, the figure
-    is laid out and drawn at 100 dpi; the temporary file ends in ``.tmp``, hence the
-    explicit format.
+    is laid out and drawn at 100 dpi.
     """
     path = out / name
     if Path(name).name != name or name in ("", ".", ".."):
         raise ValueError(f"not a plain file name: {name!r}")
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
+    save_figure_atomic(fig, path, dpi=100, format="png")
     return path
 
 

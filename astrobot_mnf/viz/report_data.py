@@ -144,8 +144,8 @@ def collect(batch, layout_arg: str) -> BatchFacts:
 
     Parameters
     ----------
-    batch : astrobot_mnf.store.batch_file.Batch
-        From :func:`~astrobot_mnf.store.batch_file.load_batch`.
+    batch : astrobot_mnf.store.batch_read.Batch
+        From :func:`~astrobot_mnf.store.batch_read.load_batch`.
     layout_arg : str
         The ``LAYOUT`` argument of the reproduce commands.
 

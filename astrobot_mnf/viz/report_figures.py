@@ -18,6 +18,8 @@ from matplotlib.ticker import (
     NullLocator,
 )
 
+from astrobot_mnf.atomic import save_figure_atomic
+
 GOOD, BAD, MEAN = "0.6", "tab:red", "tab:blue"
 
 
@@ -28,9 +30,9 @@ def _finite(x) -> np.ndarray:
 
 
 def save(fig: Figure, path) -> None:
-    """Lay out and write ``fig`` as PNG."""
+    """Lay out and write ``fig`` as PNG, atomically."""
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure_atomic(fig, path, dpi=100, format="png")
 
 
 def _percent_axis(ax, values_pct) -> None:
