@@ -16,6 +16,7 @@ import shapely
 from scipy.spatial import cKDTree
 
 from astrobot_mnf import kinematics as kin
+from astrobot_mnf import progress
 from astrobot_mnf.layout.model import Layout
 
 _QUAD_SEGS = 32  # segments per quarter circle: area error below 0.1 %
@@ -124,12 +125,77 @@ class Coverage:
         }
 
 
+#: The most grid points of the multi-coverage estimate (some 8,000 robots at the
+#: default resolution; bigger layouts get a coarser grid, memory stays ~0.5 GB).
+MAX_SAMPLES = 4_000_000
+#: Robots whose sample points are gathered at once (bounds the candidate lists' memory).
+_CHUNK = 512
+
+
+def _multiplicity(zones, arr, rmax, px, py) -> np.ndarray:
+    """How many online robots' patrol zones contain each sample point.
+
+    The candidate points of each robot (those within its reach) come from a k-d tree,
+    a chunk of robots at a time so that the lists never hold more than
+    :data:`_CHUNK` robots' points; a stage line reports the progress on big layouts.
+    """
+    counts = np.zeros(px.size, dtype=np.int32)
+    tree = cKDTree(np.stack([px, py], -1))
+    n = len(arr.base)
+    for start in range(0, n, _CHUNK):
+        if n > 4 * _CHUNK:
+            progress.stage("coverage: robots %d-%d of %d", start + 1, min(start + _CHUNK, n), n)
+        stop = min(start + _CHUNK, n)
+        found = tree.query_ball_point(arr.base[start:stop], rmax[start:stop] + 1e-9)
+        for i, cand in enumerate(found, start):
+            if cand and not arr.offline[i]:
+                cand = np.asarray(cand)
+                counts[cand] += shapely.contains_xy(zones[i], px[cand], py[cand])
+    return counts
+
+
+def _overlaps(zones, pairs: np.ndarray, areas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per robot: how many neighbours' zones overlap its own, and what fraction of it.
+
+    ``pairs`` (P, 2) are the candidate pairs. Each robot's pairs are found by one
+    sort (not a scan of every pair per robot), and the intersections are made a
+    chunk of :data:`_CHUNK` robots at a time, so memory stays bounded on any layout
+    (each intersection is computed once for each of its two robots).
+    """
+    n = len(areas)
+    neighbours, shared = np.zeros(n, dtype=np.int64), np.zeros(n)
+    if not len(pairs):
+        return neighbours, shared
+    robot = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    other = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    order = np.argsort(robot, kind="stable")
+    robot, other = robot[order], other[order]
+    bounds = np.searchsorted(robot, np.arange(0, n + _CHUNK, _CHUNK))
+    for c, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
+        if hi == lo:
+            continue
+        if n > 4 * _CHUNK:
+            first, last = c * _CHUNK + 1, min(n, (c + 1) * _CHUNK)
+            progress.stage("overlaps: robots %d-%d of %d", first, last, n)
+        inter = shapely.intersection(zones[robot[lo:hi]], zones[other[lo:hi]])
+        keep = shapely.area(inter) > 1e-9
+        rows, pieces = robot[lo:hi][keep], inter[keep]
+        neighbours += np.bincount(rows, minlength=n)
+        starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]]) if len(rows) else []
+        for a, b in zip(starts, np.r_[starts[1:], len(rows)], strict=True):
+            i = rows[a]  # one union per robot; not a per-step path
+            shared[i] = shapely.area(shapely.union_all(pieces[a:b])) / max(areas[i], 1e-12)
+    return neighbours, shared
+
+
 def coverage(layout: Layout, samples_per_pitch: int = 24) -> Coverage:
     """Coverage fractions and overlap statistics of a layout.
 
     Multi-coverage is measured on a regular grid of points inside the field
     (``samples_per_pitch`` points per pitch length along each axis; the default
-    gives about 500 points per robot). Each point is tested against the patrol
+    gives about 500 points per robot, and at most :data:`MAX_SAMPLES` points in all).
+    Time grows linearly with the robots (some 10 ms per robot here), memory is
+    bounded; stage lines report the progress on big layouts. Each point is tested against the patrol
     zones of nearby robots with ``shapely.contains_xy``, so the counts are exact
     for the points; the fractions carry a sampling error well below 1 %.
     Overlap statistics are exact shapely polygon intersections.
@@ -152,17 +218,14 @@ def coverage(layout: Layout, samples_per_pitch: int = 24) -> Coverage:
     if not math.isfinite(step):
         step = float(rmax.max()) / samples_per_pitch
     x0, y0, x1, y1 = region.bounds
+    # at most MAX_SAMPLES points (memory): on huge layouts the grid is coarser
+    step = max(step, math.sqrt((x1 - x0) * (y1 - y0) / MAX_SAMPLES))
     xs = np.arange(x0 + step / 2, x1, step)
     ys = np.arange(y0 + step / 2, y1, step)
     gx, gy = (g.ravel() for g in np.meshgrid(xs, ys))
     inside = shapely.contains_xy(region, gx, gy)
     px, py = gx[inside], gy[inside]
-    counts = np.zeros(px.size, dtype=np.int32)
-    tree = cKDTree(np.stack([px, py], -1))
-    for i, cand in enumerate(tree.query_ball_point(arr.base, rmax + 1e-9)):
-        if cand and not arr.offline[i]:
-            cand = np.asarray(cand)
-            counts[cand] += shapely.contains_xy(zones[i], px[cand], py[cand])
+    counts = _multiplicity(zones, arr, rmax, px, py)
     # no sample point in the field (a sliver of a field): the fractions are undefined
     fractions = {
         k: float(np.count_nonzero(counts >= k)) / px.size if px.size else None for k in (1, 2, 3)
@@ -172,15 +235,7 @@ def coverage(layout: Layout, samples_per_pitch: int = 24) -> Coverage:
     online = np.flatnonzero(~arr.offline)
     pairs = cKDTree(arr.base[online]).query_pairs(2 * float(rmax.max()), output_type="ndarray")
     pairs = online[pairs] if len(pairs) else np.zeros((0, 2), int)
-    inter = shapely.intersection(zones[pairs[:, 0]], zones[pairs[:, 1]]) if len(pairs) else []
-    overlapping = shapely.area(inter) > 1e-9 if len(pairs) else np.zeros(0, bool)
-    nb = np.bincount(pairs[overlapping].ravel(), minlength=layout.n_robots)
-    shared = np.zeros(layout.n_robots)
-    if len(pairs):
-        for i in online:  # one union per robot; not a per-step path
-            mask = overlapping & ((pairs[:, 0] == i) | (pairs[:, 1] == i))
-            if mask.any():
-                shared[i] = shapely.area(shapely.union_all(inter[mask])) / max(areas[i], 1e-12)
+    nb, shared = _overlaps(zones, pairs, areas)
 
     def mean(values):  # over the online robots; None when every robot is offline
         return float(values[online].mean()) if online.size else None
