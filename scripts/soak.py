@@ -23,6 +23,7 @@ Example::
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import random
@@ -77,13 +78,47 @@ def _survivors(pgid: int, wait_s: float = 5.0) -> list[int]:
         time.sleep(0.2)
 
 
+def _group_rss_mb(pgid: int) -> float:
+    """Resident memory of every process of group ``pgid`` together, MB."""
+    r = subprocess.run(["ps", "-o", "rss=", "-g", str(pgid)], capture_output=True, text=True)
+    return sum(int(x) for x in r.stdout.split() if x.isdigit()) / 1024
+
+
+def _watch(proc, timeout: float, worker_at: float | None, rec: dict) -> None:
+    """Wait for ``proc`` (raises ``TimeoutExpired`` after ``timeout`` s), sampling the
+    group's memory; at ``worker_at`` s, SIGKILL one of its pool workers."""
+    t0 = time.monotonic()
+    while proc.poll() is None:
+        now = time.monotonic() - t0
+        if now > timeout:
+            raise subprocess.TimeoutExpired(proc.args, timeout)
+        rec["peak_rss_mb"] = max(rec["peak_rss_mb"], _group_rss_mb(proc.pid))
+        if worker_at is not None and now > worker_at:
+            kids = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True)
+            pids = [int(x) for x in kids.stdout.split()]
+            # the pool's workers are the children of the forkserver, itself a child
+            grand = [
+                int(x)
+                for c in pids
+                for x in subprocess.run(
+                    ["pgrep", "-P", str(c)], capture_output=True, text=True
+                ).stdout.split()
+            ]
+            if grand:  # none yet (the pool is starting): try again on the next poll
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(grand[-1], signal.SIGKILL)
+                    rec["worker_kills"] += 1
+                worker_at = None
+        time.sleep(0.25)
+
+
 def run_one(layout, fields, seed, out, args, rng, est_s) -> dict:
     """One batch to completion, killed and resumed at random; returns its record."""
     cmd = [sys.executable, "-m", "astrobot_mnf.cli.main", "batch", str(layout)]
     cmd += ["--fields", str(fields), "--seed", str(seed), "--out", str(out), "--quiet"]
     cmd += ["--workers", str(args.workers), "--set", f"max_steps={args.max_steps}"]
     rec = {"layout": str(layout), "fields": fields, "seed": seed, "kills": 0, "resumes": 0}
-    rec.update(survivors=0, lost=0, errors=[])
+    rec.update(survivors=0, lost=0, errors=[], worker_kills=0, peak_rss_mb=0.0)
     before_kills: dict = {}
     t0 = time.monotonic()
     while True:
@@ -93,8 +128,9 @@ def run_one(layout, fields, seed, out, args, rng, est_s) -> dict:
             cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
         )
         kill = rec["kills"] < args.max_kills and rng.random() < args.kill_prob
+        worker_at = rng.uniform(0.3, est_s) if rng.random() < args.worker_kill_prob else None
         try:
-            proc.wait(timeout=rng.uniform(0.5, 1.2 * est_s) if kill else args.timeout)
+            _watch(proc, rng.uniform(0.5, 1.2 * est_s) if kill else args.timeout, worker_at, rec)
         except subprocess.TimeoutExpired:
             if not kill:
                 os.killpg(proc.pid, signal.SIGKILL)
@@ -137,6 +173,9 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--max-steps", type=int, default=1500)
     ap.add_argument("--kill-prob", type=float, default=0.6, help="chance of a kill per run")
+    ap.add_argument(
+        "--worker-kill-prob", type=float, default=0.0, help="chance per run of killing one worker"
+    )
     ap.add_argument("--max-kills", type=int, default=3, help="kills per batch at most")
     ap.add_argument("--timeout", type=float, default=3600.0, help="per uninterrupted run (s)")
     ap.add_argument("--seed", type=int, default=0)
@@ -170,13 +209,19 @@ def main(argv=None) -> int:
         print(
             f"[{b + 1}/{len(plan)}] {Path(str(layout)).stem:14s} "
             f"fields {rec['planned']:4d}/{n:<4d} "
-            f"collisions {rec['collisions']} kills {rec['kills']} resumes {rec['resumes']} "
+            f"collisions {rec['collisions']} kills {rec['kills']}+{rec['worker_kills']}w "
+            f"resumes {rec['resumes']} rss {rec['peak_rss_mb']:.0f} MB "
             f"survivors {rec['survivors']} lost {rec['lost']} "
             f"errors {len(rec['errors'])} ({rec['wall_s']:.0f} s)",
             flush=True,
         )
-    keys = ("planned", "collisions", "kills", "resumes", "survivors", "lost")
+    keys = ("planned", "collisions", "kills", "worker_kills", "resumes", "survivors", "lost")
     totals = {k: sum(r[k] for r in records) for k in keys}
+    # memory flat: the peak of the group in the last quarter of the batches vs the first
+    rss = [r["peak_rss_mb"] for r in records if r["peak_rss_mb"]]
+    q = max(1, len(rss) // 4)
+    totals["rss_first_quarter_mb"] = max(rss[:q]) if rss else 0.0
+    totals["rss_last_quarter_mb"] = max(rss[-q:]) if rss else 0.0
     totals["errors"] = sum(len(r["errors"]) for r in records)
     totals["batches"] = len(records)
     totals["wall_s"] = time.monotonic() - t0
