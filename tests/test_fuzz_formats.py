@@ -18,7 +18,7 @@ import subprocess
 import sys
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from astrobot_mnf.assignment.catalog import random_catalog, save_catalog
@@ -166,6 +166,9 @@ _edits = st.lists(st.tuples(st.integers(0, 2**31), st.integers(0, 255)), min_siz
 
 @settings(max_examples=4, deadline=None, suppress_health_check=list(HealthCheck))
 @given(edits=_edits, which=st.sampled_from([("r.h5", "result"), ("b.h5", "batch")]))
+# the two cases the long run found (an attribute message's version byte): tracebacks
+@example(edits=[(1120, 0)], which=("r.h5", "result"))
+@example(edits=[(1120, 0)], which=("b.h5", "batch"))
 def test_fuzz_hdf5_files(files, edits, which):
     _hdf5_case(files, *which, edits)
 

@@ -165,6 +165,21 @@ def check_group(f: h5py.File, job: int, path: str) -> h5py.Group:
     if not isinstance(g, h5py.Group):
         raise InputError(f"fields/{job:06d}: missing, though the summary lists job {job}", path)
     group_attrs(g, path)
+    return check_datasets(g, path)
+
+
+def check_datasets(g: h5py.Group, path: str, groups: tuple = ()) -> h5py.Group:
+    """Check a field's datasets (a batch file's field group, a result file's root).
+
+    Each must have the format's dtype kind and shape (``n`` robots: ``robot_ids``'
+    length, at most :data:`MAX_ROBOTS`) and declare at most :data:`MAX_DATASET_BYTES`;
+    members named in ``groups`` (a result file's ``trajectories``) are skipped.
+
+    Raises
+    ------
+    InputError
+        The first dataset that is not as the format says.
+    """
     ids = g.get("robot_ids")
     if not isinstance(ids, h5py.Dataset) or ids.ndim != 1 or ids.shape[0] > MAX_ROBOTS:
         got = f"{ids.shape} {ids.dtype}" if isinstance(ids, h5py.Dataset) else "missing"
@@ -173,6 +188,8 @@ def check_group(f: h5py.File, job: int, path: str) -> h5py.Group:
         )
     n = ids.shape[0]
     for name, d in g.items():
+        if name in groups and isinstance(d, h5py.Group):
+            continue
         kinds, shape = _DATASETS.get(name, (None, None))
         ok = isinstance(d, h5py.Dataset) and d.size * d.dtype.itemsize <= MAX_DATASET_BYTES
         if ok and kinds is not None:

@@ -48,7 +48,7 @@ from astrobot_mnf.store.batch_check import (
     group_attrs,
     open_batch,
 )
-from astrobot_mnf.store.hdf5 import STR, write_field
+from astrobot_mnf.store.hdf5 import STR, damaged_file_errors, write_field
 from astrobot_mnf.store.hdf5 import UNITS as FIELD_UNITS
 from astrobot_mnf.store.reserve import OVERHEAD, SpaceReserve, field_bytes
 from astrobot_mnf.version import package_version
@@ -175,8 +175,9 @@ class BatchWriter:
             raise
         try:
             if self.resumed:
-                self._check_resumable(identity)
-                self._repair()
+                with damaged_file_errors(self.path, "batch file"):
+                    self._check_resumable(identity)
+                    self._repair()
             else:
                 self._create(attrs, n_jobs)
         except BaseException:

@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 
 from astrobot_mnf.store.batch_check import check_file, check_group, group_attrs, open_batch
-from astrobot_mnf.store.hdf5 import read_field
+from astrobot_mnf.store.hdf5 import damaged_file_errors, read_field
 
 
 class SummaryTable(dict[str, np.ndarray]):
@@ -62,13 +62,13 @@ class Batch:
     def field(self, job: int) -> dict:
         """Arrays and attributes of one field (``paths`` when stored), checked first
         (:func:`check_group`)."""
-        with open_batch(self.path, "r") as f:
+        with open_batch(self.path, "r") as f, damaged_file_errors(self.path, "batch file"):
             return read_field(check_group(f, job, self.path))
 
     def failures(self) -> dict:
         """Count of each failure reason over all finished fields (robots with a target)."""
         counts: dict = {}
-        with open_batch(self.path, "r") as f:
+        with open_batch(self.path, "r") as f, damaged_file_errors(self.path, "batch file"):
             for job in self.summary["job"]:
                 g = check_group(f, int(job), self.path)
                 if "failure" not in g:  # an assignment job that was not planned
@@ -99,7 +99,7 @@ def load_batch(path) -> Batch:
         the format says (:func:`check_file`).
     """
     f = open_batch(path, "r")
-    with f:
+    with f, damaged_file_errors(path, "batch file"):
         a = check_file(f, str(path))
         done = {
             group_attrs(g, str(path))[0]

@@ -16,6 +16,7 @@ import h5py
 import numpy as np
 
 from astrobot_mnf.atomic import write_bytes_atomic
+from astrobot_mnf.errors import InputError
 
 STR = h5py.string_dtype("utf-8")
 #: Units attribute of the datasets that carry one.
@@ -26,6 +27,22 @@ UNITS = {
     "convergence_step": "steps",
     "start_step": "steps",
 }
+
+
+@contextlib.contextmanager
+def damaged_file_errors(path, what: str) -> Iterator[None]:
+    """Turn what HDF5 (or a JSON attribute) raises on a damaged file into one ``InputError``.
+
+    An edited or corrupted file can make the HDF5 library fail anywhere while it is
+    read (``OSError``, ``RuntimeError``, ``KeyError``; a JSON attribute ``ValueError``):
+    the reader names the file and what HDF5 said instead of a traceback.
+    """
+    try:
+        yield
+    except InputError:
+        raise
+    except (OSError, RuntimeError, KeyError, ValueError, TypeError) as exc:
+        raise InputError(f"damaged {what} (HDF5 cannot read it: {exc})", str(path)) from None
 
 
 @contextlib.contextmanager

@@ -18,7 +18,8 @@ import numpy as np
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout import Layout, layout_to_dict
-from astrobot_mnf.store.hdf5 import new_file, read_field, write_field
+from astrobot_mnf.store.batch_check import check_datasets
+from astrobot_mnf.store.hdf5 import damaged_file_errors, new_file, read_field, write_field
 from astrobot_mnf.version import package_version
 
 FORMAT = "astrobot-mnf-result"
@@ -83,9 +84,11 @@ def read_result(path: str | Path) -> dict:
     except OSError as exc:
         raise InputError(f"cannot open as HDF5 ({exc})", str(path)) from None
     with f:
-        if f.attrs.get("format") != FORMAT:
-            raise InputError(f"not an {FORMAT} file", str(path))
-        return read_field(f)
+        with damaged_file_errors(path, "result file"):
+            if f.attrs.get("format") != FORMAT:
+                raise InputError(f"not an {FORMAT} file", str(path))
+            check_datasets(f, str(path), groups=("trajectories",))
+            return read_field(f)
 
 
 def read_outcome(path: str | Path):
@@ -122,6 +125,10 @@ def read_outcome(path: str | Path):
     if missing:
         raise InputError(f"not a complete result file (no {', '.join(missing)})", str(path))
     summary = d["summary"]
+    if not isinstance(summary, dict):
+        raise InputError(
+            f"damaged result file (summary_json is a {type(summary).__name__})", str(path)
+        )
     return FieldOutcome(
         robot_ids=np.asarray(d["robot_ids"]),
         has_target=np.asarray(d["has_target"], dtype=bool),
