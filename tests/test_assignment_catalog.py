@@ -190,7 +190,7 @@ def test_named_fibers_only_where_the_layout_knows_them(demo):
     full[cands.robot[k]] = cands.angles[k]
     pos = kin.fiber_xy(model.arrays, full, fs.offsets[cands.fiber[k]])[cands.robot[k]]
     np.testing.assert_allclose(pos, cat.xy[cands.target[k]], atol=1e-9)
-    with pytest.raises(CatalogError, match="known: apogee, boss"):
+    with pytest.raises(CatalogError, match="science fibers: apogee, boss"):
         find_candidates(model, parse_catalog_csv("id,x,y,fiber\na,10,5,metrology\n"))
 
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 
 from astrobot_mnf import csvfile
-from astrobot_mnf.assignment.catalog import CatalogError, load_catalog, parse_catalog_csv
+from astrobot_mnf.assignment.catalog import CatalogError
+from astrobot_mnf.assignment.catalog_io import load_catalog, parse_catalog_csv
 from astrobot_mnf.errors import InputError, LayoutError, TargetsError
 from astrobot_mnf.layout.importers.table import read_table
 from astrobot_mnf.targets import load_targets, parse_csv

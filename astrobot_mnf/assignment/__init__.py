@@ -19,13 +19,11 @@ from astrobot_mnf.assignment.assign import (
     idle_reasons,
 )
 from astrobot_mnf.assignment.candidates import Candidates, find_candidates
-from astrobot_mnf.assignment.catalog import (
-    Catalog,
-    CatalogError,
+from astrobot_mnf.assignment.catalog import Catalog, CatalogError, random_catalog
+from astrobot_mnf.assignment.catalog_io import (
     load_catalog,
     parse_catalog_csv,
     parse_catalog_json,
-    random_catalog,
     save_catalog,
 )
 from astrobot_mnf.assignment.exact import solve_exact

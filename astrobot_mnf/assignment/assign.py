@@ -12,6 +12,7 @@ from astrobot_mnf.assignment.catalog import Catalog
 from astrobot_mnf.assignment.exact import solve_exact
 from astrobot_mnf.assignment.greedy import _State, fill_choice, solve_greedy
 from astrobot_mnf.assignment.ilp import Solution
+from astrobot_mnf.assignment.output import assignment_records
 from astrobot_mnf.assignment.plannability import DEFAULT_MAX_ROUNDS, PlanLoop, plannable_assignment
 from astrobot_mnf.assignment.problem import DEFAULT_MARGIN_MM, Problem, build_problem
 from astrobot_mnf.errors import InputError
@@ -119,6 +120,7 @@ class AssignResult:
             "wall_s": self.wall_s,
             "timings": {**p.timings, "solve_s": self.solve_wall_s},
             "rounds_detail": self.loop.history if self.loop else [],
+            "assignments": assignment_records(p, self.choice),
             "config": asdict(self.config),
         }
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf import numerics as nm
-from astrobot_mnf.assignment.catalog import Catalog, CatalogError
+from astrobot_mnf.assignment.catalog import Catalog
 from astrobot_mnf.assignment.fibers import DEFAULT_FIBER, FiberSet, layout_fibers
 
 #: Two branches closer than this (rad, both joints) are the same configuration.
@@ -60,23 +60,29 @@ class Candidates:
 
 
 def fiber_codes(catalog: Catalog, fibers: FiberSet) -> np.ndarray:
-    """Per catalog row: the required fiber index, or -1 for any fiber.
+    """Per catalog row: the required fiber index, or -1 for any science fiber.
 
     Raises
     ------
     CatalogError
-        A row names a fiber the layout does not know.
+        A row names a fiber the layout does not know, or one that is not a science
+        fiber (the metrology fiber); the message names the file and the line.
     """
     codes = np.full(len(catalog), -1, dtype=np.intp)
     named = catalog.fiber != DEFAULT_FIBER
     if not named.any():
         return codes
     index = {name: k for k, name in enumerate(fibers.names) if name != DEFAULT_FIBER}
+    science = ", ".join(n for n in sorted(index) if fibers.science[index[n]])
     for k in np.flatnonzero(named):
         name = str(catalog.fiber[k])
         if name not in index:
-            known = ", ".join(sorted(index)) or "none: the layout defines no named fibers"
-            raise CatalogError(f"row {k}, fiber: unknown fiber {name!r} (known: {known})")
+            known = science or "none: the layout defines no named fibers"
+            raise catalog.error(int(k), f"fiber: unknown fiber {name!r} (science fibers: {known})")
+        if not fibers.science[index[name]]:
+            raise catalog.error(
+                int(k), f"fiber: {name!r} is not a science fiber (science fibers: {science})"
+            )
         codes[k] = index[name]
     return codes
 
@@ -114,7 +120,7 @@ def find_candidates(model, catalog: Catalog, fibers: FiberSet | None = None) -> 
     parts = []
     if len(catalog) and online.size:
         tree = cKDTree(catalog.xy)
-        for f in range(len(fibers.names)):
+        for f in np.flatnonzero(fibers.science).tolist():  # never a non-science fiber
             off = fibers.offsets[f]
             outer = arr.alpha_len + nm.hypot(off[:, 0], off[:, 1]) + 1e-9
             carriers = online[np.isfinite(outer[online])]

@@ -1,37 +1,35 @@
-"""Target catalogs: the targets of one pointing, before any robot is chosen.
+"""Target catalogs: the targets of one field, before any robot is chosen.
 
-A catalog row is a target id, its focal-plane position ``x, y`` (mm, layout
-frame), an optional ``weight`` (> 0, larger is more valuable, default 1) and an
-optional ``fiber`` name (default: any fiber). CSV files have a header line with
-the columns ``id, x, y[, weight][, fiber]``; JSON files are
-``{"format": "astrobot-mnf-catalog", "version": 1, "targets": [{...}, ...]}`` or
-a bare list of such objects. Every problem raises :class:`CatalogError` naming
-the file, the row and the field.
+A catalog row is a target id, its position — focal-plane ``x, y`` (mm, layout
+frame) or sky ``ra, dec`` (deg, projected by :mod:`astrobot_mnf.assignment.sky`)
+— and optional columns:
+
+- ``weight`` (> 0, larger is more valuable, default 1);
+- ``fiber``: the fiber that must observe it (default: any science fiber);
+- ``type``: ``science`` (default), ``sky`` or ``standard`` (calibration targets,
+  counted by ``--min-sky`` / ``--min-standards``);
+- ``priority``: an integer class (default 0); higher classes come first: the
+  weight of the highest class is maximised, then the next, lexicographically;
+- ``visits``: exposures the target needs (integer >= 1, default 1); it counts as
+  completed only when all are observed.
+
+The files are read by :mod:`astrobot_mnf.assignment.catalog_io`. Every problem
+raises :class:`CatalogError` naming the file, the line (or JSON path) and the field.
 """
 
 from __future__ import annotations
 
-import csv
-import io
-import json
-import math
-from dataclasses import dataclass
-from pathlib import Path
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from astrobot_mnf import csvfile, seeds
+from astrobot_mnf import seeds
 from astrobot_mnf import numerics as nm
-from astrobot_mnf.atomic import write_text_atomic
 from astrobot_mnf.errors import InputError
-from astrobot_mnf.validation import parse_json as strict_json
-from astrobot_mnf.validation import read_text, target_list_document
 
-FORMAT = "astrobot-mnf-catalog"
-VERSION = 1
-COLUMNS = ("id", "x", "y", "weight", "fiber")
-_REQUIRED = ("id", "x", "y")
-_TOP_KEYS = {"format", "version", "units", "name", "targets"}
+#: Target types; the two calibration types are counted by the calibration minimums.
+TYPES = ("science", "sky", "standard")
+CALIBRATION = ("sky", "standard")
 
 
 class CatalogError(InputError):
@@ -40,20 +38,32 @@ class CatalogError(InputError):
 
 @dataclass(frozen=True)
 class Catalog:
-    """Targets of one pointing.
+    """Targets of one field.
 
     Attributes
     ----------
     ids : ndarray of str, shape (K,)
         Unique target ids.
     xy : ndarray, shape (K, 2)
-        Focal-plane positions (mm).
+        Focal-plane positions (mm); ``nan`` until an RA/Dec catalog is projected.
     weight : ndarray, shape (K,)
         Value of observing each target (> 0).
     fiber : ndarray of str, shape (K,)
-        Required fiber name, ``""`` for any fiber.
+        Required fiber name, ``""`` for any science fiber.
     name : str
         Free text (informative only).
+    type : ndarray of str, shape (K,)
+        ``science``, ``sky`` or ``standard`` (:data:`TYPES`).
+    priority : ndarray of int, shape (K,)
+        Priority class (higher first).
+    visits : ndarray of int, shape (K,)
+        Exposures each target needs (>= 1).
+    radec : ndarray, shape (K, 2) or None
+        Sky positions (deg) of an RA/Dec catalog.
+    source : str
+        The file it was read from (names it in later errors).
+    rows : tuple of str
+        Where each row is in the file (``line 17``, ``$.targets[3]``).
     """
 
     ids: np.ndarray
@@ -61,214 +71,161 @@ class Catalog:
     weight: np.ndarray
     fiber: np.ndarray
     name: str = ""
+    type: np.ndarray = field(default=None)  # type: ignore[assignment]
+    priority: np.ndarray = field(default=None)  # type: ignore[assignment]
+    visits: np.ndarray = field(default=None)  # type: ignore[assignment]
+    radec: np.ndarray | None = None
+    source: str = ""
+    rows: tuple = ()
+
+    def __post_init__(self):
+        k = len(self.ids)
+        if self.type is None:
+            object.__setattr__(self, "type", np.full(k, "science", dtype=object))
+        for name in ("priority", "visits"):
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, np.full(k, 0 if name == "priority" else 1))
 
     def __len__(self) -> int:
         return len(self.ids)
 
+    def row_name(self, k: int) -> str:
+        """Where row ``k`` is in its file (``line 17``), or ``row k``."""
+        return self.rows[k] if k < len(self.rows) else f"row {k}"
+
+    def error(self, k: int, what: str) -> CatalogError:
+        """A :class:`CatalogError` for row ``k``, naming the file and the line."""
+        return CatalogError(f"{self.row_name(k)}, {what}", self.source or None)
+
+    @property
+    def calibration(self) -> np.ndarray:
+        """Boolean ``(K,)``: sky or standard targets."""
+        return np.isin(self.type.astype(str), CALIBRATION)
+
+    @property
+    def survey(self) -> bool:
+        """Whether a row uses a survey column (a non-science type, a priority, visits)."""
+        return bool((self.type != "science").any() or (self.priority != 0).any()) or bool(
+            (self.visits != 1).any()
+        )
+
     @classmethod
     def from_arrays(
-        cls, ids, xy, weight=None, fiber=None, name: str = "", row_name=lambda k: f"row {k}"
+        cls,
+        ids,
+        xy,
+        weight=None,
+        fiber=None,
+        name: str = "",
+        row_name=None,
+        *,
+        type=None,
+        priority=None,
+        visits=None,
+        radec=None,
+        source: str = "",
+        rows: tuple = (),
     ) -> Catalog:
         """Build and validate a catalog from arrays (ids are turned into strings).
+
+        ``row_name(k)`` (or ``rows[k]``) names row ``k`` in errors.
 
         Raises
         ------
         CatalogError
-            Wrong shapes, duplicate ids, non-finite positions or weights <= 0.
+            Wrong shapes, duplicate ids, non-finite positions, weights <= 0,
+            unknown types, non-integer priorities, visits < 1.
         """
         xy = np.asarray(xy, dtype=float).reshape(-1, 2)
         k = len(xy)
         ids = np.asarray([str(v) for v in np.asarray(ids).reshape(-1)], dtype=object)
         weight = np.ones(k) if weight is None else np.asarray(weight, dtype=float).reshape(-1)
-        fiber = (
-            np.full(k, "", dtype=object)
-            if fiber is None
-            else np.asarray([str(f) for f in np.asarray(fiber).reshape(-1)], dtype=object)
-        )
-        for field, arr in (("id", ids), ("weight", weight), ("fiber", fiber)):
+
+        def strings(values, default):
+            if values is None:
+                return np.full(k, default, dtype=object)
+            return np.asarray([str(f) for f in np.asarray(values).reshape(-1)], dtype=object)
+
+        fiber, kind = strings(fiber, ""), strings(type, "science")
+        pri = np.zeros(k, np.int64) if priority is None else np.asarray(priority).reshape(-1)
+        vis = np.ones(k, np.int64) if visits is None else np.asarray(visits).reshape(-1)
+        for fname, arr in (("id", ids), ("weight", weight), ("fiber", fiber), ("type", kind)):
             if len(arr) != k:
-                raise CatalogError(f"{field}: {len(arr)} values for {k} targets")
-        cat = cls(ids=ids, xy=xy, weight=weight, fiber=fiber, name=name)
-        cat.validate(row_name)
+                raise CatalogError(f"{fname}: {len(arr)} values for {k} targets")
+        if row_name is not None and not rows:
+            rows = tuple(row_name(i) for i in range(k))
+        cat = cls(
+            ids, xy, weight, fiber, name, kind, _integers(pri, "priority", rows),
+            _integers(vis, "visits", rows), None if radec is None else np.asarray(radec, float),
+            source, tuple(rows),
+        )  # fmt: skip
+        cat.validate()
         return cat
 
-    def validate(self, row_name=lambda k: f"row {k}") -> None:
+    def validate(self) -> None:
         """Raise :class:`CatalogError` for the first bad row (vectorised checks)."""
+        sky = self.radec is not None
+        pos = self.radec if sky else self.xy
+        unit = "deg" if sky else "mm"
         checks = (
-            ("x", ~np.isfinite(self.xy[:, 0]), "must be a finite number (mm)"),
-            ("y", ~np.isfinite(self.xy[:, 1]), "must be a finite number (mm)"),
+            ("ra" if sky else "x", ~np.isfinite(pos[:, 0]), f"must be a finite number ({unit})"),
+            ("dec" if sky else "y", ~np.isfinite(pos[:, 1]), f"must be a finite number ({unit})"),
             ("weight", ~(np.isfinite(self.weight) & (self.weight > 0)), "must be finite, > 0"),
             ("id", np.array([not s.strip() for s in self.ids], bool), "empty target id"),
+            ("type", ~np.isin(self.type.astype(str), TYPES), f"expected one of {', '.join(TYPES)}"),
+            ("visits", self.visits < 1, "must be an integer >= 1"),
         )
-        for field, bad, what in checks:
+        if sky:
+            checks += (("dec", np.abs(pos[:, 1]) > 90, "must lie in [-90, 90] deg"),)
+        for fname, bad, what in checks:
             if bad.any():
                 k = int(np.argmax(bad))
-                value = self.ids[k] if field == "id" else self._value(field, k)
-                raise CatalogError(f"{row_name(k)}, {field}: {what}, got {value!r}")
+                raise self.error(k, f"{fname}: {what}, got {self._value(fname, k)!r}")
         _, first, counts = np.unique(self.ids.astype(str), return_index=True, return_counts=True)
         if (counts > 1).any():
             dup = first[counts > 1].min()
             second = int(np.flatnonzero(self.ids == self.ids[dup])[1])
-            raise CatalogError(
-                f"{row_name(second)}, id: duplicate target id {self.ids[dup]!r} "
-                f"(first at {row_name(int(dup))})"
+            raise self.error(
+                second,
+                f"id: duplicate target id {self.ids[dup]!r} (first at {self.row_name(int(dup))})",
             )
 
-    def _value(self, field: str, k: int):
-        if field == "weight":
-            return float(self.weight[k])
-        return float(self.xy[k, 0 if field == "x" else 1])
+    def _value(self, fname: str, k: int):
+        cols = {"x": (self.xy, 0), "y": (self.xy, 1), "ra": (self.radec, 0), "dec": (self.radec, 1)}
+        if fname in cols:
+            arr, c = cols[fname]
+            return float(arr[k, c])
+        value = {"weight": self.weight, "id": self.ids, "type": self.type, "visits": self.visits}
+        v = value[fname][k]
+        return float(v) if fname == "weight" else int(v) if fname == "visits" else str(v)
 
     def subset(self, rows) -> Catalog:
         """The catalog restricted to ``rows`` (index array or boolean mask)."""
-        return Catalog(
-            self.ids[rows], self.xy[rows], self.weight[rows], self.fiber[rows], self.name
-        )
+        idx = np.arange(len(self))[rows]
+        labels = tuple(self.row_name(int(i)) for i in idx) if self.rows else ()
+        return replace(
+            self,
+            ids=self.ids[idx], xy=self.xy[idx], weight=self.weight[idx], fiber=self.fiber[idx],
+            type=self.type[idx], priority=self.priority[idx], visits=self.visits[idx],
+            radec=None if self.radec is None else self.radec[idx], rows=labels,
+        )  # fmt: skip
+
+    def with_xy(self, xy: np.ndarray) -> Catalog:
+        """The same catalog at focal-plane positions ``xy`` (mm), e.g. once projected."""
+        return replace(self, xy=np.asarray(xy, dtype=float).reshape(-1, 2))
 
 
-# -- CSV ----------------------------------------------------------------------
-def parse_catalog_csv(text: str, source: str = "catalog") -> Catalog:
-    """Parse a catalog CSV (header ``id,x,y[,weight][,fiber]``; ``#`` lines are comments)."""
-    table = csvfile.parse(text, source, CatalogError)
-    if not table.header:
-        raise CatalogError("empty CSV (expected a header line)", source)
-    header = table.header
-    unknown = [h for h in header if h not in COLUMNS]
-    missing = [c for c in _REQUIRED if c not in header]
-    if unknown or missing or len(set(header)) != len(header):
-        what = (
-            f"unknown column {unknown[0]!r}"
-            if unknown
-            else f"missing column {missing[0]!r}"
-            if missing
-            else "repeated column"
-        )
-        raise CatalogError(f"header: {what} (columns: {', '.join(COLUMNS)})", source)
-    width = len(header)
-    for number, cells in table.rows:
-        if len(cells) != width:
-            raise CatalogError(
-                f"line {number}: {len(cells)} cells, header has {width} columns", source
-            )
-    cols = {h: [cells[c].strip() for _, cells in table.rows] for c, h in enumerate(header)}
-
-    def line(k):
-        return f"line {table.rows[k].line}"
-
-    xy = np.stack([_numbers(cols[c], c, line, source) for c in ("x", "y")], axis=1)
-    weight = (
-        _numbers([v or "1" for v in cols["weight"]], "weight", line, source)
-        if "weight" in cols
-        else None
-    )
-    try:
-        cat = Catalog.from_arrays(
-            cols["id"], xy.reshape(-1, 2), weight, cols.get("fiber"), row_name=line
-        )
-    except CatalogError as exc:
-        raise CatalogError(exc.detail, source) from None
-    return cat
-
-
-def _numbers(cells: list[str], field: str, line, source: str) -> np.ndarray:
-    try:
-        return np.array(cells, dtype=float)
-    except ValueError:
-        for k, cell in enumerate(cells):  # only on error: find the row to name
-            try:
-                float(cell)
-            except ValueError:
-                raise CatalogError(f"{line(k)}, {field}: not a number: {cell!r}", source) from None
-        raise  # pragma: no cover - numpy and float() disagree
-
-
-# -- JSON ---------------------------------------------------------------------
-def parse_catalog_json(text: str, source: str = "catalog") -> Catalog:
-    """Parse a catalog JSON document (an object with ``targets`` or a bare list)."""
-    doc = strict_json(text, source, CatalogError)
-    try:
-        doc, raw = target_list_document(
-            doc, FORMAT, VERSION, _TOP_KEYS, {"length": "mm"}, CatalogError
-        )
-        entries = [_entry(e, f"$.targets[{k}]") for k, e in enumerate(raw)]
-        name = doc.get("name", "")
-        if not isinstance(name, str):
-            raise CatalogError(f"$.name: expected a string, got {name!r}")
-        ids, x, y, w, f = (list(c) for c in zip(*entries, strict=True)) if entries else [[]] * 5
-        xy = np.stack([x, y], axis=-1) if entries else []
-        cat = Catalog.from_arrays(ids, xy, w, f, name, row_name=lambda k: f"$.targets[{k}]")
-    except CatalogError as exc:
-        raise CatalogError(exc.detail, source) from None
-    return cat
-
-
-def _entry(raw, path: str) -> tuple:
-    if not isinstance(raw, dict):
-        raise CatalogError(f"{path}: expected an object, got {type(raw).__name__}")
-    extra = sorted(set(raw) - set(COLUMNS))
-    if extra:
-        raise CatalogError(f"{path}.{extra[0]}: unknown key (allowed: {', '.join(COLUMNS)})")
-    for key in _REQUIRED:
-        if key not in raw:
-            raise CatalogError(f"{path}: missing {key!r}")
-    tid = raw["id"]
-    if isinstance(tid, bool) or not isinstance(tid, int | str):
-        raise CatalogError(f"{path}.id: expected a string or an integer, got {tid!r}")
-    vals = []
-    for key in ("x", "y", "weight"):
-        v = raw.get(key, 1.0)
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise CatalogError(f"{path}.{key}: expected a finite number, got {v!r}")
-        vals.append(float(v))
-    fiber = raw.get("fiber", "")
-    if not isinstance(fiber, str):
-        raise CatalogError(f"{path}.fiber: expected a fiber name, got {fiber!r}")
-    return str(tid), vals[0], vals[1], vals[2], fiber
-
-
-# -- files --------------------------------------------------------------------
-def load_catalog(path: str | Path) -> Catalog:
-    """Read a catalog file: ``.csv`` as CSV, everything else as JSON.
-
-    Raises
-    ------
-    CatalogError
-        Missing, empty or malformed file, naming the file, the row and the field.
-    """
-    path = Path(path)
-    text = read_text(path, CatalogError)
-    if path.suffix.lower() == ".csv":
-        return parse_catalog_csv(text, str(path))
-    return parse_catalog_json(text, str(path))
-
-
-def save_catalog(catalog: Catalog, path: str | Path) -> None:
-    """Write a catalog as CSV (``.csv``) or JSON (anything else), atomically."""
-    path = Path(path)
-    if path.suffix.lower() == ".csv":
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(COLUMNS)
-        for tid, (x, y), wt, f in zip(
-            catalog.ids, catalog.xy, catalog.weight, catalog.fiber, strict=True
-        ):
-            w.writerow([tid, repr(float(x)), repr(float(y)), repr(float(wt)), f])
-        text = buf.getvalue()
-    else:
-        rows = []
-        for tid, (x, y), wt, f in zip(
-            catalog.ids, catalog.xy, catalog.weight, catalog.fiber, strict=True
-        ):
-            row = {"id": str(tid), "x": float(x), "y": float(y), "weight": float(wt)}
-            if f:
-                row["fiber"] = str(f)
-            rows.append(row)
-        doc = {"format": FORMAT, "version": VERSION, "name": catalog.name, "targets": rows}
-        text = json.dumps(doc, indent=1) + "\n"
-    try:
-        write_text_atomic(path, text)
-    except OSError as exc:
-        raise CatalogError(f"cannot write: {exc.strerror}", str(path)) from None
+def _integers(values: np.ndarray, fname: str, rows: tuple) -> np.ndarray:
+    """``values`` as int64, or a :class:`CatalogError` naming the first non-integer."""
+    arr = np.asarray(values)
+    if arr.dtype.kind in "iu":
+        return arr.astype(np.int64)
+    for k, v in enumerate(arr.tolist()):
+        ok = isinstance(v, int | float) and not isinstance(v, bool) and float(v).is_integer()
+        if not ok or abs(float(v)) > 2**53:
+            where = rows[k] if k < len(rows) else f"row {k}"
+            raise CatalogError(f"{where}, {fname}: expected an integer, got {v!r}")
+    return arr.astype(np.int64)
 
 
 def random_catalog(

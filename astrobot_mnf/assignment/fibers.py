@@ -30,10 +30,18 @@ class FiberSet:
     offsets : ndarray, shape (F, N, 2)
         ``(u, v)`` offset (mm) of fiber ``f`` on robot ``n`` in its beta-arm frame;
         ``nan`` where robot ``n`` does not carry fiber ``f``.
+    science : ndarray of bool, shape (F,)
+        Whether fiber ``f`` observes catalog targets (``Layout.science_fibers``);
+        all true when not given.
     """
 
     names: tuple[str, ...]
     offsets: np.ndarray
+    science: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.science is None:
+            object.__setattr__(self, "science", np.ones(len(self.names), bool))
 
 
 def layout_fibers(layout) -> FiberSet:
@@ -42,7 +50,7 @@ def layout_fibers(layout) -> FiberSet:
     Named fibers come from ``Robot.fibers`` (``layout.fiber_names`` and
     ``layout.fiber_offsets``); rows of robots that do not carry a fiber are
     ``nan``. Robots that carry no named fiber keep the default tip, listed as
-    fiber ``""``.
+    fiber ``""``. ``science`` marks the fibers :meth:`Layout.is_science_fiber` accepts.
     """
     arr = layout.arrays
     n = len(arr.ids)
@@ -55,4 +63,4 @@ def layout_fibers(layout) -> FiberSet:
     if bare.any():
         names = (DEFAULT_FIBER, *names)
         offs = np.concatenate([np.where(bare[:, None], tip, np.nan)[None], offs])
-    return FiberSet(names, offs)
+    return FiberSet(names, offs, np.array([layout.is_science_fiber(f) for f in names], bool))

@@ -1,8 +1,9 @@
 """A chosen assignment as ordinary targets: in memory and as a targets file.
 
-The file is the ordinary targets format (``docs/formats.md``) with one extra
-``catalog_id`` column (CSV) or key (JSON) per row, which the targets reader
-accepts and ignores, so ``astrobot-mnf LAYOUT --targets FILE`` plans it. A row
+The file is the ordinary targets format (``docs/formats.md``) with a ``fiber``
+column (the named fiber that observes the row; empty for the default tip) and
+one extra ``catalog_id`` column (CSV) or key (JSON) per row, which the targets
+reader accepts and ignores, so ``astrobot-mnf LAYOUT --targets FILE`` plans it. A row
 gives the fiber position ``x, y`` when the default fiber is used on the elbow
 branch that the targets reader would pick itself; otherwise it gives the joint
 angles ``alpha, beta`` (deg), so that exactly the chosen configuration is planned.
@@ -59,6 +60,7 @@ def target_rows(problem: Problem, choice: np.ndarray) -> list[dict]:
     ids = problem.model.arrays.ids
     choice = choice[np.argsort(ids[c.robot[choice]], kind="stable")]
     xy, use_xy = _as_xy(problem, choice)
+    named = any(n != DEFAULT_FIBER for n in c.fibers.names)
     rows = []
     for k, a in enumerate(choice.tolist()):
         row = {"robot": int(ids[c.robot[a]])}
@@ -67,6 +69,8 @@ def target_rows(problem: Problem, choice: np.ndarray) -> list[dict]:
         else:
             row["alpha"] = round(math.degrees(c.angles[a, 0]), 9)
             row["beta"] = round(math.degrees(c.angles[a, 1]), 9)
+        if named:
+            row["fiber"] = c.fibers.names[c.fiber[a]]
         row["catalog_id"] = str(problem.catalog.ids[c.target[a]])
         rows.append(row)
     return rows
@@ -79,3 +83,23 @@ def write_targets(problem: Problem, choice: np.ndarray, path: str | Path) -> int
     layout = problem.model.layout
     write_target_rows(rows, path, layout.name, layout.n_robots)
     return len(rows)
+
+
+def assignment_records(problem: Problem, choice: np.ndarray) -> list[dict]:
+    """Per chosen candidate (by robot id): robot, catalog id, fiber, type, priority, weight."""
+    c, cat = problem.cands, problem.catalog
+    ids = problem.model.arrays.ids
+    choice = np.asarray(choice, dtype=np.intp)
+    choice = choice[np.argsort(ids[c.robot[choice]], kind="stable")]
+    t = c.target[choice]
+    return [
+        {
+            "robot": int(ids[r]),
+            "catalog_id": str(cat.ids[k]),
+            "fiber": c.fibers.names[f],
+            "type": str(cat.type[k]),
+            "priority": int(cat.priority[k]),
+            "weight": float(cat.weight[k]),
+        }
+        for r, k, f in zip(c.robot[choice].tolist(), t.tolist(), c.fiber[choice].tolist(), strict=True)
+    ]

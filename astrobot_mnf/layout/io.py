@@ -14,6 +14,7 @@ from typing import Any
 
 from astrobot_mnf.atomic import write_text_atomic
 from astrobot_mnf.errors import InputError, LayoutError
+from astrobot_mnf.layout import survey_keys
 from astrobot_mnf.layout.model import Capsule, Layout, Robot
 from astrobot_mnf.layout.obstacles import obstacle_from_json
 from astrobot_mnf.layout.parts import MAX_COORD_MM, MAX_LENGTH_MM
@@ -37,6 +38,9 @@ _TOP_KEYS = {
     "robots",
     "obstacles",
     "fiducials",
+    "science_fibers",
+    "plate_scale",
+    "distortion",
 }
 _ROBOT_KEYS = {
     "id",
@@ -54,6 +58,7 @@ _ROBOT_KEYS = {
     "offline",
     "offline_angles",
     "fibers",
+    "region",
 }
 _DEFAULT_KEYS = _ROBOT_KEYS - {"id", "hole", "x", "y"}
 _REQUIRED_ROBOT = (
@@ -75,6 +80,7 @@ _OPTIONAL_DEFAULTS: dict[str, Any] = {
     "offline": False,
     "offline_angles": None,
     "fibers": None,
+    "region": None,
 }
 
 
@@ -129,6 +135,7 @@ def layout_from_dict(doc: Any) -> Layout:
     description = _opt_str(doc, "description", "$")
     pitch = _opt_num(doc, "pitch", "$", MAX_LENGTH_MM)
     field_radius = _opt_num(doc, "field_radius", "$", MAX_COORD_MM)
+    sky = survey_keys.read(doc)
 
     defaults = doc.get("robot_defaults", {})
     if not isinstance(defaults, dict):
@@ -161,9 +168,11 @@ def layout_from_dict(doc: Any) -> Layout:
             name=name or "",
             description=description or "",
             pitch=pitch,
+            **sky,
         )
     except LayoutError as exc:
         raise LayoutError(f"$.{exc.detail}") from None
+
 
 
 def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> Robot:
@@ -187,6 +196,7 @@ def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> R
     offline = merged["offline"]
     if not isinstance(offline, bool):
         raise LayoutError(f"{where('offline')}: expected true or false, got {offline!r}")
+    region = survey_keys.region(merged["region"], where("region"))
     memo = {} if memo is None else memo
 
     def read(key, parse):
@@ -240,6 +250,7 @@ def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> R
             offline=offline,
             offline_angles=off_angles,
             fibers=fibers,
+            region=region,
         )
     except LayoutError as exc:
         key = exc.detail.split(":", 1)[0]
@@ -305,6 +316,7 @@ def layout_to_dict(layout: Layout) -> dict:
         doc["pitch"] = layout.pitch
     if layout.field_radius is not None:
         doc["field_radius"] = layout.field_radius
+    doc.update(survey_keys.write(layout))
     doc["robot_defaults"] = {
         k: v
         for k, v in defaults.items()
@@ -337,6 +349,7 @@ def _robot_dict(r: Robot) -> dict:
         offline=r.offline,
         offline_angles=[_deg(v) for v in r.offline_angles] if r.offline_angles else None,
         fibers={name: [fx, fy] for name, fx, fy in r.fibers} if r.fibers else None,
+        region=r.region,
     )
     return d
 

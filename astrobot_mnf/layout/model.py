@@ -81,6 +81,16 @@ class Layout:
         Free text for humans.
     pitch : float or None
         Nominal lattice pitch (mm), when the layout came from a grid.
+    science_fibers : tuple of str or None
+        The named fibers that observe catalog targets (science, sky and standard
+        targets alike): SDSS-V's ``boss`` and ``apogee``, not ``metrology``.
+        ``None``: every fiber is a science fiber (layouts that name none).
+    plate_scale : float or None
+        Focal-plane scale (mm per arcsec) of the tangent plane at the field centre,
+        for catalogs given in RA/Dec (:mod:`astrobot_mnf.assignment.sky`).
+    distortion : tuple of float
+        Radial distortion ``(k1, k2, ...)``: a point at tangent-plane radius ``r``
+        (mm, after the plate scale) lies at ``r (1 + k1 r^2 + k2 r^4 + ...)``.
 
     Notes
     -----
@@ -99,6 +109,9 @@ class Layout:
     name: str = ""
     description: str = ""
     pitch: float | None = None
+    science_fibers: tuple[str, ...] | None = None
+    plate_scale: float | None = None
+    distortion: tuple[float, ...] = ()
     _index: dict = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -114,6 +127,7 @@ class Layout:
             _finite(self.pitch, "pitch")
             if self.pitch <= 0:
                 raise LayoutError(f"pitch: must be > 0, got {self.pitch!r}")
+        self._check_sky_keys()
         index: dict[int, int] = {}
         for k, r in enumerate(self.robots):
             if r.id in index:
@@ -128,6 +142,34 @@ class Layout:
                 raise LayoutError(f"obstacles[{k}].id: duplicate obstacle id {o.id}")
             seen.add(o.id)
         self._check_overlaps()
+
+    def _check_sky_keys(self):
+        """Science fibers the robots carry; a positive plate scale; finite distortion."""
+        if self.science_fibers is not None:
+            object.__setattr__(self, "science_fibers", tuple(self.science_fibers))
+            known = self.fiber_names
+            for name in self.science_fibers:
+                if not isinstance(name, str) or name not in known:
+                    have = ", ".join(known) or "none"
+                    raise LayoutError(
+                        f"science_fibers: {name!r} is not a fiber of any robot (fibers: {have})"
+                    )
+        if self.plate_scale is not None:
+            _finite(self.plate_scale, "plate_scale")
+            if self.plate_scale <= 0:
+                raise LayoutError(f"plate_scale: must be > 0 mm/arcsec, got {self.plate_scale!r}")
+        object.__setattr__(self, "distortion", tuple(self.distortion))
+        for k in self.distortion:
+            _finite(k, "distortion")
+
+    def is_science_fiber(self, name: str) -> bool:
+        """Whether fiber ``name`` may observe catalog targets (``""``: the default tip)."""
+        return self.science_fibers is None or name == "" or name in self.science_fibers
+
+    @cached_property
+    def regions(self) -> np.ndarray:
+        """Per robot (``robots`` order): its region name, ``""`` for none (object array)."""
+        return np.array([r.region or "" for r in self.robots], dtype=object)
 
     def _check_overlaps(self):
         arr = self.arrays

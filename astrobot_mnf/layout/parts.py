@@ -92,6 +92,10 @@ class Robot:
         (mm) in the beta-arm frame (see the module docstring); names unique. Empty
         when the layout does not say (the fiber is then the point ``beta_len``
         along the beta axis).
+    region : str or None
+        The focal-plane region the robot belongs to (its spectrograph, petal or
+        sector): calibration minimums per region (``assign --min-sky-per-region``)
+        count the robots sharing a name. ``None``: no region.
     """
 
     id: int
@@ -109,9 +113,12 @@ class Robot:
     offline: bool = False
     offline_angles: tuple[float, float] | None = None
     fibers: tuple[tuple[str, float, float], ...] = ()
+    region: str | None = None
 
     def __post_init__(self):
         _id(self.id)
+        if self.region is not None and (not isinstance(self.region, str) or not self.region.strip()):
+            raise LayoutError(f"region: must be a non-empty string or None, got {self.region!r}")
         for name in ("x", "y", "alpha_len", "beta_len", "orientation"):
             _finite(getattr(self, name), name)
         for name in ("x", "y"):

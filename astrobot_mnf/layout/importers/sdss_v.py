@@ -22,6 +22,10 @@ robots with
   alpha and beta in the instrument's own degrees,
 - fibers = the offsets ``metX/metY`` (metrology), ``apX/apY`` (APOGEE, only where the
   hole type contains "Apogee", as kaiju's ``hasApogee``), ``bossX/bossY`` (BOSS),
+- science fibers: ``boss`` and ``apogee`` (:data:`SCIENCE_FIBERS`); ``metrology`` is not,
+- no robot regions: the tables name no spectrograph or petal (``apSpecID`` and
+  ``bossSpecID`` are per-fiber slit indices, all distinct),
+- plate scale: :data:`APO_PLATE_SCALE` (the tables give none),
 - ``beta_len`` = ``hypot(metX, metY)`` (the metrology fiber; on the beta axis in the
   shipped table), ``alpha_len`` = ``alphaArmLen``.
 
@@ -81,6 +85,11 @@ FIBER_COLUMNS = {
     "apogee": ("apX", "apY"),
     "boss": ("bossX", "bossY"),
 }
+#: The fibers that observe catalog targets; the metrology fiber only back-illuminates.
+SCIENCE_FIBERS = ("apogee", "boss")
+#: The SDSS 2.5-m telescope (APO) plate scale, 217.7358 mm/deg, in mm/arcsec: the
+#: tables give none; a first-order scale without the wok's distortion terms.
+APO_PLATE_SCALE = 217.7358 / 3600.0
 _POS_COLUMNS = ("positionerID", "holeID", "alphaArmLen", "metX", "metY", "bossX", "bossY")
 _WOK_COLUMNS = ("holeID", "holeType", "xWok", "yWok", "ix", "iy", "iz", "jx", "jy", "jz")
 _WOK_COLUMNS += ("kx", "ky", "kz")
@@ -189,7 +198,12 @@ def import_sdss_v(
     )
     try:
         return Layout(
-            robots=tuple(robots), obstacles=tuple(fids), name=name, description=description
+            robots=tuple(robots),
+            obstacles=tuple(fids),
+            name=name,
+            description=description,
+            science_fibers=SCIENCE_FIBERS,
+            plate_scale=APO_PLATE_SCALE,
         )
     except LayoutError as exc:
         raise LayoutError(f"imported layout is invalid: {exc.detail}", pos.source) from None
