@@ -23,8 +23,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from astrobot_mnf import seeds
 from astrobot_mnf import numerics as nm
+from astrobot_mnf import seeds
 from astrobot_mnf.errors import InputError
 
 #: Target types; the two calibration types are counted by the calibration minimums.

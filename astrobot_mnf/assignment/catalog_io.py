@@ -76,7 +76,9 @@ def parse_catalog_csv(text: str, source: str = "catalog") -> Catalog:
         if c in cols:
             cols[c] = [v or _DEFAULTS[c] for v in cols[c]]
     xy = np.stack([_numbers(cols[c], c, rows, source) for c in pos], axis=1).reshape(-1, 2)
-    num = {c: _numbers(cols[c], c, rows, source) for c in ("weight", "priority", "visits") if c in cols}
+    num = {
+        c: _numbers(cols[c], c, rows, source) for c in ("weight", "priority", "visits") if c in cols
+    }
     return Catalog.from_arrays(
         cols["id"],
         np.full_like(xy, np.nan) if pos[0] == "ra" else xy,

@@ -101,5 +101,7 @@ def assignment_records(problem: Problem, choice: np.ndarray) -> list[dict]:
             "priority": int(cat.priority[k]),
             "weight": float(cat.weight[k]),
         }
-        for r, k, f in zip(c.robot[choice].tolist(), t.tolist(), c.fiber[choice].tolist(), strict=True)
+        for r, k, f in zip(
+            c.robot[choice].tolist(), t.tolist(), c.fiber[choice].tolist(), strict=True
+        )
     ]

@@ -5,6 +5,14 @@ from __future__ import annotations
 import argparse
 import math
 
+from astrobot_mnf.cli.assign_survey import (
+    add_survey_options,
+    check_plan_dir,
+    is_survey,
+    on_focal_plane,
+    requirements,
+    run_survey,
+)
 from astrobot_mnf.cli.outputs import (
     PLOT_SUFFIXES,
     TARGET_SUFFIXES,
@@ -28,13 +36,24 @@ def register(sub) -> None:
         "a catalog_id column.",
     )
     p.add_argument("layout", help="layout JSON file or bundled layout name")
-    p.add_argument("catalog", help="catalog CSV (id,x,y[,weight][,fiber]) or JSON")
-    p.add_argument("-o", "--output", required=True, help="targets file to write (.csv or .json)")
+    p.add_argument(
+        "catalog",
+        help="catalog CSV (id,x,y or id,ra,dec[,weight][,fiber][,type][,priority][,visits]) "
+        "or JSON",
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        help="targets file to write (.csv or .json); with --exposures K > 1 a directory "
+        "(one targets file per exposure and summary.json)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--plot", metavar="PNG", help="draw the assignment to this PNG")
     p.add_argument("--method", choices=("ilp", "greedy"), default="ilp")
     p.add_argument("--seed", type=int, default=0, help="planner seed (default 0)")
     add_solve_options(p)
+    add_survey_options(p)
     add_force_option(p)
     p.set_defaults(func=_assign)
 
@@ -43,6 +62,9 @@ def _check_outputs(args) -> None:
     """``-o`` and ``--plot`` before any work: never an input, the right suffix, and an
     existing ``-o`` replaced only when it is a targets file (else ``--force``)."""
     inputs = [resolve_layout_path(args.layout), args.catalog]
+    if args.exposures > 1:
+        check_plan_dir(args, inputs)
+        return
     check_output(
         args.output, "-o", TARGET_SUFFIXES, inputs, args.force, replaceable=is_targets_file
     )
@@ -74,12 +96,16 @@ def _assign(args: argparse.Namespace) -> int:
         plan=not args.no_plan,
     )
     run_config = RunConfig(seed=args.seed)
+    req = requirements(args)
     _check_outputs(args)
     layout = read_layout(args.layout)
     catalog = load_catalog(args.catalog)
     if len(catalog) == 0:  # nothing to assign: bad input, not "planned nan%"
         raise InputError("the catalog has no targets; nothing to assign", args.catalog)
+    catalog = on_focal_plane(args, catalog, layout)
     model = CollisionModel(layout)
+    if is_survey(catalog, req):
+        return run_survey(args, model, catalog, req, config, run_config)
     result = assign_catalog(model, catalog, config, run_config)
     write_targets(result.problem, result.choice, args.output)
     if args.plot:

@@ -174,7 +174,6 @@ def layout_from_dict(doc: Any) -> Layout:
         raise LayoutError(f"$.{exc.detail}") from None
 
 
-
 def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> Robot:
     if not isinstance(entry, dict):
         raise LayoutError(f"{path}: expected an object, got {_kind(entry)}")

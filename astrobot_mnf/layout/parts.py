@@ -117,7 +117,8 @@ class Robot:
 
     def __post_init__(self):
         _id(self.id)
-        if self.region is not None and (not isinstance(self.region, str) or not self.region.strip()):
+        named = isinstance(self.region, str) and bool(self.region.strip())
+        if self.region is not None and not named:
             raise LayoutError(f"region: must be a non-empty string or None, got {self.region!r}")
         for name in ("x", "y", "alpha_len", "beta_len", "orientation"):
             _finite(getattr(self, name), name)
