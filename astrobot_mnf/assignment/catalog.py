@@ -155,8 +155,8 @@ class Catalog:
         if row_name is not None and not rows:
             rows = tuple(row_name(i) for i in range(k))
         cat = cls(
-            ids, xy, weight, fiber, name, kind, _integers(pri, "priority", rows),
-            _integers(vis, "visits", rows), None if radec is None else np.asarray(radec, float),
+            ids, xy, weight, fiber, name, kind, _integers(pri, "priority", rows, source),
+            _integers(vis, "visits", rows, source), None if radec is None else np.asarray(radec, float),
             source, tuple(rows),
         )  # fmt: skip
         cat.validate()
@@ -215,7 +215,7 @@ class Catalog:
         return replace(self, xy=np.asarray(xy, dtype=float).reshape(-1, 2))
 
 
-def _integers(values: np.ndarray, fname: str, rows: tuple) -> np.ndarray:
+def _integers(values: np.ndarray, fname: str, rows: tuple, source: str) -> np.ndarray:
     """``values`` as int64, or a :class:`CatalogError` naming the first non-integer."""
     arr = np.asarray(values)
     if arr.dtype.kind in "iu":
@@ -224,7 +224,7 @@ def _integers(values: np.ndarray, fname: str, rows: tuple) -> np.ndarray:
         ok = isinstance(v, int | float) and not isinstance(v, bool) and float(v).is_integer()
         if not ok or abs(float(v)) > 2**53:
             where = rows[k] if k < len(rows) else f"row {k}"
-            raise CatalogError(f"{where}, {fname}: expected an integer, got {v!r}")
+            raise CatalogError(f"{where}, {fname}: expected an integer, got {v!r}", source or None)
     return arr.astype(np.int64)
 
 

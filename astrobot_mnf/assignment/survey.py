@@ -136,6 +136,8 @@ def solve_survey(
     """
     t0 = time.perf_counter()
     model = build_model(problem, req, problem.usable)
+    if model.n_vars == 0:  # nothing reachable and nothing required
+        return SurveySolution([np.zeros(0, np.intp)] * model.k, [], 0.0, "optimal", 0.0)
     classes = sorted({int(p) for p in problem.catalog.priority[model.targets]}, reverse=True)
     held: list = []
     cls: list = []
