@@ -96,8 +96,14 @@ def main(argv=None) -> int:
         out = {"args": vars(args), "wall_s": wall, "python": sys.version.split()[0],
                "machine": platform.machine(), "summary": s}  # fmt: skip
         with open(args.json, "w") as fh:
-            json.dump(out, fh, indent=1, default=lambda v: v.item() if hasattr(v, "item") else str(v))
+            json.dump(
+                out, fh, indent=1, default=lambda v: v.item() if hasattr(v, "item") else str(v)
+            )
     return 0 if not metro and not s["unmet"] and np.isfinite(wall) else 1
+
+
+def _plain(value):
+    return value.item() if hasattr(value, "item") else str(value)
 
 
 if __name__ == "__main__":

@@ -154,11 +154,9 @@ class Catalog:
                 raise CatalogError(f"{fname}: {len(arr)} values for {k} targets")
         if row_name is not None and not rows:
             rows = tuple(row_name(i) for i in range(k))
-        cat = cls(
-            ids, xy, weight, fiber, name, kind, _integers(pri, "priority", rows, source),
-            _integers(vis, "visits", rows, source), None if radec is None else np.asarray(radec, float),
-            source, tuple(rows),
-        )  # fmt: skip
+        pri, vis = _integers(pri, "priority", rows, source), _integers(vis, "visits", rows, source)
+        radec = None if radec is None else np.asarray(radec, float)
+        cat = cls(ids, xy, weight, fiber, name, kind, pri, vis, radec, source, tuple(rows))
         cat.validate()
         return cat
 

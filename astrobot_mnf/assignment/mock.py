@@ -68,3 +68,17 @@ def survey_catalog(
         base.ids, base.xy, base.weight, fiber, f"survey mock n={n} seed={seed}",
         type=kind, priority=priority, visits=visits,
     )  # fmt: skip
+
+
+def on_sky(catalog: Catalog, layout, center, position_angle: float = 0.0) -> Catalog:
+    """``catalog`` as an RA/Dec catalog: its focal-plane points seen from ``center`` (deg).
+
+    The inverse of :func:`~astrobot_mnf.assignment.sky.project_catalog` with the
+    layout's plate scale and distortion.
+    """
+    from dataclasses import replace
+
+    from astrobot_mnf.assignment.sky import deproject
+
+    radec = deproject(catalog.xy, center, position_angle, layout.plate_scale, layout.distortion)
+    return replace(catalog, xy=np.full_like(catalog.xy, np.nan), radec=radec)

@@ -20,6 +20,7 @@ seconds (three exposures of 3,000 targets on sdss-v-wok: no useful incumbent in
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import replace
 
@@ -95,9 +96,11 @@ def solve_exposures(problem: Problem, req: Requirements, time_limit: float) -> S
         t = time.perf_counter()
         obj = model.class_objective(pri)
         bound = _lp_bound(model, obj, lb, ub, held, time_limit)
-        gap = max(0.0, (bound - weight) / max(abs(bound), 1e-12)) if bound == bound else bound
+        if math.isfinite(bound):  # else the LP ran out of time: no bound, gap n/a
+            bound = max(bound, weight)
+        gap = max(0.0, (bound - weight) / max(abs(bound), 1e-12)) if math.isfinite(bound) else bound
         classes.append(
-            {"priority": pri, "weight": weight, "upper_bound": max(bound, weight), "gap": gap,
+            {"priority": pri, "weight": weight, "upper_bound": bound, "gap": gap,
              "status": "optimal" if gap <= 1e-9 else "heuristic",
              "bound": "joint LP relaxation", "wall_s": time.perf_counter() - t, "nodes": 0}
         )  # fmt: skip

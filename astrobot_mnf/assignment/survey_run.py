@@ -30,7 +30,6 @@ from astrobot_mnf.assignment.survey_model import Requirements, requirement_group
 from astrobot_mnf.assignment.survey_multi import class_weights, completed_targets, solve_exposures
 from astrobot_mnf.atomic import write_text_atomic
 
-
 #: The joint K-exposure program is solved exactly up to this many ``x`` variables;
 #: larger fields take :func:`~.survey_multi.solve_exposures` (a sequence and its bound).
 JOINT_LIMIT = 3000

@@ -178,11 +178,10 @@ def _print(layout, s: dict, output: str, req) -> None:
     print(f"layout      {layout.name or '?'}: {s['robots']} robots")
     print(f"catalog     {s['catalog']} targets, {s['reachable']} reachable")
     for c in s["classes"]:
-        gap = "n/a" if c["gap"] is None or not math.isfinite(c["gap"]) else f"{c['gap']:.2%}"
-        bound = c["upper_bound"]
+        gap, bound = _num(c["gap"], ".2%"), _num(c["upper_bound"], ".6g")
         print(
-            f"class {c['priority']:<5} completed weight {c['weight']:g} (bound "
-            f"{'n/a' if bound is None else format(bound, '.6g')}, gap {gap}, {c['status']})"
+            f"class {c['priority']:<5} completed weight {c['weight']:g} "
+            f"(bound {bound}, gap {gap}, {c['status']})"
         )
     print(f"completed   {s['completed']} targets ({s['completed_science']} science)")
     unmet = s["unmet"]
@@ -202,6 +201,11 @@ def _print(layout, s: dict, output: str, req) -> None:
         )
     print(f"wall time   {s['wall_s']:.2f} s")
     print(f"plan        {output}")
+
+
+def _num(value, spec: str) -> str:
+    """``value`` in ``spec``, or ``n/a`` for None or a non-finite value (no bound in time)."""
+    return "n/a" if value is None or not math.isfinite(value) else format(value, spec)
 
 
 def _finite(obj):
