@@ -85,6 +85,34 @@ def test_the_targets_file_and_json_record_each_fiber(wok, tmp_path):
             assert got != "metrology" and (not cat.fiber[k] or got == cat.fiber[k])
 
 
+@pytest.mark.parametrize(
+    "edit, words",
+    [
+        ({"science_fibers": ["sky"]}, "$.science_fibers: 'sky' is not a fiber of any robot"),
+        ({"science_fibers": "boss"}, "$.science_fibers: expected a list of fiber names"),
+        ({"plate_scale": 0}, "$.plate_scale: must be > 0 mm/arcsec"),
+        ({"distortion": [1, "a"]}, "$.distortion[1]: expected a finite number"),
+        ({"robots": ""}, "$.robots[0].region: must be a non-empty string"),
+    ],
+)
+def test_survey_layout_keys_round_trip_and_refuse_bad_values(edit, words):
+    from astrobot_mnf.layout.io import layout_from_dict, layout_to_dict
+
+    lay = _regions(load_layout(bundled_layout_path("sdss-v-wok")))
+    doc = layout_to_dict(dataclasses.replace(lay, distortion=(1e-7,)))
+    back = layout_from_dict(doc)
+    assert back == dataclasses.replace(lay, distortion=(1e-7,))
+    assert set(back.regions) == {"east", "west"} and back.is_science_fiber("boss")
+    assert not back.is_science_fiber("metrology")
+    if "robots" in edit:
+        doc["robots"][0]["region"] = edit["robots"]
+    else:
+        doc.update(edit)
+    with pytest.raises(InputError) as exc:
+        layout_from_dict(doc)
+    assert words in str(exc.value)
+
+
 # -- catalog columns -----------------------------------------------------------------
 @pytest.mark.parametrize(
     "text, words",

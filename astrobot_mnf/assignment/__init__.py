@@ -31,17 +31,25 @@ from astrobot_mnf.assignment.greedy import fill_choice, solve_greedy
 from astrobot_mnf.assignment.ilp import Solution, solve_ilp
 from astrobot_mnf.assignment.output import target_rows, to_targets, write_targets
 from astrobot_mnf.assignment.problem import Problem, build_problem, violations
+from astrobot_mnf.assignment.sky import project_catalog
+from astrobot_mnf.assignment.survey import CalibrationError
+from astrobot_mnf.assignment.survey_model import Requirements
+from astrobot_mnf.assignment.survey_run import SurveyResult, assign_survey
 
 __all__ = [
     "IDLE_REASONS",
     "AssignConfig",
     "AssignResult",
+    "CalibrationError",
     "Candidates",
     "Catalog",
     "CatalogError",
     "Problem",
+    "Requirements",
     "Solution",
+    "SurveyResult",
     "assign_catalog",
+    "assign_survey",
     "build_problem",
     "fill_choice",
     "find_candidates",
@@ -49,6 +57,7 @@ __all__ = [
     "load_catalog",
     "parse_catalog_csv",
     "parse_catalog_json",
+    "project_catalog",
     "random_catalog",
     "save_catalog",
     "solve_exact",

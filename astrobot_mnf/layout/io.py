@@ -195,7 +195,6 @@ def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> R
     offline = merged["offline"]
     if not isinstance(offline, bool):
         raise LayoutError(f"{where('offline')}: expected true or false, got {offline!r}")
-    region = survey_keys.region(merged["region"], where("region"))
     memo = {} if memo is None else memo
 
     def read(key, parse):
@@ -249,7 +248,7 @@ def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> R
             offline=offline,
             offline_angles=off_angles,
             fibers=fibers,
-            region=region,
+            region=merged["region"],
         )
     except LayoutError as exc:
         key = exc.detail.split(":", 1)[0]

@@ -1,8 +1,8 @@
 """The layout keys a survey planner reads: science fibers, regions, plate scale.
 
 ``science_fibers`` (top level, a list of fiber names) says which named fibers
-observe catalog targets; ``region`` (per robot or in ``robot_defaults``) names
-the focal-plane region (spectrograph, petal, sector) of a robot; ``plate_scale``
+observe catalog targets (a robot's ``region`` is a robot key, read with the
+others and validated by :class:`~astrobot_mnf.layout.parts.Robot`); ``plate_scale``
 (mm/arcsec) and ``distortion`` (``[k1, k2, ...]``) turn tangent-plane positions
 of an RA/Dec catalog into focal-plane millimetres. All optional; the format is
 in ``docs/formats.md``.
@@ -37,13 +37,6 @@ def read(doc: dict) -> dict:
         raise LayoutError(f"$.distortion: expected a list of numbers, got {dist!r}")
     out["distortion"] = tuple(_number(v, f"$.distortion[{k}]") for k, v in enumerate(dist))
     return out
-
-
-def region(value: Any, path: str) -> str | None:
-    """A robot's ``region``: a non-empty string or null."""
-    if value is not None and (not isinstance(value, str) or not value.strip()):
-        raise LayoutError(f"{path}: expected a region name (a non-empty string), got {value!r}")
-    return value
 
 
 def write(layout) -> dict:
