@@ -152,8 +152,9 @@ def solve_survey(
             if shortfall > 0 and raise_unmet and not req.best_effort:
                 raise CalibrationError(_unmet_message(model, shortfall, short_of))
             res = _milp(model, obj, lb, ub, held, time_limit)
-        if res.x is None:
-            status = _STATUS.get(res.status, f"status_{res.status}")
+        if res.x is None:  # infeasible, or stopped before any answer
+            status = "time_limit_no_solution" if res.status == 1 else _STATUS.get(res.status, "")
+            status = status or f"status_{res.status}"
             return SurveySolution([np.zeros(0, np.intp)] * model.k, [], shortfall, status,
                                   time.perf_counter() - t0)  # fmt: skip
         weight = float(obj @ res.x)
@@ -232,7 +233,9 @@ def exposure_solver(problem: Problem, req: Requirements, time_limit: float, choi
         fx = [choices[j] if j != e else (fixed if fixed is not None else []) for j in range(k)]
         sol = solve_survey(problem, req, time_limit, fb, fx, raise_unmet=False)
         choice = sol.choices[e]
-        status = "optimal" if sol.status == "optimal" else f"status_{sol.status}"
+        # anything without an answer makes the loop re-solve without the fixed candidates
+        ok = sol.status in ("optimal", "time_limit")
+        status = sol.status if ok else f"status_{sol.status}"
         w = problem.weight_of(choice)
         return Solution(choice, w, w, 0.0, status, time.perf_counter() - t0)
 
