@@ -19,13 +19,11 @@ from astrobot_mnf.assignment.assign import (
     idle_reasons,
 )
 from astrobot_mnf.assignment.candidates import Candidates, find_candidates
-from astrobot_mnf.assignment.catalog import (
-    Catalog,
-    CatalogError,
+from astrobot_mnf.assignment.catalog import Catalog, CatalogError, random_catalog
+from astrobot_mnf.assignment.catalog_io import (
     load_catalog,
     parse_catalog_csv,
     parse_catalog_json,
-    random_catalog,
     save_catalog,
 )
 from astrobot_mnf.assignment.exact import solve_exact
@@ -33,17 +31,25 @@ from astrobot_mnf.assignment.greedy import fill_choice, solve_greedy
 from astrobot_mnf.assignment.ilp import Solution, solve_ilp
 from astrobot_mnf.assignment.output import target_rows, to_targets, write_targets
 from astrobot_mnf.assignment.problem import Problem, build_problem, violations
+from astrobot_mnf.assignment.sky import project_catalog
+from astrobot_mnf.assignment.survey import CalibrationError
+from astrobot_mnf.assignment.survey_model import Requirements
+from astrobot_mnf.assignment.survey_run import SurveyResult, assign_survey
 
 __all__ = [
     "IDLE_REASONS",
     "AssignConfig",
     "AssignResult",
+    "CalibrationError",
     "Candidates",
     "Catalog",
     "CatalogError",
     "Problem",
+    "Requirements",
     "Solution",
+    "SurveyResult",
     "assign_catalog",
+    "assign_survey",
     "build_problem",
     "fill_choice",
     "find_candidates",
@@ -51,6 +57,7 @@ __all__ = [
     "load_catalog",
     "parse_catalog_csv",
     "parse_catalog_json",
+    "project_catalog",
     "random_catalog",
     "save_catalog",
     "solve_exact",
