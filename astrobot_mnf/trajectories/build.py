@@ -11,6 +11,8 @@ used instead. What is reported is always the verification of the knots exported.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from astrobot_mnf.collision import CollisionModel, verify
@@ -60,6 +62,7 @@ def build_trajectories(
         Knots of the online robots and ``report`` (see ``docs/trajectories.md``).
     """
     positive("tolerance_deg", tolerance_deg, strict=False)
+    t0 = time.perf_counter()
     cfg = outcome.config
     if outcome.layout is None or cfg is None:
         raise InputError("trajectories: the outcome needs its layout and config")
@@ -83,6 +86,7 @@ def build_trajectories(
     report = _report(knots, online, rep, tol, tolerance_deg, motion, lb, len(raw) - 1, dt)
     report["shortened"] = bool(shorten_motion and grid is not raw)
     report["shorten"] = info
+    report["export_wall_s"] = time.perf_counter() - t0
     ids = np.asarray(outcome.robot_ids)[online]
     return Trajectories(ids, [k for k, on in zip(knots, online, strict=True) if on], report)
 

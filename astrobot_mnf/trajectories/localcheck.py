@@ -23,6 +23,10 @@ from astrobot_mnf.collision.model import Geometry
 #: Bisection depth for an uncertified interval before the change is rejected.
 MAX_DEPTH = 10
 
+#: Step offsets (from the first changed step) of the chunks :meth:`LocalCheck.ok` checks
+#: in turn.
+CHUNKS = (0, 16, 64, 256, 2**62)
+
 
 class LocalCheck:
     """Clearance checks of robot ``i``'s new motion inside a fixed sampled field.
@@ -111,6 +115,20 @@ class LocalCheck:
         step = changed[:-1] | changed[1:]
         if not step.any():
             return True
+        # chunks in time order, the first ones short: most rejected changes collide
+        # soon after they start, and a rejection needs only its first failing chunk
+        edges = np.flatnonzero(step)
+        first = edges[0]
+        for a, b in zip(CHUNKS[:-1], CHUNKS[1:], strict=True):
+            part = np.zeros_like(step)
+            part[first + a : first + b] = step[first + a : first + b]
+            if part.any() and not self._ok_steps(i, lo, new, part):
+                return False
+        return True
+
+    def _ok_steps(self, i: int, lo: int, new: np.ndarray, step: np.ndarray) -> bool:
+        """The certificate of :meth:`ok` over the steps ``step`` (mask over ``new``)."""
+        traj = self.traj
         s_idx = np.flatnonzero(np.r_[step, False] | np.r_[False, step])
         others = traj[lo + s_idx][:, self.other]  # (S, n_rr, 2)
         n = self.n_cols

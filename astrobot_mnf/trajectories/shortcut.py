@@ -35,6 +35,7 @@ from astrobot_mnf import seeds
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.trajectories.localcheck import LocalCheck
+from astrobot_mnf.trajectories.profiles import place_direct
 from astrobot_mnf.validation import integer, positive
 
 #: Joint moves below this (rad) count as standing still.
@@ -59,14 +60,18 @@ class ShortenConfig:
         Wall-time budget of the search; the best field so far is kept when it runs out.
     seed : int
         Seeds the choice of windows.
+    slack : float
+        A robot finishing within ``(1 + slack)`` times the goal horizon counts as on
+        time: the search spends no effort on it.
     """
 
     tail_every: int = 6
     windows: int = 40
     passes: int = 3
     margin_mm: float = 0.0
-    budget_s: float = 30.0
+    budget_s: float = 3.0
     seed: int = 0
+    slack: float = 0.02
 
     def __post_init__(self):
         integer("tail_every", self.tail_every, 1)
@@ -75,6 +80,7 @@ class ShortenConfig:
         integer("seed", self.seed, 0)
         positive("margin_mm", self.margin_mm, strict=False)
         positive("budget_s", self.budget_s)
+        positive("slack", self.slack, strict=False)
 
 
 @dataclass
@@ -208,7 +214,8 @@ class _Search:
     def run(self) -> None:
         for _ in range(self.cfg.passes):
             f = finish_steps(self.view)
-            late = [i for i in np.argsort(-f, kind="stable") if f[i] > self.goal and self.online[i]]
+            ok = int(np.ceil(self.goal * (1 + self.cfg.slack)))
+            late = [i for i in np.argsort(-f, kind="stable") if f[i] > ok and self.online[i]]
             if not late:
                 return
             for i in late:
@@ -236,11 +243,14 @@ class _Search:
         return np.concatenate([col, pad])
 
     def improve(self, i: int) -> None:
-        """Make late robot ``i`` earlier: its own tails and windows, then its neighbours'."""
-        if self._tails(i) and self._finish(i) <= self.goal:
+        """Make late robot ``i`` earlier: a direct move (:func:`.profiles.place_direct`),
+        else its own tails and windows, then its neighbours'."""
+        if place_direct(self, i) and self.finish(i) <= self.goal:
+            return
+        if self._tails(i) and self.finish(i) <= self.goal:
             return
         self._windows(i)
-        if self._finish(i) <= self.goal:
+        if self.finish(i) <= self.goal:
             return
         # blocked: bring its neighbours to their end sooner (in this view every robot
         # ends folded or parked, so a neighbour that gets there earlier frees room)
@@ -252,13 +262,18 @@ class _Search:
         self._tails(i)
         self._windows(i)
 
-    def _finish(self, i: int) -> int:
+    @staticmethod
+    def finish_of(column: np.ndarray) -> int:
+        """The finish step of one robot column (samples from 1 on)."""
+        return int(finish_steps(column[:, None])[0]) + 1
+
+    def finish(self, i: int) -> int:
         return int(finish_steps(self.view[:, i : i + 1])[0])
 
     def _tails(self, i: int) -> bool:
         """Direct tails of robot ``i``: the smallest change that meets the goal first,
         then the largest gain. True when one was accepted."""
-        f = self._finish(i)
+        f = self.finish(i)
         r = self.view[:, i]
         cands = []
         for a in range(0, f, self.cfg.tail_every):

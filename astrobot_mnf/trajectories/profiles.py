@@ -1,0 +1,163 @@
+"""Direct full-speed moves with a delayed joint, and the search that places them.
+
+In the view of a plan in which every robot starts together (see :mod:`.shortcut`),
+the motion time is set by the robot that finishes last. The fastest a robot can
+go is a *direct* move: each joint straight from its start to its end at full speed.
+A robot that must sweep its alpha arm through its neighbours while its beta arm is
+still out cannot do that, but it can nearly: beta at full speed from the start and
+alpha at full speed after a short delay ``d`` (its arm retracts first), finishing
+after ``max(beta steps, d + alpha steps)`` steps. A neighbour with time to spare gets
+out of its way by folding first (:func:`fold_first`: beta, then alpha, as far as the
+goal horizon allows).
+
+:func:`place_direct` tries, for one late robot, the delays in order of finish time,
+and when none is certified, folds its neighbours first and tries again. Every change
+is certified by :class:`~astrobot_mnf.trajectories.localcheck.LocalCheck` against the
+current field (the same Lipschitz bound as ``verify``), so the field stays
+collision-free change by change; changes that do not make the robot earlier are
+undone.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Delays of the lagging joint are tried every ``DELAY_STRIDE`` samples.
+DELAY_STRIDE = 2
+
+#: The lag scan of :func:`_direct` tries every ``COARSE``-th option before it bisects.
+COARSE = 4
+
+
+def delayed(p0: np.ndarray, p1: np.ndarray, step: float, delay: tuple[int, int]) -> np.ndarray:
+    """Samples (excluding ``p0``, ending exactly at ``p1``) of a direct move.
+
+    Joint ``j`` holds still for ``delay[j]`` samples, then moves ``step`` per sample
+    straight to its end value, so no joint moves more than ``step`` per sample.
+
+    Parameters
+    ----------
+    p0, p1 : ndarray, shape (2,)
+        Start and end angles (rad).
+    step : float
+        Largest joint move per sample (rad).
+    delay : (int, int)
+        Samples each joint waits before it moves.
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        ``n = max_j(delay[j] + ceil(|p1[j] - p0[j]| / step))``, at least 1.
+    """
+    d = p1 - p0
+    steps = np.ceil(np.abs(d) / step - 1e-9).astype(int)
+    lag = np.where(steps > 0, np.asarray(delay, dtype=int), 0)
+    n = max(int((lag + steps).max()), 1)
+    k = np.arange(1, n + 1)[:, None]
+    out = p0 + np.sign(d) * np.minimum(np.clip(k - lag, 0, None) * step, np.abs(d))
+    out[-1] = p1
+    return out
+
+
+def joint_steps(p0: np.ndarray, p1: np.ndarray, step: float) -> np.ndarray:
+    """Samples each joint needs at full speed from ``p0`` to ``p1`` (shape (2,))."""
+    return np.ceil(np.abs(p1 - p0) / step - 1e-9).astype(int)
+
+
+def fold_first(p0: np.ndarray, p1: np.ndarray, step: float, goal: int) -> np.ndarray:
+    """A direct move whose alpha waits for beta as long as it can and still ends by ``goal``."""
+    sa, sb = joint_steps(p0, p1, step)
+    return delayed(p0, p1, step, (int(max(min(sb, goal - sa), 0)), 0))
+
+
+def lag_orders(p0: np.ndarray, p1: np.ndarray, step: float, finish: int) -> list:
+    """Per lagging joint, the delays ``(d_alpha, d_beta)`` whose move ends before ``finish``.
+
+    Either joint may lag (beta first suits a view that ends at the fold, alpha first
+    one that starts there); the lag keeps an arm clear of its neighbours. Each list
+    runs from the shortest lag (the fastest move) to the longest.
+    """
+    sa, sb = (int(s) for s in joint_steps(p0, p1, step))
+    out = []
+    for j in (0, 1):
+        lags = []
+        for lag in range(0, max(finish, 0), DELAY_STRIDE):
+            delay = (lag, 0) if j == 0 else (0, lag)
+            if max(sa + delay[0], sb + delay[1]) < finish:
+                lags.append(delay)
+        if lags:
+            out.append(lags)
+    return out
+
+
+def place_direct(search, i: int) -> bool:
+    """Make late robot ``i`` direct (with the smallest delay certified); True on success.
+
+    ``search`` is the shortcut search (:class:`.shortcut._Search`): its view, step,
+    goal, ``_try`` (certify and accept one robot's new column) and ``out_of_time``.
+    """
+    if _direct(search, i):
+        return True
+    saved = {}
+    for j in search.check.partners(i):
+        j = int(j)
+        if search.out_of_time():
+            break
+        if not search.online[j]:
+            continue
+        r = search.view[:, j]
+        f = search.finish(j)
+        col = _column(search, r[0], fold_first(r[0], r[f], search.step, search.goal), r[f])
+        old = search.view[:, j].copy()
+        if col is not None and not np.array_equal(col, old[1:]) and search._try(j, 1, col):
+            saved[j] = old
+    if saved and _direct(search, i):
+        return True
+    for j, old in saved.items():  # folding the neighbours did not help: put them back
+        search.view[:, j] = old
+    return False
+
+
+def _column(search, p0, move: np.ndarray, p1):
+    """Robot column from sample 1 on: ``move``, then holding ``p1``; None if too long."""
+    K = len(search.view)
+    if len(move) > K - 1:
+        return None
+    return np.concatenate([move, np.repeat(p1[None], K - 1 - len(move), axis=0)])
+
+
+def _direct(search, i: int) -> bool:
+    """The fastest certified delayed move of robot ``i``, by bisection on the lag.
+
+    Lags are scanned every ``COARSE`` options from the shortest; below the first
+    certified one the search bisects, taking certification as monotone there.
+    """
+    r = search.view[:, i]
+    f = search.finish(i)
+    best = None
+    for lags in lag_orders(r[0], r[f], search.step, f):
+        cols = [_column(search, r[0], delayed(r[0], r[f], search.step, d), r[f]) for d in lags]
+        ok = {}
+
+        def good(k, cols=cols, ok=ok):
+            if k not in ok:
+                search.tried += 1
+                ok[k] = cols[k] is not None and search.check.ok(i, 1, cols[k])
+            return ok[k]
+
+        # coarse scan from the shortest lag, then bisect back into the last gap
+        hit = next((k for k in range(0, len(lags), COARSE) if good(k)), None)
+        if hit is None:
+            continue
+        lo, hi = max(hit - COARSE, -1), hit
+        while hi - lo > 1 and not search.out_of_time():
+            mid = (lo + hi) // 2
+            lo, hi = (lo, mid) if good(mid) else (mid, hi)
+        end = search.finish_of(cols[hi])
+        if best is None or end < best[0]:
+            best = (end, cols[hi])
+    if best is None:
+        return False
+    search.view[1:, i] = best[1]
+    search.accepted += 1
+    return True
