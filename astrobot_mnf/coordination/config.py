@@ -58,6 +58,13 @@ class RunConfig:
     step_deg : float
         Largest joint move per step (deg), from 1e-3 to 10 (:data:`STEP_RANGE_DEG`);
         the time step is ``step_deg / speed_deg_s``.
+    speed_alpha_deg_s, speed_beta_deg_s : float or None
+        Hardware speed limit of each joint (deg/s, the range of ``speed_deg_s``);
+        ``None`` is ``speed_deg_s``. The plan is made at ``speed_deg_s``; exported
+        trajectories are timed and checked against these (``docs/trajectories.md``).
+    accel_deg_s2 : float or None
+        Joint acceleration limit of exported trajectories (deg/s^2, > 0); ``None``:
+        none (``run --accel`` overrides it).
     max_steps : int
         Step limit of one descent.
     mnf : MNFParams
@@ -106,6 +113,9 @@ class RunConfig:
     direction: str = "reverse"
     speed_deg_s: float = 30.0
     step_deg: float = 1.0
+    speed_alpha_deg_s: float | None = None
+    speed_beta_deg_s: float | None = None
+    accel_deg_s2: float | None = None
     max_steps: int = 1500
     mnf: MNFParams = field(
         default_factory=lambda: MNFParams(lambda1=1.0, lambda2=1.0, lambda3=0.001, alpha=2.0)
@@ -142,12 +152,17 @@ class RunConfig:
             raise InputError(
                 f"escape_single_joint: must be true or false, got {self.escape_single_joint!r}"
             )
+        for name in ("speed_alpha_deg_s", "speed_beta_deg_s", "accel_deg_s2"):
+            if getattr(self, name) is not None:
+                positive(name, getattr(self, name))
         for name, (lo, hi), unit in (
             ("speed_deg_s", SPEED_RANGE_DEG_S, "deg/s"),
+            ("speed_alpha_deg_s", SPEED_RANGE_DEG_S, "deg/s"),
+            ("speed_beta_deg_s", SPEED_RANGE_DEG_S, "deg/s"),
             ("step_deg", STEP_RANGE_DEG, "deg per step"),
         ):
             value = getattr(self, name)
-            if not lo <= value <= hi:
+            if value is not None and not lo <= value <= hi:
                 raise InputError(f"{name}: must be from {lo:g} to {hi:g} {unit}, got {value!r}")
         for name in ("max_steps", "deadlock_window", "perturb_steps", "max_rounds"):
             integer(name, getattr(self, name), 1)
@@ -163,6 +178,12 @@ class RunConfig:
     def dt(self) -> float:
         """Seconds per step."""
         return self.step_deg / self.speed_deg_s
+
+    @property
+    def joint_speeds_deg_s(self) -> tuple[float, float]:
+        """The hardware speed limits (alpha, beta) of exported trajectories (deg/s)."""
+        a, b = self.speed_alpha_deg_s, self.speed_beta_deg_s
+        return (self.speed_deg_s if a is None else a, self.speed_deg_s if b is None else b)
 
     @property
     def max_step_rad(self) -> float:

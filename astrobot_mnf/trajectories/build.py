@@ -22,7 +22,12 @@ from astrobot_mnf.trajectories.export import Trajectories
 from astrobot_mnf.trajectories.sampling import sample_knots
 from astrobot_mnf.trajectories.shortcut import ShortenConfig, shorten
 from astrobot_mnf.trajectories.simplify import TOLERANCE_DEG, simplify_field
-from astrobot_mnf.trajectories.timing import check_timing, lower_bound_s
+from astrobot_mnf.trajectories.timing import (
+    check_timing,
+    grid_times,
+    joint_limits,
+    lower_bound_s,
+)
 from astrobot_mnf.validation import positive
 
 #: Rounds of tightening the tolerance of colliding robots before giving up.
@@ -53,7 +58,8 @@ def build_trajectories(
         Re-time and shortcut the plan first (:func:`.shortcut.shorten`).
     accel_deg_s2 : float, optional
         Joint acceleration limit: checked with the blend model of :mod:`.timing`,
-        and verification adds the largest blend deviation to the collision buffer.
+        and verification adds the largest blend deviation to the collision buffer;
+        default the config's ``accel_deg_s2``.
     shorten_config : ShortenConfig, optional
 
     Returns
@@ -69,6 +75,9 @@ def build_trajectories(
     if model is None:
         model = collision_model(outcome.layout, cfg.buffer_mm)
     step, dt = np.radians(cfg.step_deg), float(outcome.dt)
+    if accel_deg_s2 is None:
+        accel_deg_s2 = cfg.accel_deg_s2
+    speeds = joint_limits(cfg.joint_speeds_deg_s, model.n_robots)
     raw = np.where(model.online[None, :, None], outcome.paths, model.arrays.parked[None])
     info = {}
     grids = [raw]
@@ -77,13 +86,15 @@ def build_trajectories(
         info = sh.to_dict()
         grids = [sh.paths, raw] if sh.steps_after < sh.steps_before else [raw]
     for grid in grids:  # the shortened field first; the raw plan if it cannot be certified
-        knots, rep, tol = _certified_knots(model, grid, dt, tolerance_deg, accel_deg_s2, cfg)
+        limits = (speeds, cfg)
+        knots, rep, tol = _certified_knots(model, grid, dt, tolerance_deg, accel_deg_s2, limits)
         if rep["verify"].ok:
             break
     online = model.online
-    lb = lower_bound_s(raw[0], raw[-1], cfg.speed_deg_s)
+    lb = lower_bound_s(raw[0], raw[-1], speeds, accel_deg_s2)
     motion = float(knots[0][0][-1, 0]) if knots else 0.0
-    report = _report(knots, online, rep, tol, tolerance_deg, motion, lb, len(raw) - 1, dt)
+    raw_motion = float(grid_times(raw, dt, speeds, cfg.speed_deg_s)[0][-1])
+    report = _report(knots, online, rep, tol, tolerance_deg, motion, lb, raw_motion)
     report["shortened"] = bool(shorten_motion and grid is not raw)
     report["shorten"] = info
     report["export_wall_s"] = time.perf_counter() - t0
@@ -98,15 +109,17 @@ def _knots(times, grid, idx) -> list:
     ]
 
 
-def _certified_knots(model, grid, dt, tolerance_deg, accel, cfg):
+def _certified_knots(model, grid, dt, tolerance_deg, accel, limits):
     """Knots of ``grid`` within the tolerance, tightened where ``verify`` objects."""
-    times = np.arange(len(grid)) * dt
+    speeds, cfg = limits
+    times, keep = grid_times(grid, dt, speeds, cfg.speed_deg_s)
+    grid = grid[keep]
     tol = np.full(model.n_robots, np.radians(tolerance_deg))
     vmodel, extra = model, 0.0
     ids = model.arrays.ids
     for rnd in range(REPAIR_ROUNDS + 2):
         knots = _knots(times, grid, simplify_field(times, grid, tol))
-        timing = check_timing(knots, cfg.speed_deg_s, accel)
+        timing = check_timing(knots, speeds, accel)
         if accel is not None and rnd == 0:
             extra = _blend_buffer(model, timing.max_blend_deviation_deg)
             if extra > 0:
@@ -134,11 +147,10 @@ def _stats(x) -> dict:
     return {"median": float(np.median(x)), "max": int(x.max())} if x.size else {}
 
 
-def _report(knots, online, rep, tol, tolerance_deg, motion, lb, raw_steps, dt) -> dict:
+def _report(knots, online, rep, tol, tolerance_deg, motion, lb, raw_motion) -> dict:
     v, timing = rep["verify"], rep["timing"]
     per_joint = [len(k) for robot, on in zip(knots, online, strict=True) if on for k in robot]
     per_robot = [sum(len(k) for k in robot) for robot, on in zip(knots, online, strict=True) if on]
-    raw_motion = raw_steps * dt
     return {
         "robots": int(online.sum()),
         "tolerance_deg": float(tolerance_deg),

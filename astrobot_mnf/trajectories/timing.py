@@ -22,6 +22,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from astrobot_mnf.errors import InputError
 from astrobot_mnf.validation import positive
 
 #: Relative slack of the speed check (float rounding of times and angles).
@@ -39,24 +40,89 @@ class TimingReport:
     accel_limit_deg_s2: float | None = None
     blends_fit: bool = True
     max_blend_deviation_deg: float = 0.0
+    max_speed_fraction: float = 0.0
 
     def to_dict(self) -> dict:
         """JSON-ready dictionary."""
         return asdict(self)
 
 
-def lower_bound_s(start, goal, speed_deg_s: float) -> float:
-    """Largest joint travel of any robot divided by the joint speed (s).
+def lower_bound_s(start, goal, speed_deg_s, accel_deg_s2: float | None = None) -> float:
+    """The shortest motion time any trajectory can have: the slowest robot joint's (s).
+
+    Each joint needs at least its travel at full speed (with an acceleration limit:
+    the trapezoid, or the triangle of a short move, from rest to rest).
 
     Parameters
     ----------
     start, goal : array_like, shape (N, 2)
         Joint angles (rad) at the start (the fold) and the end.
-    speed_deg_s : float
+    speed_deg_s : float or array_like, shape (N, 2)
+        Joint speed limit(s), one for all or per robot and joint.
+    accel_deg_s2 : float, optional
+        Joint acceleration limit.
     """
-    positive("speed_deg_s", speed_deg_s)
+    v = joint_limits(speed_deg_s, np.shape(start)[0])
     travel = np.degrees(np.abs(np.asarray(goal, float) - np.asarray(start, float)))
-    return float(travel.max(initial=0.0)) / speed_deg_s
+    t = travel / v
+    if accel_deg_s2 is not None:
+        positive("accel_deg_s2", accel_deg_s2)
+        a = float(accel_deg_s2)
+        t = np.where(travel >= v * v / a, t + v / a, 2 * np.sqrt(travel / a))
+    return float(t.max(initial=0.0))
+
+
+def joint_limits(speed_deg_s, n: int) -> np.ndarray:
+    """Speed limits as an (n, 2) array (deg/s), every one checked finite and > 0."""
+    v = np.asarray(speed_deg_s, dtype=float)
+    if v.ndim == 0:
+        positive("speed_deg_s", float(v))
+    elif not (np.isfinite(v).all() and (v > 0).all()):
+        raise InputError("speed_deg_s: every joint speed must be a finite number > 0")
+    try:
+        return np.broadcast_to(v, (n, 2))
+    except ValueError:
+        raise InputError(f"speed_deg_s: expected one speed or ({n}, 2), got {v.shape}") from None
+
+
+def grid_times(
+    grid: np.ndarray, dt: float, speed_deg_s, plan_speed_deg_s: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Times of a sampled field on one common clock, every joint within its limit.
+
+    A plan moves every joint at most one step per ``dt``, so ``k * dt`` is its time
+    when the hardware limits are the plan's speed. Otherwise each sample takes the
+    time its slowest joint needs at its own limit (``max |d angle| / speed`` over
+    all robots and joints): every robot keeps its path and the robots keep their
+    relative timing, so what was collision-free stays collision-free. Samples in
+    which nothing moves are dropped.
+
+    Parameters
+    ----------
+    grid : ndarray, shape (K, N, 2)
+        Angles (rad).
+    dt : float
+        Seconds per step of the plan.
+    speed_deg_s : float or array_like, shape (N, 2)
+        Hardware joint speed limits.
+    plan_speed_deg_s : float
+        The speed the plan was made at (one step per ``dt``): limits all equal to it
+        give ``k * dt``, every sample kept.
+
+    Returns
+    -------
+    times : ndarray, shape (M,)
+    keep : ndarray of int, shape (M,)
+        The samples of ``grid`` those times belong to.
+    """
+    limits = joint_limits(speed_deg_s, grid.shape[1])
+    step = np.abs(np.diff(grid, axis=0)).max(initial=0.0)
+    if len(grid) < 2 or step == 0 or (limits == plan_speed_deg_s).all():
+        return np.arange(len(grid)) * dt, np.arange(len(grid))
+    v = np.radians(limits)
+    need = (np.abs(np.diff(grid, axis=0)) / v).max(axis=(1, 2))  # (K-1,)
+    keep = np.r_[0, np.flatnonzero(need > 0) + 1]
+    return np.r_[0.0, np.cumsum(need[keep[1:] - 1])], keep
 
 
 def _velocities(k: np.ndarray) -> np.ndarray:
@@ -77,28 +143,30 @@ def blend_deviation(k: np.ndarray, accel: float) -> tuple[float, bool]:
     return float((dv**2).max(initial=0.0) / (8 * accel)), fit
 
 
-def check_timing(knots, speed_deg_s: float, accel_deg_s2: float | None = None) -> TimingReport:
+def check_timing(knots, speed_deg_s, accel_deg_s2: float | None = None) -> TimingReport:
     """Check every joint's points against the timing model (module docstring).
 
     Parameters
     ----------
     knots : sequence of [alpha, beta] per robot
         Arrays (n, 2) of ``(time_s, angle_rad)``.
-    speed_deg_s : float
-        Joint speed limit.
+    speed_deg_s : float or array_like, shape (N, 2)
+        Joint speed limit, one for all or per robot (of ``knots``) and joint.
     accel_deg_s2 : float, optional
         Joint acceleration limit; None checks speeds only.
 
     Returns
     -------
     TimingReport
+        ``speed_limit_deg_s`` is the largest limit; ``max_speed_fraction`` the largest
+        speed of any joint as a fraction of its own limit (at most 1 when ``ok``).
     """
-    positive("speed_deg_s", speed_deg_s)
+    limits = joint_limits(speed_deg_s, len(knots))
     if accel_deg_s2 is not None:
         positive("accel_deg_s2", accel_deg_s2)
-    mono, vmax, fit, dev = True, 0.0, True, 0.0
-    for robot in knots:
-        for k in robot:
+    mono, vmax, frac, fit, dev = True, 0.0, 0.0, True, 0.0
+    for robot, lim in zip(knots, limits, strict=True):
+        for k, limit in zip(robot, lim, strict=True):
             k = np.asarray(k, dtype=float)
             if len(k) < 2:
                 continue
@@ -106,11 +174,11 @@ def check_timing(knots, speed_deg_s: float, accel_deg_s2: float | None = None) -
             if not (dtk > 0).all():
                 mono = False
                 continue
-            vmax = max(vmax, float(np.degrees(np.abs(np.diff(k[:, 1])) / dtk).max()))
+            v = float(np.degrees(np.abs(np.diff(k[:, 1])) / dtk).max())
+            vmax, frac = max(vmax, v), max(frac, v / limit)
             if accel_deg_s2 is not None:
                 d, f = blend_deviation(k, np.radians(accel_deg_s2))
                 dev, fit = max(dev, d), fit and f
-    ok = mono and vmax <= speed_deg_s * (1 + SPEED_RTOL) and fit
-    return TimingReport(
-        ok, mono, vmax, float(speed_deg_s), accel_deg_s2, fit, float(np.degrees(dev))
-    )
+    ok = mono and frac <= 1 + SPEED_RTOL and fit
+    top = float(limits.max(initial=0.0))
+    return TimingReport(ok, mono, vmax, top, accel_deg_s2, fit, float(np.degrees(dev)), float(frac))

@@ -1,0 +1,156 @@
+"""Faster executed motion: delayed direct moves, hardware speed limits, the common clock,
+and the verification of exported motion (which must be able to fail)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+import astrobot_mnf as am
+from astrobot_mnf.collision import verify
+from astrobot_mnf.collision.pairs import robots_in_collision
+from astrobot_mnf.coordination import RunConfig
+from astrobot_mnf.errors import InputError
+from astrobot_mnf.trajectories import (
+    build_trajectories,
+    check_timing,
+    lower_bound_s,
+    sample_knots,
+    shorten,
+)
+from astrobot_mnf.trajectories.profiles import delayed, fold_first, lag_orders
+from astrobot_mnf.trajectories.timing import grid_times
+from tests.conftest import run_cli
+
+STEP = np.radians(1.0)
+
+
+@pytest.mark.parametrize("delay", [(0, 0), (5, 0), (0, 7), (40, 3)])
+def test_delayed_moves_reach_the_end_at_full_speed(delay):
+    p0, p1 = np.radians([10.0, 20.0]), np.radians([-17.5, 150.0])
+    move = delayed(p0, p1, STEP, delay)
+    path = np.vstack([p0, move])
+    assert np.array_equal(move[-1], p1)
+    assert np.abs(np.diff(path, axis=0)).max() <= STEP + 1e-12
+    steps = np.ceil(np.abs(p1 - p0) / STEP - 1e-9).astype(int)
+    assert len(move) == max(steps[0] + delay[0], steps[1] + delay[1])
+    # the lagging joint holds still for its delay, then never stops until it arrives
+    for j in (0, 1):
+        moving = np.abs(np.diff(path[:, j])) > 0
+        assert not moving[: delay[j]].any() and moving[delay[j] : delay[j] + steps[j]].all()
+
+
+def test_fold_first_and_lag_orders():
+    p0, p1 = np.radians([100.0, 30.0]), np.radians([0.0, 180.0])
+    f = fold_first(p0, p1, STEP, goal=200)
+    # alpha (100 steps) waits for beta (150 steps) as far as 200 steps allow: 100
+    assert len(f) == 200 and np.array_equal(f[99, 0], p0[0]) and f[100, 0] != p0[0]
+    orders = lag_orders(p0, p1, STEP, finish=160)
+    assert orders and all(o for o in orders)
+    for lags in orders:  # every option ends before the finish, fastest first
+        ends = [len(delayed(p0, p1, STEP, d)) for d in lags]
+        assert max(ends) < 160 and ends == sorted(ends)
+
+
+def test_shorten_makes_a_crawling_robot_direct():
+    """A lone robot that crawls at half speed (others folded) becomes a direct move."""
+    layout = am.load_layout("demo-19")
+    model = am.collision_model(layout)
+    fold = model.arrays.parked.copy()
+    K = 301
+    paths = np.repeat(fold[None], K, axis=0)
+    paths[:, 0, 0] = fold[0, 0] + np.linspace(0, np.radians(150.0), K)  # 0.5 deg per step
+    s = shorten(model, paths, STEP, 1 / 30)
+    assert s.steps_before == 300 and s.steps_after == s.goal_steps == 150
+    assert verify(model, s.paths).ok
+
+
+def test_grid_times_common_clock():
+    grid = np.zeros((5, 2, 2))
+    grid[1:, 0, 0] = np.radians([1.0, 2.0, 2.0, 2.0])  # nothing moves in the last step
+    grid[1:, 1, 1] = np.radians([1.0, 1.5, 2.0, 2.0])
+    t, keep = grid_times(grid, 1 / 30, 30.0, 30.0)  # the plan's own speed: k * dt
+    assert np.allclose(t, np.arange(5) / 30) and keep.tolist() == [0, 1, 2, 3, 4]
+    t, keep = grid_times(grid, 1 / 30, [[30.0, 15.0], [30.0, 15.0]], 30.0)
+    # step 1: beta 1 deg at 15 deg/s; step 2: alpha 1 deg at 30; step 3: beta 0.5 at 15
+    assert np.allclose(t, [0, 1 / 15, 1 / 15 + 1 / 30, 1 / 15 + 1 / 30 + 1 / 30])
+    assert keep.tolist() == [0, 1, 2, 3]
+    t, keep = grid_times(grid, 1 / 30, 60.0, 30.0)  # faster hardware: half the time
+    assert np.allclose(t, [0, 1 / 60, 2 / 60, 2.5 / 60])
+    with pytest.raises(InputError, match="speed_deg_s"):
+        grid_times(grid, 1 / 30, [[30.0, 0.0], [30.0, 15.0]], 30.0)
+
+
+def test_lower_bound_per_joint_and_with_accel():
+    start, goal = np.zeros((2, 2)), np.radians([[90.0, 10.0], [30.0, 120.0]])
+    assert lower_bound_s(start, goal, 30.0) == pytest.approx(4.0)
+    assert lower_bound_s(start, goal, [[30.0, 60.0], [30.0, 60.0]]) == pytest.approx(3.0)
+    # trapezoid: 90 deg at 30 deg/s with 300 deg/s^2 takes 90/30 + 30/300 s
+    assert lower_bound_s(start, goal[:1], 30.0, 300.0) == pytest.approx(3.1)
+    # triangle: 10 deg with 10 deg/s^2 never reaches 30 deg/s: 2 sqrt(10 / 10) s
+    assert lower_bound_s(start[:1], np.radians([[10.0, 0.0]]), 30.0, 10.0) == pytest.approx(2.0)
+
+
+def test_check_timing_per_joint_limits_can_fail():
+    k = np.array([[0.0, 0.0], [1.0, np.radians(20.0)]])  # 20 deg/s
+    assert check_timing([[k, k]], [[30.0, 30.0]]).ok
+    rep = check_timing([[k, k]], [[30.0, 10.0]])
+    assert not rep.ok and rep.max_speed_fraction == pytest.approx(2.0)
+
+
+@pytest.fixture(scope="module")
+def demo_plan():
+    layout = am.load_layout("demo-19")
+    return layout, am.plan(layout, am.random_targets(layout, seed=4))
+
+
+def test_export_honours_joint_speeds(demo_plan):
+    layout, res = demo_plan
+    base = build_trajectories(res)
+    slow = res.config.with_values({"speed_beta_deg_s": 15.0})
+    r = build_trajectories(dataclasses.replace(res, config=slow)).report
+    assert r["verified"] and r["timing"]["ok"] and r["timing"]["max_speed_fraction"] <= 1 + 1e-9
+    assert r["motion_time_s"] > base.report["motion_time_s"]
+    assert r["lower_bound_s"] >= base.report["lower_bound_s"] and r["export_wall_s"] > 0
+    assert base.report["ratio"] <= base.report["raw_ratio"] + 1e-12
+
+
+def test_verification_of_exported_motion_fails_when_tampered(demo_plan):
+    layout, res = demo_plan
+    model = am.collision_model(layout)
+    tr = build_trajectories(res)
+    knots = [list(k) for k in tr.knots]
+    _, traj = sample_knots(knots)
+    assert verify(model, traj).ok
+    # robot 0 stretched out into a neighbour's place for the whole motion
+    q = traj[0].copy()
+    pose = next(
+        (a, b)
+        for a in np.linspace(0, 2 * np.pi, 36, endpoint=False)
+        for b in (0.0, 0.3)
+        if robots_in_collision(model, np.vstack([[a, b], q[1:]]))[0]
+    )
+    t_end = knots[0][0][-1, 0]
+    knots[0] = [np.array([[0.0, pose[j]], [t_end, pose[j]]]) for j in (0, 1)]
+    _, bad = sample_knots(knots)
+    assert not verify(model, bad).ok
+
+
+@pytest.mark.parametrize(
+    "setting", ["speed_alpha_deg_s=0", "speed_beta_deg_s=-3", "accel_deg_s2=nan"]
+)
+def test_bad_speed_settings_one_line_exit_2(setting):
+    proc = run_cli("demo-19", "--set", setting)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and setting.split("=")[0] in proc.stderr
+
+
+def test_config_speed_settings():
+    cfg = RunConfig().with_values({"speed_alpha_deg_s": 20.0, "accel_deg_s2": 500.0})
+    assert cfg.joint_speeds_deg_s == (20.0, 30.0) and cfg.accel_deg_s2 == 500.0
+    assert RunConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
+    with pytest.raises(InputError, match="speed_alpha_deg_s"):
+        RunConfig(speed_alpha_deg_s=1e9)
