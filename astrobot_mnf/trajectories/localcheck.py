@@ -46,7 +46,11 @@ class LocalCheck:
         self.reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)  # (N, 2)
         self.has_bd = model.field_radius is not None
         self.n_checks = 0
+        #: robots whose pair with the checked robot failed the last rejected check
+        #: (its first contact; empty when an obstacle or the boundary failed it)
+        self.blockers: list[int] = []
         self._robot = -1
+        self._cache: tuple | None = None
 
     def _select(self, i: int) -> None:
         """The pairs of robot ``i``: columns rr (partner, i first?), then rf, then bd."""
@@ -65,27 +69,57 @@ class LocalCheck:
         self._select(i)
         return self.other.copy()
 
-    def _eval(self, i: int, cols: np.ndarray, ai: np.ndarray, ao: np.ndarray) -> np.ndarray:
+    def _field(self, c: np.ndarray, rows: np.ndarray) -> Geometry:
+        """Geometry of the rr partners ``c`` (column indices) at samples ``rows`` of the
+        field, from a cache of every partner at every sample; the columns of partners
+        whose motion has changed since are recomputed."""
+        cols = self.traj[:, self.other]  # (K, n_rr, 2)
+        if self._cache is None or self._cache[0] != self._robot:
+            stale = np.arange(len(self.other))
+            K, n = cols.shape[:2]
+            self._cache = (
+                self._robot,
+                np.full_like(cols, np.nan),
+                np.empty((K, n, 2, 2, 2)),
+                np.empty((K, n, 2)),
+                np.empty((K, n, 2)),
+            )
+        else:
+            stale = np.flatnonzero((cols != self._cache[1]).any(axis=(0, 2)))
+        _, ang, seg, base, elbow = self._cache
+        for k in stale.tolist():  # only partners that moved since the last check
+            g = self.model.geometry(np.full(len(cols), self.other[k]), cols[:, k])
+            ang[:, k], seg[:, k], base[:, k], elbow[:, k] = cols[:, k], g.seg, g.base, g.elbow
+        return Geometry(seg[rows, c], base[rows, c], elbow[rows, c])
+
+    def _eval(self, i, cols, ai, ao, rows=None, inv=None) -> np.ndarray:
         """Clearances of entries ``cols`` (M,) with robot ``i`` at ``ai`` (M, 2) and the
-        rr partner at ``ao`` (M, 2) (ignored for obstacle and boundary columns)."""
+        rr partner at ``ao`` (M, 2) (ignored for obstacle and boundary columns).
+
+        With ``rows`` (M,), the partners stand at those samples of the field (``ao`` is
+        not read); with ``inv`` (M,), ``ai`` holds distinct rows and entry ``e`` has
+        robot ``i`` at ``ai[inv[e]]`` (one sample serves all the robot's columns).
+        """
         m, n_rr, n_rf = self.model, len(self.rr), len(self.rf)
         self.n_checks += 1
         out = np.empty(len(cols))
+        own = m.geometry(np.full(len(ai), i), ai)
+        if inv is not None:
+            own = _take(own, inv)
         sel = cols < n_rr
         if sel.any():
             c = cols[sel]
-            gi = m.geometry(np.full(len(c), i), ai[sel])
-            go = m.geometry(self.other[c], ao[sel])
+            gi = _take(own, sel)
+            go = m.geometry(self.other[c], ao[sel]) if rows is None else self._field(c, rows[sel])
             f = self.first[c]
             out[sel] = m.rr_eval(self.rr[c], _pick(f, gi, go), _pick(f, go, gi), False)[0]
         sel = (cols >= n_rr) & (cols < n_rr + n_rf)
         if sel.any():
-            g = m.geometry(np.full(int(sel.sum()), i), ai[sel])
-            out[sel] = m.rf_eval(self.rf[cols[sel] - n_rr], g, False)[0]
+            out[sel] = m.rf_eval(self.rf[cols[sel] - n_rr], _take(own, sel), False)[0]
         sel = cols >= n_rr + n_rf
         if sel.any():
             idx = np.full(int(sel.sum()), i)
-            out[sel] = m.boundary_eval(idx, m.geometry(idx, ai[sel]), False)[0]
+            out[sel] = m.boundary_eval(idx, _take(own, sel), False)[0]
         return out
 
     def ok(self, i: int, start: int, column: np.ndarray) -> bool:
@@ -139,9 +173,11 @@ class LocalCheck:
             if len(self.rr)
             else (np.zeros((len(cols), 2)))
         )
-        c = self._eval(i, cols, new[s_idx][rep], ao).reshape(len(s_idx), n)
+        rows = lo + s_idx[rep]
+        c = self._eval(i, cols, new[s_idx], ao, rows, rep).reshape(len(s_idx), n)
         if (c < self.margin).any():
-            return False
+            row = int(np.argmax((c < self.margin).any(axis=1)))  # the first contact
+            return self._blocked(np.flatnonzero(c[row] < self.margin))
         # per-step motion bound of every column: robot i's part plus the rr partner's
         pos = np.full(len(new), -1)
         pos[s_idx] = np.arange(len(s_idx))
@@ -170,7 +206,7 @@ class LocalCheck:
             ao = (o0[ar, kk] + sm[:, None] * (o1[ar, kk] - o0[ar, kk])) if n_rr else ai
             cm = self._eval(i, cols, ai, ao)
             if (cm < self.margin).any():
-                return False
+                return self._blocked(cols[cm < self.margin])
             b = b / 2
             # left piece [s0, sm], right piece [sm, s1]; keep the uncertified ones
             left = e0 + cm - b <= 2 * self.margin
@@ -183,7 +219,17 @@ class LocalCheck:
             b = np.r_[b[left], b[right]]
             n0, n1, o0, o1, cols, kk = (x[pick] for x in (n0, n1, o0, o1, cols, kk))
             ar = np.arange(len(cols))
+        return self._blocked(cols)
+
+    def _blocked(self, cols: np.ndarray) -> bool:
+        """Record the robots of the failing columns (:attr:`blockers`); False."""
+        rr = np.unique(cols[cols < len(self.rr)])
+        self.blockers = self.other[rr].tolist()
         return False
+
+
+def _take(g: Geometry, sel: np.ndarray) -> Geometry:
+    return Geometry(g.seg[sel], g.base[sel], g.elbow[sel])
 
 
 def _pick(mask: np.ndarray, a: Geometry, b: Geometry) -> Geometry:

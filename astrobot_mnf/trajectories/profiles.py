@@ -20,10 +20,15 @@ undone.
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 
 #: Delays of the lagging joint are tried every ``DELAY_STRIDE`` samples.
 DELAY_STRIDE = 2
+
+#: Neighbours moved out of the way of one late robot before it gives up.
+BLOCKER_ROUNDS = 4
 
 #: The lag scan of :func:`_direct` tries every ``COARSE``-th option before it bisects.
 COARSE = 4
@@ -93,28 +98,45 @@ def lag_orders(p0: np.ndarray, p1: np.ndarray, step: float, finish: int) -> list
 def place_direct(search, i: int) -> bool:
     """Make late robot ``i`` direct (with the smallest delay certified); True on success.
 
+    When no delay is certified, the neighbour that blocked most of the tries
+    (:attr:`.localcheck.LocalCheck.blockers`) folds first, or else moves directly, if
+    that is certified, and robot ``i`` tries again (up to :data:`BLOCKER_ROUNDS`
+    neighbours). Neighbours moved for nothing are put back.
+
     ``search`` is the shortcut search (:class:`.shortcut._Search`): its view, step,
-    goal, ``_try`` (certify and accept one robot's new column) and ``out_of_time``.
+    goal, check, counters and ``out_of_time``.
     """
-    if _direct(search, i):
-        return True
-    saved = {}
-    for j in search.check.partners(i):
-        j = int(j)
-        if search.out_of_time():
+    saved: dict[int, np.ndarray] = {}
+    for _ in range(BLOCKER_ROUNDS + 1):
+        blockers = _direct(search, i)
+        if blockers is None:
+            return True
+        moved = False
+        for j, _count in blockers.most_common():
+            if j in saved or not search.online[j] or search.out_of_time():
+                continue
+            old = search.view[:, j].copy()
+            if _move_aside(search, j):
+                saved[j], moved = old, True
+                break
+        if not moved:
             break
-        if not search.online[j]:
-            continue
-        r = search.view[:, j]
-        f = search.finish(j)
-        col = _column(search, r[0], fold_first(r[0], r[f], search.step, search.goal), r[f])
-        old = search.view[:, j].copy()
-        if col is not None and not np.array_equal(col, old[1:]) and search._try(j, 1, col):
-            saved[j] = old
-    if saved and _direct(search, i):
-        return True
-    for j, old in saved.items():  # folding the neighbours did not help: put them back
+    for j, old in saved.items():  # moving the neighbours did not help: put them back
         search.view[:, j] = old
+    return False
+
+
+def _move_aside(search, j: int) -> bool:
+    """Neighbour ``j`` folds first, or else moves directly, if certified."""
+    r = search.view[:, j]
+    f = search.finish(j)
+    for move in (
+        fold_first(r[0], r[f], search.step, search.goal),
+        delayed(r[0], r[f], search.step, (0, 0)),
+    ):
+        col = _column(search, r[0], move, r[f])
+        if col is not None and not np.array_equal(col, r[1:]) and search._try(j, 1, col):
+            return True
     return False
 
 
@@ -126,8 +148,9 @@ def _column(search, p0, move: np.ndarray, p1):
     return np.concatenate([move, np.repeat(p1[None], K - 1 - len(move), axis=0)])
 
 
-def _direct(search, i: int) -> bool:
-    """The fastest certified delayed move of robot ``i``, by bisection on the lag.
+def _direct(search, i: int) -> Counter | None:
+    """The fastest certified delayed move of robot ``i``; None when one was accepted,
+    else how often each neighbour blocked the tries.
 
     Lags are scanned every ``COARSE`` options from the shortest; below the first
     certified one the search bisects, taking certification as monotone there.
@@ -135,14 +158,17 @@ def _direct(search, i: int) -> bool:
     r = search.view[:, i]
     f = search.finish(i)
     best = None
+    blockers: Counter = Counter()
     for lags in lag_orders(r[0], r[f], search.step, f):
         cols = [_column(search, r[0], delayed(r[0], r[f], search.step, d), r[f]) for d in lags]
-        ok = {}
+        ok: dict[int, bool] = {}
 
         def good(k, cols=cols, ok=ok):
             if k not in ok:
                 search.tried += 1
                 ok[k] = cols[k] is not None and search.check.ok(i, 1, cols[k])
+                if not ok[k]:
+                    blockers.update(search.check.blockers)
             return ok[k]
 
         # coarse scan from the shortest lag, then bisect back into the last gap
@@ -157,7 +183,7 @@ def _direct(search, i: int) -> bool:
         if best is None or end < best[0]:
             best = (end, cols[hi])
     if best is None:
-        return False
+        return blockers
     search.view[1:, i] = best[1]
     search.accepted += 1
-    return True
+    return None

@@ -56,8 +56,12 @@ class ShortenConfig:
         Passes over the late robots (a pass stops early when all are on time).
     margin_mm : float
         Clearance every accepted change keeps from every neighbour (mm).
+    max_tries : int
+        Budget of the search in candidate moves checked (deterministic: the same
+        field gets the same result on any machine); the best field so far is kept.
     budget_s : float
-        Wall-time budget of the search; the best field so far is kept when it runs out.
+        Wall-time limit of the search, a safety net for huge fields (the result then
+        depends on the machine's speed).
     seed : int
         Seeds the choice of windows.
     slack : float
@@ -69,7 +73,8 @@ class ShortenConfig:
     windows: int = 40
     passes: int = 3
     margin_mm: float = 0.0
-    budget_s: float = 3.0
+    max_tries: int = 400
+    budget_s: float = 20.0
     seed: int = 0
     slack: float = 0.02
 
@@ -78,6 +83,7 @@ class ShortenConfig:
         integer("windows", self.windows, 0)
         integer("passes", self.passes, 1)
         integer("seed", self.seed, 0)
+        integer("max_tries", self.max_tries, 0)
         positive("margin_mm", self.margin_mm, strict=False)
         positive("budget_s", self.budget_s)
         positive("slack", self.slack, strict=False)
@@ -209,9 +215,13 @@ class _Search:
         self.tried = self.accepted = 0
 
     def out_of_time(self) -> bool:
+        """The search's budget is spent (tries, or the wall-time safety net)."""
+        if self.tried >= self.cfg.max_tries:
+            return True
         return time.perf_counter() - self.t0 > self.cfg.budget_s
 
     def run(self) -> None:
+        """Passes over the late robots, latest first, until the budget is spent."""
         for _ in range(self.cfg.passes):
             f = finish_steps(self.view)
             ok = int(np.ceil(self.goal * (1 + self.cfg.slack)))
@@ -221,7 +231,10 @@ class _Search:
             for i in late:
                 if self.out_of_time():
                     return
+                before = self.finish(int(i))
                 self.improve(int(i))
+                if self.finish(int(i)) >= before and before >= f.max():
+                    return  # the last robot stays last: no other change shortens the motion
 
     def _try(self, i: int, start: int, column: np.ndarray) -> bool:
         self.tried += 1
