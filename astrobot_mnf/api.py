@@ -123,6 +123,7 @@ def plan(
     targets: Targets | None = None,
     config: RunConfig | None = None,
     start_targets: Targets | None = None,
+    trajectories: bool = False,
 ) -> FieldOutcome:
     """Plan collision-free moves from the fold onto ``targets`` and verify them.
 
@@ -137,12 +138,16 @@ def plan(
         field seed, as on the command line.
     start_targets : Targets, optional
         Field to field: start on these targets instead of the fold (A -> fold -> B).
+    trajectories : bool
+        Also export the executed motion (``run --trajectories``): ``result.executed``
+        (``astrobot_mnf.trajectories.Trajectories``: points, and the report with motion
+        time, lower bound and verification), while ``result.paths`` is the raw plan.
 
     Returns
     -------
     FieldOutcome
         ``result.completeness``, ``result.summary()``; :func:`save` and :func:`plot`
-        write its result file and figure.
+        write its result file and figure (the executed motion, when exported).
     """
     from astrobot_mnf.coordination import RunConfig, plan_field, plan_transition
     from astrobot_mnf.targets import assign_targets
@@ -156,8 +161,14 @@ def plan(
         targets = random_targets(layout, config.seed, buffer_mm=config.buffer_mm)
     goal = assign_targets(model, targets)
     if start_targets is not None:
-        return plan_transition(model, assign_targets(model, start_targets), goal, config)
-    return plan_field(model, goal, config)
+        result = plan_transition(model, assign_targets(model, start_targets), goal, config)
+    else:
+        result = plan_field(model, goal, config)
+    if trajectories:
+        from astrobot_mnf.trajectories import build_trajectories
+
+        result.executed = build_trajectories(result, model)
+    return result
 
 
 def save(result: FieldOutcome, path: str | Path, command: str = "") -> None:
@@ -175,7 +186,11 @@ def save(result: FieldOutcome, path: str | Path, command: str = "") -> None:
     from astrobot_mnf.coordination import RunConfig
     from astrobot_mnf.store.result_file import write_result
 
-    write_result(path, result.planned_layout(), result.config or RunConfig(), result, command)
+    traj = result.executed
+    if traj is not None and not traj.report.get("verified", False):
+        traj = None  # a trajectory that fails verification is never written
+    layout, config = result.planned_layout(), result.config or RunConfig()
+    write_result(path, layout, config, result, command, traj)
 
 
 def load_result(path: str | Path) -> FieldOutcome:
@@ -209,6 +224,9 @@ def load_result(path: str | Path) -> FieldOutcome:
 def plot(result: FieldOutcome, path: str | Path, title: str = "") -> None:
     """Draw layout, targets, fiber paths and failed robots to an image (PNG, SVG, PDF).
 
+    The paths drawn are the executed motion when ``result.executed`` holds it, else
+    the plan.
+
     Parameters
     ----------
     result : FieldOutcome
@@ -218,9 +236,10 @@ def plot(result: FieldOutcome, path: str | Path, title: str = "") -> None:
     title : str
         Figure title.
     """
+    from astrobot_mnf.trajectories import executed_outcome
     from astrobot_mnf.viz.field import field_figure
 
-    field_figure(result.planned_layout(), result, path, title)
+    field_figure(result.planned_layout(), executed_outcome(result, result.executed), path, title)
 
 
 def verify(

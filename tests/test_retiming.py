@@ -17,6 +17,8 @@ from astrobot_mnf.errors import InputError
 from astrobot_mnf.trajectories import (
     build_trajectories,
     check_timing,
+    executed_outcome,
+    executed_paths,
     lower_bound_s,
     sample_knots,
     shorten,
@@ -154,3 +156,37 @@ def test_config_speed_settings():
     assert RunConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
     with pytest.raises(InputError, match="speed_alpha_deg_s"):
         RunConfig(speed_alpha_deg_s=1e9)
+
+
+def test_plan_gives_the_plan_and_the_executed_motion(tmp_path):
+    layout = am.load_layout("demo-19")
+    res = am.plan(layout, am.random_targets(layout, seed=4), trajectories=True)
+    tr = res.executed
+    assert tr is not None and tr.report["verified"] and len(tr.robot_ids) == 19
+    times, paths = executed_paths(res, tr)
+    assert times[0] == 0 and times[-1] == pytest.approx(tr.report["motion_time_s"])
+    assert np.allclose(paths[0], res.paths[0]) and np.allclose(paths[-1], res.paths[-1])
+    assert verify(am.collision_model(layout), paths).ok  # a resampling of verified motion
+    shown = executed_outcome(res, tr)
+    assert shown.motion_time_s == pytest.approx(tr.report["motion_time_s"])
+    assert shown.motion_time_s <= res.motion_time_s + 1e-9
+    am.save(res, tmp_path / "r.h5")
+    back = am.load_result(tmp_path / "r.h5")
+    assert back.executed is not None and back.executed.report == json.loads(json.dumps(tr.report))
+    assert np.allclose(back.paths, res.paths, atol=1e-6)  # ``paths`` stays the raw plan
+    import h5py
+
+    with h5py.File(tmp_path / "r.h5") as f:
+        motion = json.loads(f.attrs["motion_json"])
+    assert "raw plan" in motion["paths"] and "executed" in motion["trajectories"]
+    am.plot(res, tmp_path / "r.png")
+    assert (tmp_path / "r.png").stat().st_size > 0
+
+
+def test_cli_plots_the_executed_motion(tmp_path):
+    t, png = tmp_path / "t.json", tmp_path / "p.png"
+    proc = run_cli("demo-19", "--seed", "4", "--trajectories", t, "--plot", png, "--json")
+    assert proc.returncode == 0, proc.stderr
+    r = json.loads(proc.stdout)["trajectories"]
+    assert r["written"] and r["export_wall_s"] > 0 and png.stat().st_size > 0
+    assert r["ratio"] <= r["raw_ratio"] + 1e-12 and r["points_per_joint"]["median"] <= 10

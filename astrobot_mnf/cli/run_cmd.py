@@ -11,6 +11,7 @@ from astrobot_mnf.cli.outputs import add_force_option
 from astrobot_mnf.cli.trajectory_options import (
     add_trajectory_options,
     check_trajectory_options,
+    executed,
     export_trajectories,
     print_trajectory_report,
     refusal,
@@ -139,6 +140,7 @@ def _run_field(args: argparse.Namespace) -> int:
         result = plan_field(model, assignment, config)
     traj = export_trajectories(args, result, model)
     refused = refusal(args, traj)
+    shown = executed(result, traj)  # figures show what the hardware executes
     if args.out:
         from astrobot_mnf.store.result_file import write_result
 
@@ -154,12 +156,12 @@ def _run_field(args: argparse.Namespace) -> int:
         from astrobot_mnf.viz.field import field_figure
 
         progress.stage("drawing %s", args.plot)
-        guarded_write(args.plot, lambda: field_figure(layout, result, args.plot))
+        guarded_write(args.plot, lambda: field_figure(layout, shown, args.plot))
     if args.animate:
         from astrobot_mnf.viz.animate import animate
 
         progress.stage("animating %s", args.animate)
-        guarded_write(args.animate, lambda: animate(layout, result, args.animate))
+        guarded_write(args.animate, lambda: animate(layout, shown, args.animate))
     progress.end_stages()
     summary = result.summary()
     if traj is not None:

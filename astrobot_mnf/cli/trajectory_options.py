@@ -79,6 +79,15 @@ def export_trajectories(args, result, model):
     return traj
 
 
+def executed(result, traj):
+    """The outcome the figures draw: the executed motion when trajectories were written."""
+    if traj is None or not traj.report["written"]:
+        return result
+    from astrobot_mnf.trajectories import executed_outcome
+
+    return executed_outcome(result, traj)
+
+
 def refusal(args, traj) -> str | None:
     """The one-line message for trajectories that failed verification (None if they did not)."""
     if traj is None or traj.report["written"]:

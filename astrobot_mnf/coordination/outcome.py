@@ -120,6 +120,10 @@ class FieldOutcome:
         The layout planned on (astrobot fields), used by :meth:`save` and :meth:`plot`.
     config : RunConfig or None
         The configuration planned with.
+    executed : Trajectories or None
+        The executed motion, when it was exported (``api.plan(...,
+        trajectories=True)``, a result file with a ``trajectories`` group): per-joint
+        points verified as executed; ``paths`` stays the raw plan.
     """
 
     robot_ids: np.ndarray
@@ -141,6 +145,7 @@ class FieldOutcome:
     clock: np.ndarray | None = None
     layout: object = field(default=None, repr=False, compare=False)
     config: object = field(default=None, repr=False, compare=False)
+    executed: object = field(default=None, repr=False, compare=False)
 
     @property
     def steps(self) -> int:

@@ -26,6 +26,13 @@ FORMAT = "astrobot-mnf-result"
 VERSION = 2
 
 
+#: What each motion in a result file is (the file attribute ``motion_json``).
+MOTION = {
+    "paths": "raw plan: the planner's dense path, one sample per dt_s",
+    "trajectories": "executed motion: the exported per-joint points, verified as executed",
+}
+
+
 def write_result(
     path: str | Path, layout: Layout, config, result, command: str = "", trajectories=None
 ) -> None:
@@ -64,6 +71,7 @@ def write_result(
             a["summary_json"] = json.dumps(summary)
             a["verification_json"] = json.dumps(result.verification)
             a["dt_s"] = result.dt
+            a["motion_json"] = json.dumps(MOTION)
             arrays = result.arrays()
             xy = kin.fiber(layout.arrays, result.target_angles)
             arrays["target_xy"] = np.where(result.has_target[:, None], xy, np.nan)
@@ -98,7 +106,8 @@ def read_outcome(path: str | Path):
     configuration come back as written. Files store angles in degrees and ``paths`` as
     float32, so ``paths`` and ``target_angles`` equal the planned radians to float32
     precision (about 1e-7 rad), not bit for bit. The potentials and the clock are not
-    stored (``None``); exported trajectories stay in the file (``trajectories`` group).
+    stored (``None``); the exported trajectories (the ``trajectories`` group) come back
+    as ``executed``, ``paths`` being the raw plan.
 
     Parameters
     ----------
@@ -141,4 +150,13 @@ def read_outcome(path: str | Path):
         rejected=summary.get("rejected_targets", []),
         layout=layout_from_dict(d["layout"]) if "layout" in d else None,
         config=RunConfig.from_dict(d["config"]) if "config" in d else None,
+        executed=_executed(path),
     )
+
+
+def _executed(path: str | Path):
+    """The file's executed motion (its ``trajectories`` group), None without one."""
+    from astrobot_mnf.trajectories import read_trajectories
+
+    with h5py.File(path, "r") as f:
+        return read_trajectories(f["trajectories"]) if "trajectories" in f else None
