@@ -53,7 +53,8 @@ class ShortenConfig:
     windows : int
         Random window shortcuts tried per robot and pass.
     passes : int
-        Passes over the late robots (a pass stops early when all are on time).
+        Passes over the late robots with every repair, after one pass of direct moves
+        only (a pass stops early when all are on time).
     margin_mm : float
         Clearance every accepted change keeps from every neighbour (mm).
     max_tries : int
@@ -221,8 +222,10 @@ class _Search:
         return time.perf_counter() - self.t0 > self.cfg.budget_s
 
     def run(self) -> None:
-        """Passes over the late robots, latest first, until the budget is spent."""
-        for _ in range(self.cfg.passes):
+        """Passes over the late robots, latest first, until the budget is spent: the
+        first pass tries direct moves only (cheap, and they pay most), the others every
+        repair."""
+        for p in range(self.cfg.passes + 1):
             f = finish_steps(self.view)
             ok = int(np.ceil(self.goal * (1 + self.cfg.slack)))
             late = [i for i in np.argsort(-f, kind="stable") if f[i] > ok and self.online[i]]
@@ -232,6 +235,9 @@ class _Search:
                 if self.out_of_time():
                     return
                 before = self.finish(int(i))
+                if p == 0:
+                    place_direct(self, int(i))
+                    continue
                 self.improve(int(i))
                 if self.finish(int(i)) >= before and before >= f.max():
                     return  # the last robot stays last: no other change shortens the motion
