@@ -20,7 +20,7 @@ from astrobot_mnf.collision.cache import collision_model
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.trajectories.export import Trajectories
 from astrobot_mnf.trajectories.sampling import sample_knots
-from astrobot_mnf.trajectories.shortcut import ShortenConfig, shorten
+from astrobot_mnf.trajectories.shortcut import ShortenConfig, parked_field, shorten
 from astrobot_mnf.trajectories.simplify import TOLERANCE_DEG, simplify_field
 from astrobot_mnf.trajectories.timing import (
     check_timing,
@@ -78,7 +78,7 @@ def build_trajectories(
     if accel_deg_s2 is None:
         accel_deg_s2 = cfg.accel_deg_s2
     speeds = joint_limits(cfg.joint_speeds_deg_s, model.n_robots)
-    raw = np.where(model.online[None, :, None], outcome.paths, model.arrays.parked[None])
+    raw = parked_field(model, outcome.paths)
     info = {}
     grids = [raw]
     if shorten_motion:
@@ -113,7 +113,8 @@ def _certified_knots(model, grid, dt, tolerance_deg, accel, limits):
     """Knots of ``grid`` within the tolerance, tightened where ``verify`` objects."""
     speeds, cfg = limits
     times, keep = grid_times(grid, dt, speeds, cfg.speed_deg_s)
-    grid = grid[keep]
+    if len(keep) < len(grid):  # a copy only where samples were dropped (large fields)
+        grid = grid[keep]
     tol = np.full(model.n_robots, np.radians(tolerance_deg))
     vmodel, extra = model, 0.0
     ids = model.arrays.ids

@@ -110,6 +110,15 @@ class Shortened:
         return {**{k: int(getattr(self, k)) for k in keys}, "wall_s": float(self.wall_s)}
 
 
+def parked_field(model: CollisionModel, paths) -> np.ndarray:
+    """``paths`` (float) with offline robots at their parked angles; no copy when every
+    robot is online (a 5000-robot field is 30 MB per copy)."""
+    p = np.asarray(paths, dtype=float)
+    if model.online.all():
+        return p
+    return np.where(model.online[None, :, None], p, model.arrays.parked[None])
+
+
 def straight(p0: np.ndarray, p1: np.ndarray, step: float, independent: bool) -> np.ndarray:
     """Samples (excluding ``p0``, ending exactly at ``p1``) of a full-speed move.
 
@@ -129,23 +138,30 @@ def straight(p0: np.ndarray, p1: np.ndarray, step: float, independent: bool) -> 
     return out
 
 
+def _moving(traj: np.ndarray) -> np.ndarray:
+    """(K-1, N): whether each robot moves in each step (one temporary of the field's size)."""
+    d = np.diff(traj, axis=0)
+    np.abs(d, out=d)
+    return (d > STILL).any(axis=2)
+
+
 def finish_steps(traj: np.ndarray) -> np.ndarray:
     """Per robot, the first sample after which it no longer moves."""
-    moving = (np.abs(np.diff(traj, axis=0)) > STILL).any(axis=2)  # (K-1, N)
+    moving = _moving(traj)  # (K-1, N)
     last = len(moving) - 1 - np.argmax(moving[::-1], axis=0)
     return np.where(moving.any(axis=0), last + 1, 0)
 
 
 def _view(traj: np.ndarray) -> tuple[np.ndarray, bool]:
     """The time direction in which robots start together; common waits dropped."""
-    moving = (np.abs(np.diff(traj, axis=0)) > STILL).any(axis=2)
+    moving = _moving(traj)
     if not moving.any():
         return traj[:1].copy(), False
     lead = np.argmax(moving, axis=0)[moving.any(axis=0)]
     trail = (len(moving) - 1 - np.argmax(moving[::-1], axis=0))[moving.any(axis=0)]
     flip = lead.sum() > (len(moving) - 1 - trail).sum()
     view = traj[::-1] if flip else traj
-    keep = np.r_[True, (np.abs(np.diff(view, axis=0)) > STILL).any(axis=(1, 2))]
+    keep = np.r_[True, _moving(view).any(axis=1)]
     return np.ascontiguousarray(view[keep], dtype=float), bool(flip)
 
 
@@ -183,7 +199,7 @@ def shorten(
     if np.abs(np.diff(p, axis=0)).max(initial=0.0) > step_rad * (1 + 1e-9):
         raise InputError("paths: a joint moves more than step_rad in one step")
     t0 = time.perf_counter()
-    p = np.where(model.online[None, :, None], p, model.arrays.parked[None])
+    p = parked_field(model, p)
     view, flip = _view(p)
     travel = np.abs(view[-1] - view[0]).max(axis=1)
     goal = int(np.ceil(travel.max(initial=0.0) / step_rad - 1e-9))
