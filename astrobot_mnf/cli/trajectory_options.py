@@ -115,5 +115,6 @@ def print_trajectory_report(traj) -> None:
     )
     print(
         f"             motion {r['motion_time_s']:.2f} s = {r['ratio']:.3f}x the lower bound "
-        f"{r['lower_bound_s']:.2f} s (plan {r['raw_ratio']:.3f}x)"
+        f"{r['lower_bound_s']:.2f} s (plan {r['raw_ratio']:.3f}x), "
+        f"exported in {r['export_wall_s']:.1f} s"
     )
