@@ -79,6 +79,15 @@ def export_trajectories(args, result, model):
     return traj
 
 
+def executed(result, traj):
+    """The outcome the figures draw: the executed motion when trajectories were written."""
+    if traj is None or not traj.report["written"]:
+        return result
+    from astrobot_mnf.trajectories import executed_outcome
+
+    return executed_outcome(result, traj)
+
+
 def refusal(args, traj) -> str | None:
     """The one-line message for trajectories that failed verification (None if they did not)."""
     if traj is None or traj.report["written"]:
@@ -106,5 +115,6 @@ def print_trajectory_report(traj) -> None:
     )
     print(
         f"             motion {r['motion_time_s']:.2f} s = {r['ratio']:.3f}x the lower bound "
-        f"{r['lower_bound_s']:.2f} s (plan {r['raw_ratio']:.3f}x)"
+        f"{r['lower_bound_s']:.2f} s (plan {r['raw_ratio']:.3f}x), "
+        f"exported in {r['export_wall_s']:.1f} s"
     )

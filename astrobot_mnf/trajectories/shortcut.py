@@ -35,6 +35,7 @@ from astrobot_mnf import seeds
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.trajectories.localcheck import LocalCheck
+from astrobot_mnf.trajectories.profiles import place_direct
 from astrobot_mnf.validation import integer, positive
 
 #: Joint moves below this (rad) count as standing still.
@@ -52,29 +53,41 @@ class ShortenConfig:
     windows : int
         Random window shortcuts tried per robot and pass.
     passes : int
-        Passes over the late robots (a pass stops early when all are on time).
+        Passes over the late robots with every repair, after one pass of direct moves
+        only (a pass stops early when all are on time).
     margin_mm : float
         Clearance every accepted change keeps from every neighbour (mm).
+    max_tries : int
+        Budget of the search in candidate moves checked (deterministic: the same
+        field gets the same result on any machine); the best field so far is kept.
     budget_s : float
-        Wall-time budget of the search; the best field so far is kept when it runs out.
+        Wall-time limit of the search, a safety net for huge fields (the result then
+        depends on the machine's speed).
     seed : int
         Seeds the choice of windows.
+    slack : float
+        A robot finishing within ``(1 + slack)`` times the goal horizon counts as on
+        time: the search spends no effort on it.
     """
 
     tail_every: int = 6
     windows: int = 40
     passes: int = 3
     margin_mm: float = 0.0
-    budget_s: float = 30.0
+    max_tries: int = 400
+    budget_s: float = 20.0
     seed: int = 0
+    slack: float = 0.02
 
     def __post_init__(self):
         integer("tail_every", self.tail_every, 1)
         integer("windows", self.windows, 0)
         integer("passes", self.passes, 1)
         integer("seed", self.seed, 0)
+        integer("max_tries", self.max_tries, 0)
         positive("margin_mm", self.margin_mm, strict=False)
         positive("budget_s", self.budget_s)
+        positive("slack", self.slack, strict=False)
 
 
 @dataclass
@@ -97,6 +110,15 @@ class Shortened:
         return {**{k: int(getattr(self, k)) for k in keys}, "wall_s": float(self.wall_s)}
 
 
+def parked_field(model: CollisionModel, paths) -> np.ndarray:
+    """``paths`` (float) with offline robots at their parked angles; no copy when every
+    robot is online (a 5000-robot field is 30 MB per copy)."""
+    p = np.asarray(paths, dtype=float)
+    if model.online.all():
+        return p
+    return np.where(model.online[None, :, None], p, model.arrays.parked[None])
+
+
 def straight(p0: np.ndarray, p1: np.ndarray, step: float, independent: bool) -> np.ndarray:
     """Samples (excluding ``p0``, ending exactly at ``p1``) of a full-speed move.
 
@@ -116,23 +138,30 @@ def straight(p0: np.ndarray, p1: np.ndarray, step: float, independent: bool) -> 
     return out
 
 
+def _moving(traj: np.ndarray) -> np.ndarray:
+    """(K-1, N): whether each robot moves in each step (one temporary of the field's size)."""
+    d = np.diff(traj, axis=0)
+    np.abs(d, out=d)
+    return (d > STILL).any(axis=2)
+
+
 def finish_steps(traj: np.ndarray) -> np.ndarray:
     """Per robot, the first sample after which it no longer moves."""
-    moving = (np.abs(np.diff(traj, axis=0)) > STILL).any(axis=2)  # (K-1, N)
+    moving = _moving(traj)  # (K-1, N)
     last = len(moving) - 1 - np.argmax(moving[::-1], axis=0)
     return np.where(moving.any(axis=0), last + 1, 0)
 
 
 def _view(traj: np.ndarray) -> tuple[np.ndarray, bool]:
     """The time direction in which robots start together; common waits dropped."""
-    moving = (np.abs(np.diff(traj, axis=0)) > STILL).any(axis=2)
+    moving = _moving(traj)
     if not moving.any():
         return traj[:1].copy(), False
     lead = np.argmax(moving, axis=0)[moving.any(axis=0)]
     trail = (len(moving) - 1 - np.argmax(moving[::-1], axis=0))[moving.any(axis=0)]
     flip = lead.sum() > (len(moving) - 1 - trail).sum()
     view = traj[::-1] if flip else traj
-    keep = np.r_[True, (np.abs(np.diff(view, axis=0)) > STILL).any(axis=(1, 2))]
+    keep = np.r_[True, _moving(view).any(axis=1)]
     return np.ascontiguousarray(view[keep], dtype=float), bool(flip)
 
 
@@ -170,7 +199,7 @@ def shorten(
     if np.abs(np.diff(p, axis=0)).max(initial=0.0) > step_rad * (1 + 1e-9):
         raise InputError("paths: a joint moves more than step_rad in one step")
     t0 = time.perf_counter()
-    p = np.where(model.online[None, :, None], p, model.arrays.parked[None])
+    p = parked_field(model, p)
     view, flip = _view(p)
     travel = np.abs(view[-1] - view[0]).max(axis=1)
     goal = int(np.ceil(travel.max(initial=0.0) / step_rad - 1e-9))
@@ -203,18 +232,31 @@ class _Search:
         self.tried = self.accepted = 0
 
     def out_of_time(self) -> bool:
+        """The search's budget is spent (tries, or the wall-time safety net)."""
+        if self.tried >= self.cfg.max_tries:
+            return True
         return time.perf_counter() - self.t0 > self.cfg.budget_s
 
     def run(self) -> None:
-        for _ in range(self.cfg.passes):
+        """Passes over the late robots, latest first, until the budget is spent: the
+        first pass tries direct moves only (cheap, and they pay most), the others every
+        repair."""
+        for p in range(self.cfg.passes + 1):
             f = finish_steps(self.view)
-            late = [i for i in np.argsort(-f, kind="stable") if f[i] > self.goal and self.online[i]]
+            ok = int(np.ceil(self.goal * (1 + self.cfg.slack)))
+            late = [i for i in np.argsort(-f, kind="stable") if f[i] > ok and self.online[i]]
             if not late:
                 return
             for i in late:
                 if self.out_of_time():
                     return
+                before = self.finish(int(i))
+                if p == 0:
+                    place_direct(self, int(i))
+                    continue
                 self.improve(int(i))
+                if self.finish(int(i)) >= before and before >= f.max():
+                    return  # the last robot stays last: no other change shortens the motion
 
     def _try(self, i: int, start: int, column: np.ndarray) -> bool:
         self.tried += 1
@@ -236,11 +278,14 @@ class _Search:
         return np.concatenate([col, pad])
 
     def improve(self, i: int) -> None:
-        """Make late robot ``i`` earlier: its own tails and windows, then its neighbours'."""
-        if self._tails(i) and self._finish(i) <= self.goal:
+        """Make late robot ``i`` earlier: a direct move (:func:`.profiles.place_direct`),
+        else its own tails and windows, then its neighbours'."""
+        if place_direct(self, i) and self.finish(i) <= self.goal:
+            return
+        if self._tails(i) and self.finish(i) <= self.goal:
             return
         self._windows(i)
-        if self._finish(i) <= self.goal:
+        if self.finish(i) <= self.goal:
             return
         # blocked: bring its neighbours to their end sooner (in this view every robot
         # ends folded or parked, so a neighbour that gets there earlier frees room)
@@ -252,13 +297,18 @@ class _Search:
         self._tails(i)
         self._windows(i)
 
-    def _finish(self, i: int) -> int:
+    @staticmethod
+    def finish_of(column: np.ndarray) -> int:
+        """The finish step of one robot column (samples from 1 on)."""
+        return int(finish_steps(column[:, None])[0]) + 1
+
+    def finish(self, i: int) -> int:
         return int(finish_steps(self.view[:, i : i + 1])[0])
 
     def _tails(self, i: int) -> bool:
         """Direct tails of robot ``i``: the smallest change that meets the goal first,
         then the largest gain. True when one was accepted."""
-        f = self._finish(i)
+        f = self.finish(i)
         r = self.view[:, i]
         cands = []
         for a in range(0, f, self.cfg.tail_every):
