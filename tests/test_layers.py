@@ -24,7 +24,7 @@ LAYERS = [
         "version kernels",
     ),
     ("compiled elementary functions", "numerics_compiled"),
-    ("layout model", "layout.model layout.parts layout.obstacles layout.io"),
+    ("layout model", "layout.model layout.parts layout.obstacles layout.regions layout.io"),
     ("kinematics", "kinematics"),
     ("collision", "collision"),
     (

@@ -2,7 +2,8 @@
 
 A k-d tree over the catalog answers, for every online robot and fiber, which
 targets lie within the outer patrol radius; inverse kinematics (both elbow
-branches) then keeps the ones the joint limits allow. The work is linear in the
+branches) then keeps the ones the joint limits allow and that lie outside the robot's
+forbidden joint regions. The work is linear in the
 catalog size: each target is examined by the few robots whose patrol discs hold
 it.
 """
@@ -130,6 +131,10 @@ def find_candidates(model, catalog: Catalog, fibers: FiberSet | None = None) -> 
     offsets = fibers.offsets[fib, rob]
     ang, reach, fits = kin.inverse_branches(arr, catalog.xy[tgt], offsets, robots=rob)
     ok = reach[:, None] & fits
+    regions = model.layout.joint_regions
+    if len(regions):  # never a configuration inside a forbidden joint region
+        for b in range(ang.shape[1]):
+            ok[:, b] &= ~regions.inside_rows(rob, ang[:, b])
     # the second branch duplicates the first at the annulus edges (beta' = 0 or pi)
     same = np.all(np.abs(ang[:, 0] - ang[:, 1]) < SAME_BRANCH_RAD, axis=1)
     ok[:, 1] &= ~(same & ok[:, 0])

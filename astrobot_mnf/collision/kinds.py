@@ -11,6 +11,11 @@ Code that walks over collisions -- verification, start and target checks, the ma
 :mod:`~astrobot_mnf.collision.pairs` -- reads :data:`PAIR_KINDS` (or :func:`kinds_of`) for
 each kind's rows, robots, clearances and the name of what a robot met, instead of naming
 the three kinds itself.
+
+A fourth kind of violation is no pair: a robot entering one of its own forbidden joint
+regions (:data:`JOINT_REGION`, :mod:`astrobot_mnf.layout.regions`), decided in joint
+space without a clearance in mm; verification and the target checks report it by that
+name.
 """
 
 from __future__ import annotations
@@ -71,6 +76,8 @@ RF = PairKind("robot-obstacle", "rf", "obstacle")
 BD = PairKind("boundary", "boundary", "boundary")
 #: Every pair kind, in the order clearances and reports list them.
 PAIR_KINDS = (RR, RF, BD)
+#: The name of a robot inside one of its forbidden joint regions (not a pair kind).
+JOINT_REGION = "joint-region"
 
 
 def kinds_of(model: CollisionModel, boundary: bool = True) -> tuple[PairKind, ...]:

@@ -30,7 +30,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from astrobot_mnf.collision.kinds import PAIR_KINDS, RF, RR, PairKind, kinds_of
+from astrobot_mnf.collision.kinds import JOINT_REGION, PAIR_KINDS, RF, RR, PairKind, kinds_of
 from astrobot_mnf.collision.model import CollisionModel
 from astrobot_mnf.collision.pairs import pair_clearances
 from astrobot_mnf.errors import InputError
@@ -44,10 +44,12 @@ class Collision(NamedTuple):
     """First collision of one pair."""
 
     step: int  #: sample index at or just before the contact
-    kind: str  #: 'robot-robot', 'robot-obstacle' or 'boundary'
+    kind: str  #: 'robot-robot', 'robot-obstacle', 'boundary' or 'joint-region'
     robot: int  #: robot id
-    other: int | None  #: other robot id, obstacle id, or None for the boundary
-    clearance: float  #: clearance (mm) where the collision was detected (< 0 or contact)
+    #: other robot id, obstacle id, None for the boundary, the region's number for a region
+    other: int | None
+    #: clearance (mm) where the collision was detected (< 0 or contact); 0 for a region
+    clearance: float
     time: float  #: fractional step of the detection (``step <= time < step + 1``)
 
 
@@ -186,6 +188,7 @@ def verify(
             )
     min_c = min(min_c, checker.min_seen)
     collisions = [_collision(model, k, p, hit) for k, p, hit in collisions]
+    collisions += _region_entries(model, traj)
     collisions.sort(key=lambda c: (c.time, c.kind, c.robot))
     return VerifyReport(
         ok=not collisions,
@@ -196,6 +199,36 @@ def verify(
         n_steps=T,
         n_pairs=sum(len(k.ri) for k in kinds),
     )
+
+
+def _region_entries(model: CollisionModel, traj: np.ndarray) -> list[Collision]:
+    """The first entry of every robot into each of its forbidden joint regions.
+
+    Exact for the linear joint interpolation between samples (segment clipping,
+    :meth:`~astrobot_mnf.layout.regions.RegionTable.entry`); a region has no clearance.
+    """
+    tb = model.layout.joint_regions
+    if not len(tb):
+        return []
+    found: dict[int, float] = {}
+    chunk = max(1, 2**18 // len(tb.planes))
+    for t0 in range(0, max(len(traj) - 1, 1), chunk):
+        block = np.where(
+            model.online[None, :, None], traj[t0 : t0 + chunk + 1], model.arrays.parked[None]
+        )
+        if len(block) == 1:
+            hit = np.where(tb.inside(block[0]), 0.0, np.inf)[None]
+        else:
+            hit = tb.entry(block[:-1], block[1:])  # (steps, regions)
+        for r in np.flatnonzero(np.isfinite(hit).any(axis=0)).tolist():
+            if r not in found:
+                s = int(np.argmax(np.isfinite(hit[:, r])))
+                found[r] = t0 + s + float(hit[s, r])
+    ids = model.arrays.ids
+    return [
+        Collision(int(t), JOINT_REGION, int(ids[tb.robot[r]]), int(tb.number[r]), 0.0, t)
+        for r, t in found.items()
+    ]
 
 
 def _min(arrays) -> float:

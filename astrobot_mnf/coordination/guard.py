@@ -17,6 +17,9 @@ beta-only and an alpha-only move, short single-joint moves, moves of 2^-6 down t
 back together; if both end up standing still, the lower index tries again alone. A
 pair closer than the margin keeps a quarter of its own clearance as margin. Only pairs
 whose robots changed their candidate move are evaluated again.
+
+Robots with forbidden joint regions have their proposed move shortened first
+(``joint_regions.RegionLimit.clip``) so that no fallback of it enters a region.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import numpy as np
 from astrobot_mnf import kernels
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.collision.pairs import ClearanceCache, pair_clearances
+from astrobot_mnf.coordination.joint_regions import RegionLimit
 from astrobot_mnf.coordination.nearpairs import near_pairs
 
 #: Clearance (mm) the guard keeps at and between samples.
@@ -103,6 +107,7 @@ class MotionGuard:
         self.margin = float(margin)
         self.reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)
         self.has_bd = model.field_radius is not None
+        self.regions = RegionLimit.of(model)  # None: no robot has a forbidden region
 
     def __call__(
         self, q_old: np.ndarray, q_prop: np.ndarray, moving: np.ndarray
@@ -125,6 +130,8 @@ class MotionGuard:
         level : ndarray of int, shape (N,)
             Index into :data:`FALLBACKS` of the move each robot made (``STAY``: none).
         """
+        if self.regions is not None:
+            q_prop = self.regions.clip(q_old, q_prop, moving)
         if self._compiled_step is not None:  # the same result in one call (guard_compiled.py)
             return self._compiled_step(
                 self.model, q_old, q_prop, moving, self.reach, self.clearances, self.margin,

@@ -20,6 +20,7 @@ from astrobot_mnf.collision.pairs import ClearanceCache
 from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.coordination.direction import propose
 from astrobot_mnf.coordination.guard import FALLBACKS, MotionGuard
+from astrobot_mnf.coordination.joint_regions import RegionLimit
 from astrobot_mnf.coordination.outcome import Failure, FieldOutcome
 from astrobot_mnf.coordination.planner import Problem, check_agents
 from astrobot_mnf.potentials import DNF, MNF, Association
@@ -85,6 +86,7 @@ def descend(
     gradient = potential_gradient(potential, scene)
     cache = ClearanceCache(model)
     guard = MotionGuard(model, cache)
+    regions = RegionLimit.of(model)  # None: no robot has a forbidden joint region
     step_max = config.max_step_rad
     precond = np.array([1.0, config.beta_weight])
     step_move = _step_move()
@@ -107,6 +109,8 @@ def descend(
             q, gradient(q, measured), precond, scene.lower, scene.upper, goals,
             step_max, moving, esc.left > 0, esc.dir,
         )  # fmt: skip
+        if regions is not None:  # go around the forbidden regions instead of stopping
+            prop = regions.slide(q, prop, goals, step_max, moving, scene.lower, scene.upper)
         q, level = guard(q, prop, moving)
         fallbacks += np.bincount(level[moving], minlength=len(FALLBACKS))
         e = q - goals

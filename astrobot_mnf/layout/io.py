@@ -17,6 +17,7 @@ from astrobot_mnf.errors import InputError, LayoutError
 from astrobot_mnf.layout.model import Capsule, Layout, Robot
 from astrobot_mnf.layout.obstacles import obstacle_from_json
 from astrobot_mnf.layout.parts import MAX_COORD_MM, MAX_LENGTH_MM
+from astrobot_mnf.layout.regions import regions_from_json, regions_to_json
 from astrobot_mnf.validation import parse_json, read_text
 
 FORMAT = "astrobot-mnf-layout"
@@ -54,6 +55,7 @@ _ROBOT_KEYS = {
     "offline",
     "offline_angles",
     "fibers",
+    "forbidden",
 }
 _DEFAULT_KEYS = _ROBOT_KEYS - {"id", "hole", "x", "y"}
 _REQUIRED_ROBOT = (
@@ -75,6 +77,7 @@ _OPTIONAL_DEFAULTS: dict[str, Any] = {
     "offline": False,
     "offline_angles": None,
     "fibers": None,
+    "forbidden": None,
 }
 
 
@@ -223,6 +226,7 @@ def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> R
     if alpha_cap is not None:
         alpha_cap = read("alpha_collision", _capsule)
     fibers = read("fibers", _fibers)
+    forbidden = read("forbidden", regions_from_json)
     try:
         return Robot(
             id=rid,
@@ -240,6 +244,7 @@ def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> R
             offline=offline,
             offline_angles=off_angles,
             fibers=fibers,
+            forbidden=forbidden,
         )
     except LayoutError as exc:
         key = exc.detail.split(":", 1)[0]
@@ -338,6 +343,8 @@ def _robot_dict(r: Robot) -> dict:
         offline_angles=[_deg(v) for v in r.offline_angles] if r.offline_angles else None,
         fibers={name: [fx, fy] for name, fx, fy in r.fibers} if r.fibers else None,
     )
+    if r.forbidden:  # absent means none: only the robots with regions carry the key
+        d["forbidden"] = regions_to_json(r.forbidden)
     return d
 
 

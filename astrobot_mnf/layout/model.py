@@ -31,9 +31,18 @@ from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import LayoutError
 from astrobot_mnf.layout.obstacles import CapsuleTable, Obstacle
 from astrobot_mnf.layout.parts import TWO_PI, Capsule, Robot, _finite  # noqa: F401
+from astrobot_mnf.layout.regions import JointRegion, RegionTable
 from astrobot_mnf.spatial import close_pairs, nearest_distance
 
-__all__ = ["Capsule", "Layout", "Obstacle", "Robot", "RobotArrays", "min_base_distance"]
+__all__ = [
+    "Capsule",
+    "JointRegion",
+    "Layout",
+    "Obstacle",
+    "Robot",
+    "RobotArrays",
+    "min_base_distance",
+]
 
 
 @dataclass(frozen=True)
@@ -198,6 +207,11 @@ class Layout:
     def obstacle_capsules(self) -> CapsuleTable:
         """Every obstacle capsule as arrays (computed once)."""
         return CapsuleTable.of(self.obstacles)
+
+    @cached_property
+    def joint_regions(self) -> RegionTable:
+        """Every robot's forbidden joint regions as arrays (computed once; may be empty)."""
+        return RegionTable.of([r.forbidden for r in self.robots])
 
     @property
     def obstacle_kinds(self) -> dict[str, int]:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from astrobot_mnf.errors import LayoutError
+from astrobot_mnf.layout.regions import JointRegion
 
 TWO_PI = 2.0 * math.pi
 #: Largest robot or obstacle coordinate (mm) from the focal-plane centre: 100 m, far
@@ -92,6 +93,10 @@ class Robot:
         (mm) in the beta-arm frame (see the module docstring); names unique. Empty
         when the layout does not say (the fiber is then the point ``beta_len``
         along the beta axis).
+    forbidden : tuple of JointRegion
+        Regions of ``(alpha, beta)`` the robot must never enter
+        (:mod:`astrobot_mnf.layout.regions`); the fold and the offline angles lie
+        outside them.
     """
 
     id: int
@@ -109,6 +114,7 @@ class Robot:
     offline: bool = False
     offline_angles: tuple[float, float] | None = None
     fibers: tuple[tuple[str, float, float], ...] = ()
+    forbidden: tuple[JointRegion, ...] = ()
 
     def __post_init__(self):
         _id(self.id)
@@ -137,6 +143,24 @@ class Robot:
             if not self.within_limits(a, b):
                 raise LayoutError(f"{name}: ({a!r}, {b!r}) is outside the joint limits")
         object.__setattr__(self, "fibers", _check_fibers(self.fibers))
+        self._check_forbidden()
+
+    def _check_forbidden(self) -> None:
+        if not isinstance(self.forbidden, tuple | list) or not all(
+            isinstance(r, JointRegion) for r in self.forbidden
+        ):
+            raise LayoutError(
+                f"forbidden: must be a sequence of JointRegion, got {self.forbidden!r}"
+            )
+        object.__setattr__(self, "forbidden", tuple(self.forbidden))
+        for name in ("fold", "offline_angles"):
+            value = getattr(self, name)
+            for k, region in enumerate(self.forbidden if value is not None else ()):
+                if region.contains(*value):
+                    a, b = (math.degrees(v) for v in value)
+                    raise LayoutError(
+                        f"forbidden: {name} ({a:.6g}, {b:.6g}) deg lies inside forbidden region {k}"
+                    )
 
     def fiber_offset(self, name: str) -> tuple[float, float] | None:
         """Beta-arm-frame offset ``(x, y)`` (mm) of fiber ``name``, or ``None``."""

@@ -25,6 +25,7 @@ REASONS = {
     "no_fiber": "the target names a fiber the robot does not carry",
     "unreachable": "the fiber position lies outside the robot's patrol annulus",
     "outside_limits": "no elbow branch within the joint limits reaches it",
+    "forbidden_region": "the robot's target angles lie in one of its forbidden joint regions",
     "collides_obstacle": "the robot at its target touches a fixed obstacle (fiducial, GFA, ...)",
     "collides_boundary": "the robot at its target crosses the field boundary",
     "collides_robot": "the robot at its target touches another robot at its target or fold",
@@ -94,7 +95,7 @@ def assign_targets(model: CollisionModel, targets: Targets) -> Assignment:
 
     Checks, in order: unknown robot ids, duplicates, offline robots, reachability
     (x/y targets: inverse kinematics on the branch the joint limits allow),
-    joint limits (angle targets), then collisions of the whole field at its
+    joint limits (angle targets), forbidden joint regions, then collisions of the whole field at its
     targets (robots without a target stand at their fold). Colliding targets are
     dropped one at a time — obstacle and boundary collisions first, then for
     each colliding robot pair the robot with the larger id — until the field is
@@ -132,6 +133,7 @@ def assign_targets(model: CollisionModel, targets: Targets) -> Assignment:
     rows, slots = np.array(rows, dtype=int), np.array(slots, dtype=int)
     if len(rows):
         _resolve(arr, targets, rows, slots, angles, has, problems, layout)
+    _drop_forbidden(layout, angles, has, problems)
     _drop_colliding(model, angles, has, problems)
     return Assignment(angles=angles, has_target=has, problems=tuple(problems), n_given=len(targets))
 
@@ -183,6 +185,27 @@ def _resolve(arr, targets, rows, slots, angles, has, problems, layout):
                 continue
             angles[i] = ik[i]
         has[i] = True
+
+
+def _drop_forbidden(layout, angles, has, problems) -> None:
+    """Targets whose angles lie in a forbidden joint region of their robot."""
+    tb = layout.joint_regions
+    if not len(tb):
+        return
+    inside = tb.inside(angles) & has[tb.robot]
+    for r in np.flatnonzero(inside).tolist():
+        i = int(tb.robot[r])
+        if has[i]:
+            has[i] = False
+            a, b = np.degrees(angles[i])
+            angles[i] = layout.arrays.parked[i]
+            problems.append(
+                TargetProblem(
+                    int(layout.arrays.ids[i]),
+                    "forbidden_region",
+                    f"region {int(tb.number[r])} at alpha {a:.6g}, beta {b:.6g} deg",
+                )
+            )
 
 
 def _drop_colliding(model: CollisionModel, angles, has, problems) -> None:

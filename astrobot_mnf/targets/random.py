@@ -22,8 +22,9 @@ def random_targets(
     position drawn uniformly over the area of its patrol annulus (radius with
     density proportional to r, angle uniform) on the elbow branch its joint limits
     allow. Robots whose targets collide — with each other, fixed obstacles or the field
-    boundary — draw again, all of them at once, until the field is clean; a robot
-    still colliding after ``max_rounds`` draws gets no target.
+    boundary — or lie in one of their forbidden joint regions draw again, all of them
+    at once, until the field is clean; a robot still colliding after ``max_rounds``
+    draws gets no target.
 
     Parameters
     ----------
@@ -55,6 +56,7 @@ def random_targets(
     rmin, rmax = kin.patrol_radii(arr)
     angles = arr.parked.copy()
     redraw = chosen.copy()
+    regions = model.layout.joint_regions
     for _ in range(max_rounds):
         idx = np.flatnonzero(redraw)
         if not idx.size:
@@ -71,6 +73,8 @@ def random_targets(
         redraw[:] = False
         redraw[pending] = True
         redraw |= robots_in_collision(model, angles) & chosen
+        if len(regions):  # never inside a forbidden joint region (the parked angles are not)
+            redraw[regions.robot[regions.inside(angles)]] = True
         angles[redraw] = arr.parked[redraw]
     has = chosen & ~redraw
     idx = np.flatnonzero(has)

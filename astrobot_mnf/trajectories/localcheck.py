@@ -41,6 +41,7 @@ class LocalCheck:
         self.model, self.traj, self.margin = model, traj, float(margin)
         self.reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)  # (N, 2)
         self.has_bd = model.field_radius is not None
+        self.regions = model.layout.joint_regions
         self.n_checks = 0
         self._robot = -1
 
@@ -100,7 +101,8 @@ class LocalCheck:
         -------
         bool
             True when every pair of robot ``i`` keeps clearance ``>= margin`` at every
-            sample and, certified by the motion bound, between samples.
+            sample and, certified by the motion bound, between samples, and the robot
+            stays out of its forbidden joint regions (exact, as ``verify`` checks them).
         """
         traj = self.traj
         self._select(i)
@@ -111,6 +113,8 @@ class LocalCheck:
         step = changed[:-1] | changed[1:]
         if not step.any():
             return True
+        if self.regions.has[i] and np.isfinite(self.regions.path_entry(i, new)).any():
+            return False  # the new motion enters one of the robot's forbidden joint regions
         s_idx = np.flatnonzero(np.r_[step, False] | np.r_[False, step])
         others = traj[lo + s_idx][:, self.other]  # (S, n_rr, 2)
         n = self.n_cols

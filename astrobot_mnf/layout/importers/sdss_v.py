@@ -38,6 +38,18 @@ Beta capsule from the beta axis to ``BETA_LEN - (sqrt(b^2 + (0.6/2)^2) - 0.55)``
 buffer ``_load_from_tables`` gives them). The six GFA cameras (segments hard-coded
 in ``_load_from_tables``, buffer 3 mm) become segment obstacles of that radius
 (see :func:`gfa_obstacles`). The alpha arm is not a collision shape.
+
+Forbidden joint region (kaiju's "fiducial watch")
+-------------------------------------------------
+kaiju tags the robots that have a fiducial "down and right" of them (robot
+``fiducialWatch``, set in ``_load_from_tables``) and never lets such a robot stand at
+``beta < 41.2853 - 1.3085 alpha`` (deg; ``src/robotGrid.cpp``, constants ``fwC0``,
+``fwC1``, checked with the fiducial collisions). The robots are found from the
+``row``/``col`` columns of ``fiducialCoords.csv``: a fiducial at row ``r``, column ``c``
+tags hole ``R{r+1}C{c-1}`` when ``r + 1 > 0`` (written ``R+..``) and ``R{r+1}C{c}``
+otherwise (the column shift of the positive rows is kaiju's, its comment calls it a
+probable bug of the table). :func:`fiducial_watch_holes` repeats that rule and the
+tagged robots get :data:`FIDUCIAL_WATCH` as their forbidden region.
 """
 
 from __future__ import annotations
@@ -50,7 +62,7 @@ import numpy as np
 from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import LayoutError
 from astrobot_mnf.layout.importers.table import Row, Table, read_table
-from astrobot_mnf.layout.model import Capsule, Layout, Obstacle, Robot
+from astrobot_mnf.layout.model import Capsule, JointRegion, Layout, Obstacle, Robot
 
 #: coordio.defaults.BETA_LEN: beta axis to the flat top edge of the beta arm (mm).
 BETA_LEN = 16.2
@@ -85,6 +97,9 @@ _POS_COLUMNS = ("positionerID", "holeID", "alphaArmLen", "metX", "metY", "bossX"
 _WOK_COLUMNS = ("holeID", "holeType", "xWok", "yWok", "ix", "iy", "iz", "jx", "jy", "jz")
 _WOK_COLUMNS += ("kx", "ky", "kz")
 _GFA_ID_BASE = 1000
+#: kaiju ``src/robotGrid.cpp`` (``fwC0``, ``fwC1``): ``beta < 41.2853 - 1.3085 alpha``
+#: (deg) is forbidden for the robots it tags, as ``1.3085 alpha + beta < 41.2853``.
+FIDUCIAL_WATCH = JointRegion(half_planes=((1.3085, 1.0, math.radians(41.2853)),))
 
 
 def collision_end(buffer: float = ROBOT_BUFFER) -> float:
@@ -114,6 +129,7 @@ def import_sdss_v(
     collision_buffer: float = ROBOT_BUFFER,
     fiducial_radius: float = FIDUCIAL_BUFFER,
     gfa: bool = True,
+    fiducial_watch: bool = True,
     name: str = "sdss-v-wok",
 ) -> Layout:
     """Build a layout from the SDSS-V positioner, wok and fiducial tables.
@@ -140,6 +156,9 @@ def import_sdss_v(
         Fiducial collision radius (mm).
     gfa : bool
         Add kaiju's six GFA segments as segment obstacles (:func:`gfa_obstacles`).
+    fiducial_watch : bool
+        Give the robots kaiju tags from the fiducial table's rows and columns
+        (:func:`fiducial_watch_holes`) the forbidden region :data:`FIDUCIAL_WATCH`.
     name : str
         Layout name.
 
@@ -165,19 +184,22 @@ def import_sdss_v(
     fold = (0.0, math.pi)
     limits = (math.radians(beta_limits[0]), math.radians(beta_limits[1]))
     capsule = Capsule(0.0, collision_end(collision_buffer), collision_buffer)
+    fid_rows: list[Row] = []
+    fids: list[Obstacle] = []
+    if fiducials is not None:
+        fid_table = read_table(fiducials)
+        fid_rows = _fiducial_rows(fid_table, site if site is not None else chosen)
+        fids = _fiducials(fid_rows, fid_table.source, fiducial_radius)
+    watched = fiducial_watch_holes(fid_rows) if fiducial_watch else set()
     robots, tilts = [], []
     for row in pos_rows:
-        robot, tilt = _robot(row, by_hole, capsule, limits, fold)
+        robot, tilt = _robot(row, by_hole, capsule, limits, fold, watched)
         robots.append(robot)
         tilts.append(tilt)
     if not robots:
         raise LayoutError("no positioner rows", pos.source)
-    fids: list[Obstacle] = []
-    if fiducials is not None:
-        fids = _fiducials(
-            read_table(fiducials), site if site is not None else chosen, fiducial_radius
-        )
     n_fid = len(fids)
+    n_watch = sum(1 for r in robots if r.forbidden)
     if gfa:
         fids += gfa_obstacles()
     description = (
@@ -186,6 +208,12 @@ def import_sdss_v(
         f"{', 6 GFA segments' if gfa else ''}; kaiju collision defaults "
         f"(beta capsule 0-{capsule.end:.4f} mm, radius {collision_buffer:g} mm; fiducials "
         f"{fiducial_radius:g} mm); largest hole tilt {max(tilts):.3g} deg"
+        + (
+            f"; kaiju's fiducial watch: beta < 41.2853 - 1.3085 alpha forbidden for {n_watch} "
+            "robots"
+            if n_watch
+            else ""
+        )
     )
     try:
         return Layout(
@@ -244,7 +272,7 @@ def _frame(h: Row) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return i, j, k
 
 
-def _robot(row: Row, by_hole: dict, capsule: Capsule, beta_limits, fold) -> tuple[Robot, float]:
+def _robot(row: Row, by_hole, capsule, beta_limits, fold, watched) -> tuple[Robot, float]:
     hole_id = row.text("holeID")
     where = f"line {row.line}: positioner {row.text('positionerID')}"
     if hole_id not in by_hole:
@@ -282,15 +310,38 @@ def _robot(row: Row, by_hole: dict, capsule: Capsule, beta_limits, fold) -> tupl
             fold=fold,
             beta_collision=capsule,
             fibers=fibers,
+            forbidden=(FIDUCIAL_WATCH,) if hole_id in watched else (),
         )
     except LayoutError as exc:
         raise LayoutError(f"{where}: {exc.detail}", row.source) from None
     return robot, math.degrees(float(nm.arccos(min(1.0, k[2]))))
 
 
-def _fiducials(table: Table, site: str | None, radius: float) -> list[Obstacle]:
+def fiducial_watch_holes(rows: list[Row]) -> set[str]:
+    """The holes kaiju's ``_load_from_tables`` tags ``fiducialWatch`` (module docstring).
+
+    Parameters
+    ----------
+    rows : list of Row
+        Rows of ``fiducialCoords.csv``; rows without a ``row`` or ``col`` cell (the
+        outer fiducials) tag nothing.
+    """
+    out = set()
+    for fid in rows:
+        if not (fid.has("row") and fid.has("col")):
+            continue
+        p_row = int(fid.num("row") + 1)
+        p_col = int(fid.num("col") - 1) if p_row > 0 else int(fid.num("col"))
+        out.add(f"R{'+' if p_row > 0 else ''}{p_row}C{p_col}")
+    return out
+
+
+def _fiducial_rows(table: Table, site: str | None) -> list[Row]:
     table.require("id", "xWok", "yWok")
-    rows, _ = _select_site(table, site) if site is not None else (list(table.rows), None)
+    return _select_site(table, site)[0] if site is not None else list(table.rows)
+
+
+def _fiducials(rows: list[Row], source: str, radius: float) -> list[Obstacle]:
     out = []
     for row in rows:
         raw = row.text("id")
@@ -298,7 +349,7 @@ def _fiducials(table: Table, site: str | None, radius: float) -> list[Obstacle]:
             fid = int(raw.lstrip("F"))
         except ValueError:
             raise LayoutError(
-                f"line {row.line}, column id: expected F<number>, got {raw!r}", table.source
+                f"line {row.line}, column id: expected F<number>, got {raw!r}", source
             ) from None
         out.append(Obstacle.disc(fid, row.num("xWok"), row.num("yWok"), radius))
     return out

@@ -1,0 +1,156 @@
+"""Forbidden joint regions in the descent: the guard's limit and the slide around them.
+
+A robot's forbidden regions (:mod:`astrobot_mnf.layout.regions`) are convex sets of
+``(alpha, beta)``, and every move the guard can execute is a straight segment in joint
+space from ``q_old``: ``q_old + (fa da, fb db)`` for the fallback fractions ``(fa, fb)``
+of :data:`~astrobot_mnf.coordination.guard.FALLBACKS`. Those segments lie on three
+rays: the proposed move ``(da, db)``, its beta part ``(0, db)`` and its alpha part
+``(da, 0)``, each at most full length. :meth:`RegionLimit.clip` shortens the proposed
+move, before the guard sees it, until none of the three full-length segments comes
+within a margin of a region (exact clipping of a segment against half-planes), so that
+whatever fallback the guard then picks stays out: the regions need nothing from the
+collision guard (numpy or compiled) and cost nothing to robots without one.
+
+A descent that only stops at a region's boundary stalls there when its goal lies
+behind the region; :meth:`RegionLimit.slide` turns a move that would enter a region
+within one step along the face it would cross, at full joint speed and in one sense
+kept until the robot's own move no longer heads into the region, so the robot goes
+around it (one planning run keeps one :class:`RegionLimit` for that state).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from astrobot_mnf.collision import CollisionModel
+from astrobot_mnf.layout.regions import RegionTable
+
+#: Distance (rad, along a face's normal) the guard keeps from every forbidden region.
+MARGIN = 1e-6
+#: The three rays every fallback move lies on: the move, its beta part, its alpha part.
+RAYS = np.array([(1.0, 1.0), (0.0, 1.0), (1.0, 0.0)])
+
+
+class RegionLimit:
+    """The forbidden regions of one layout, as the descent and the guard use them.
+
+    Parameters
+    ----------
+    table : RegionTable
+        The layout's regions (``Layout.joint_regions``), not empty.
+    margin : float
+        Distance (rad) kept from every region (a quarter of the current distance when
+        a robot stands closer).
+    """
+
+    def __init__(self, table: RegionTable, margin: float = MARGIN):
+        self.table, self.margin = table, float(margin)
+        self.sense: np.ndarray | None = None  # per robot: the sense it slides in, 0: none
+
+    @classmethod
+    def of(cls, model: CollisionModel) -> RegionLimit | None:
+        """The limit of ``model``'s layout, or ``None`` when no robot has a region."""
+        table = model.layout.joint_regions
+        return cls(table) if len(table) else None
+
+    def clip(self, q_old: np.ndarray, q_prop: np.ndarray, moving: np.ndarray) -> np.ndarray:
+        """``q_prop`` with every move shortened to stay out of the regions (see module).
+
+        Parameters
+        ----------
+        q_old, q_prop : ndarray, shape (N, 2)
+            Current configuration (outside every region) and proposed one (rad).
+        moving : ndarray of bool, shape (N,)
+
+        Returns
+        -------
+        ndarray, shape (N, 2)
+            ``q_old + t (q_prop - q_old)`` with ``t`` in [0, 1] per robot.
+        """
+        tb = self.table
+        step = q_prop - q_old
+        grow = np.minimum(self.margin, 0.25 * np.maximum(tb.depth(q_old), 0.0))
+        t = np.ones(len(q_old))
+        for ray in RAYS:  # three rays, each vectorized over every region
+            np.minimum.at(t, tb.robot, tb.entry(q_old, q_old + ray * step, grow))
+        t = np.where(moving, t, 1.0)
+        out = np.where((t < 1.0)[:, None], q_old + t[:, None] * step, q_prop)
+        # the segments the guard will see, checked without a margin: rounding cannot
+        # put a move inside, and a robot for which it would stands still
+        clipped, bad = out - q_old, np.zeros(len(q_old), bool)
+        for ray in RAYS:
+            bad[tb.robot[np.isfinite(tb.entry(q_old, q_old + ray * clipped))]] = True
+        return np.where(bad[:, None], q_old, out)
+
+    def slide(self, q, prop, goals, step_max, moving, lower, upper) -> np.ndarray:
+        """Moves that would enter a region within one step, turned along its face.
+
+        A robot that meets a region follows its boundary in one sense (the sense of
+        its first turned move along the face), around the region, until its own move
+        no longer heads into it; the sense is then forgotten. Reversing the sense at
+        every step, as the sign of a small tangential part of the descent would,
+        leaves a robot dithering on a face. A robot that a joint limit stops on the
+        boundary turns back.
+
+        Parameters
+        ----------
+        q, prop, goals : ndarray, shape (N, 2)
+            Configuration, proposed configuration and goals (rad).
+        step_max : float
+            Largest joint move per step (rad): how close to a region a move turns.
+        moving : ndarray of bool, shape (N,)
+        lower, upper : ndarray, shape (N, 2)
+            Joint limits (rad); the turned move is clipped to them.
+
+        Returns
+        -------
+        ndarray, shape (N, 2)
+            ``prop``, with the moves of robots heading into a region replaced. Robots
+            within one step of their goal keep their move (it steps onto the goal).
+        """
+        tb = self.table
+        if self.sense is None:
+            self.sense = np.zeros(len(q))
+        step = prop - q
+        hit = tb.entry(q, prop, step_max)
+        near_goal = np.abs(goals - q).max(axis=1) <= step_max
+        hit = np.where(moving[tb.robot] & ~near_goal[tb.robot], hit, np.inf)
+        heading = np.zeros(len(q), bool)
+        heading[tb.robot[np.isfinite(hit)]] = True
+        self.sense[~heading] = 0.0
+        if not heading.any():
+            return prop
+        # one region per robot: the one the move would reach first, and the face it
+        # would cross there (the most violated one at the entry point)
+        order = np.lexsort((hit, tb.robot))
+        first = order[np.unique(tb.robot[order], return_index=True)[1]]
+        first = first[np.isfinite(hit[first])]
+        rob = tb.robot[first]
+        s = step[rob]
+        at = q.copy()
+        at[rob] = q[rob] + hit[first][:, None] * s
+        normal = self._face(at)[first]
+        tangent = np.stack([-normal[:, 1], normal[:, 0]], axis=1)  # counter-clockwise
+        along = tangent[:, 0] * s[:, 0] + tangent[:, 1] * s[:, 1]
+        new = self.sense[rob] == 0
+        self.sense[rob] = np.where(new, np.where(along < 0, -1.0, 1.0), self.sense[rob])
+        size = np.abs(s).max(axis=1) / np.abs(tangent).max(axis=1)
+        move = (self.sense[rob] * size)[:, None] * tangent
+        turned = np.clip(q[rob] + move, lower[rob], upper[rob])
+        blocked = np.all(turned == q[rob], axis=1)
+        self.sense[rob[blocked]] *= -1.0  # a joint limit: go around the other way
+        out = prop.copy()
+        out[rob] = turned
+        return out
+
+    def _face(self, q: np.ndarray) -> np.ndarray:
+        """Per region, the unit normal of its face with the largest residual at ``q``."""
+        tb = self.table
+        res = (
+            tb.planes[:, 0] * q[tb.robot[tb.owner], 0]
+            + tb.planes[:, 1] * q[tb.robot[tb.owner], 1]
+            - tb.planes[:, 2]
+        )
+        top = np.maximum.reduceat(res, tb.start)
+        rows = np.where(res == top[tb.owner], np.arange(len(res)), len(res))
+        return tb.planes[np.minimum.reduceat(rows, tb.start), :2]
