@@ -157,6 +157,14 @@ def test_the_plan_goes_around_the_region(square_layout):
     assert under.any() and (path[under, 1] < 100).all()
 
 
+def test_the_plan_equals_the_numpy_reference(square_layout, monkeypatch):
+    targets = _angle_targets([0], TARGET_DEG)
+    fast = am.plan(square_layout, targets)
+    monkeypatch.setenv("ASTROBOT_MNF_KERNEL", "numpy")
+    ref = am.plan(square_layout, targets)
+    np.testing.assert_array_equal(fast.paths, ref.paths)
+
+
 def test_exported_trajectories_stay_out(square_layout):
     from astrobot_mnf.trajectories.build import build_trajectories
 

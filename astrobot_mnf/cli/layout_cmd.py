@@ -219,6 +219,7 @@ def layout_summary(layout: Layout, with_coverage: bool = True) -> dict:
         "name": layout.name,
         "robots": layout.n_robots,
         "robots_offline": int(arr.offline.sum()),
+        "robots_with_regions": int(layout.joint_regions.has.sum()),
         "obstacles": len(layout.obstacles),
         "obstacle_kinds": layout.obstacle_kinds,
         "pitch_mm": layout.estimated_pitch(),
@@ -302,6 +303,11 @@ def _register_import(lsub) -> None:
         "--fiducial-radius", type=float, default=3.0, help="fiducial radius, mm (default 3)"
     )
     sv.add_argument("--no-gfa", action="store_true", help="leave out kaiju's six GFA obstacles")
+    sv.add_argument(
+        "--no-fiducial-watch",
+        action="store_true",
+        help="leave out kaiju's forbidden joint region of the robots beside a fiducial",
+    )
     sv.add_argument("--name", default="sdss-v-wok", help="layout name (default: sdss-v-wok)")
     sv.add_argument("-o", "--output", required=True, help="layout JSON file to write")
     add_force_option(sv)
@@ -349,6 +355,7 @@ def _import_sdss_v(args: argparse.Namespace) -> int:
         collision_buffer=_positive("--collision-buffer", args.collision_buffer),
         fiducial_radius=_positive("--fiducial-radius", args.fiducial_radius),
         gfa=not args.no_gfa,
+        fiducial_watch=not args.no_fiducial_watch,
         name=args.name,
     )
     _write(layout, args.output, time.perf_counter() - t0)
