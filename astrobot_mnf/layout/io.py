@@ -225,8 +225,7 @@ def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> R
     alpha_cap = merged["alpha_collision"]
     if alpha_cap is not None:
         alpha_cap = read("alpha_collision", _capsule)
-    fibers = read("fibers", _fibers)
-    forbidden = read("forbidden", regions_from_json)
+    fibers, forbidden = read("fibers", _fibers), read("forbidden", regions_from_json)
     try:
         return Robot(
             id=rid,
