@@ -11,6 +11,9 @@ shared).
 
     .venv/bin/python scripts/bench_joint_regions.py --layout demo-19 --seeds 0-9 \
         --json bench-results/joint-regions.json
+
+``--watch`` instead plans the SDSS-V wok imported with and without kaiju's fiducial
+watch (interleaved, the same seeds) and compares completeness, steps and plan time.
 """
 
 from __future__ import annotations
@@ -88,13 +91,52 @@ def bench_field(layout, seed: int, size_deg: float) -> dict:
     }
 
 
+def compare_watch(seeds: list[int]) -> dict:
+    """Plan the wok with and without the fiducial watch; print and return the timings."""
+    from pathlib import Path
+
+    from astrobot_mnf.layout.importers import import_sdss_v
+
+    tables = Path(__file__).resolve().parent.parent / "tests/data/sdss-kaiju-1.4.1"
+    files = [tables / f for f in ("positionerTable.csv", "wokCoords.csv", "fiducialCoords.csv")]
+    layouts = {w: import_sdss_v(*files, fiducial_watch=w) for w in (False, True)}
+    am.plan(layouts[True], am.random_targets(layouts[True], seed=seeds[0]))  # warm-up: kernels
+    print("| seed | watch | done % | steps | verified | plan s |")
+    print("|---|---|---|---|---|---|")
+    rows = []
+    for seed in seeds:
+        for watch, lay in layouts.items():
+            t0 = time.perf_counter()
+            res = am.plan(lay, am.random_targets(lay, seed=seed))
+            wall = time.perf_counter() - t0
+            ok = res.verification["ok"]
+            rows.append({"seed": seed, "watch": watch, "steps": len(res.paths) - 1, "wall_s": wall})
+            print(f"| {seed} | {watch} | {100 * res.completeness:.1f} | {len(res.paths) - 1} "
+                  f"| {ok} | {wall:.2f} |")  # fmt: skip
+    med = {w: statistics.median(r["wall_s"] for r in rows if r["watch"] == w) for w in (0, 1)}
+    pairs = list(zip(rows[::2], rows[1::2], strict=True))  # (without, with) per seed
+    ratio = [b["wall_s"] / a["wall_s"] for a, b in pairs]
+    agg = {
+        "median_wall_s_without": med[0],
+        "median_wall_s_with": med[1],
+        "median_ratio": statistics.median(ratio),
+        "same_steps": all(a["steps"] == b["steps"] for a, b in pairs),
+    }
+    print(json.dumps(agg))
+    return {"rows": rows, "aggregate": agg}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--layout", default="demo-19")
     ap.add_argument("--seeds", default="0-9", help="e.g. 0-9 or 0,3,5-7")
     ap.add_argument("--size", type=float, default=20.0, help="square side (deg)")
     ap.add_argument("--json", help="write rows and aggregates to this file")
+    ap.add_argument("--watch", action="store_true", help="the wok with and without the watch")
     args = ap.parse_args(argv)
+    if args.watch:
+        _write(args.json, compare_watch(_seeds(args.seeds)))
+        return 0
     layout = am.load_layout(args.layout)
     head = "| seed | robots | regions | plain crossed | plain done % | done % | collisions | "
     head += "entered | plain steps | steps | export verified | plan s |"
@@ -118,14 +160,18 @@ def main(argv=None) -> int:
         "median_steps_ratio": statistics.median(r["steps"] / r["plain_steps"] for r in rows),
     }
     print(json.dumps(agg))
-    if args.json:
+    _write(args.json, {"rows": rows, "aggregate": agg})
+    return 0
+
+
+def _write(path: str | None, doc: dict) -> None:
+    if path:
         from pathlib import Path
 
         from astrobot_mnf.atomic import write_text_atomic
 
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(args.json, json.dumps({"rows": rows, "aggregate": agg}, indent=1))
-    return 0
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(path, json.dumps(doc, indent=1))
 
 
 if __name__ == "__main__":

@@ -128,6 +128,9 @@ def test_no_guarded_move_of_any_fallback_enters_a_region(square_layout):
         for fb in FALLBACKS:  # every move the guard could pick from it
             assert not np.isfinite(table.entry(q_old, q_old + fb * step)).any()
     assert clipped > 20  # the test did put moves across the square
+    # robots without regions: no limit at all (the goldens hold those plans bit for bit)
+    plain = am.collision_model(am.load_layout("demo-19"), 0.0)
+    assert MotionGuard(plain, lambda *rows: None).regions is None
 
 
 def test_plain_descent_crosses_the_region_and_verify_says_so(demo_layout, square_layout):

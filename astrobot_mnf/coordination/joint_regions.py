@@ -69,7 +69,10 @@ class RegionLimit:
         """
         tb = self.table
         step = q_prop - q_old
-        grow = np.minimum(self.margin, 0.25 * np.maximum(tb.depth(q_old), 0.0))
+        depth = tb.depth(q_old)
+        if not self._near(depth, step, self.margin).any():
+            return q_prop  # no move comes within reach of a region: the usual step
+        grow = np.minimum(self.margin, 0.25 * np.maximum(depth, 0.0))
         t = np.ones(len(q_old))
         for ray in RAYS:  # three rays, each vectorized over every region
             np.minimum.at(t, tb.robot, tb.entry(q_old, q_old + ray * step, grow))
@@ -112,6 +115,9 @@ class RegionLimit:
         if self.sense is None:
             self.sense = np.zeros(len(q))
         step = prop - q
+        if not self._near(tb.depth(q), step, step_max).any():
+            self.sense[:] = 0.0
+            return prop
         hit = tb.entry(q, prop, step_max)
         near_goal = np.abs(goals - q).max(axis=1) <= step_max
         hit = np.where(moving[tb.robot] & ~near_goal[tb.robot], hit, np.inf)
@@ -143,14 +149,21 @@ class RegionLimit:
         out[rob] = turned
         return out
 
+    def _near(self, depth: np.ndarray, step: np.ndarray, grow: float) -> np.ndarray:
+        """Regions a move ``step`` could bring within ``grow`` of (a cheap screen).
+
+        Every residual ``n . q - c`` changes by at most the move's length (unit
+        normals), so a move from a point at depth ``d`` reaches the region grown by
+        ``grow`` only if ``d < |step| + grow``.
+        """
+        s = step[self.table.robot]
+        return depth < np.sqrt(s[:, 0] * s[:, 0] + s[:, 1] * s[:, 1]) + grow
+
     def _face(self, q: np.ndarray) -> np.ndarray:
         """Per region, the unit normal of its face with the largest residual at ``q``."""
         tb = self.table
-        res = (
-            tb.planes[:, 0] * q[tb.robot[tb.owner], 0]
-            + tb.planes[:, 1] * q[tb.robot[tb.owner], 1]
-            - tb.planes[:, 2]
-        )
+        p, at = tb.planes, q[tb.plane_robot]
+        res = p[:, 0] * at[:, 0] + p[:, 1] * at[:, 1] - p[:, 2]
         top = np.maximum.reduceat(res, tb.start)
         rows = np.where(res == top[tb.owner], np.arange(len(res)), len(res))
         return tb.planes[np.minimum.reduceat(rows, tb.start), :2]

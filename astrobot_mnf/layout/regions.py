@@ -140,6 +140,8 @@ class RegionTable:
         Unit normal and offset ``(nx, ny, c)``: inside is ``n . q < c`` for every row.
     owner : ndarray of int, shape (P,)
         Region of each plane row.
+    plane_robot : ndarray of int, shape (P,)
+        Robot index of each plane row (``robot[owner]``).
     has : ndarray of bool, shape (N,)
         Robots with at least one region.
     """
@@ -149,6 +151,7 @@ class RegionTable:
     start: np.ndarray
     planes: np.ndarray
     owner: np.ndarray
+    plane_robot: np.ndarray
     has: np.ndarray
 
     @classmethod
@@ -162,13 +165,16 @@ class RegionTable:
                 planes.append(reg.planes)
         sizes = np.array([len(p) for p in planes], dtype=np.intp)
         has = np.zeros(len(regions_per_robot), dtype=bool)
-        has[np.array(robot, dtype=np.intp)] = True
+        rob = np.array(robot, dtype=np.intp)
+        has[rob] = True
+        owner = np.repeat(np.arange(len(sizes)), sizes)
         return cls(
-            robot=np.array(robot, dtype=np.intp),
+            robot=rob,
             number=np.array(number, dtype=np.intp),
             start=np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp),
             planes=np.concatenate(planes) if planes else np.zeros((0, 3)),
-            owner=np.repeat(np.arange(len(sizes)), sizes),
+            owner=owner,
+            plane_robot=rob[owner],
             has=has,
         )
 
@@ -182,7 +188,7 @@ class RegionTable:
         """
         if not len(self):
             return np.zeros(q.shape[:-2] + (0,))
-        res = _residual(self.planes, q[..., self.robot[self.owner], :])
+        res = _residual(self.planes, q[..., self.plane_robot, :])
         return np.maximum.reduceat(res, self.start, axis=-1)
 
     def inside(self, q: np.ndarray) -> np.ndarray:
@@ -205,7 +211,7 @@ class RegionTable:
         region or one number); ``inf`` where the move never enters it."""
         if not len(self):
             return np.zeros(q0.shape[:-2] + (0,))
-        rob = self.robot[self.owner]
+        rob = self.plane_robot
         g = np.broadcast_to(grow, q0.shape[:-2] + (len(self),))[..., self.owner]
         return _entry(self.planes, self.start, q0[..., rob, :], q1[..., rob, :], g)
 
