@@ -128,6 +128,12 @@ def test_no_guarded_move_of_any_fallback_enters_a_region(square_layout):
         for fb in FALLBACKS:  # every move the guard could pick from it
             assert not np.isfinite(table.entry(q_old, q_old + fb * step)).any()
     assert clipped > 20  # the test did put moves across the square
+    # a robot placed inside (a start this planner did not make) is free to leave
+    q_old = model.arrays.fold.copy()
+    q_old[0] = np.radians((60.0, 110.0))
+    q_prop = q_old.copy()
+    q_prop[0] += np.radians((0.0, -2.0))
+    np.testing.assert_array_equal(guard.regions.clip(q_old, q_prop, moving), q_prop)
     # robots without regions: no limit at all (the goldens hold those plans bit for bit)
     plain = am.collision_model(am.load_layout("demo-19"), 0.0)
     assert MotionGuard(plain, lambda *rows: None).regions is None

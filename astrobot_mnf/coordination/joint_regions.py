@@ -59,7 +59,9 @@ class RegionLimit:
         Parameters
         ----------
         q_old, q_prop : ndarray, shape (N, 2)
-            Current configuration (outside every region) and proposed one (rad).
+            Current configuration and proposed one (rad). A region that already
+            holds a robot's ``q_old`` (a start this planner did not make) does not
+            hold it back: it may move out.
         moving : ndarray of bool, shape (N,)
 
         Returns
@@ -73,16 +75,19 @@ class RegionLimit:
         if not self._near(depth, step, self.margin).any():
             return q_prop  # no move comes within reach of a region: the usual step
         grow = np.minimum(self.margin, 0.25 * np.maximum(depth, 0.0))
+        # a robot that starts inside a region (never by this planner) may leave it
+        outside = depth >= 0
         t = np.ones(len(q_old))
         for ray in RAYS:  # three rays, each vectorized over every region
-            np.minimum.at(t, tb.robot, tb.entry(q_old, q_old + ray * step, grow))
+            hit = tb.entry(q_old, q_old + ray * step, grow)
+            np.minimum.at(t, tb.robot, np.where(outside, hit, np.inf))
         t = np.where(moving, t, 1.0)
         out = np.where((t < 1.0)[:, None], q_old + t[:, None] * step, q_prop)
         # the segments the guard will see, checked without a margin: rounding cannot
         # put a move inside, and a robot for which it would stands still
         clipped, bad = out - q_old, np.zeros(len(q_old), bool)
         for ray in RAYS:
-            bad[tb.robot[np.isfinite(tb.entry(q_old, q_old + ray * clipped))]] = True
+            bad[tb.robot[np.isfinite(tb.entry(q_old, q_old + ray * clipped)) & outside]] = True
         return np.where(bad[:, None], q_old, out)
 
     def slide(self, q, prop, goals, step_max, moving, lower, upper) -> np.ndarray:
