@@ -14,6 +14,7 @@ import astrobot_mnf as am
 from astrobot_mnf.assignment.candidates import find_candidates
 from astrobot_mnf.assignment.catalog import Catalog
 from astrobot_mnf.collision import verify
+from astrobot_mnf.collision.pairs import ClearanceCache
 from astrobot_mnf.coordination.guard import FALLBACKS, MotionGuard
 from astrobot_mnf.errors import LayoutError
 from astrobot_mnf.layout import (
@@ -107,27 +108,38 @@ def test_a_pentagram_is_not_convex():
 
 
 # -- the guard and the planner ------------------------------------------------------------
-def test_no_guarded_move_of_any_fallback_enters_a_region(square_layout):
-    model = am.collision_model(square_layout, 0.0)
-    guard = MotionGuard(model, lambda *rows: None)
-    table = square_layout.joint_regions
+@pytest.mark.parametrize("kernel", ["auto", "numpy"])
+def test_no_guarded_move_enters_a_region(demo_layout, monkeypatch, kernel):
+    monkeypatch.setenv("ASTROBOT_MNF_KERNEL", kernel)
+    diamond = _region(((45.0, 112.0), (60.0, 97.0), (75.0, 112.0), (60.0, 127.0)))
+    lay = _with_regions(demo_layout, {0: (diamond,), 1: (_region(SQUARE_DEG),)})
+    model = am.collision_model(lay, 0.0)
+    cache = ClearanceCache(model)
+    guard = MotionGuard(model, cache)
+    table = lay.joint_regions
     rng = np.random.default_rng(5)
     moving = np.zeros(model.n_robots, bool)
-    moving[0] = True
-    clipped = 0
-    for _ in range(400):
+    moving[:2] = True
+    shortened = careful_safe = 0
+    for _ in range(300):
         q_old = model.arrays.fold.copy()
-        q_old[0] = np.radians(rng.uniform((30, 85), (90, 140)))
+        q_old[:2] = np.radians(rng.uniform((30, 85), (90, 140), (2, 2)))
         if table.inside(q_old).any():
             continue
+        cache.refresh(q_old)
         q_prop = q_old.copy()
-        q_prop[0] += np.radians(rng.uniform(-6, 6, 2))
-        q_new = guard.regions.clip(q_old, q_prop, moving)
-        clipped += bool((q_new != q_prop).any())
-        step = q_new - q_old
-        for fb in FALLBACKS:  # every move the guard could pick from it
+        q_prop[:2] += np.radians(rng.uniform(-6, 6, (2, 2)))
+        q_new, _ = guard(q_old, q_prop, moving)
+        assert not np.isfinite(table.entry(q_old, q_new)).any()  # what the guard executes
+        shortened += bool((q_new != q_prop).any())
+        # a careful robot's clipped move is safe for every fallback the guard may pick
+        step = guard.regions.clip(q_old, q_prop, moving, np.ones(model.n_robots, bool)) - q_old
+        for fb in FALLBACKS:
             assert not np.isfinite(table.entry(q_old, q_old + fb * step)).any()
-    assert clipped > 20  # the test did put moves across the square
+        careful_safe += 1
+    assert shortened > 20 and careful_safe > 100  # the test did put moves across them
+    guard = MotionGuard(model, lambda *rows: None)
+    moving[1] = False
     # a robot placed inside (a start this planner did not make) is free to leave
     q_old = model.arrays.fold.copy()
     q_old[0] = np.radians((60.0, 110.0))
@@ -137,6 +149,35 @@ def test_no_guarded_move_of_any_fallback_enters_a_region(square_layout):
     # robots without regions: no limit at all (the goldens hold those plans bit for bit)
     plain = am.collision_model(am.load_layout("demo-19"), 0.0)
     assert MotionGuard(plain, lambda *rows: None).regions is None
+
+
+def test_a_beta_only_fallback_into_a_slanted_face_is_caught(demo_layout):
+    # below the diamond's lower-right face (beta = alpha + 37 deg): a move along the face
+    # stays out, its beta-only part (the guard's fallback (0, 1)) would go in
+    diamond = _region(((45.0, 112.0), (60.0, 97.0), (75.0, 112.0), (60.0, 127.0)))
+    lay = _with_regions(demo_layout, {0: (diamond,)})
+    model = am.collision_model(lay, 0.0)
+    guard = MotionGuard(model, ClearanceCache(model))
+    beta_only = 3
+    assert tuple(FALLBACKS[beta_only]) == (0.0, 1.0)
+    picks = []
+
+    def step(q_old, q_prop, moving):  # a guard that always falls back to beta only
+        picks.append(q_prop.copy())
+        return q_old + FALLBACKS[beta_only] * (q_prop - q_old), np.full(len(q_old), beta_only)
+
+    guard._step = step
+    q_old = model.arrays.fold.copy()
+    q_old[0] = np.radians((70.0, 104.0))
+    q_prop = q_old.copy()
+    q_prop[0] = np.radians((74.0, 108.0))
+    moving = np.zeros(model.n_robots, bool)
+    moving[0] = True
+    q_new, _ = guard(q_old, q_prop, moving)
+    assert len(picks) == 2  # along the face first, then careful
+    np.testing.assert_array_equal(picks[0], q_prop)
+    assert not np.isfinite(lay.joint_regions.entry(q_old, q_new)).any()
+    assert np.degrees(q_new[0, 1]) == pytest.approx(107.0, abs=1e-3)  # up to the face
 
 
 def test_plain_descent_crosses_the_region_and_verify_says_so(demo_layout, square_layout):
@@ -153,6 +194,14 @@ def test_plain_descent_crosses_the_region_and_verify_says_so(demo_layout, square
     assert square_layout.joint_regions.depth(at)[0] == pytest.approx(0.0, abs=1e-9)
 
 
+#: Regions with slanted faces, across the same way (the beta-only or alpha-only part of
+#: a move along such a face points into the region).
+SLANTED_DEG = {
+    "diamond": ((45.0, 112.0), (60.0, 97.0), (75.0, 112.0), (60.0, 127.0)),
+    "triangle": ((40.0, 100.0), (80.0, 95.0), (70.0, 130.0)),
+}
+
+
 def test_the_plan_goes_around_the_region(square_layout):
     res = am.plan(square_layout, _angle_targets([0], TARGET_DEG))
     assert res.completeness == 1.0
@@ -164,6 +213,18 @@ def test_the_plan_goes_around_the_region(square_layout):
     path = np.degrees(res.paths[:, 0])
     under = (path[:, 0] > 45) & (path[:, 0] < 75)
     assert under.any() and (path[under, 1] < 100).all()
+
+
+@pytest.mark.parametrize("shape", sorted(SLANTED_DEG))
+def test_the_plan_goes_around_slanted_faces(demo_layout, shape):
+    lay = _with_regions(demo_layout, {0: (_region(SLANTED_DEG[shape]),)})
+    targets = _angle_targets([0], TARGET_DEG)
+    model = am.collision_model(lay, am.RunConfig().buffer_mm)
+    crossed = verify(model, am.plan(demo_layout, targets).paths).collisions
+    assert [c.kind for c in crossed] == ["joint-region"]  # the plain way crosses it
+    res = am.plan(lay, targets)
+    assert res.completeness == 1.0 and res.verification["ok"]
+    assert not np.isfinite(lay.joint_regions.entry(res.paths[:-1], res.paths[1:])).any()
 
 
 def test_the_plan_equals_the_numpy_reference(square_layout, monkeypatch):

@@ -19,7 +19,8 @@ pair closer than the margin keeps a quarter of its own clearance as margin. Only
 whose robots changed their candidate move are evaluated again.
 
 Robots with forbidden joint regions have their proposed move shortened first
-(``joint_regions.RegionLimit.clip``) so that no fallback of it enters a region.
+(``joint_regions.RegionLimit.clip``) so that the fallback the guard picks enters no
+region (see that module).
 """
 
 from __future__ import annotations
@@ -130,8 +131,23 @@ class MotionGuard:
         level : ndarray of int, shape (N,)
             Index into :data:`FALLBACKS` of the move each robot made (``STAY``: none).
         """
-        if self.regions is not None:
-            q_prop = self.regions.clip(q_old, q_prop, moving)
+        if self.regions is None:
+            return self._step(q_old, q_prop, moving)
+        # forbidden joint regions (joint_regions.py): the move clipped along its own
+        # ray; a robot whose beta- or alpha-only fallback came near a region is made
+        # careful (all three rays clipped) and the step is guarded again
+        careful = np.zeros(len(q_old), bool)
+        while True:
+            q_new, level = self._step(
+                q_old, self.regions.clip(q_old, q_prop, moving, careful), moving
+            )
+            caught = self.regions.entered(q_old, q_new) & ~careful
+            if not caught.any():
+                return q_new, level
+            careful |= caught
+
+    def _step(self, q_old, q_prop, moving):
+        """One guarded step without regions (compiled or the numpy reference)."""
         if self._compiled_step is not None:  # the same result in one call (guard_compiled.py)
             return self._compiled_step(
                 self.model, q_old, q_prop, moving, self.reach, self.clearances, self.margin,

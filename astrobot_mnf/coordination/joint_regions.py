@@ -6,10 +6,17 @@ space from ``q_old``: ``q_old + (fa da, fb db)`` for the fallback fractions ``(f
 of :data:`~astrobot_mnf.coordination.guard.FALLBACKS`. Those segments lie on three
 rays: the proposed move ``(da, db)``, its beta part ``(0, db)`` and its alpha part
 ``(da, 0)``, each at most full length. :meth:`RegionLimit.clip` shortens the proposed
-move, before the guard sees it, until none of the three full-length segments comes
-within a margin of a region (exact clipping of a segment against half-planes), so that
-whatever fallback the guard then picks stays out: the regions need nothing from the
-collision guard (numpy or compiled) and cost nothing to robots without one.
+move, before the guard sees it, until it stays a margin away from every region (exact
+clipping of a segment against half-planes): every fallback along the move is then safe.
+A robot for which the guard picked a beta-only or alpha-only fallback that does come
+near a region (:meth:`RegionLimit.entered`) is made *careful* and the step is guarded
+again: a careful robot's move is shortened until all three rays stay out, so whatever
+fallback it gets is safe (``MotionGuard`` loops until no robot is caught; each robot is
+made careful once, and usually no robot is). Clipping the three rays of every robot
+from the start would be simpler but stops a robot that slides along a slanted face,
+whose beta or alpha part alone points into the region. The regions need nothing from
+the collision guard's kernels (numpy or compiled) and cost nothing to robots without
+one.
 
 A descent that only stops at a region's boundary stalls there when its goal lies
 behind the region; :meth:`RegionLimit.slide` turns a move that would enter a region
@@ -27,6 +34,8 @@ from astrobot_mnf.layout.regions import RegionTable
 
 #: Distance (rad, along a face's normal) the guard keeps from every forbidden region.
 MARGIN = 1e-6
+#: Turned steps after which a sliding robot that got nowhere turns back.
+HOLD_STEPS = 8
 #: The three rays every fallback move lies on: the move, its beta part, its alpha part.
 RAYS = np.array([(1.0, 1.0), (0.0, 1.0), (1.0, 0.0)])
 
@@ -46,6 +55,8 @@ class RegionLimit:
     def __init__(self, table: RegionTable, margin: float = MARGIN):
         self.table, self.margin = table, float(margin)
         self.sense: np.ndarray | None = None  # per robot: the sense it slides in, 0: none
+        self.anchor = np.zeros((0, 2))  # where each sliding robot last took stock
+        self.count = np.zeros(0, int)  # turned steps since then
 
     @classmethod
     def of(cls, model: CollisionModel) -> RegionLimit | None:
@@ -53,7 +64,7 @@ class RegionLimit:
         table = model.layout.joint_regions
         return cls(table) if len(table) else None
 
-    def clip(self, q_old: np.ndarray, q_prop: np.ndarray, moving: np.ndarray) -> np.ndarray:
+    def clip(self, q_old, q_prop, moving, careful=None) -> np.ndarray:
         """``q_prop`` with every move shortened to stay out of the regions (see module).
 
         Parameters
@@ -63,6 +74,9 @@ class RegionLimit:
             holds a robot's ``q_old`` (a start this planner did not make) does not
             hold it back: it may move out.
         moving : ndarray of bool, shape (N,)
+        careful : ndarray of bool, shape (N,), optional
+            Robots whose beta-only and alpha-only parts of the move must stay out too
+            (every fallback of the guard safe); the others only along their move.
 
         Returns
         -------
@@ -75,20 +89,36 @@ class RegionLimit:
         if not self._near(depth, step, self.margin).any():
             return q_prop  # no move comes within reach of a region: the usual step
         grow = np.minimum(self.margin, 0.25 * np.maximum(depth, 0.0))
-        # a robot that starts inside a region (never by this planner) may leave it
+        # a robot that starts inside a region (never by this planner) may leave it;
+        # the axis rays count for careful robots only
         outside = depth >= 0
+        axes = outside & careful[tb.robot] if careful is not None else np.zeros_like(outside)
+        use = (outside, axes, axes)
         t = np.ones(len(q_old))
-        for ray in RAYS:  # three rays, each vectorized over every region
+        for ray, on in zip(RAYS, use, strict=True):  # each vectorized over every region
             hit = tb.entry(q_old, q_old + ray * step, grow)
-            np.minimum.at(t, tb.robot, np.where(outside, hit, np.inf))
+            np.minimum.at(t, tb.robot, np.where(on, hit, np.inf))
         t = np.where(moving, t, 1.0)
         out = np.where((t < 1.0)[:, None], q_old + t[:, None] * step, q_prop)
         # the segments the guard will see, checked without a margin: rounding cannot
         # put a move inside, and a robot for which it would stands still
         clipped, bad = out - q_old, np.zeros(len(q_old), bool)
-        for ray in RAYS:
-            bad[tb.robot[np.isfinite(tb.entry(q_old, q_old + ray * clipped)) & outside]] = True
+        for ray, on in zip(RAYS, use, strict=True):
+            bad[tb.robot[np.isfinite(tb.entry(q_old, q_old + ray * clipped)) & on]] = True
         return np.where(bad[:, None], q_old, out)
+
+    def entered(self, q_old: np.ndarray, q_new: np.ndarray) -> np.ndarray:
+        """Robots whose move ``q_old -> q_new`` comes within half the margin of a region
+        that does not hold ``q_old``: ``(N,)`` bool."""
+        tb = self.table
+        depth = tb.depth(q_old)
+        out = np.zeros(len(q_old), bool)
+        near = self._near(depth, q_new - q_old, self.margin)
+        if near.any():
+            grow = np.minimum(0.5 * self.margin, 0.125 * np.maximum(depth, 0.0))
+            hit = np.isfinite(tb.entry(q_old, q_new, grow)) & (depth >= 0) & near
+            out[tb.robot[hit]] = True
+        return out
 
     def slide(self, q, prop, goals, step_max, moving, lower, upper) -> np.ndarray:
         """Moves that would enter a region within one step, turned along its face.
@@ -97,8 +127,9 @@ class RegionLimit:
         its first turned move along the face), around the region, until its own move
         no longer heads into it; the sense is then forgotten. Reversing the sense at
         every step, as the sign of a small tangential part of the descent would,
-        leaves a robot dithering on a face. A robot that a joint limit stops on the
-        boundary turns back.
+        leaves a robot dithering on a face. A robot that a joint limit stops, or that
+        got less than one step away in :data:`HOLD_STEPS` turned steps (a neighbour or
+        an obstacle along the face held it back), turns back.
 
         Parameters
         ----------
@@ -118,7 +149,7 @@ class RegionLimit:
         """
         tb = self.table
         if self.sense is None:
-            self.sense = np.zeros(len(q))
+            self.sense, self.anchor, self.count = np.zeros(len(q)), q.copy(), np.zeros(len(q), int)
         step = prop - q
         if not self._near(tb.depth(q), step, step_max).any():
             self.sense[:] = 0.0
@@ -145,6 +176,15 @@ class RegionLimit:
         along = tangent[:, 0] * s[:, 0] + tangent[:, 1] * s[:, 1]
         new = self.sense[rob] == 0
         self.sense[rob] = np.where(new, np.where(along < 0, -1.0, 1.0), self.sense[rob])
+        self.anchor[rob[new]] = q[rob[new]]
+        self.count[rob] = np.where(new, 0, self.count[rob] + 1)
+        # every HOLD_STEPS turned steps: a robot that did not get one step away from
+        # where it was (a neighbour or an obstacle along the face held it back) turns
+        # back, since the other way round may be free
+        due = rob[self.count[rob] >= HOLD_STEPS]
+        held = due[np.abs(q[due] - self.anchor[due]).max(axis=1) < step_max]
+        self.sense[held] *= -1.0
+        self.anchor[due], self.count[due] = q[due], 0
         size = np.abs(s).max(axis=1) / np.abs(tangent).max(axis=1)
         move = (self.sense[rob] * size)[:, None] * tangent
         turned = np.clip(q[rob] + move, lower[rob], upper[rob])
