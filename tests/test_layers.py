@@ -24,7 +24,11 @@ LAYERS = [
         "version kernels",
     ),
     ("compiled elementary functions", "numerics_compiled"),
-    ("layout model", "layout.model layout.parts layout.obstacles layout.io layout.survey_keys"),
+    (
+        "layout model",
+        "layout.model layout.parts layout.obstacles layout.regions layout.json_values layout.io "
+        "layout.survey_keys",
+    ),
     ("kinematics", "kinematics"),
     ("collision", "collision"),
     (

@@ -15,9 +15,18 @@ from typing import Any
 from astrobot_mnf.atomic import write_text_atomic
 from astrobot_mnf.errors import InputError, LayoutError
 from astrobot_mnf.layout import survey_keys
+from astrobot_mnf.layout.json_values import (
+    deg_pair,
+    kind_of,
+    number,
+    opt_number,
+    opt_string,
+    reject_unknown,
+)
 from astrobot_mnf.layout.model import Capsule, Layout, Robot
 from astrobot_mnf.layout.obstacles import obstacle_from_json
 from astrobot_mnf.layout.parts import MAX_COORD_MM, MAX_LENGTH_MM
+from astrobot_mnf.layout.regions import regions_from_json, regions_to_json
 from astrobot_mnf.validation import parse_json, read_text
 
 FORMAT = "astrobot-mnf-layout"
@@ -59,6 +68,7 @@ _ROBOT_KEYS = {
     "offline_angles",
     "fibers",
     "region",
+    "forbidden",
 }
 _DEFAULT_KEYS = _ROBOT_KEYS - {"id", "hole", "x", "y"}
 _REQUIRED_ROBOT = (
@@ -81,6 +91,7 @@ _OPTIONAL_DEFAULTS: dict[str, Any] = {
     "offline_angles": None,
     "fibers": None,
     "region": None,
+    "forbidden": None,
 }
 
 
@@ -120,8 +131,8 @@ def layout_from_dict(doc: Any) -> Layout:
         With the JSON path of the first invalid value.
     """
     if not isinstance(doc, dict):
-        raise LayoutError(f"$: expected a JSON object, got {_kind(doc)}")
-    _unknown(doc, _TOP_KEYS, "$")
+        raise LayoutError(f"$: expected a JSON object, got {kind_of(doc)}")
+    reject_unknown(doc, _TOP_KEYS, "$")
     fmt = doc.get("format")
     if fmt != FORMAT:
         raise LayoutError(f"$.format: expected {FORMAT!r}, got {fmt!r}")
@@ -131,22 +142,22 @@ def layout_from_dict(doc: Any) -> Layout:
     units = doc.get("units", UNITS)
     if units != UNITS:
         raise LayoutError(f"$.units: only {UNITS} is supported, got {units!r}")
-    name = _opt_str(doc, "name", "$")
-    description = _opt_str(doc, "description", "$")
-    pitch = _opt_num(doc, "pitch", "$", MAX_LENGTH_MM)
-    field_radius = _opt_num(doc, "field_radius", "$", MAX_COORD_MM)
+    name = opt_string(doc, "name", "$")
+    description = opt_string(doc, "description", "$")
+    pitch = opt_number(doc, "pitch", "$", MAX_LENGTH_MM)
+    field_radius = opt_number(doc, "field_radius", "$", MAX_COORD_MM)
     sky = survey_keys.read(doc)
 
     defaults = doc.get("robot_defaults", {})
     if not isinstance(defaults, dict):
-        raise LayoutError(f"$.robot_defaults: expected an object, got {_kind(defaults)}")
-    _unknown(defaults, _DEFAULT_KEYS, "$.robot_defaults")
+        raise LayoutError(f"$.robot_defaults: expected an object, got {kind_of(defaults)}")
+    reject_unknown(defaults, _DEFAULT_KEYS, "$.robot_defaults")
 
     if "robots" not in doc:
         raise LayoutError("$.robots: missing (a layout needs a list of robots)")
     robots_raw = doc["robots"]
     if not isinstance(robots_raw, list):
-        raise LayoutError(f"$.robots: expected a list, got {_kind(robots_raw)}")
+        raise LayoutError(f"$.robots: expected a list, got {kind_of(robots_raw)}")
     if not robots_raw:
         raise LayoutError("$.robots: empty list (a layout needs at least one robot)")
     memo: dict = {}  # values taken from robot_defaults, read once for all robots
@@ -157,7 +168,7 @@ def layout_from_dict(doc: Any) -> Layout:
     for key in ("obstacles", "fiducials"):
         raw = doc.get(key, [])
         if not isinstance(raw, list):
-            raise LayoutError(f"$.{key}: expected a list, got {_kind(raw)}")
+            raise LayoutError(f"$.{key}: expected a list, got {kind_of(raw)}")
         obstacles += [obstacle_from_json(e, f"$.{key}[{k}]") for k, e in enumerate(raw)]
 
     try:
@@ -176,8 +187,8 @@ def layout_from_dict(doc: Any) -> Layout:
 
 def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> Robot:
     if not isinstance(entry, dict):
-        raise LayoutError(f"{path}: expected an object, got {_kind(entry)}")
-    _unknown(entry, _ROBOT_KEYS, path)
+        raise LayoutError(f"{path}: expected an object, got {kind_of(entry)}")
+    reject_unknown(entry, _ROBOT_KEYS, path)
     merged = {**_OPTIONAL_DEFAULTS, **defaults, **entry}
     for key in _REQUIRED_ROBOT:
         if key not in merged:
@@ -206,31 +217,17 @@ def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> R
             memo[key] = parse(merged[key], where(key))
         return memo[key]
 
-    nums = {k: read(k, _num) for k in ("x", "y", "orientation", "alpha_len", "beta_len")}
-    pairs = {k: read(k, _deg_pair) for k in ("alpha_limits", "beta_limits", "fold")}
-    for key in ("alpha_limits", "beta_limits"):
-        lo, hi = merged[key]
-        if hi <= lo:
-            raise LayoutError(f"{where(key)}: empty joint range [{lo!r}, {hi!r}] (need min < max)")
-        if hi - lo > _MAX_RANGE_DEG:  # in the file's degrees, not the model's radians
-            raise LayoutError(f"{where(key)}: joint range [{lo!r}, {hi!r}] deg is over 360 deg")
+    nums = {k: read(k, number) for k in ("x", "y", "orientation", "alpha_len", "beta_len")}
+    pairs = {k: read(k, deg_pair) for k in ("alpha_limits", "beta_limits", "fold")}
     off_angles = merged["offline_angles"]
     if off_angles is not None:
-        off_angles = read("offline_angles", _deg_pair)
-    for key in ("fold", "offline_angles"):
-        if merged[key] is None:
-            continue
-        (a, b), lim_a, lim_b = merged[key], merged["alpha_limits"], merged["beta_limits"]
-        if not (lim_a[0] <= a <= lim_a[1] and lim_b[0] <= b <= lim_b[1]):
-            raise LayoutError(
-                f"{where(key)}: ({a!r}, {b!r}) deg is outside the joint limits "
-                f"alpha {lim_a!r}, beta {lim_b!r}"
-            )
+        off_angles = read("offline_angles", deg_pair)
+    _check_joint_ranges(merged, where)
     beta_cap = read("beta_collision", _capsule)
     alpha_cap = merged["alpha_collision"]
     if alpha_cap is not None:
         alpha_cap = read("alpha_collision", _capsule)
-    fibers = read("fibers", _fibers)
+    fibers, forbidden = read("fibers", _fibers), read("forbidden", regions_from_json)
     try:
         return Robot(
             id=rid,
@@ -249,6 +246,7 @@ def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> R
             offline_angles=off_angles,
             fibers=fibers,
             region=merged["region"],
+            forbidden=forbidden,
         )
     except LayoutError as exc:
         key = exc.detail.split(":", 1)[0]
@@ -257,19 +255,38 @@ def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> R
         ) from None
 
 
+def _check_joint_ranges(merged: dict, where) -> None:
+    """Joint ranges non-empty and at most 360 deg; the fold and offline angles inside."""
+    for key in ("alpha_limits", "beta_limits"):
+        lo, hi = merged[key]
+        if hi <= lo:
+            raise LayoutError(f"{where(key)}: empty joint range [{lo!r}, {hi!r}] (need min < max)")
+        if hi - lo > _MAX_RANGE_DEG:  # in the file's degrees, not the model's radians
+            raise LayoutError(f"{where(key)}: joint range [{lo!r}, {hi!r}] deg is over 360 deg")
+    for key in ("fold", "offline_angles"):
+        if merged[key] is None:
+            continue
+        (a, b), lim_a, lim_b = merged[key], merged["alpha_limits"], merged["beta_limits"]
+        if not (lim_a[0] <= a <= lim_a[1] and lim_b[0] <= b <= lim_b[1]):
+            raise LayoutError(
+                f"{where(key)}: ({a!r}, {b!r}) deg is outside the joint limits "
+                f"alpha {lim_a!r}, beta {lim_b!r}"
+            )
+
+
 def _fibers(raw: Any, path: str) -> tuple:
     """``{"name": [x, y], ...}`` (mm, beta-arm frame) -> ``((name, x, y), ...)``."""
     if raw is None:
         return ()
     if not isinstance(raw, dict):
-        raise LayoutError(f"{path}: expected an object of name: [x, y], got {_kind(raw)}")
+        raise LayoutError(f"{path}: expected an object of name: [x, y], got {kind_of(raw)}")
     out = []
     for name, xy in raw.items():
         if not name.strip():
             raise LayoutError(f"{path}: a fiber name must not be empty")
         if not isinstance(xy, list) or len(xy) != 2:
             raise LayoutError(f"{path}.{name}: expected [x, y] in mm, got {xy!r}")
-        fx, fy = (_num(v, f"{path}.{name}[{k}]") for k, v in enumerate(xy))
+        fx, fy = (number(v, f"{path}.{name}[{k}]") for k, v in enumerate(xy))
         if fx == 0 and fy == 0:
             raise LayoutError(f"{path}.{name}: offset [0, 0] lies on the beta rotation axis")
         out.append((name, fx, fy))
@@ -278,12 +295,12 @@ def _fibers(raw: Any, path: str) -> tuple:
 
 def _capsule(raw: Any, path: str) -> Capsule:
     if not isinstance(raw, dict):
-        raise LayoutError(f"{path}: expected an object with start, end, radius, got {_kind(raw)}")
-    _unknown(raw, _CAPSULE_KEYS, path)
+        raise LayoutError(f"{path}: expected an object with start, end, radius, got {kind_of(raw)}")
+    reject_unknown(raw, _CAPSULE_KEYS, path)
     for key in _CAPSULE_KEYS:
         if key not in raw:
             raise LayoutError(f"{path}.{key}: missing")
-    vals = {k: _num(raw[k], f"{path}.{k}") for k in _CAPSULE_KEYS}
+    vals = {k: number(raw[k], f"{path}.{k}") for k in _CAPSULE_KEYS}
     try:
         return Capsule(**vals)
     except LayoutError as exc:
@@ -349,6 +366,8 @@ def _robot_dict(r: Robot) -> dict:
         fibers={name: [fx, fy] for name, fx, fy in r.fibers} if r.fibers else None,
         region=r.region,
     )
+    if r.forbidden:  # absent means none: only the robots with regions carry the key
+        d["forbidden"] = regions_to_json(r.forbidden)
     return d
 
 
@@ -368,51 +387,3 @@ def _r(v: float) -> float:
 
 def _deg(v: float) -> float:
     return round(math.degrees(v), 9)
-
-
-def _kind(v: Any) -> str:
-    return {
-        dict: "an object",
-        list: "a list",
-        str: "a string",
-        bool: "a boolean",
-        type(None): "null",
-    }.get(type(v), type(v).__name__)
-
-
-def _unknown(d: dict, allowed: set, path: str) -> None:
-    extra = sorted(set(d) - allowed)
-    if extra:
-        raise LayoutError(f"{path}.{extra[0]}: unknown key (allowed: {', '.join(sorted(allowed))})")
-
-
-def _num(v: Any, path: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float):
-        raise LayoutError(f"{path}: expected a number, got {v!r}")
-    if not math.isfinite(v):
-        raise LayoutError(f"{path}: must be finite, got {v!r}")
-    return float(v)
-
-
-def _deg_pair(v: Any, path: str) -> tuple[float, float]:
-    if not isinstance(v, list) or len(v) != 2:
-        raise LayoutError(f"{path}: expected a list of two angles in degrees, got {v!r}")
-    a, b = (_num(x, f"{path}[{k}]") for k, x in enumerate(v))
-    return math.radians(a), math.radians(b)
-
-
-def _opt_num(d: dict, key: str, path: str, limit: float | None = None) -> float | None:
-    v = d.get(key)
-    if v is None:
-        return None
-    value = _num(v, f"{path}.{key}")
-    if limit is not None and abs(value) > limit:
-        raise LayoutError(f"{path}.{key}: {value:g} mm is out of range (at most {limit:g} mm)")
-    return value
-
-
-def _opt_str(d: dict, key: str, path: str) -> str | None:
-    v = d.get(key)
-    if v is not None and not isinstance(v, str):
-        raise LayoutError(f"{path}.{key}: expected a string, got {v!r}")
-    return v

@@ -45,6 +45,7 @@ class LocalCheck:
         self.model, self.traj, self.margin = model, traj, float(margin)
         self.reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)  # (N, 2)
         self.has_bd = model.field_radius is not None
+        self.regions = model.layout.joint_regions
         self.n_checks = 0
         #: robots whose pair with the checked robot failed the last rejected check
         #: (its first contact; empty when an obstacle or the boundary failed it)
@@ -138,7 +139,8 @@ class LocalCheck:
         -------
         bool
             True when every pair of robot ``i`` keeps clearance ``>= margin`` at every
-            sample and, certified by the motion bound, between samples.
+            sample and, certified by the motion bound, between samples, and the robot
+            stays out of its forbidden joint regions (exact, as ``verify`` checks them).
         """
         traj = self.traj
         self._select(i)
@@ -149,6 +151,8 @@ class LocalCheck:
         step = changed[:-1] | changed[1:]
         if not step.any():
             return True
+        if self.regions.has[i] and np.isfinite(self.regions.path_entry(i, new)).any():
+            return False  # the new motion enters one of the robot's forbidden joint regions
         # chunks in time order, the first ones short: most rejected changes collide
         # soon after they start, and a rejection needs only its first failing chunk
         edges = np.flatnonzero(step)
