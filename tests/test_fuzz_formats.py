@@ -21,7 +21,7 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from astrobot_mnf.assignment.catalog import random_catalog, save_catalog
+from astrobot_mnf.assignment import random_catalog, save_catalog
 from astrobot_mnf.layout import preset_layout
 from tests.fuzz_support import mutated
 from tests.hardening_support import REPO, cli, digest
