@@ -32,9 +32,11 @@ SeedLike: TypeAlias = int | np.integer | np.random.SeedSequence | np.random.Gene
 #: ``[0, SEED_BOUND)``, the range of :func:`field_seed`.
 SEED_BOUND = 2**32
 
-#: Stream numbers of a field seed (``SeedSequence(seed).spawn`` order).
-TARGETS, PLANNER = 0, 1
-_FIELD_STREAMS = 2
+#: Stream numbers of a field seed (``SeedSequence(seed).spawn`` order). LOCAL, the
+#: residual-cluster planner's samples, came later: a child's spawn key is its index
+#: alone, so ``spawn(3)`` begins with the two children of ``spawn(2)`` (the rule below).
+TARGETS, PLANNER, LOCAL = 0, 1, 2
+_FIELD_STREAMS = 3
 #: How a field seed becomes random numbers, as batch files record it (a batch begun under
 #: another rule must not be resumed: its fields would not match a fresh run's).
 FIELD_RULE = "targets, planner = SeedSequence(field seed).spawn(2)"
@@ -63,9 +65,9 @@ def field_seed(batch_seed: int, field_index: int) -> int:
 
 
 def field_stream(seed: int, stream: int) -> np.random.Generator:
-    """Stream ``stream`` (:data:`TARGETS` or :data:`PLANNER`) of field seed ``seed``."""
+    """Stream ``stream`` (:data:`TARGETS`, :data:`PLANNER`, :data:`LOCAL`) of field ``seed``."""
     if stream not in range(_FIELD_STREAMS):
-        raise ValueError(f"stream: expected TARGETS or PLANNER, got {stream!r}")
+        raise ValueError(f"stream: expected TARGETS, PLANNER or LOCAL, got {stream!r}")
     child = np.random.SeedSequence(int(seed)).spawn(_FIELD_STREAMS)[stream]
     return np.random.default_rng(child)
 

@@ -16,12 +16,16 @@ from astrobot_mnf.assignment.candidates import Candidates, find_candidates
 from astrobot_mnf.assignment.catalog import Catalog
 from astrobot_mnf.assignment.conflicts import candidate_conflicts, static_blocks
 from astrobot_mnf.collision.model import Geometry
+from astrobot_mnf.collision.reachability import boxed_in, near_fixed
 
 #: Extra clearance (mm) a chosen configuration keeps from everything it may touch;
 #: absorbs the rounding of the written targets file (9 decimals).
 DEFAULT_MARGIN_MM = 1e-6
 #: Why a candidate cannot be used at all (besides the static blocks of conflicts.py).
 BLOCK_FOLD = "fold_of_unassignable"
+#: The robot at the candidate is boxed in by fixed obstacles: it could never fold
+#: from there, so never reach it (``collision/reachability.py``).
+BLOCK_BOXED = "boxed_in"
 
 
 @dataclass
@@ -37,7 +41,7 @@ class Problem:
         Capsule axes of every candidate.
     block : ndarray of object, shape (C,)
         ``""`` for usable candidates, else why not (``obstacle``, ``offline_robot``,
-        ``boundary``, ``fold_of_unassignable``).
+        ``boundary``, ``boxed_in``, ``fold_of_unassignable``).
     fold_hits : ndarray of int, shape (H, 2)
         ``(candidate, robot)``: choosing the candidate requires that robot to get a
         target (it would otherwise stand folded in the way).
@@ -103,6 +107,7 @@ def build_problem(model, catalog: Catalog, margin: float = DEFAULT_MARGIN_MM) ->
     t["candidates"] = time.perf_counter()
     geom = model.geometry(cands.robot, cands.angles)
     block, fold_hits = static_blocks(model, cands.robot, geom, margin)
+    _block_boxed_in(model, cands, block)
     _cascade(cands, block, fold_hits, model.n_robots)
     t["blocks"] = time.perf_counter()
     conflicts = candidate_conflicts(model, cands.robot, geom, block == "", margin)
@@ -114,6 +119,14 @@ def build_problem(model, catalog: Catalog, margin: float = DEFAULT_MARGIN_MM) ->
         "conflicts_s": t["conflicts"] - t["blocks"],
     }
     return Problem(model, catalog, cands, geom, block, fold_hits[keep], conflicts, timings)
+
+
+def _block_boxed_in(model, cands: Candidates, block: np.ndarray) -> None:
+    """Block the usable candidates from which the robot provably cannot fold."""
+    near = near_fixed(model)
+    for c in np.flatnonzero((block == "") & near[cands.robot]):
+        if boxed_in(model, int(cands.robot[c]), cands.angles[c]) is not None:
+            block[c] = BLOCK_BOXED
 
 
 def _cascade(cands: Candidates, block: np.ndarray, fold_hits: np.ndarray, n: int) -> None:

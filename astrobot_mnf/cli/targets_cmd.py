@@ -17,6 +17,7 @@ from astrobot_mnf.layout.checks import check_start
 from astrobot_mnf.layout.presets import resolve_layout_path
 from astrobot_mnf.targets import (
     assign_targets,
+    boxed_in_targets,
     check_layout_match,
     load_targets,
     random_targets,
@@ -53,7 +54,8 @@ def register(sub) -> None:
         "check",
         help="validate a targets file against a layout",
         description="Report unknown robots, unreachable targets, targets "
-        "outside the joint limits and colliding targets.",
+        "outside the joint limits, colliding targets, and targets boxed in by fixed "
+        "obstacles (no path to the fold for any motion of the neighbours).",
     )
     c.add_argument("layout", help="layout JSON file or bundled layout name")
     c.add_argument("targets", help="targets file (.json or .csv)")
@@ -94,7 +96,9 @@ def _check(args: argparse.Namespace) -> int:
     check_start(model, source=args.layout)
     targets = load_targets(args.targets)
     check_layout_match(targets, model.layout, args.targets, args.force)
-    report = assign_targets(model, targets).report()
+    assignment = assign_targets(model, targets)
+    report = assignment.report()
+    report["boxed_in"] = boxed_in_targets(model, assignment)
     if args.json:
         print_json(report)
         return 0
@@ -106,4 +110,8 @@ def _check(args: argparse.Namespace) -> int:
     for prob in report["problems"]:
         extra = f" ({prob['detail']})" if prob["detail"] else ""
         print(f"  robot {prob['robot']}: {prob['reason']}{extra}")
+    if report["boxed_in"]:
+        print(f"{len(report['boxed_in'])} usable targets are unreachable (planning reports them):")
+    for cert in report["boxed_in"]:
+        print(f"  robot {cert['robot']}: {cert['detail']}")
     return 0

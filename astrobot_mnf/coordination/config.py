@@ -36,6 +36,9 @@ SPEED_RANGE_DEG_S = (1e-3, 1e4)
 #: Largest joint move per step (deg): below 1e-3 deg a field needs millions of steps,
 #: above 10 deg the step would jump over a capsule.
 STEP_RANGE_DEG = (1e-3, 10.0)
+#: Cell side (deg) of the boxed-in lattice: below 0.1 deg one robot's lattice has
+#: millions of cells, above 30 deg it proves nothing.
+LOCAL_RESOLUTION_RANGE_DEG = (0.1, 30.0)
 
 METHODS = ("mnf", "dnf")
 DIRECTIONS = ("reverse", "forward")
@@ -94,6 +97,13 @@ class RunConfig:
     retries : int
         When robots deadlock, the descent is tried again with up to this many other
         settings (``coordination.field.RETRY_VARIANTS``) and the best outcome is kept.
+    local_samples : int
+        Effort bound of the residual-cluster planner (``local_cluster.py``): the most
+        RRT-Connect samples per cluster and search level; ``0`` turns the stage off.
+        It runs only when the reverse descent leaves robots failed.
+    local_resolution_deg : float
+        Cell side (deg) of the joint lattice on which a target is proven boxed in
+        (``unreachable``); finer proves more, never a reachable target.
     buffer_mm : float
         Extra collision buffer added to every robot capsule (mm).
     seed : int
@@ -120,6 +130,8 @@ class RunConfig:
     escape_single_joint: bool = True
     retries: int = 3
     max_rounds: int = 25
+    local_samples: int = 2000
+    local_resolution_deg: float = 1.0
     buffer_mm: float = 0.0
     seed: int = 0
 
@@ -145,13 +157,15 @@ class RunConfig:
         for name, (lo, hi), unit in (
             ("speed_deg_s", SPEED_RANGE_DEG_S, "deg/s"),
             ("step_deg", STEP_RANGE_DEG, "deg per step"),
+            ("local_resolution_deg", LOCAL_RESOLUTION_RANGE_DEG, "deg"),
         ):
             value = getattr(self, name)
             if not lo <= value <= hi:
                 raise InputError(f"{name}: must be from {lo:g} to {hi:g} {unit}, got {value!r}")
         for name in ("max_steps", "deadlock_window", "perturb_steps", "max_rounds"):
             integer(name, getattr(self, name), 1)
-        for name in ("max_escapes", "retries", "seed"):
+        positive("local_resolution_deg", self.local_resolution_deg)
+        for name in ("max_escapes", "retries", "seed", "local_samples"):
             integer(name, getattr(self, name), 0)
         a = self.association
         if not (a in ("total", "none") or (isinstance(a, str) and a.isdigit() and int(a) >= 1)):

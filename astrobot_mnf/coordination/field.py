@@ -8,8 +8,10 @@
 - **forward**: descend from the fold to the targets; robots that stall stay where
   they stopped.
 
-Whatever the direction, the trajectory is verified with the collision engine
-(``verify``) before it is reported.
+In the reverse direction, robots still failed at the end go to the residual-cluster
+stage (``local_cluster.py``): proven ``unreachable``, or planned home by a local
+complete planner in an extra phase. Whatever the direction, the trajectory is
+verified with the collision engine (``verify``) before it is reported.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from astrobot_mnf.collision import CollisionModel, verify
 from astrobot_mnf.collision.pairs import all_clearances
 from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.coordination.guarded import GuardedDescent, last_move_step
+from astrobot_mnf.coordination.local_cluster import solve_residual
 from astrobot_mnf.coordination.outcome import Failure, FieldOutcome
 from astrobot_mnf.coordination.planner import Problem
 from astrobot_mnf.targets import Assignment, assign_targets, random_targets
@@ -137,6 +140,11 @@ def plan_field(
     plan = _plan_reverse if config.direction == "reverse" else _plan_forward
     path, reached, failure, q_block, strategy = plan(model, assignment, config, rng)
     has = assignment.has_target.copy()
+    if config.direction == "reverse" and config.local_samples and np.any(has & ~reached):
+        path, reached, failure, local = solve_residual(
+            model, assignment.angles, has, path, reached, failure, config
+        )
+        strategy["local"] = local.to_dict()
     failed = np.flatnonzero(has & ~reached)
     report = {}
     if verify_result:

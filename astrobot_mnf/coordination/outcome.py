@@ -16,6 +16,12 @@ reports store):
 ``displaced``
     Its target overlaps the fold of a robot that had to give up its own target and
     waits folded for the whole move.
+``unreachable``
+    Proven impossible: at its target the robot's arm lies in a pocket of fixed
+    obstacles (fiducials, GFAs, offline robots, the boundary) that no joint path
+    leaves, whatever its neighbours do (``collision/reachability.py``; the
+    certificate, with its lattice resolution and region, is in
+    ``strategy["local"]["certificates"]`` and the summary's ``failures``).
 ``round-limit``
     Re-planning stopped at ``RunConfig.max_rounds`` before every kept robot folded;
     the robots still in play wait folded.
@@ -40,6 +46,7 @@ class Failure(enum.StrEnum):
 
     DEADLOCK = "deadlock"
     DISPLACED = "displaced"
+    UNREACHABLE = "unreachable"
     ROUND_LIMIT = "round-limit"
     STEP_LIMIT = "step-limit"
 
@@ -65,6 +72,9 @@ SCALARS = (
     "n_failed",
     "n_deadlock",
     "n_displaced",
+    "n_unreachable",
+    "local_solved",
+    "local_wall_s",
     "completeness",
     "steps",
     "motion_time_s",
@@ -189,6 +199,8 @@ class FieldOutcome:
         ids = self.robot_ids
         reasons = self.failure[failed]
         min_c = self.verification.get("min_clearance")
+        local = self.strategy.get("local") or {}
+        certificates = local.get("certificates", {})
         return {
             "method": self.method,
             "robots": int(len(ids)),
@@ -200,10 +212,14 @@ class FieldOutcome:
             "n_failed": int(failed.size),
             "n_deadlock": int(np.count_nonzero(reasons == Failure.DEADLOCK)),
             "n_displaced": int(np.count_nonzero(reasons == Failure.DISPLACED)),
+            "n_unreachable": int(np.count_nonzero(reasons == Failure.UNREACHABLE)),
+            "local_solved": len(local.get("solved", [])),
+            "local_wall_s": float(local.get("wall_s", 0.0)),
             "failures": {
                 str(int(ids[i])): {
                     "reason": str(self.failure[i]),
                     "blocking": [int(b) for b in self.blocking[i] if b >= 0],
+                    **_certificate(certificates, str(int(ids[i]))),
                 }
                 for i in failed
             },
@@ -276,6 +292,11 @@ class FieldOutcome:
 
             raise InputError("this outcome has no layout (it was not planned on one)")
         return self.layout
+
+
+def _certificate(certificates: dict, rid: str) -> dict:
+    """``{"certificate": ...}`` for a robot proven unreachable, else nothing."""
+    return {"certificate": certificates[rid]} if rid in certificates else {}
 
 
 def _finite_or_none(x):

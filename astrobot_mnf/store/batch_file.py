@@ -67,6 +67,9 @@ SUMMARY_COLUMNS = (
     ("n_failed", "i8"),
     ("n_deadlock", "i8"),
     ("n_displaced", "i8"),
+    ("n_unreachable", "i8"),
+    ("local_solved", "i8"),
+    ("local_wall_s", "f8"),
     ("completeness", "f8"),
     ("steps", "i8"),
     ("motion_time_s", "f8"),
@@ -74,7 +77,8 @@ SUMMARY_COLUMNS = (
     ("collisions", "i8"),
     ("min_clearance", "f8"),
 )
-UNITS = {**FIELD_UNITS, "motion_time_s": "s", "wall_s": "s", "min_clearance": "mm"}
+UNITS = {**FIELD_UNITS, "motion_time_s": "s", "wall_s": "s", "local_wall_s": "s"}
+UNITS["min_clearance"] = "mm"
 _STR = STR
 
 

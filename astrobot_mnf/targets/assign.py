@@ -13,6 +13,7 @@ import numpy as np
 from astrobot_mnf import kinematics as kin
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.collision.kinds import RF
+from astrobot_mnf.collision.reachability import boxed_in, near_fixed
 from astrobot_mnf.errors import TargetsError
 from astrobot_mnf.targets.fibers import apply_fibers
 from astrobot_mnf.targets.io import Targets
@@ -87,6 +88,21 @@ class Assignment:
             "by_reason": counts,
             "problems": [p.to_dict() for p in self.problems],
         }
+
+
+def boxed_in_targets(model: CollisionModel, assignment: Assignment) -> list[dict]:
+    """Certificates of the usable targets from which the robot provably cannot fold.
+
+    Such a target is kept (planning reports it ``unreachable`` with the same
+    certificate); ``targets check`` lists it so that it can be replaced first.
+    """
+    near = near_fixed(model)
+    out = []
+    for r in np.flatnonzero(assignment.has_target & near):
+        cert = boxed_in(model, int(r), assignment.angles[r])
+        if cert is not None:
+            out.append({**cert.to_dict(), "detail": cert.describe()})
+    return out
 
 
 def assign_targets(model: CollisionModel, targets: Targets) -> Assignment:

@@ -198,6 +198,20 @@ def report_and_headline(batch_path, outdir) -> tuple[dict, str]:
     return report, section.headline(report, outdir)
 
 
+def local_planner(s) -> list[tuple[str, int]]:
+    """Rows of the "solved locally / proven unreachable / still failing" table
+    (empty for a batch file written before the residual-cluster stage)."""
+    if "n_unreachable" not in (s.dtype.names or ()):
+        return []
+    unreachable = int(s["n_unreachable"].sum())
+    return [
+        ("solved locally", int(s["local_solved"].sum())),
+        ("proven unreachable", unreachable),
+        ("still failing", int(s["n_failed"].sum()) - unreachable),
+        ("fields that ran the local stage", int((s["local_wall_s"] > 0).sum())),
+    ]
+
+
 def draw(batch, batch_path, out: Path) -> dict:
     """Write the report of a field batch into ``out`` (see the module notes).
 
@@ -237,6 +251,7 @@ def draw(batch, batch_path, out: Path) -> dict:
         "collisions": int(s["collisions"].sum()),
         "direction": str(batch.attrs.get("spec", {}).get("config", {}).get("direction", "")),
         "failures": batch.failures(),
+        "local_planner": local_planner(s),
         "sweeps": _sweeps(batch),
         "incomplete": facts.incomplete,
     }

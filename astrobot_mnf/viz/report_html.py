@@ -94,4 +94,6 @@ def html_report(r: dict, outdir) -> str:
         failures,
         figs.get("failures.png", ""),
     ]
+    if r.get("local_planner"):
+        body += ["<h2>Local planner</h2>", html_table(("robots", "count"), r["local_planner"])]
     return html_page(f"Batch report: {r['batch']}", body)

@@ -122,6 +122,9 @@ def markdown_report(r: dict) -> str:
     else:
         lines.append("None.")
     lines.append("")
+    if r.get("local_planner"):
+        lines += ["## Local planner", "", "| robots | count |", "|---|---|"]
+        lines += [f"| {k} | {v} |" for k, v in r["local_planner"]] + [""]
     for name, rows in r["sweeps"].items():
         lines += [
             f"## Completeness versus {md_text(name)}",
