@@ -16,7 +16,7 @@ from astrobot_mnf.assignment.candidates import Candidates, find_candidates
 from astrobot_mnf.assignment.catalog import Catalog
 from astrobot_mnf.assignment.conflicts import candidate_conflicts, static_blocks
 from astrobot_mnf.collision.model import Geometry
-from astrobot_mnf.collision.reachability import boxed_in, near_fixed
+from astrobot_mnf.collision.reachability import boxed_in_mask
 
 #: Extra clearance (mm) a chosen configuration keeps from everything it may touch;
 #: absorbs the rounding of the written targets file (9 decimals).
@@ -123,10 +123,9 @@ def build_problem(model, catalog: Catalog, margin: float = DEFAULT_MARGIN_MM) ->
 
 def _block_boxed_in(model, cands: Candidates, block: np.ndarray) -> None:
     """Block the usable candidates from which the robot provably cannot fold."""
-    near = near_fixed(model)
-    for c in np.flatnonzero((block == "") & near[cands.robot]):
-        if boxed_in(model, int(cands.robot[c]), cands.angles[c]) is not None:
-            block[c] = BLOCK_BOXED
+    usable = np.flatnonzero(block == "")
+    boxed = boxed_in_mask(model, cands.robot[usable], cands.angles[usable])
+    block[usable[boxed]] = BLOCK_BOXED
 
 
 def _cascade(cands: Candidates, block: np.ndarray, fold_hits: np.ndarray, n: int) -> None:

@@ -33,6 +33,10 @@ EDGE_RES_RAD = float(np.radians(0.25))
 MARGIN_MM = 1e-3
 
 
+def _take(g: Geometry, rows: np.ndarray) -> Geometry:
+    return Geometry(g.seg[rows], g.base[rows], g.elbow[rows])
+
+
 class Box(NamedTuple):
     """The region searched: per cluster robot and joint, the lower and upper angle (rad)."""
 
@@ -82,6 +86,12 @@ class ClusterSpace:
         self._rf_i = model.rf_pairs[self.pairs.rf, 0]
         self._rf_pos = pos[self._rf_i]
         self._bd_pos = pos[self.pairs.bd]
+        # the frozen robots the pairs involve: their capsules, computed once
+        sides = np.concatenate([i, j, self._rf_i])
+        still = np.unique(sides[pos[sides] < 0])
+        self._frozen_row = np.zeros(model.n_robots, dtype=np.intp)
+        self._frozen_row[still] = np.arange(len(still))
+        self._frozen_geometry = model.geometry(still, self.frozen[still])
         self.reach = np.stack([model.reach_alpha, model.reach_beta], axis=1)[self.robots]
         self.n_evals = 0
 
@@ -90,16 +100,19 @@ class ClusterSpace:
         """Number of cluster robots."""
         return len(self.robots)
 
-    def _angles(self, qs: np.ndarray, robot: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """(M * R, 2) angles of the robots of R pair sides at M cluster configurations."""
-        m = len(qs)
-        out = np.broadcast_to(self.frozen[robot], (m, len(robot), 2)).copy()
-        moving = p >= 0
-        out[:, moving] = qs[:, p[moving]]
-        return out.reshape(-1, 2)
+    def _sides(self, m: int, robot: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """Rows (M * R,) into :meth:`_geometry`'s stack of R pair sides at M configurations:
+        the cluster robot at configuration m, or the frozen robot after them."""
+        frozen = m * self.k + self._frozen_row[robot]
+        moving = np.arange(m)[:, None] * self.k + p[None]
+        return np.where(p[None] >= 0, moving, frozen[None]).reshape(-1)
 
-    def _geometry(self, qs: np.ndarray, robot: np.ndarray, p: np.ndarray) -> Geometry:
-        return self.model.geometry(np.tile(robot, len(qs)), self._angles(qs, robot, p))
+    def _geometry(self, qs: np.ndarray) -> Geometry:
+        """Capsules of the cluster at every configuration, then of every frozen robot."""
+        m = len(qs)
+        g = self.model.geometry(np.tile(self.robots, m), qs.reshape(-1, 2))
+        f = self._frozen_geometry
+        return Geometry(*(np.concatenate([a, b]) for a, b in zip(g, f, strict=True)))
 
     def clearances(self, qs: np.ndarray) -> np.ndarray:
         """Clearances (mm), shape (M, R), of every cluster pair at cluster configurations
@@ -107,16 +120,15 @@ class ClusterSpace:
         qs = np.asarray(qs, float).reshape(-1, self.k, 2)
         m, model = len(qs), self.model
         self.n_evals += m
+        g = self._geometry(qs)
         i, j, pi, pj = self._rr_ij
-        parts = []
-        rows = np.tile(self.pairs.rr, m)
-        gi, gj = self._geometry(qs, i, pi), self._geometry(qs, j, pj)
-        parts.append(model.rr_eval(rows, gi, gj, gradients=False)[0].reshape(m, -1))
-        g = self._geometry(qs, self._rf_i, self._rf_pos)
-        parts.append(model.rf_eval(np.tile(self.pairs.rf, m), g, False)[0].reshape(m, -1))
+        gi, gj = (_take(g, self._sides(m, r, p)) for r, p in ((i, pi), (j, pj)))
+        parts = [model.rr_eval(np.tile(self.pairs.rr, m), gi, gj, False)[0].reshape(m, -1)]
+        gf = _take(g, self._sides(m, self._rf_i, self._rf_pos))
+        parts.append(model.rf_eval(np.tile(self.pairs.rf, m), gf, False)[0].reshape(m, -1))
         if model.field_radius is not None:
-            g = self._geometry(qs, self.pairs.bd, self._bd_pos)
-            bd, _ = model.boundary_eval(np.tile(self.pairs.bd, m), g, False)
+            gb = _take(g, self._sides(m, self.pairs.bd, self._bd_pos))
+            bd, _ = model.boundary_eval(np.tile(self.pairs.bd, m), gb, False)
             parts.append(bd.reshape(m, -1))
         return np.concatenate(parts, axis=1)
 

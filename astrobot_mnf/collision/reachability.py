@@ -34,6 +34,8 @@ from astrobot_mnf.collision.model import CollisionModel
 
 #: Default lattice resolution of the certificate (deg per cell side).
 RESOLUTION_DEG = 1.0
+#: Cells per side of the groups a lattice is first measured by (see ``Lattice._hits``).
+GROUP = 8
 
 
 @dataclass(frozen=True)
@@ -110,6 +112,122 @@ def _single_joint_free(space: ClusterSpace, target: np.ndarray, fold: np.ndarray
     return any(space.edge_free(t, c) and space.edge_free(c, f) for c in corners)
 
 
+class Lattice:
+    """The cells of one robot's joint box, blocked or not, and their components.
+
+    Cells are measured in two levels. First groups of :data:`GROUP` by :data:`GROUP`
+    cells: a group is *free* when every fixed row keeps a positive clearance over the
+    whole group (its centre's clearance minus the motion bound of half the group).
+    Free groups are an inner approximation of the free space (side-adjacent free groups
+    are joined by a free straight move), so a target whose group is free and joined to
+    the fold's free group by free groups is certainly not boxed in
+    (:meth:`surely_reachable`). The cells of the other groups are measured only when
+    asked (:attr:`labels`); a free group holds no blocked cell, so the result equals
+    that of the full lattice.
+
+    Parameters
+    ----------
+    model : CollisionModel
+    robot : int
+        Robot index.
+    resolution_deg : float
+        Largest cell side (deg).
+    """
+
+    def __init__(self, model: CollisionModel, robot: int, resolution_deg: float):
+        arr = model.arrays
+        self.space = ClusterSpace(model, arr.parked, np.array([robot]), static=True)
+        self.fold = arr.parked[robot][None].astype(float)
+        self.resolution_deg = float(resolution_deg)
+        self.lo = np.array([arr.alpha_limits[robot, 0], arr.beta_limits[robot, 0]], float)
+        self.hi = np.array([arr.alpha_limits[robot, 1], arr.beta_limits[robot, 1]], float)
+        n = np.ceil((self.hi - self.lo) / np.radians(resolution_deg)).astype(int)
+        self.n = np.maximum(1, n)
+        self.w = (self.hi - self.lo) / self.n
+        ng = -(-self.n // GROUP)  # groups per side
+        self._g_lo = [np.arange(ng[k]) * GROUP for k in (0, 1)]
+        self._g_hi = [np.minimum(self._g_lo[k] + GROUP, self.n[k]) for k in (0, 1)]
+        ga, gb = (g.ravel() for g in np.meshgrid(*map(np.arange, ng), indexing="ij"))
+        mid, half = (
+            np.stack([f(k)[g] for k, g in ((0, ga), (1, gb))], -1)[:, None]
+            for f in (
+                lambda k: self.lo[k] + (self._g_lo[k] + self._g_hi[k]) / 2 * self.w[k],
+                lambda k: (self._g_hi[k] - self._g_lo[k]) / 2 * self.w[k],
+            )
+        )
+        sp = self.space
+        free = np.all(sp.clearances(mid) - sp.bounds(half) > 0, axis=1).reshape(ng)
+        self.group_free = free
+        self.group_labels, _ = ndimage.label(free)
+        self._fine: tuple | None = None
+
+    def _group_of(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = np.clip(((np.asarray(q, float) - self.lo) // self.w).astype(int), 0, self.n - 1)
+        return k[:, 0] // GROUP, k[:, 1] // GROUP
+
+    def surely_reachable(self, q: np.ndarray) -> np.ndarray:
+        """Boolean (M,): a free path joins ``q`` (M, 2) to the fold (never boxed in)."""
+        home = self.group_labels[self._group_of(self.fold)][0]
+        return (self.group_labels[self._group_of(q)] == home) & (home > 0)
+
+    def _measure(self) -> tuple:
+        """The cells of the groups that are not free: hits (n_a, n_b, R), labels, home."""
+        sp, w = self.space, self.w
+        rows = len(sp.pairs.rr) + len(sp.pairs.rf) + len(sp.pairs.bd)
+        hits = np.zeros((*self.n, rows), bool)
+        cells = [
+            np.stack(
+                np.meshgrid(
+                    np.arange(self._g_lo[0][a], self._g_hi[0][a]),
+                    np.arange(self._g_lo[1][b], self._g_hi[1][b]),
+                    indexing="ij",
+                ),
+                -1,
+            ).reshape(-1, 2)
+            for a, b in np.argwhere(~self.group_free)
+        ]
+        if cells:
+            idx = np.concatenate(cells)
+            c = sp.clearances((self.lo + (idx + 0.5) * w)[:, None])
+            # blocked by a row: its clearance stays below zero all over the closed cell
+            hits[idx[:, 0], idx[:, 1]] = c + sp.bounds((w / 2)[None, None])[0] < 0
+        labels, _ = ndimage.label(~hits.any(axis=2))  # 4-connectivity (default structure)
+        k = self._cells(self.fold)
+        return hits, labels, labels[k[0], k[1]][0]
+
+    def _cells(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = np.clip(((np.asarray(q, float) - self.lo) // self.w).astype(int), 0, self.n - 1)
+        return k[:, 0], k[:, 1]
+
+    @property
+    def hits(self) -> np.ndarray:
+        """Per cell and fixed row (n_a, n_b, R): the row overlaps the arm all over it."""
+        if self._fine is None:
+            self._fine = self._measure()
+        return self._fine[0]
+
+    @property
+    def blocked(self) -> np.ndarray:
+        """Per cell (n_a, n_b): some fixed row overlaps the arm all over it."""
+        return self.hits.any(axis=2)
+
+    @property
+    def labels(self) -> np.ndarray:
+        """4-connected component labels of the unblocked cells (0: blocked)."""
+        self.hits  # noqa: B018 (measures the cells once)
+        return self._fine[1]
+
+    @property
+    def home(self) -> int:
+        """The label of the fold's cell."""
+        self.hits  # noqa: B018
+        return int(self._fine[2])
+
+    def label_of(self, q: np.ndarray) -> np.ndarray:
+        """Component label (M,) of the cells holding joint angles ``q`` (M, 2)."""
+        return self.labels[self._cells(q)]
+
+
 def boxed_in(
     model: CollisionModel, robot: int, target: np.ndarray, resolution_deg: float = RESOLUTION_DEG
 ) -> BoxedIn | None:
@@ -119,39 +237,48 @@ def boxed_in(
     the lattice connects the target to the fold (a finer lattice may still prove it).
     """
     arr = model.arrays
-    fold = arr.parked[robot].astype(float)
     target = np.asarray(target, float)
     space = ClusterSpace(model, arr.parked, np.array([robot]), static=True)
     if not len(space.pairs.rr) + len(space.pairs.rf) + len(space.pairs.bd):
         return None
-    if _single_joint_free(space, target, fold):
+    if _single_joint_free(space, target, arr.parked[robot].astype(float)):
         return None
-    lo = np.array([arr.alpha_limits[robot, 0], arr.beta_limits[robot, 0]])
-    hi = np.array([arr.alpha_limits[robot, 1], arr.beta_limits[robot, 1]])
-    n = np.maximum(1, np.ceil((hi - lo) / np.radians(resolution_deg)).astype(int))
-    w = (hi - lo) / n
-    ca = lo[0] + (np.arange(n[0]) + 0.5) * w[0]
-    cb = lo[1] + (np.arange(n[1]) + 0.5) * w[1]
-    centres = np.stack(np.meshgrid(ca, cb, indexing="ij"), axis=-1).reshape(-1, 1, 2)
-    c = space.clearances(centres)
-    hits = c + space.bounds((w / 2)[None, None])[0] < 0  # blocked at every point of the cell
-    blocked = hits.any(axis=1).reshape(n)
-    labels, _ = ndimage.label(~blocked)  # 4-connectivity (the default structure)
-
-    def cell(q):
-        return tuple(np.clip(((q - lo) // w).astype(int), 0, n - 1))
-
-    home, pocket = labels[cell(fold)], labels[cell(target)]
-    if home == pocket:
+    lat = Lattice(model, robot, resolution_deg)
+    pocket = lat.label_of(target[None])[0]
+    if pocket == lat.home:
         return None
-    rows = np.flatnonzero(hits.any(axis=0))
+    rows = np.flatnonzero(lat.hits.any(axis=(0, 1)))
     return BoxedIn(
         robot=int(arr.ids[robot]),
-        resolution_deg=float(resolution_deg),
-        alpha_deg=(float(np.degrees(lo[0])), float(np.degrees(hi[0]))),
-        beta_deg=(float(np.degrees(lo[1])), float(np.degrees(hi[1]))),
-        cells=int(blocked.size),
-        blocked=int(blocked.sum()),
-        pocket=int((labels == pocket).sum()),
-        obstacles=tuple(dict.fromkeys(space.met(int(r)) for r in rows)),
+        resolution_deg=lat.resolution_deg,
+        alpha_deg=(float(np.degrees(lat.lo[0])), float(np.degrees(lat.hi[0]))),
+        beta_deg=(float(np.degrees(lat.lo[1])), float(np.degrees(lat.hi[1]))),
+        cells=int(lat.blocked.size),
+        blocked=int(lat.blocked.sum()),
+        pocket=int((lat.labels == pocket).sum()),
+        obstacles=tuple(dict.fromkeys(lat.space.met(int(r)) for r in rows)),
     )
+
+
+def boxed_in_mask(
+    model: CollisionModel,
+    robots: np.ndarray,
+    angles: np.ndarray,
+    resolution_deg: float = RESOLUTION_DEG,
+) -> np.ndarray:
+    """Boolean (M,): robot index ``robots[m]`` provably cannot fold from ``angles[m]``.
+
+    The many-targets form of :func:`boxed_in` (the same lattice proof): one lattice per
+    distinct robot near something fixed, each target a cell lookup.
+    """
+    robots = np.asarray(robots, dtype=np.intp)
+    out = np.zeros(len(robots), bool)
+    near = near_fixed(model)
+    angles = np.asarray(angles, float)
+    for r in np.unique(robots[near[robots]]):
+        lat = Lattice(model, int(r), resolution_deg)
+        rows = np.flatnonzero(robots == r)
+        rows = rows[~lat.surely_reachable(angles[rows])]
+        if rows.size:
+            out[rows] = lat.label_of(angles[rows]) != lat.home
+    return out
