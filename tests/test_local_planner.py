@@ -126,3 +126,48 @@ def test_bad_local_settings_are_refused(bad):
     name = next(iter(bad))
     with pytest.raises(InputError, match=name):
         RunConfig(**bad)
+
+
+def test_targets_check_lists_a_boxed_in_target(tmp_path, capsys):
+    from astrobot_mnf.cli.main import main
+    from astrobot_mnf.layout.io import save_layout
+    from astrobot_mnf.targets import Targets, save_targets
+
+    model = _boxed_model()
+    save_layout(model.layout, tmp_path / "boxed.json")
+    tip = kin.fiber(model.arrays, TARGET[None])
+    targets = Targets(robot_ids=np.array([0]), xy=tip, angles=TARGET[None].copy())
+    save_targets(targets, tmp_path / "t.json")
+    assert main(["targets", "check", str(tmp_path / "boxed.json"), str(tmp_path / "t.json")]) == 0
+    out = capsys.readouterr().out
+    assert "1 usable targets are unreachable" in out and "boxed in by fiducial 1" in out
+
+
+def test_assign_avoids_a_boxed_in_candidate():
+    from astrobot_mnf.assignment.catalog import Catalog
+    from astrobot_mnf.assignment.problem import BLOCK_BOXED, build_problem
+
+    model = _boxed_model()
+    boxed = kin.fiber(model.arrays, TARGET[None])[0]
+    free = kin.fiber(model.arrays, np.radians([[180.0, 20.0]]))[0]
+    cat = Catalog.from_arrays(["boxed", "free"], np.stack([boxed, free]))
+    problem = build_problem(model, cat)
+    by_target = {int(t): str(b) for t, b in zip(problem.cands.target, problem.block, strict=True)}
+    assert by_target == {0: BLOCK_BOXED, 1: ""}
+
+
+def test_report_table_of_the_local_stage():
+    from astrobot_mnf.viz.report import local_planner
+
+    dtype = [(n, "i8") for n in ("n_failed", "n_unreachable", "local_solved")]
+    rows = [(0, 0, 0, 0.0), (3, 1, 2, 0.3), (2, 2, 0, 0.1)]
+    s = np.array(rows, dtype=[*dtype, ("local_wall_s", "f8")])
+    rows = dict(local_planner(s))
+    assert rows == {
+        "solved locally": 2,
+        "proven unreachable": 3,
+        "still failing": 2,
+        "fields that ran the local stage": 2,
+    }
+    old = np.zeros(2, dtype=[("n_failed", "i8")])
+    assert local_planner(old) == []

@@ -27,7 +27,7 @@ from astrobot_mnf.collision import CollisionModel, verify
 from astrobot_mnf.collision.pairs import all_clearances
 from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.coordination.guarded import GuardedDescent, last_move_step
-from astrobot_mnf.coordination.local_cluster import solve_residual
+from astrobot_mnf.coordination.local_cluster import needs_local, solve_residual
 from astrobot_mnf.coordination.outcome import Failure, FieldOutcome
 from astrobot_mnf.coordination.planner import Problem
 from astrobot_mnf.targets import Assignment, assign_targets, random_targets
@@ -140,7 +140,7 @@ def plan_field(
     plan = _plan_reverse if config.direction == "reverse" else _plan_forward
     path, reached, failure, q_block, strategy = plan(model, assignment, config, rng)
     has = assignment.has_target.copy()
-    if config.direction == "reverse" and config.local_samples and np.any(has & ~reached):
+    if config.direction == "reverse" and config.local_samples and needs_local(failure):
         path, reached, failure, local = solve_residual(
             model, assignment.angles, has, path, reached, failure, config
         )

@@ -49,6 +49,13 @@ PARK_RES_RAD = float(np.radians(5.0))
 PARK_MARGIN_MM = 0.1
 #: Shortcut attempts on a found path.
 SHORTCUTS = 60
+#: The failures the stage takes up (``round-limit`` is a limit the user set: kept).
+RESIDUAL = (Failure.DEADLOCK.value, Failure.DISPLACED.value)
+
+
+def needs_local(failure: np.ndarray) -> bool:
+    """Some robot ended ``deadlock``-ed or ``displaced``: the stage has work."""
+    return bool(np.isin(np.asarray(failure, dtype=str), RESIDUAL).any())
 
 
 @dataclass
@@ -188,7 +195,8 @@ def solve_residual(
     report = LocalReport()
     reached, failure = reached.copy(), failure.copy()
     ids = model.arrays.ids
-    todo = np.flatnonzero(has_target & ~reached & model.online)
+    residual = np.isin(np.asarray(failure, dtype=str), RESIDUAL)
+    todo = np.flatnonzero(has_target & ~reached & model.online & residual)
     unreachable = np.zeros(model.n_robots, bool)
     for r in todo:
         cert = boxed_in(model, int(r), targets[r], config.local_resolution_deg)
