@@ -2,7 +2,8 @@
 
 Usage::
 
-    python scripts/bench_local.py [--fields sdss-v-wok:0-49 sdss-v-like:0-99] [--json OUT]
+    python scripts/bench_local.py [--fields sdss-v-wok:0-49 sdss-v-like:0-99]
+        [--set NAME=VALUE ...] [--json OUT]
 
 Plans each random field (``run_random_field``, default settings: the stage is on) and
 prints one row per field that needed the stage (robots solved locally, proven
@@ -26,8 +27,9 @@ def _fields(spec: str) -> tuple[str, list[int]]:
     return name, list(range(int(lo), int(hi or lo) + 1))
 
 
-def bench(specs: list[str]) -> dict:
-    """Plan every field of ``specs`` (``layout:first-last``); rows and totals."""
+def bench(specs: list[str], settings: dict | None = None) -> dict:
+    """Plan every field of ``specs`` (``layout:first-last``) with ``RunConfig`` settings
+    ``settings`` (flat names, as ``--set`` takes them); rows and totals."""
     from astrobot_mnf.collision import CollisionModel
     from astrobot_mnf.coordination import RunConfig, run_random_field
     from astrobot_mnf.layout import bundled_layout_path, load_layout
@@ -40,7 +42,7 @@ def bench(specs: list[str]) -> dict:
         solved = unreachable = failing = 0
         for s in seeds:
             t0 = time.perf_counter()
-            res = run_random_field(model, s, RunConfig())
+            res = run_random_field(model, s, RunConfig().with_values(settings or {}))
             wall = time.perf_counter() - t0
             sm = res.summary()
             collisions += sm["collisions"]
@@ -88,9 +90,13 @@ def bench(specs: list[str]) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fields", nargs="+", default=["sdss-v-wok:0-49", "sdss-v-like:0-99"])
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--json", metavar="OUT", help="write the results to this JSON file")
     args = ap.parse_args()
-    out = bench(args.fields)
+    from astrobot_mnf.coordination.settings import parse_assignment
+
+    settings = dict((n, v[0]) for n, v in (parse_assignment(s, False) for s in args.set))
+    out = bench(args.fields, settings)
     print("layout       seed  solved  unreachable  failing  local s  samples  collisions")
     for r in out["fields"]:
         print(

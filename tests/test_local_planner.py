@@ -159,9 +159,12 @@ def test_assign_avoids_a_boxed_in_candidate():
 def test_report_table_of_the_local_stage():
     from astrobot_mnf.viz.report import local_planner
 
-    dtype = [(n, "i8") for n in ("n_failed", "n_unreachable", "local_solved")]
-    rows = [(0, 0, 0, 0.0), (3, 1, 2, 0.3), (2, 2, 0, 0.1)]
-    s = np.array(rows, dtype=[*dtype, ("local_wall_s", "f8")])
+    s = {
+        "n_failed": np.array([0, 3, 2]),
+        "n_unreachable": np.array([0, 1, 2]),
+        "local_solved": np.array([0, 2, 0]),
+        "local_wall_s": np.array([0.0, 0.3, 0.1]),
+    }
     rows = dict(local_planner(s))
     assert rows == {
         "solved locally": 2,
@@ -169,5 +172,4 @@ def test_report_table_of_the_local_stage():
         "still failing": 2,
         "fields that ran the local stage": 2,
     }
-    old = np.zeros(2, dtype=[("n_failed", "i8")])
-    assert local_planner(old) == []
+    assert local_planner({"n_failed": np.array([1])}) == []  # a file from before

@@ -198,7 +198,20 @@ def _print_summary(layout, s: dict, targets_src: str, out, plot) -> None:
         print(f"failed      {count(len(s['failed']), 'robot')}:")
         for rid, info in list(s["failures"].items())[:50]:
             by = f", blocked by {', '.join(map(str, info['blocking']))}" if info["blocking"] else ""
+            if "certificate" in info:  # proven: say by what, not who stood near
+                cert = info["certificate"]
+                by = (
+                    f": boxed in by {', '.join(cert['obstacles'])}, no path to the fold "
+                    f"(proven on a {cert['resolution_deg']:g} deg lattice)"
+                )
             print(f"            robot {rid}: {info['reason']}{by}")
+    local = s["strategy"].get("local")
+    if local:
+        print(
+            f"local       {s['local_solved']} solved locally, {s['n_unreachable']} proven "
+            f"unreachable, {len(local['still_failing'])} still failing "
+            f"({s['local_wall_s']:.2f} s)"
+        )
     print(f"steps       {s['steps']} ({s['motion_time_s']:.1f} s of motion)")
     print(f"collisions  {s['collisions']} (verified with FCL)")
     print(f"wall time   {s['wall_s']:.2f} s")

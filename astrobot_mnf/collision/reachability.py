@@ -199,12 +199,15 @@ class Lattice:
         k = np.clip(((np.asarray(q, float) - self.lo) // self.w).astype(int), 0, self.n - 1)
         return k[:, 0], k[:, 1]
 
+    def _measured(self) -> tuple:
+        if self._fine is None:
+            self._fine = self._measure()
+        return self._fine
+
     @property
     def hits(self) -> np.ndarray:
         """Per cell and fixed row (n_a, n_b, R): the row overlaps the arm all over it."""
-        if self._fine is None:
-            self._fine = self._measure()
-        return self._fine[0]
+        return self._measured()[0]
 
     @property
     def blocked(self) -> np.ndarray:
@@ -214,14 +217,12 @@ class Lattice:
     @property
     def labels(self) -> np.ndarray:
         """4-connected component labels of the unblocked cells (0: blocked)."""
-        self.hits  # noqa: B018 (measures the cells once)
-        return self._fine[1]
+        return self._measured()[1]
 
     @property
     def home(self) -> int:
         """The label of the fold's cell."""
-        self.hits  # noqa: B018
-        return int(self._fine[2])
+        return int(self._measured()[2])
 
     def label_of(self, q: np.ndarray) -> np.ndarray:
         """Component label (M,) of the cells holding joint angles ``q`` (M, 2)."""

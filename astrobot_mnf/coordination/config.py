@@ -101,6 +101,10 @@ class RunConfig:
         Effort bound of the residual-cluster planner (``local_cluster.py``): the most
         RRT-Connect samples per cluster and search level; ``0`` turns the stage off.
         It runs only when the reverse descent leaves robots failed.
+    local_max_robots : int
+        The largest cluster (robots) the residual-cluster planner searches: the
+        failed component with its parkers, then with its closest neighbours up to
+        this; a larger component stays failed.
     local_resolution_deg : float
         Cell side (deg) of the joint lattice on which a target is proven boxed in
         (``unreachable``); finer proves more, never a reachable target.
@@ -131,6 +135,7 @@ class RunConfig:
     retries: int = 3
     max_rounds: int = 25
     local_samples: int = 2000
+    local_max_robots: int = 8
     local_resolution_deg: float = 1.0
     buffer_mm: float = 0.0
     seed: int = 0
@@ -164,6 +169,7 @@ class RunConfig:
                 raise InputError(f"{name}: must be from {lo:g} to {hi:g} {unit}, got {value!r}")
         for name in ("max_steps", "deadlock_window", "perturb_steps", "max_rounds"):
             integer(name, getattr(self, name), 1)
+        integer("local_max_robots", self.local_max_robots, 1)
         positive("local_resolution_deg", self.local_resolution_deg)
         for name in ("max_escapes", "retries", "seed", "local_samples"):
             integer(name, getattr(self, name), 0)

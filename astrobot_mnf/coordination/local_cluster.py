@@ -10,7 +10,8 @@ When the reverse descent leaves robots with a target ``deadlock``-ed or ``displa
    robots; a component's cluster is the component plus the *parkers* (unreachable
    robots whose fold overlaps one of its targets: they must wait somewhere else, at the
    free pose of their own joint space nearest the fold), and at the second search level
-   also every online neighbour of those (frozen robots never move);
+   also its closest online neighbours, up to ``local_max_robots`` robots in all; a
+   larger cluster is not searched (frozen robots never move);
 3. **local plan**: RRT-Connect (``local_search.py``) in the cluster's joint space from
    where the plan ends to the goals (the component's targets, the parkers' poses, the
    neighbours' own end angles), every other robot frozen at its end angles, every edge
@@ -130,19 +131,34 @@ def _parking_pose(model: CollisionModel, goal: np.ndarray, robot: int) -> np.nda
     return cand[ok][int(np.argmin(d))][0]
 
 
-def _neighbours(model: CollisionModel, robots: np.ndarray) -> np.ndarray:
+def _neighbours(model: CollisionModel, final: np.ndarray, robots: np.ndarray, most: int):
+    """The ``most`` online neighbours of ``robots`` closest to them at ``final`` (the
+    smallest pair clearance first, then robot index)."""
     inside = np.zeros(model.n_robots, bool)
     inside[robots] = True
     rr = model.rr_pairs
-    near = np.concatenate([rr[inside[rr[:, 0]], 1], rr[inside[rr[:, 1]], 0]])
-    near = np.unique(near[model.online[near]])
-    return near[~inside[near]]
+    sel = inside[rr[:, 0]] ^ inside[rr[:, 1]]
+    other = np.where(inside[rr[sel, 0]], rr[sel, 1], rr[sel, 0])
+    c = all_clearances(model, final).rr[sel]
+    keep = model.online[other]
+    other, c = other[keep], c[keep]
+    order = np.lexsort((other, c))
+    _, first = np.unique(other[order], return_index=True)
+    ranked = other[order][np.sort(first)]
+    return ranked[: max(most, 0)]
 
 
 def _plan_cluster(model, final, goal, core, config, rng, note) -> np.ndarray | None:
-    """RRT-Connect for ``core`` (then with its neighbours): the dense (S+1, k, 2) path of
-    the cluster it solved (``note["robots"]`` its indices), or None."""
-    levels = [core, np.concatenate([core, _neighbours(model, core)])]
+    """RRT-Connect for ``core`` (then with its closest neighbours, up to
+    ``local_max_robots`` in all): the dense (S+1, k, 2) path of the cluster it solved
+    (``note["robots"]`` its indices), or None."""
+    if len(core) > config.local_max_robots:
+        note["too_large"] = True  # the effort bound: larger clusters are not searched
+        return None
+    levels = [core]
+    near = _neighbours(model, final, core, config.local_max_robots - len(core))
+    if near.size:
+        levels.append(np.concatenate([core, near]))
     for cluster in levels:
         box = _limits(model, cluster)
         free = ~np.isin(cluster, core)  # neighbours: near their own end angles

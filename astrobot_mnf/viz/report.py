@@ -198,10 +198,10 @@ def report_and_headline(batch_path, outdir) -> tuple[dict, str]:
     return report, section.headline(report, outdir)
 
 
-def local_planner(s) -> list[tuple[str, int]]:
-    """Rows of the "solved locally / proven unreachable / still failing" table
-    (empty for a batch file written before the residual-cluster stage)."""
-    if "n_unreachable" not in (s.dtype.names or ()):
+def local_planner(s: dict) -> list[tuple[str, int]]:
+    """Rows of the "solved locally / proven unreachable / still failing" table from the
+    summary columns ``s`` (empty for a batch file written before the residual stage)."""
+    if "n_unreachable" not in s:
         return []
     unreachable = int(s["n_unreachable"].sum())
     return [
