@@ -104,6 +104,17 @@ def test_knot_without_the_stage_deadlocks_and_the_stage_is_deterministic():
     assert np.array_equal(a.paths, b.paths)
 
 
+def test_a_cluster_beyond_the_effort_bound_stays_failing():
+    """60 steps: no robot folds, one component of 18 robots, more than local_max_robots."""
+    model = CollisionModel(preset_layout("demo-19"))
+    res = run_random_field(model, 0, RunConfig(max_steps=60))
+    local = res.strategy["local"]
+    (cluster,) = local["clusters"]
+    assert cluster["too_large"] and not cluster["solved"] and local["samples"] == 0
+    assert len(local["still_failing"]) == res.summary()["n_failed"] == 18
+    assert set(res.failure[res.failed]) == {"deadlock"} and res.collisions == 0
+
+
 def test_fields_without_failures_skip_the_stage():
     model = CollisionModel(preset_layout("demo-19"))
     res = run_random_field(model, 0, RunConfig())
@@ -120,6 +131,7 @@ def test_fields_without_failures_skip_the_stage():
         {"local_resolution_deg": 0.0},
         {"local_resolution_deg": 0.01},
         {"local_resolution_deg": 45.0},
+        {"local_max_robots": 0},
     ],
 )
 def test_bad_local_settings_are_refused(bad):

@@ -243,7 +243,8 @@ def test_reproduce_command_replans_the_same_failure(tmp_path):
     """A real batch with failing fields; each report command replans its field exactly."""
     out = tmp_path / "b.h5"
     args = ("batch", "demo-19", "--fields", "2", "--workers", "1", "--out", out)
-    r = run_cli(*args, "--set", "max_steps=300", "--set", "retries=1")
+    # the residual-cluster stage off: it would plan these few deadlocked robots home
+    r = run_cli(*args, "--set", "max_steps=300", "--set", "retries=1", "--set", "local_samples=0")
     assert r.returncode == 0, r.stderr
     rep = make_report(out, tmp_path / "rep")
     assert rep["incomplete"], "these settings are chosen so that demo-19 fields fail"
