@@ -24,9 +24,9 @@ FAST = ["--set", "max_steps=120"]
 
 
 def _table(path):
-    """Summary columns that must agree bit for bit (wall_s is timing, excluded)."""
+    """Summary columns that must agree bit for bit (wall_s, local_wall_s: timing, excluded)."""
     s = load_batch(path).summary
-    return {k: v for k, v in s.items() if k != "wall_s"}
+    return {k: v for k, v in s.items() if k not in ("wall_s", "local_wall_s")}
 
 
 def _assert_same(a, b):

@@ -151,7 +151,7 @@ def _same_fields(a, b, n=6) -> None:
     ba, bb = load_batch(a), load_batch(b)
     assert list(ba.summary["job"]) == list(bb.summary["job"]) == list(range(n))
     for col in ba.summary:
-        if col != "wall_s":  # a timing
+        if col not in ("wall_s", "local_wall_s"):  # timings
             np.testing.assert_array_equal(ba.summary[col], bb.summary[col], err_msg=col)
     for job in range(n):
         fa, fb = ba.field(job), bb.field(job)
@@ -162,8 +162,11 @@ def _same_fields(a, b, n=6) -> None:
 
 
 def _untimed(value):
-    """``value`` without its timing (``wall_s`` of a field's summary)."""
-    return {k: v for k, v in value.items() if k != "wall_s"} if isinstance(value, dict) else value
+    """``value`` without its timings (``wall_s``, ``local_wall_s`` of a field's summary)."""
+    timings = ("wall_s", "local_wall_s")
+    return (
+        {k: v for k, v in value.items() if k not in timings} if isinstance(value, dict) else value
+    )
 
 
 def _kill_env(tmp_path, field, mode, real=False):
