@@ -65,6 +65,9 @@ def _record(job, n_failed=0, steps=100, start=True, paths=False, seed=None, max_
         "n_failed": n_failed,
         "n_deadlock": n_failed - (n_failed > 1),
         "n_displaced": int(n_failed > 1),
+        "n_unreachable": 0,
+        "local_solved": 0,
+        "local_wall_s": 0.0,
         "completeness": c,
         "steps": steps,
         "motion_time_s": steps / 30.0,
@@ -240,7 +243,8 @@ def test_reproduce_command_replans_the_same_failure(tmp_path):
     """A real batch with failing fields; each report command replans its field exactly."""
     out = tmp_path / "b.h5"
     args = ("batch", "demo-19", "--fields", "2", "--workers", "1", "--out", out)
-    r = run_cli(*args, "--set", "max_steps=300", "--set", "retries=1")
+    # the residual-cluster stage off: it would plan these few deadlocked robots home
+    r = run_cli(*args, "--set", "max_steps=300", "--set", "retries=1", "--set", "local_samples=0")
     assert r.returncode == 0, r.stderr
     rep = make_report(out, tmp_path / "rep")
     assert rep["incomplete"], "these settings are chosen so that demo-19 fields fail"
