@@ -11,6 +11,7 @@ import os
 import time
 import tracemalloc
 
+import numpy as np
 import pytest
 
 from astrobot_mnf import csvfile
@@ -130,3 +131,54 @@ def test_very_long_csv_cell_is_one_line(tmp_path, capsys):
     cat.write_text("id,x,y\nt0," + "1" * 200_000 + ",1\n")
     rc, _, err = cli(capsys, "assign", "demo-19", cat, "-o", tmp_path / "a.json")
     assert_one_line_error(rc, err, "line 2", "longer than")
+
+
+def _brute_conflicts(model, robot, g, usable, margin):
+    """Every usable pair of candidates of two neighbouring robots, tested exactly."""
+    from astrobot_mnf.assignment.conflicts import take
+
+    idx = np.flatnonzero(usable)
+    a, b = np.triu_indices(len(idx), 1)
+    a, b = idx[a], idx[b]
+    a, b = a[robot[a] != robot[b]], b[robot[a] != robot[b]]
+    swap = robot[a] > robot[b]
+    a, b = np.where(swap, b, a), np.where(swap, a, b)
+    rows = {(int(i), int(j)): r for r, (i, j) in enumerate(model.rr_pairs)}
+    known = np.array([(int(robot[x]), int(robot[y])) in rows for x, y in zip(a, b, strict=True)])
+    a, b = a[known], b[known]
+    prow = np.array([rows[(int(robot[x]), int(robot[y]))] for x, y in zip(a, b, strict=True)])
+    c, *_ = model.rr_eval(prow, take(g, a), take(g, b), gradients=False)
+    hit = c < margin
+    return {(int(min(x, y)), int(max(x, y))) for x, y in zip(a[hit], b[hit], strict=True)}
+
+
+def test_candidate_conflicts_are_every_touching_pair_of_neighbours():
+    from astrobot_mnf.assignment import random_catalog
+    from astrobot_mnf.assignment.candidates import find_candidates
+    from astrobot_mnf.assignment.conflicts import candidate_conflicts
+    from astrobot_mnf.collision import CollisionModel
+    from astrobot_mnf.layout import preset_layout
+
+    model = CollisionModel(preset_layout("demo-19"))
+    cands = find_candidates(model, random_catalog(model.layout, 150, seed=4))
+    g = model.geometry(cands.robot, cands.angles)
+    usable = np.ones(len(cands.robot), bool)
+    usable[::7] = False
+    got = candidate_conflicts(model, cands.robot, g, usable, 0.1)
+    want = _brute_conflicts(model, cands.robot, g, usable, 0.1)
+    assert len(want) > 50
+    assert {tuple(map(int, p)) for p in got} == want
+
+
+def test_a_catalog_denser_than_any_pointing_is_refused_quickly(tmp_path, capsys, monkeypatch):
+    # a real limit would need a 20,000-target catalog on 19 robots (12.7 GB before the
+    # bound); the same refusal is reached with a low bound on a small one
+    import astrobot_mnf.assignment.conflicts as conflicts
+    from astrobot_mnf.assignment import random_catalog, save_catalog
+    from astrobot_mnf.layout import preset_layout
+
+    monkeypatch.setattr(conflicts, "MAX_NEAR_PAIRS", 1000)
+    save_catalog(random_catalog(preset_layout("demo-19"), 2000, seed=1), tmp_path / "c.csv")
+    rc, _, err = cli(capsys, "assign", "demo-19", tmp_path / "c.csv", "-o", tmp_path / "o.csv")
+    assert_one_line_error(rc, err, "more than 1,000 pairs of candidates", "thin it")
+    assert not (tmp_path / "o.csv").exists()

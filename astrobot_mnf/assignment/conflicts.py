@@ -18,9 +18,14 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf.collision.model import Geometry
+from astrobot_mnf.errors import InputError
 
 #: Rows per vectorised clearance evaluation (bounds the temporary arrays).
 CHUNK = 400_000
+#: The most candidate pairs of neighbouring robots one assignment tests (their indices
+#: take 24 bytes a pair; the geometry is made a chunk at a time). A random catalog of
+#: 3,000 targets on the SDSS-V wok gives some 10^5.
+MAX_NEAR_PAIRS = 30_000_000
 
 BLOCK_OBSTACLE, BLOCK_OFFLINE, BLOCK_BOUNDARY = "obstacle", "offline_robot", "boundary"
 
@@ -128,9 +133,18 @@ def _bounding_circles(model, robot: np.ndarray, g: Geometry):
 def candidate_conflicts(model, robot: np.ndarray, g: Geometry, usable: np.ndarray, margin: float):
     """Pairs ``(a, b)``, ``a < b``, of usable candidates of different robots that touch.
 
-    A k-d tree over bounding circles of the candidates' capsules finds the pairs
-    that may touch; the exact capsule clearance (``CollisionModel.rr_eval``)
-    decides.
+    For each pair of neighbouring robots (``CollisionModel.rr_pairs``), k-d trees over
+    the bounding circles of their candidates' capsules find the pairs that may touch;
+    the exact capsule clearance (``CollisionModel.rr_eval``) decides. Only
+    candidates of two neighbours are ever paired (not every candidate with every
+    other nearby one, which on a dense catalog is mostly pairs of one robot), and the
+    exact test runs :data:`CHUNK` rows at a time.
+
+    Raises
+    ------
+    InputError
+        The catalog gives more than :data:`MAX_NEAR_PAIRS` pairs to test (a catalog
+        far denser than one pointing can use): refused before they are allocated.
     """
     from scipy.spatial import cKDTree
 
@@ -138,21 +152,40 @@ def candidate_conflicts(model, robot: np.ndarray, g: Geometry, usable: np.ndarra
     if idx.size < 2 or not len(model.rr_pairs):
         return np.zeros((0, 2), dtype=np.intp)
     centre, rad = _bounding_circles(model, robot[idx], take(g, idx))
-    tree = cKDTree(centre)
-    pairs = tree.query_pairs(2 * float(rad.max()) + margin, output_type="ndarray")
-    a, b = idx[pairs[:, 0]], idx[pairs[:, 1]]
-    d = np.linalg.norm(centre[pairs[:, 0]] - centre[pairs[:, 1]], axis=1)
-    near = (robot[a] != robot[b]) & (d < rad[pairs[:, 0]] + rad[pairs[:, 1]] + margin)
-    a, b = a[near], b[near]
-    # order each pair like its rr_pairs row (lower robot index first)
-    swap = robot[a] > robot[b]
-    a, b = np.where(swap, b, a), np.where(swap, a, b)
-    n = model.n_robots
-    keys = model.rr_pairs[:, 0].astype(np.int64) * n + model.rr_pairs[:, 1]
-    want = robot[a].astype(np.int64) * n + robot[b]
-    prow = np.minimum(np.searchsorted(keys, want), len(keys) - 1)
-    known = keys[prow] == want  # others are too far apart to touch at any angles
-    a, b, prow = a[known], b[known], prow[known]
-    hit = _rr_clearance(model, prow, take(g, a), take(g, b)) < margin
+    order, indptr = _csr(robot[idx], model.n_robots)
+    trees: dict = {}
+
+    def tree(k):
+        if k not in trees:
+            trees[k] = cKDTree(centre[order[indptr[k] : indptr[k + 1]]])
+        return trees[k]
+
+    found_a, found_b, found_row, total = [], [], [], 0
+    for row, (i, j) in enumerate(model.rr_pairs):
+        if indptr[i + 1] == indptr[i] or indptr[j + 1] == indptr[j]:
+            continue
+        mine, theirs = order[indptr[i] : indptr[i + 1]], order[indptr[j] : indptr[j + 1]]
+        reach = float(rad[mine].max() + rad[theirs].max()) + margin
+        near = tree(i).sparse_distance_matrix(tree(j), reach, output_type="ndarray")
+        ka, kb = mine[near["i"]], theirs[near["j"]]
+        keep = near["v"] < rad[ka] + rad[kb] + margin
+        total += int(keep.sum())
+        if total > MAX_NEAR_PAIRS:
+            raise InputError(
+                f"the catalog gives more than {MAX_NEAR_PAIRS:,} pairs of candidates of "
+                "neighbouring robots to test for collisions (a catalog far denser than one "
+                "pointing can use, some thousand targets per robot); thin it or split it"
+            )
+        found_a.append(ka[keep])
+        found_b.append(kb[keep])
+        found_row.append(np.full(int(keep.sum()), row, dtype=np.intp))
+    if not found_a:
+        return np.zeros((0, 2), dtype=np.intp)
+    a, b = idx[np.concatenate(found_a)], idx[np.concatenate(found_b)]
+    prow = np.concatenate(found_row)
+    hit = np.empty(len(a), dtype=bool)
+    for sl in _chunks(len(a)):  # the rows' geometry a chunk at a time, not all at once
+        c, *_ = model.rr_eval(prow[sl], take(g, a[sl]), take(g, b[sl]), gradients=False)
+        hit[sl] = c < margin
     out = np.stack([np.minimum(a[hit], b[hit]), np.maximum(a[hit], b[hit])], axis=1)
     return np.unique(out, axis=0).astype(np.intp).reshape(-1, 2)
