@@ -30,12 +30,12 @@ from astrobot_mnf.targets import (
 
 
 def run_inputs(args) -> list:
-    """The input files of a ``run`` command line (layout, targets, start targets)."""
+    """The input files of a ``run`` command line (layout, targets, start targets or result)."""
     try:
         layout = resolve_layout_path(args.layout)
     except Exception:  # a bad bundled name is reported by the loader, later
         layout = None
-    return [layout, args.targets, args.from_targets]
+    return [layout, args.targets, args.from_targets, getattr(args, "start_from", None)]
 
 
 def check_run_outputs(args) -> None:

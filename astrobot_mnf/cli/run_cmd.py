@@ -8,6 +8,13 @@ import sys
 
 from astrobot_mnf.cli.common import count, print_json, read_layout
 from astrobot_mnf.cli.outputs import add_force_option
+from astrobot_mnf.cli.reconfigure_options import (
+    add_reconfigure_options,
+    check_reconfigure_options,
+    plan_direct_transition,
+    print_reconfigure_report,
+    recover,
+)
 from astrobot_mnf.cli.trajectory_options import (
     add_trajectory_options,
     check_trajectory_options,
@@ -86,6 +93,7 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_force_option(p)
     add_trajectory_options(p)
+    add_reconfigure_options(p)
     p.set_defaults(func=_run)
 
 
@@ -120,23 +128,14 @@ def _run_field(args: argparse.Namespace) -> int:
     from astrobot_mnf.cli.outputs import guarded_write
 
     config = _config(args)  # validate options before any work
-    force = bool(getattr(args, "force", False))
+    check_reconfigure_options(args)
     preflight.check_run_outputs(args)  # before planning, not after it
     check_trajectory_options(args, preflight.run_inputs(args))
-    progress.stage("validating the layout")
-    layout = read_layout(args.layout)
-    model = CollisionModel(layout, buffer=config.buffer_mm)
-    preflight.check_layout_start(model, args.layout)
-    progress.stage("validating the targets")
-    if args.targets:
-        assignment = preflight.load_assignment(model, args.targets, force)
+    if args.start_from:
+        progress.stage("re-planning from %s", args.start_from)
+        result, layout, model = recover(args, config)
     else:
-        assignment = preflight.field_assignment(model, random_targets(model, args.seed))
-    if args.from_targets:
-        start = assign_targets(model, load_targets(args.from_targets))
-        result = plan_transition(model, start, assignment, config)
-    else:
-        result = plan_field(model, assignment, config)
+        layout, model, result = _plan(args, config)
     traj = export_trajectories(args, result, model)
     refused = refusal(args, traj)
     if args.out:
@@ -170,12 +169,37 @@ def _run_field(args: argparse.Namespace) -> int:
     _print_summary(
         layout,
         summary,
-        targets_src=args.targets or f"random (seed {args.seed})",
+        targets_src=args.targets
+        or (f"{args.start_from}" if args.start_from else f"random (seed {args.seed})"),
         out=args.out,
         plot=args.plot,
     )
+    print_reconfigure_report(summary)
     print_trajectory_report(traj)
     return _refused(refused)
+
+
+def _plan(args, config):
+    """Layout, collision model and plan of a field (from the fold or from field A)."""
+    from astrobot_mnf import progress
+    from astrobot_mnf.cli import preflight
+
+    force = bool(getattr(args, "force", False))
+    progress.stage("validating the layout")
+    layout = read_layout(args.layout)
+    model = CollisionModel(layout, buffer=config.buffer_mm)
+    preflight.check_layout_start(model, args.layout)
+    progress.stage("validating the targets")
+    if args.targets:
+        assignment = preflight.load_assignment(model, args.targets, force)
+    else:
+        assignment = preflight.field_assignment(model, random_targets(model, args.seed))
+    if not args.from_targets:
+        return layout, model, plan_field(model, assignment, config)
+    start = assign_targets(model, load_targets(args.from_targets))
+    if args.direct:
+        return layout, model, plan_direct_transition(model, start, assignment, config)
+    return layout, model, plan_transition(model, start, assignment, config)
 
 
 def _refused(message) -> int:

@@ -113,7 +113,11 @@ def _drop_displaced(
 
 
 def plan_field(
-    model: CollisionModel, assignment: Assignment, config: RunConfig, verify_result: bool = True
+    model: CollisionModel,
+    assignment: Assignment,
+    config: RunConfig,
+    verify_result: bool = True,
+    rest: np.ndarray | None = None,
 ) -> FieldOutcome:
     """Plan collision-free moves from the fold to the targets of ``assignment``.
 
@@ -127,6 +131,9 @@ def plan_field(
         Settings; ``config.seed`` seeds the escape manoeuvres.
     verify_result : bool
         Verify the trajectory with the collision engine (always on in the CLI).
+    rest : ndarray, shape (N, 2), optional
+        Collision-free configuration (rad) the plan starts from and robots that miss
+        their targets wait at, instead of the fold (``coordination.reconfigure``).
 
     Returns
     -------
@@ -135,7 +142,9 @@ def plan_field(
     t0 = time.perf_counter()
     rng = seeds.field_stream(config.seed, seeds.PLANNER)
     plan = _plan_reverse if config.direction == "reverse" else _plan_forward
-    path, reached, failure, q_block, strategy = plan(model, assignment, config, rng)
+    if rest is None:
+        rest = model.arrays.parked
+    path, reached, failure, q_block, strategy = plan(model, assignment, config, rng, rest)
     has = assignment.has_target.copy()
     failed = np.flatnonzero(has & ~reached)
     report = {}
@@ -163,14 +172,14 @@ def plan_field(
     )
 
 
-def _plan_reverse(model: CollisionModel, assignment: Assignment, config: RunConfig, rng):
+def _plan_reverse(model: CollisionModel, assignment: Assignment, config: RunConfig, rng, rest):
     """Targets -> fold, re-planned without the robots that could not fold, played backwards.
 
     Every failed round drops at least one robot, and at most ``config.max_rounds``
     rounds run; if the last allowed round still leaves robots that cannot fold, every
     robot still in play waits folded (``round-limit``), which is always collision-free.
     """
-    fold = model.arrays.parked.copy()
+    fold = np.array(rest, dtype=float)  # the fold, or another configuration to wait at
     targets = assignment.angles
     keep = assignment.has_target.copy()
     failure = np.full(model.n_robots, "", dtype=object)
@@ -209,12 +218,12 @@ def _plan_reverse(model: CollisionModel, assignment: Assignment, config: RunConf
     return res.paths[::-1], reached, failure, q_block, strategy
 
 
-def _plan_forward(model: CollisionModel, assignment: Assignment, config: RunConfig, rng):
-    """Fold -> targets directly; robots that stall stay where they stopped."""
+def _plan_forward(model: CollisionModel, assignment: Assignment, config: RunConfig, rng, rest):
+    """Fold (or ``rest``) -> targets directly; robots that stall stay where they stopped."""
     has = assignment.has_target
     log.info("planning forward: %d robots", int(has.sum()))
     res, retries = _descend_with_retries(
-        model, model.arrays.parked.copy(), assignment.angles, has, config, rng
+        model, np.array(rest, dtype=float), assignment.angles, has, config, rng
     )
     reached = has & res.reached
     failure = np.full(model.n_robots, "", dtype=object)
