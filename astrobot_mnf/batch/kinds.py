@@ -27,6 +27,7 @@ DEFAULT = "field"
 PROVIDERS = {
     "field": "astrobot_mnf.batch.field_job",
     "assignment": "astrobot_mnf.assignment.batch_job",
+    "transition": "astrobot_mnf.batch.transition_job",
 }
 
 

@@ -60,6 +60,12 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, help="batch HDF5 file (resumed if it exists)")
     add_engine_options(p)
     p.add_argument(
+        "--transitions",
+        action="store_true",
+        help="each job is a pair of random fields A, B: plan A -> B directly and "
+        "A -> fold -> B (direct vs via-fold motion time in the summary and the report)",
+    )
+    p.add_argument(
         "--keep-paths", action="store_true", help="store every field's joint paths (compressed)"
     )
     add_force_option(p)
@@ -122,6 +128,8 @@ def spec_from_args(args: argparse.Namespace) -> BatchSpec:
         config[name] = value
     sweep = tuple((n, tuple(v)) for n, v in (parse_assignment(s, many=True) for s in args.sweep))
     targets = tuple(target_files(args.targets_dir)) if args.targets_dir else ()
+    if getattr(args, "transitions", False) and targets:
+        raise InputError("--transitions: draws its own field pairs; drop --targets-dir")
     fields = args.fields
     if fields is None:
         if not targets:
@@ -135,6 +143,7 @@ def spec_from_args(args: argparse.Namespace) -> BatchSpec:
         sweep=sweep,
         targets=targets[:fields],
         keep_paths=args.keep_paths,
+        **({"kind": "transition"} if getattr(args, "transitions", False) else {}),
     )
 
 

@@ -1,0 +1,66 @@
+"""The transition kind of batch job: a pair of random fields, direct and via the fold.
+
+``astrobot-mnf batch LAYOUT --transitions``: job seed ``S`` draws field A from
+``seeds.field_seed(S, 0)`` and field B from ``seeds.field_seed(S, 1)``; the job plans
+A -> B directly (:func:`~astrobot_mnf.coordination.reconfigure.plan_direct`, the
+record's datasets and field columns) and A -> fold -> B
+(:func:`~astrobot_mnf.coordination.plan_transition`, the ``via_*`` columns).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from astrobot_mnf import seeds
+from astrobot_mnf.batch.field_job import check_spec, record_from_result
+from astrobot_mnf.batch.kinds import JobKind, register
+from astrobot_mnf.store.batch_file import SUMMARY_COLUMNS, FieldRecord
+
+#: The field columns (of the direct plan) and the comparison with the fold route.
+TRANSITION_COLUMNS = (
+    *SUMMARY_COLUMNS,
+    ("via_completeness", "f8"),
+    ("via_motion_time_s", "f8"),
+    ("via_collisions", "i8"),
+    ("lower_bound_s", "f8"),
+    ("time_ratio", "f8"),
+    ("direct_round", "str"),
+)
+
+
+def solve_transition(model, spec, job, config) -> FieldRecord:
+    """Plan the job's field pair both ways (the worker of this kind)."""
+    from astrobot_mnf.coordination import plan_transition
+    from astrobot_mnf.coordination.reconfigure import plan_direct
+    from astrobot_mnf.targets import assign_targets, random_targets
+
+    config = dataclasses.replace(config, seed=int(job.seed))
+    a, b = (
+        assign_targets(model, random_targets(model, seeds.field_seed(job.seed, k))) for k in (0, 1)
+    )
+    direct = plan_direct(model, a.angles, b, config)
+    via = plan_transition(model, a, b, config)
+    rec = record_from_result(direct, job, spec.keep_paths)
+    vs = via.summary()
+    rec.summary.update(
+        {
+            "via_completeness": vs["completeness"],
+            "via_motion_time_s": vs["motion_time_s"],
+            "via_collisions": vs["collisions"],
+            "lower_bound_s": direct.strategy["lower_bound_s"],
+            "time_ratio": direct.motion_time_s / via.motion_time_s if via.steps else 1.0,
+            "direct_round": direct.strategy["round"],
+        }
+    )
+    return rec
+
+
+KIND = register(
+    JobKind(
+        name="transition",
+        check=check_spec,
+        solve=solve_transition,
+        columns=TRANSITION_COLUMNS,
+        report="astrobot_mnf.viz.report_transition",
+    )
+)
