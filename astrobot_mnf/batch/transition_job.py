@@ -33,6 +33,7 @@ def solve_transition(model, spec, job, config) -> FieldRecord:
     from astrobot_mnf.coordination import plan_transition
     from astrobot_mnf.coordination.reconfigure import plan_direct
     from astrobot_mnf.targets import assign_targets, random_targets
+    from astrobot_mnf.trajectories.timing import lower_bound_s
 
     config = dataclasses.replace(config, seed=int(job.seed))
     a, b = (
@@ -47,7 +48,7 @@ def solve_transition(model, spec, job, config) -> FieldRecord:
             "via_completeness": vs["completeness"],
             "via_motion_time_s": vs["motion_time_s"],
             "via_collisions": vs["collisions"],
-            "lower_bound_s": direct.strategy["lower_bound_s"],
+            "lower_bound_s": lower_bound_s(a.angles, b.angles, config.speed_deg_s),
             "time_ratio": direct.motion_time_s / via.motion_time_s if via.steps else 1.0,
             "direct_round": direct.strategy["round"],
         }

@@ -105,6 +105,15 @@ def plan_direct_transition(model, start, goal, config):
     return result
 
 
+def add_lower_bound(result, config) -> None:
+    """Put the motion-time lower bound of a direct plan into its strategy."""
+    from astrobot_mnf.trajectories.timing import lower_bound_s
+
+    if result.strategy.get("route") == "direct":
+        lb = lower_bound_s(result.paths[0], result.target_angles, config.speed_deg_s)
+        result.strategy["lower_bound_s"] = lb
+
+
 def print_reconfigure_report(summary: dict) -> None:
     """The lines a direct or a recovery plan adds to ``run``'s report."""
     s = summary["strategy"]

@@ -9,6 +9,7 @@ import sys
 from astrobot_mnf.cli.common import count, print_json, read_layout
 from astrobot_mnf.cli.outputs import add_force_option
 from astrobot_mnf.cli.reconfigure_options import (
+    add_lower_bound,
     add_reconfigure_options,
     check_reconfigure_options,
     plan_direct_transition,
@@ -136,6 +137,7 @@ def _run_field(args: argparse.Namespace) -> int:
         result, layout, model = recover(args, config)
     else:
         layout, model, result = _plan(args, config)
+    add_lower_bound(result, config)
     traj = export_trajectories(args, result, model)
     refused = refusal(args, traj)
     if args.out:

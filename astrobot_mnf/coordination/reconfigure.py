@@ -45,31 +45,42 @@ from astrobot_mnf.targets import Assignment
 
 log = logging.getLogger("astrobot_mnf")
 
-#: Waypoint kinds per round: half way in alpha with beta folded, then the fold for the
-#: robots that missed their targets, then the fold for every robot.
-ROUNDS = ("midway", "fold-missed", "fold-all")
-
-
-def lower_bound_s(start: np.ndarray, goal: np.ndarray, active: np.ndarray, config) -> float:
-    """Least motion time of any plan: the largest joint travel of a robot / joint speed."""
-    if not np.any(active):
-        return 0.0
-    travel = np.abs(np.asarray(goal, float) - np.asarray(start, float))[np.asarray(active)]
-    return float(travel.max() / config.max_step_rad * config.dt)
+#: Waypoint kinds per round: in line (the beta arm folds back along itself); for the
+#: robots that missed their targets, in line with the goal only, then the fold; then
+#: the fold for every robot (the A -> fold -> B route).
+ROUNDS = ("in-line", "goal-in-line-missed", "fold-missed", "fold-all")
+#: Offsets of leg 2 tried between the earliest one and the end of leg 1 (verified).
+OVERLAPS = 6
 
 
 def waypoints(
-    model: CollisionModel, start: np.ndarray, goal: Assignment, fold: np.ndarray
+    model: CollisionModel,
+    start: np.ndarray,
+    goal: Assignment,
+    fold: np.ndarray,
+    goal_only: np.ndarray | bool = False,
 ) -> np.ndarray:
-    """The waypoint of every robot: ``(alpha half way start -> goal, beta folded)``.
+    """The waypoint of every robot: beta folded, alpha where both legs fold *in line*.
 
-    Robots flagged in ``fold`` (boolean ``(N,)``), robots without a target and
-    robots whose waypoint collides with anything take their fold (parked) angles;
-    the layout check guarantees the all-folded configuration is free, so the loop
-    ends.
+    A beta arm that folds while alpha turns back by the same angle keeps its world
+    direction and slides back along itself: it sweeps almost nothing, and a descent
+    to such waypoints seldom deadlocks (turning alpha the other way, or not at all,
+    sweeps the arm across its neighbours). The waypoint's alpha is the smaller of
+    the in-line alphas of the start and of the goal (``alpha + beta - beta_fold``),
+    clipped to the alpha limits, so that both legs fold in line or better.
+
+    Robots flagged in ``fold`` (boolean ``(N,)``), robots without a target, offline
+    robots and robots whose waypoint collides with anything take their fold (parked)
+    angles; the layout check guarantees the all-folded configuration is free, so the
+    loop ends.
     """
-    parked = model.arrays.parked
-    mid = np.stack([0.5 * (start[:, 0] + goal.angles[:, 0]), parked[:, 1]], axis=1)
+    arr = model.arrays
+    parked = arr.parked
+    beta = parked[:, 1]
+    sums = goal.angles.sum(axis=1)
+    inline = np.where(goal_only, sums, np.minimum(start.sum(axis=1), sums)) - beta
+    alpha = np.clip(inline, arr.alpha_limits[:, 0], arr.alpha_limits[:, 1])
+    mid = np.stack([alpha, beta], axis=1)
     use_fold = np.asarray(fold, bool) | ~goal.has_target | ~model.online
     while True:
         w = np.where(use_fold[:, None], parked, mid)
@@ -94,9 +105,9 @@ def _check_start(model: CollisionModel, start) -> np.ndarray:
     return np.array(q, dtype=float)
 
 
-def _one_round(model, start, goal, config, fold_mask, rng):
+def _one_round(model, start, goal, config, fold_mask, goal_only, rng):
     """Leg 1 (start -> waypoints) and leg 2 (waypoints -> targets) of one round."""
-    w = waypoints(model, start, goal, fold_mask)
+    w = waypoints(model, start, goal, fold_mask, goal_only)
     leg1, _ = _descend_with_retries(model, start, w, model.online.copy(), config, rng)
     q1 = leg1.paths[-1]
     leg2 = plan_field(model, goal, config, verify_result=False, rest=q1)
@@ -129,34 +140,75 @@ def plan_direct(
     -------
     FieldOutcome
         Status and failures refer to ``goal``; ``strategy`` holds ``route`` (``direct``),
-        the ``round`` kept (:data:`ROUNDS`), ``waypoints_folded`` and ``lower_bound_s``.
+        the ``round`` kept (:data:`ROUNDS`), ``waypoints_folded``, the legs' lengths and
+        the offset at which leg 2 starts (``leg2_offset_steps``).
     """
     t0 = time.perf_counter()
     q0 = _check_start(model, start)
     rng = seeds.field_stream(config.seed, seeds.PLANNER)
     fold_mask = np.zeros(model.n_robots, bool)
+    goal_only = np.zeros(model.n_robots, bool)
     best = None
     for k, kind in enumerate(ROUNDS):
-        if kind == "fold-all":
-            fold_mask[:] = True
-        log.info("direct round %d (%s): %d waypoints folded", k + 1, kind, int(fold_mask.sum()))
-        leg1, leg2, w = _one_round(model, q0, goal, config, fold_mask, rng)
+        log.info("direct round %d (%s)", k + 1, kind)
+        leg1, leg2, w = _one_round(model, q0, goal, config, fold_mask, goal_only, rng)
         n = int((leg2.reached & leg2.has_target).sum())
         if best is None or n > best[0]:
             best = (n, k, leg1, leg2, w)
         missed = leg2.has_target & ~leg2.reached
-        if not missed.any():
+        if not missed.any() or k + 1 == len(ROUNDS):
             break
-        fold_mask |= missed
+        nxt = ROUNDS[k + 1]
+        if nxt == "goal-in-line-missed":
+            goal_only |= missed
+        else:
+            fold_mask |= True if nxt == "fold-all" else missed
     _, k, leg1, leg2, w = best
     return _combine(model, q0, goal, config, leg1, leg2, w, k, verify_result, t0)
 
 
+def overlapped(leg1: FieldOutcome, leg2: FieldOutcome, tau: int) -> np.ndarray:
+    """Leg 2 started ``tau`` steps into leg 1: each robot leaves its waypoint when leg 2
+    moves it, if it has arrived there (``tau >= earliest_overlap``)."""
+    t1, t2 = leg1.steps, leg2.steps
+    leave = np.where(leg2.start_step < 0, t2, leg2.start_step)
+    g = np.arange(max(tau + t2, t1) + 1)
+    in_leg2 = (g - tau)[:, None] > leave[None, :]
+    a = leg1.paths[np.minimum(g, t1)]
+    b = leg2.paths[np.clip(g - tau, 0, t2)]
+    return np.where(in_leg2[:, :, None], b, a)
+
+
+def earliest_overlap(leg1: FieldOutcome, leg2: FieldOutcome) -> int:
+    """Least offset at which every robot is on its waypoint before leg 2 moves it."""
+    arrive = last_move_step(leg1.paths, np.ones(len(leg1.robot_ids), bool))
+    leave = np.where(leg2.start_step < 0, leg2.steps, leg2.start_step)
+    return int(np.clip((arrive - leave).max(initial=0), 0, leg1.steps))
+
+
+def _overlap(model, leg1, leg2, verify_result: bool):
+    """The earliest verified offset of leg 2 (of :data:`OVERLAPS` tried) and its path.
+
+    Each leg is collision-free on its own, but a robot still folding in leg 1 and one
+    already unfolding in leg 2 were never planned together: verification decides.
+    Without overlap (``tau`` = the length of leg 1) the plan is the two legs one after
+    the other, collision-free by construction.
+    """
+    t1 = leg1.steps
+    if verify_result:
+        tried = np.unique(np.linspace(earliest_overlap(leg1, leg2), t1, OVERLAPS).astype(int))
+        for tau in tried[:-1]:
+            path = overlapped(leg1, leg2, int(tau))
+            report = verify(model, path).to_dict()
+            if report["n_collisions"] == 0:
+                return int(tau), path, report
+    path = overlapped(leg1, leg2, t1)
+    return t1, path, (verify(model, path).to_dict() if verify_result else {})
+
+
 def _combine(model, q0, goal, config, leg1, leg2, w, k, verify_result, t0) -> FieldOutcome:
-    """One outcome of the two legs: the path, its verification and the strategy."""
-    path = np.concatenate([leg1.paths, leg2.paths[1:]])
-    report = verify(model, path).to_dict() if verify_result else {}
-    offset = len(leg1.paths) - 1
+    """One outcome of the two legs: the overlapped path, its verification, the strategy."""
+    tau, path, report = _overlap(model, leg1, leg2, verify_result)
     reached = leg2.reached
     return dataclasses.replace(
         leg2,
@@ -169,9 +221,9 @@ def _combine(model, q0, goal, config, leg1, leg2, w, k, verify_result, t0) -> Fi
             "route": "direct",
             "round": ROUNDS[k],
             "waypoints_folded": int(np.all(w == model.arrays.parked, axis=1).sum()),
-            "leg1_steps": offset,
+            "leg1_steps": leg1.steps,
             "leg1_deadlocked": int(leg1.failed.size),
-            "lower_bound_s": lower_bound_s(q0, goal.angles, model.online, config),
+            "leg2_offset_steps": tau,
             "leg2": leg2.strategy,
         },
     )
