@@ -28,6 +28,7 @@ _API = {
     "collision_model": "astrobot_mnf.api",
     "save": "astrobot_mnf.api",
     "plot": "astrobot_mnf.api",
+    "recover": "astrobot_mnf.api",
     "RunConfig": "astrobot_mnf.coordination.config",
     "FieldOutcome": "astrobot_mnf.coordination.outcome",
     "Layout": "astrobot_mnf.layout.model",
@@ -50,6 +51,7 @@ if TYPE_CHECKING:
     from astrobot_mnf.api import plan as plan
     from astrobot_mnf.api import plot as plot
     from astrobot_mnf.api import random_targets as random_targets
+    from astrobot_mnf.api import recover as recover
     from astrobot_mnf.api import run_batch as run_batch
     from astrobot_mnf.api import save as save
     from astrobot_mnf.api import verify as verify

@@ -123,6 +123,7 @@ def plan(
     targets: Targets | None = None,
     config: RunConfig | None = None,
     start_targets: Targets | None = None,
+    start: Targets | ArrayLike | None = None,
 ) -> FieldOutcome:
     """Plan collision-free moves from the fold onto ``targets`` and verify them.
 
@@ -137,6 +138,10 @@ def plan(
         field seed, as on the command line.
     start_targets : Targets, optional
         Field to field: start on these targets instead of the fold (A -> fold -> B).
+    start : Targets or array_like of shape (N, 2), optional
+        Direct reconfiguration: start on these targets (field A) or on this
+        collision-free configuration (rad) and go to ``targets`` without folding
+        (``coordination.reconfigure.plan_direct``; docs/reconfiguration.md).
 
     Returns
     -------
@@ -155,9 +160,52 @@ def plan(
     if targets is None:
         targets = random_targets(layout, config.seed, buffer_mm=config.buffer_mm)
     goal = assign_targets(model, targets)
+    if start is not None and start_targets is not None:
+        raise InputError("start: give start or start_targets, not both")
     if start_targets is not None:
         return plan_transition(model, assign_targets(model, start_targets), goal, config)
+    if start is not None:
+        from astrobot_mnf.coordination.reconfigure import plan_direct
+        from astrobot_mnf.targets import Targets
+
+        q0 = assign_targets(model, start).angles if isinstance(start, Targets) else start
+        return plan_direct(model, q0, goal, config)
     return plan_field(model, goal, config)
+
+
+def recover(
+    result: FieldOutcome,
+    stalled,
+    at_time: float | None = None,
+    targets: Targets | None = None,
+    config: RunConfig | None = None,
+) -> FieldOutcome:
+    """Re-plan an executed plan from its configuration at ``at_time``, robots stalled.
+
+    The robots ``stalled`` (ids) stop at ``at_time`` s and stand there as obstacles
+    (offline at their angles); the others go on from where they are to ``targets``
+    (default: the plan's own). See docs/reconfiguration.md.
+
+    Parameters
+    ----------
+    result : FieldOutcome
+        The executed plan (:func:`plan`'s result or :func:`load_result`).
+    stalled : iterable of int
+        Robot ids.
+    at_time : float, optional
+        Seconds into the plan's motion (default: its end).
+    targets : Targets, optional
+    config : RunConfig, optional
+        Default: the configuration the plan was made with.
+
+    Returns
+    -------
+    FieldOutcome
+        Planned on the layout with the stalled robots offline (``result.layout``).
+    """
+    from astrobot_mnf.coordination.recovery import plan_recovery
+
+    return plan_recovery(result, stalled, at_time, targets, config)
 
 
 def save(result: FieldOutcome, path: str | Path, command: str = "") -> None:

@@ -69,7 +69,8 @@ def waypoints(
     the in-line alphas of the start and of the goal (``alpha + beta - beta_fold``),
     clipped to the alpha limits, so that both legs fold in line or better.
 
-    Robots flagged in ``fold`` (boolean ``(N,)``), robots without a target, offline
+    A robot already on its target stays there. Robots flagged in ``fold`` (boolean
+    ``(N,)``), robots without a target, offline
     robots and robots whose waypoint collides with anything take their fold (parked)
     angles; the layout check guarantees the all-folded configuration is free, so the
     loop ends.
@@ -81,6 +82,9 @@ def waypoints(
     inline = np.where(goal_only, sums, np.minimum(start.sum(axis=1), sums)) - beta
     alpha = np.clip(inline, arr.alpha_limits[:, 0], arr.alpha_limits[:, 1])
     mid = np.stack([alpha, beta], axis=1)
+    # a robot already on its target waits there unless it is in the way
+    at_goal = goal.has_target & np.all(start == goal.angles, axis=1)
+    mid[at_goal] = start[at_goal]
     use_fold = np.asarray(fold, bool) | ~goal.has_target | ~model.online
     while True:
         w = np.where(use_fold[:, None], parked, mid)

@@ -1,0 +1,261 @@
+"""Direct reconfiguration, recovery from stalled robots and transition batches (issue 22)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import astrobot_mnf as am
+from astrobot_mnf import seeds
+from astrobot_mnf.cli.main import main
+from astrobot_mnf.collision import CollisionModel, verify
+from astrobot_mnf.collision.pairs import robots_in_collision
+from astrobot_mnf.coordination import RunConfig, plan_field, plan_transition
+from astrobot_mnf.coordination import reconfigure as rc
+from astrobot_mnf.coordination.recovery import configuration_at, plan_recovery, stall_robots
+from astrobot_mnf.errors import InputError
+from astrobot_mnf.store.batch_file import load_batch
+from astrobot_mnf.targets import assign_targets, random_targets
+
+
+def run(*args, capsys):
+    """The command line in this process: (exit code, stdout, stderr)."""
+    code = main([str(a) for a in args])
+    got = capsys.readouterr()
+    return code, got.out, got.err
+
+
+@pytest.fixture(scope="module")
+def demo():
+    layout = am.load_layout("demo-19")
+    return layout, CollisionModel(layout)
+
+
+def _pair(model, s):
+    return [assign_targets(model, random_targets(model, seeds.field_seed(s, k))) for k in (0, 1)]
+
+
+@pytest.fixture(scope="module")
+def direct(demo):
+    _, model = demo
+    a, b = _pair(model, 1)
+    cfg = RunConfig(seed=1)
+    return a, b, rc.plan_direct(model, a.angles, b, cfg), plan_transition(model, a, b, cfg)
+
+
+def test_direct_plan_is_verified_complete_and_faster_than_via_fold(demo, direct):
+    _, model = demo
+    a, b, res, via = direct
+    assert res.completeness == 1.0 and res.collisions == 0 and res.verification["ok"]
+    np.testing.assert_array_equal(res.paths[0], a.angles)
+    np.testing.assert_array_equal(res.paths[-1][b.has_target], b.angles[b.has_target])
+    assert verify(model, res.paths).n_collisions == 0  # checked again, independently
+    assert res.strategy["route"] == "direct" and res.strategy["round"] in rc.ROUNDS
+    assert via.completeness == 1.0
+    assert res.motion_time_s < 0.8 * via.motion_time_s
+
+
+def test_waypoints_fold_beta_in_line_and_are_free(demo):
+    _, model = demo
+    a, b = _pair(model, 2)
+    w = rc.waypoints(model, a.angles, b, np.zeros(model.n_robots, bool))
+    fold = model.arrays.parked
+    np.testing.assert_array_equal(w[:, 1], fold[:, 1])
+    assert not robots_in_collision(model, w).any()
+    lim = model.arrays.alpha_limits
+    assert np.all((w[:, 0] >= lim[:, 0]) & (w[:, 0] <= lim[:, 1]))
+    # in line: alpha turns back by at least what beta folds (unless clipped at the limit)
+    back = a.angles[:, 0] - w[:, 0]
+    assert np.all((back >= fold[:, 1] - a.angles[:, 1] - 1e-12) | (w[:, 0] == lim[:, 0]))
+    every = rc.waypoints(model, a.angles, b, np.ones(model.n_robots, bool))
+    np.testing.assert_array_equal(every, fold)
+
+
+def test_overlap_without_offset_is_the_two_legs_in_turn(demo):
+    _, model = demo
+    a, b = _pair(model, 3)
+    cfg, rng = RunConfig(), seeds.field_stream(3, seeds.PLANNER)
+    none = np.zeros(model.n_robots, bool)
+    leg1, leg2, _ = rc._one_round(model, a.angles, b, cfg, none, none, rng)
+    seq = rc.overlapped(leg1, leg2, leg1.steps)
+    np.testing.assert_array_equal(seq, np.concatenate([leg1.paths, leg2.paths[1:]]))
+    tau = rc.earliest_overlap(leg1, leg2)
+    assert 0 <= tau <= leg1.steps
+    early = rc.overlapped(leg1, leg2, tau)
+    assert len(early) <= len(seq)
+    np.testing.assert_array_equal(early[-1], seq[-1])
+    # every robot is on its waypoint when leg 2 moves it: no step jumps
+    assert np.abs(np.diff(early, axis=0)).max() <= cfg.max_step_rad + 1e-12
+
+
+def test_direct_refuses_a_colliding_start(demo):
+    _, model = demo
+    a, b = _pair(model, 1)
+    q = model.arrays.parked.copy()
+    q[0] = q[1] = (0.0, 0.0)  # neighbours 0 and 1 stretched at each other
+    q[1] = (np.pi, 0.0)
+    if not robots_in_collision(model, q).any():
+        pytest.skip("this pose does not collide on demo-19")
+    with pytest.raises(InputError, match="start"):
+        rc.plan_direct(model, q, b, RunConfig())
+
+
+def test_api_plan_with_start(demo):
+    layout, model = demo
+    ta, tb = (random_targets(model, seeds.field_seed(1, k)) for k in (0, 1))
+    res = am.plan(layout, tb, RunConfig(seed=1), start=ta)
+    assert res.strategy["route"] == "direct" and res.collisions == 0
+    with pytest.raises(InputError, match="not both"):
+        am.plan(layout, tb, start=ta, start_targets=ta)
+
+
+@pytest.fixture(scope="module")
+def executed(demo):
+    layout, _ = demo
+    return am.plan(layout, am.random_targets(layout, 5), RunConfig(seed=5))
+
+
+def test_configuration_at_interpolates_and_refuses_bad_times(executed):
+    p = executed
+    np.testing.assert_array_equal(configuration_at(p, 0.0), p.paths[0])
+    np.testing.assert_array_equal(configuration_at(p, None), p.paths[-1])
+    np.testing.assert_allclose(configuration_at(p, 2.5 * p.dt), 0.5 * (p.paths[2] + p.paths[3]))
+    for bad in (-1.0, p.motion_time_s + 1.0, float("nan")):
+        with pytest.raises(InputError, match="at-time"):
+            configuration_at(p, bad)
+
+
+def test_recovery_never_touches_the_stalled_robot(demo, executed):
+    layout, model = demo
+    p = executed
+    t = 0.5 * p.motion_time_s
+    moving = np.flatnonzero(np.any(p.paths[0] != p.paths[-1], axis=1))
+    k = int(moving[len(moving) // 2])
+    rid = int(layout.arrays.ids[k])
+    res = plan_recovery(p, [rid], at_time=t)
+    q = configuration_at(p, t)
+    assert res.collisions == 0 and res.strategy["stalled"] == [rid]
+    assert not res.has_target[k]
+    assert {"robot": rid, "reason": "offline_robot", "detail": ""} in res.rejected
+    np.testing.assert_allclose(res.paths[:, k], np.broadcast_to(q[k], res.paths[:, k].shape))
+    # checked on the original layout, the stalled robot an ordinary robot standing still
+    assert verify(model, res.paths).n_collisions == 0
+    np.testing.assert_allclose(res.paths[0], q, atol=1e-12)
+    assert res.layout.arrays.offline[k] and int(res.reached.sum()) >= 1
+
+
+def test_stalled_robots_are_offline_layout_robots(demo, executed):
+    layout, _ = demo
+    q = configuration_at(executed, None)
+    rid = int(layout.arrays.ids[3])
+    stalled = stall_robots(layout, q, [rid])
+    assert stalled.arrays.offline.tolist() == [i == 3 for i in range(layout.n_robots)]
+    np.testing.assert_allclose(stalled.arrays.parked[3], q[3])
+    with pytest.raises(InputError, match="no robot 9999"):
+        stall_robots(layout, q, [9999])
+
+
+def test_recovery_from_the_end_with_no_stall_changes_nothing(executed):
+    res = am.recover(executed, [])
+    assert res.completeness == 1.0 and res.steps <= 1 and res.collisions == 0
+
+
+@pytest.fixture(scope="module")
+def result_file(tmp_path_factory, executed):
+    path = tmp_path_factory.mktemp("rec") / "r.h5"
+    am.save(executed, path)
+    return path
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--direct"], "--direct: needs --from-targets"),
+        (["--at-time", "1"], "--at-time: needs --start-from"),
+        (["--stalled", "3"], "--stalled: needs --start-from"),
+        (["--start-from", "{r}", "--at-time", "-1"], "--at-time"),
+        (["--start-from", "{r}", "--at-time", "9999"], "at-time: must lie within"),
+        (["--start-from", "{r}", "--stalled", "9999"], "no robot 9999"),
+        (["--start-from", "{r}", "--stalled", "3,x"], "--stalled: expected robot ids"),
+        (["--start-from", "{csv}"], "cannot open as HDF5"),
+    ],
+)
+def test_cli_bad_input_exit_2(args, needle, result_file, tmp_path, capsys):
+    csv = tmp_path / "t.csv"
+    csv.write_text("robot,x,y\n")
+    args = [a.format(r=result_file, csv=csv) for a in args]
+    code, _, err = run("run", "demo-19", "-q", *args, capsys=capsys)
+    assert code == 2, err
+    assert needle in err and len(err.strip().splitlines()) == 1
+
+
+def test_cli_direct_and_recovery(tmp_path, result_file, capsys):
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    for seed, f in ((1, a), (2, b)):
+        assert run("targets", "random", "demo-19", "--seed", seed, "-o", f, capsys=capsys)[0] == 0
+    code, out, err = run(
+        "demo-19", "--from-targets", a, "--targets", b, "--direct", "--json", capsys=capsys
+    )
+    assert code == 0, err
+    s = json.loads(out)["strategy"]
+    assert s["route"] == "direct" and s["via_fold"]["collisions"] == 0
+    assert s["lower_bound_s"] > 0
+    out = tmp_path / "rec.h5"
+    code, text, err = run(
+        "run", "--start-from", result_file, "--at-time", "2", "--stalled", "3", "--out", out,
+        capsys=capsys,
+    )  # fmt: skip
+    assert code == 0, err
+    assert "stalled     3 at t = 2.00 s" in text
+    back = am.load_result(out)
+    assert back.layout.arrays.offline[back.layout.index_of(3)] and back.collisions == 0
+
+
+def test_transition_job_row(demo):
+    from astrobot_mnf.batch.jobs import FieldJob
+    from astrobot_mnf.batch.transition_job import TRANSITION_COLUMNS, solve_transition
+
+    layout, model = demo
+
+    class Spec:
+        keep_paths = False
+
+    rec = solve_transition(model, Spec(), FieldJob(0, 0, 0, 7, {}, None), RunConfig())
+    s = rec.summary
+    assert {n for n, _ in TRANSITION_COLUMNS} <= set(s)
+    assert s["collisions"] == 0 and s["via_collisions"] == 0 and s["completeness"] == 1.0
+    assert s["time_ratio"] == pytest.approx(s["motion_time_s"] / s["via_motion_time_s"])
+    assert 0 < s["lower_bound_s"] <= s["motion_time_s"]
+
+
+@pytest.mark.slow
+def test_batch_transitions_rows_and_report(tmp_path, capsys):
+    out, rep = tmp_path / "t.h5", tmp_path / "rep"
+    code, _, err = run("batch", "demo-19", "--transitions", "--fields", "2", "--out", out,
+                       "--workers", "1", "--quiet", capsys=capsys)  # fmt: skip
+    assert code == 0, err
+    batch = load_batch(out)
+    s = batch.summary
+    assert batch.attrs["kind"] == "transition" and len(s["completeness"]) == 2
+    assert np.all(s["via_motion_time_s"] > 0) and np.all(s["collisions"] == 0)
+    np.testing.assert_allclose(s["time_ratio"], s["motion_time_s"] / s["via_motion_time_s"])
+    code, _, err = run("report", out, "--out", rep, capsys=capsys)
+    assert code == 0, err
+    assert "## Transitions: direct vs A -> fold -> B" in (rep / "report.md").read_text()
+    facts = json.loads((rep / "report.json").read_text())["transitions"]
+    assert facts["pairs"] == 2 and facts["direct_collisions"] == 0
+    assert run("targets", "random", "demo-19", "-o", tmp_path / "t.csv", capsys=capsys)[0] == 0
+    code, _, err = run("batch", "demo-19", "--transitions", "--targets-dir", tmp_path, "--out",
+                       tmp_path / "x.h5", capsys=capsys)  # fmt: skip
+    assert code == 2 and "--transitions" in err
+
+
+def test_plan_field_rest_defaults_to_the_fold(demo):
+    _, model = demo
+    a, _ = _pair(model, 4)
+    cfg = RunConfig(seed=4)
+    one = plan_field(model, a, cfg, verify_result=False)
+    two = plan_field(model, a, cfg, verify_result=False, rest=model.arrays.parked)
+    np.testing.assert_array_equal(one.paths, two.paths)
