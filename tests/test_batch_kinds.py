@@ -163,5 +163,7 @@ def test_report_of_a_file_of_unknown_kind_exits_2(capsys, demo_layout, tmp_path)
     with h5py.File(out, "a") as f:
         f.attrs["kind"] = "bogus"
     rc, _, err = cli(capsys, "report", out, "-o", tmp_path / "rep")
-    assert_one_line_error(rc, err, f"{out}: kind: expected field or assignment or transition, got 'bogus'")
+    assert_one_line_error(
+        rc, err, f"{out}: kind: expected field or assignment or transition, got 'bogus'"
+    )
     assert not (tmp_path / "rep" / "report.json").exists()

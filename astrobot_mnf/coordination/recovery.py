@@ -46,10 +46,10 @@ def configuration_at(outcome: FieldOutcome, at_time: float | None) -> np.ndarray
     t = float(at_time)
     if not math.isfinite(t) or t < 0 or t > end + 1e-9:
         raise InputError(f"at-time: must lie within the plan's motion, 0 .. {end:g} s, got {t!r}")
-    s = min(t / outcome.dt, float(outcome.steps))
-    k = min(int(s), outcome.steps - 1) if outcome.steps else 0
     if not outcome.steps:
         return np.array(outcome.paths[0], dtype=float)
+    s = min(t / outcome.dt, float(outcome.steps))
+    k = min(int(s), outcome.steps - 1)
     f = s - k
     p0, p1 = outcome.paths[k], outcome.paths[k + 1]
     return np.where(f == 0.0, p0, p0 + f * (p1 - p0))
