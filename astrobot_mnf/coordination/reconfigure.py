@@ -39,7 +39,7 @@ from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.coordination.field import _descend_with_retries, plan_field
 from astrobot_mnf.coordination.guarded import last_move_step
 from astrobot_mnf.coordination.outcome import FieldOutcome
-from astrobot_mnf.coordination.planner import _configuration
+from astrobot_mnf.coordination.planner import Problem, check_agents
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.targets import Assignment
 
@@ -95,7 +95,9 @@ def waypoints(
 
 
 def _check_start(model: CollisionModel, start) -> np.ndarray:
-    q = model.prepare(_configuration(start, "start", (model.n_robots, 2)))
+    problem = Problem(start, start)  # shape and finiteness, the planners' own checks
+    check_agents(problem, model.n_robots)
+    q = model.prepare(problem.start)
     arr = model.arrays
     lim = arr.limits
     out = (q < lim[:, :, 0] - 1e-9) | (q > lim[:, :, 1] + 1e-9)
