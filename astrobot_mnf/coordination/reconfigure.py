@@ -6,22 +6,23 @@ every robot travels both alpha arcs ``alpha_A -> 0`` and ``0 -> alpha_B`` and th
 second leg waits for the slowest robot of the first.
 
 :func:`plan_direct` goes through a *waypoint* instead: each robot folds its beta arm
-while its alpha turns half way from ``alpha_A`` to ``alpha_B`` (``(alpha_mid,
-beta_fold)``), then unfolds onto B. A beta-folded robot is compact, so the waypoint
-configuration is nearly always collision-free and both legs are easy descents:
+*in line* (alpha turning back as beta folds, :func:`waypoints`), then unfolds onto B.
+A beta-folded robot is compact, so the waypoint configuration is nearly always
+collision-free and both legs are easy descents:
 
-1. start -> waypoints, a forward guarded descent (folding, which seldom deadlocks);
+1. start -> waypoints, a forward guarded descent (folding in line seldom deadlocks);
 2. waypoints -> targets, planned like a field from the fold (``plan_field`` with
    ``rest`` = the end of leg 1, so in reverse by default: targets -> waypoints,
-   played backwards) -- robots end exactly on their targets.
+   played backwards) -- robots end exactly on their targets;
+3. leg 2 starts during leg 1, at the earliest offset whose whole path verifies.
 
-Robots whose waypoint collides at the start (an obstacle, the boundary, a neighbour)
-take their fold as waypoint. Robots that miss their target are planned again with the
-fold as waypoint (round 2), and if some still miss it every robot goes through the
-fold (round 3: the A -> fold -> B route from this start); the round that reaches
-most robots is kept (the earliest on ties). A plain descent straight from A to B was
-measured first and left: a third of the robots of an sdss-v-like field deadlock
-(docs/reconfiguration.md).
+Robots whose waypoint collides (an obstacle, the boundary, a neighbour) take their
+fold as waypoint. Robots that miss their target are planned again with waypoints in
+line with the goal only, then with the fold; last, every robot goes through the fold
+(the A -> fold -> B route from this start, leg 1 a forward descent). The round that
+reaches most robots is kept (the earliest on ties). A plain descent straight from A
+to B was measured first and left: a third of the robots of an sdss-v-like field
+deadlock (docs/reconfiguration.md).
 """
 
 from __future__ import annotations
