@@ -22,7 +22,7 @@ import numpy as np
 
 from astrobot_mnf.assignment.ilp import Solution
 from astrobot_mnf.assignment.problem import Problem
-from astrobot_mnf.assignment.survey_model import Requirements, SurveyModel, build_model
+from astrobot_mnf.assignment.survey_model import WHOLE_FIELD, Requirements, SurveyModel, build_model
 from astrobot_mnf.errors import InputError
 
 #: HiGHS stops at this relative gap; with integer weights below 1e6 that is exact.
@@ -200,7 +200,7 @@ def _unmet_message(model: SurveyModel, shortfall: float, s) -> str:
         for r in np.flatnonzero(s > 0.5):
             e, g = divmod(int(r), n_g)
             grp = model.groups[g]
-            where = "the field" if grp.where == "field" else f"region {grp.where!r}"
+            where = "the field" if grp.where == WHOLE_FIELD else f"region {grp.where!r}"
             lack = int(round(float(s[r])))
             have = grp.need - lack
             exp = f"exposure {e + 1}: " if model.k > 1 else ""

@@ -27,6 +27,9 @@ from astrobot_mnf.assignment.problem import Problem
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.validation import integer
 
+#: The group name of a requirement over the whole field (not one region).
+WHOLE_FIELD = "field"
+
 
 @dataclass(frozen=True)
 class Requirements:
@@ -65,7 +68,7 @@ class Group:
     """One calibration requirement: ``need`` targets of ``kind`` on the robots of ``where``."""
 
     kind: str
-    where: str  # "field" or a region name
+    where: str  # WHOLE_FIELD or a region name
     need: int
     robots: np.ndarray  # bool (N,)
 
@@ -93,7 +96,7 @@ def requirement_groups(problem: Problem, req: Requirements) -> list[Group]:
         ("standard", req.min_standards, req.min_standards_per_region),
     ):
         if field:
-            out.append(Group(kind, "field", field, np.ones(n, bool)))
+            out.append(Group(kind, WHOLE_FIELD, field, np.ones(n, bool)))
         if region:
             out += [Group(kind, name, region, regions == name) for name in names]
     return out

@@ -169,7 +169,9 @@ def run_survey(args, model, catalog, req, config, run_config) -> int:
 
 
 def _lack(r: dict, k: int) -> str:
-    where = "the field" if r["region"] == "field" else f"region {r['region']!r}"
+    from astrobot_mnf.assignment.survey_model import WHOLE_FIELD
+
+    where = "the field" if r["region"] == WHOLE_FIELD else f"region {r['region']!r}"
     exp = f"exposure {r['exposure']}: " if k > 1 else ""
     return f"{exp}{where} lacks {r['need'] - r['have']} {r['type']} ({r['have']} of {r['need']})"
 

@@ -1,0 +1,236 @@
+"""Direct reconfiguration: from any collision-free configuration to a field's targets.
+
+The field planner (``field.py``) knows one way home: the fold. Between two fields it
+goes A -> fold -> B (:func:`~astrobot_mnf.coordination.field.plan_transition`), so
+every robot travels both alpha arcs ``alpha_A -> 0`` and ``0 -> alpha_B`` and the
+second leg waits for the slowest robot of the first.
+
+:func:`plan_direct` goes through a *waypoint* instead: each robot folds its beta arm
+*in line* (alpha turning back as beta folds, :func:`waypoints`), then unfolds onto B.
+A beta-folded robot is compact, so the waypoint configuration is nearly always
+collision-free and both legs are easy descents:
+
+1. start -> waypoints, a forward guarded descent (folding in line seldom deadlocks);
+2. waypoints -> targets, planned like a field from the fold (``plan_field`` with
+   ``rest`` = the end of leg 1, so in reverse by default: targets -> waypoints,
+   played backwards) -- robots end exactly on their targets;
+3. leg 2 starts during leg 1, at the earliest offset whose whole path verifies.
+
+Robots whose waypoint collides (an obstacle, the boundary, a neighbour) take their
+fold as waypoint. Robots that miss their target are planned again with waypoints in
+line with the goal only, then with the fold; last, every robot goes through the fold
+(the A -> fold -> B route from this start, leg 1 a forward descent). The round that
+reaches most robots is kept (the earliest on ties). A plain descent straight from A
+to B was measured first and left: a third of the robots of an sdss-v-like field
+deadlock (docs/reconfiguration.md).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+
+import numpy as np
+
+from astrobot_mnf import seeds
+from astrobot_mnf.collision import CollisionModel, verify
+from astrobot_mnf.collision.pairs import robots_in_collision
+from astrobot_mnf.coordination.config import RunConfig
+from astrobot_mnf.coordination.field import _descend_with_retries, plan_field
+from astrobot_mnf.coordination.guarded import last_move_step
+from astrobot_mnf.coordination.outcome import FieldOutcome
+from astrobot_mnf.coordination.planner import Problem, check_agents
+from astrobot_mnf.errors import InputError
+from astrobot_mnf.targets import Assignment
+
+log = logging.getLogger("astrobot_mnf")
+
+#: Waypoint kinds per round: in line (the beta arm folds back along itself); for the
+#: robots that missed their targets, in line with the goal only, then the fold; then
+#: the fold for every robot (the A -> fold -> B route).
+ROUNDS = ("in-line", "goal-in-line-missed", "fold-missed", "fold-all")
+#: Offsets of leg 2 tried between the earliest one and the end of leg 1 (verified).
+OVERLAPS = 6
+
+
+def waypoints(
+    model: CollisionModel,
+    start: np.ndarray,
+    goal: Assignment,
+    fold: np.ndarray,
+    goal_only: np.ndarray | bool = False,
+) -> np.ndarray:
+    """The waypoint of every robot: beta folded, alpha where both legs fold *in line*.
+
+    A beta arm that folds while alpha turns back by the same angle keeps its world
+    direction and slides back along itself: it sweeps almost nothing, and a descent
+    to such waypoints seldom deadlocks (turning alpha the other way, or not at all,
+    sweeps the arm across its neighbours). The waypoint's alpha is the smaller of
+    the in-line alphas of the start and of the goal (``alpha + beta - beta_fold``),
+    clipped to the alpha limits, so that both legs fold in line or better.
+
+    A robot already on its target stays there. Robots flagged in ``fold`` (boolean
+    ``(N,)``), robots without a target, offline
+    robots and robots whose waypoint collides with anything take their fold (parked)
+    angles; the layout check guarantees the all-folded configuration is free, so the
+    loop ends.
+    """
+    arr = model.arrays
+    parked = arr.parked
+    beta = parked[:, 1]
+    sums = goal.angles.sum(axis=1)
+    inline = np.where(goal_only, sums, np.minimum(start.sum(axis=1), sums)) - beta
+    alpha = np.clip(inline, arr.alpha_limits[:, 0], arr.alpha_limits[:, 1])
+    mid = np.stack([alpha, beta], axis=1)
+    # a robot already on its target waits there unless it is in the way
+    at_goal = goal.has_target & np.all(start == goal.angles, axis=1)
+    mid[at_goal] = start[at_goal]
+    use_fold = np.asarray(fold, bool) | ~goal.has_target | ~model.online
+    while True:
+        w = np.where(use_fold[:, None], parked, mid)
+        bad = robots_in_collision(model, w) & ~use_fold
+        if not bad.any():
+            return w
+        use_fold |= bad
+
+
+def _check_start(model: CollisionModel, start) -> np.ndarray:
+    problem = Problem(start, start)  # shape and finiteness, the planners' own checks
+    check_agents(problem, model.n_robots)
+    q = model.prepare(problem.start)
+    arr = model.arrays
+    lim = arr.limits
+    out = (q < lim[:, :, 0] - 1e-9) | (q > lim[:, :, 1] + 1e-9)
+    if out.any():
+        i = int(np.argwhere(out)[0, 0])
+        raise InputError(f"start: robot {int(arr.ids[i])} is outside its joint limits")
+    hit = robots_in_collision(model, q)
+    if hit.any():
+        ids = ", ".join(str(int(r)) for r in arr.ids[hit][:10])
+        raise InputError(f"start: the start configuration collides (robots {ids})")
+    return np.array(q, dtype=float)
+
+
+def _one_round(model, start, goal, config, fold_mask, goal_only, rng):
+    """Leg 1 (start -> waypoints) and leg 2 (waypoints -> targets) of one round."""
+    w = waypoints(model, start, goal, fold_mask, goal_only)
+    leg1, _ = _descend_with_retries(model, start, w, model.online.copy(), config, rng)
+    q1 = leg1.paths[-1]
+    leg2 = plan_field(model, goal, config, verify_result=False, rest=q1)
+    return leg1, leg2, w
+
+
+def plan_direct(
+    model: CollisionModel,
+    start,
+    goal: Assignment,
+    config: RunConfig,
+    verify_result: bool = True,
+) -> FieldOutcome:
+    """Plan from the configuration ``start`` to the targets of ``goal`` without folding.
+
+    Parameters
+    ----------
+    model : CollisionModel
+        Collision model of the layout (offline robots stand at their parked angles).
+    start : array_like, shape (N, 2)
+        Collision-free start configuration (rad), inside the joint limits.
+    goal : Assignment
+        The targets (``assign_targets``); robots without one end folded.
+    config : RunConfig
+        Settings; ``config.seed`` seeds the escapes.
+    verify_result : bool
+        Verify the trajectory with the collision engine.
+
+    Returns
+    -------
+    FieldOutcome
+        Status and failures refer to ``goal``; ``strategy`` holds ``route`` (``direct``),
+        the ``round`` kept (:data:`ROUNDS`), ``waypoints_folded``, the legs' lengths and
+        the offset at which leg 2 starts (``leg2_offset_steps``).
+    """
+    t0 = time.perf_counter()
+    q0 = _check_start(model, start)
+    rng = seeds.field_stream(config.seed, seeds.PLANNER)
+    fold_mask = np.zeros(model.n_robots, bool)
+    goal_only = np.zeros(model.n_robots, bool)
+    best = None
+    for k, kind in enumerate(ROUNDS):
+        log.info("direct round %d (%s)", k + 1, kind)
+        leg1, leg2, w = _one_round(model, q0, goal, config, fold_mask, goal_only, rng)
+        n = int((leg2.reached & leg2.has_target).sum())
+        if best is None or n > best[0]:
+            best = (n, k, leg1, leg2, w)
+        missed = leg2.has_target & ~leg2.reached
+        if not missed.any() or k + 1 == len(ROUNDS):
+            break
+        nxt = ROUNDS[k + 1]
+        if nxt == "goal-in-line-missed":
+            goal_only |= missed
+        else:
+            fold_mask |= True if nxt == "fold-all" else missed
+    _, k, leg1, leg2, w = best
+    return _combine(model, q0, goal, config, leg1, leg2, w, k, verify_result, t0)
+
+
+def overlapped(leg1: FieldOutcome, leg2: FieldOutcome, tau: int) -> np.ndarray:
+    """Leg 2 started ``tau`` steps into leg 1: each robot leaves its waypoint when leg 2
+    moves it, if it has arrived there (``tau >= earliest_overlap``)."""
+    t1, t2 = leg1.steps, leg2.steps
+    leave = np.where(leg2.start_step < 0, t2, leg2.start_step)
+    g = np.arange(max(tau + t2, t1) + 1)
+    in_leg2 = (g - tau)[:, None] > leave[None, :]
+    a = leg1.paths[np.minimum(g, t1)]
+    b = leg2.paths[np.clip(g - tau, 0, t2)]
+    return np.where(in_leg2[:, :, None], b, a)
+
+
+def earliest_overlap(leg1: FieldOutcome, leg2: FieldOutcome) -> int:
+    """Least offset at which every robot is on its waypoint before leg 2 moves it."""
+    arrive = last_move_step(leg1.paths, np.ones(len(leg1.robot_ids), bool))
+    leave = np.where(leg2.start_step < 0, leg2.steps, leg2.start_step)
+    return int(np.clip((arrive - leave).max(initial=0), 0, leg1.steps))
+
+
+def _overlap(model, leg1, leg2, verify_result: bool):
+    """The earliest verified offset of leg 2 (of :data:`OVERLAPS` tried) and its path.
+
+    Each leg is collision-free on its own, but a robot still folding in leg 1 and one
+    already unfolding in leg 2 were never planned together: verification decides.
+    Without overlap (``tau`` = the length of leg 1) the plan is the two legs one after
+    the other, collision-free by construction.
+    """
+    t1 = leg1.steps
+    if verify_result:
+        tried = np.unique(np.linspace(earliest_overlap(leg1, leg2), t1, OVERLAPS).astype(int))
+        for tau in tried[:-1]:
+            path = overlapped(leg1, leg2, int(tau))
+            report = verify(model, path).to_dict()
+            if report["n_collisions"] == 0:
+                return int(tau), path, report
+    path = overlapped(leg1, leg2, t1)
+    return t1, path, (verify(model, path).to_dict() if verify_result else {})
+
+
+def _combine(model, q0, goal, config, leg1, leg2, w, k, verify_result, t0) -> FieldOutcome:
+    """One outcome of the two legs: the overlapped path, its verification, the strategy."""
+    tau, path, report = _overlap(model, leg1, leg2, verify_result)
+    reached = leg2.reached
+    return dataclasses.replace(
+        leg2,
+        convergence_step=np.where(reached, last_move_step(path, reached), -1),
+        paths=path,
+        wall_s=time.perf_counter() - t0,
+        collisions=int(report.get("n_collisions", 0)),
+        verification=report,
+        strategy={
+            "route": "direct",
+            "round": ROUNDS[k],
+            "waypoints_folded": int(np.all(w == model.arrays.parked, axis=1).sum()),
+            "leg1_steps": leg1.steps,
+            "leg1_deadlocked": int(leg1.failed.size),
+            "leg2_offset_steps": tau,
+            "leg2": leg2.strategy,
+        },
+    )
