@@ -24,14 +24,27 @@ from collections import Counter
 
 import numpy as np
 
+from astrobot_mnf.trajectories.polyline import polyline_candidates
+
 #: Delays of the lagging joint are tried every ``DELAY_STRIDE`` samples.
 DELAY_STRIDE = 2
+
+#: Plan samples from which :func:`place_polyline_tail` leaves the plan for its simplified
+#: path (0: :func:`place_direct`).
+POLYLINE_STARTS = (0, 24, 48, 96)
 
 #: Neighbours moved out of the way of one late robot before it gives up.
 BLOCKER_ROUNDS = 4
 
-#: The lag scan of :func:`_direct` tries every ``COARSE``-th option before it bisects.
-COARSE = 4
+
+def coarse_lags(n: int) -> list[int]:
+    """Indices the lag scan of :func:`_direct` tries first among ``n`` options: 0, 1,
+    then doubling, and the last (a few tries reach the long lags of a blocked robot)."""
+    out, k = [0], 1
+    while k < n:
+        out.append(k)
+        k *= 2
+    return sorted(set(out + [n - 1])) if n else []
 
 
 def delayed(p0: np.ndarray, p1: np.ndarray, step: float, delay: tuple[int, int]) -> np.ndarray:
@@ -96,21 +109,30 @@ def lag_orders(p0: np.ndarray, p1: np.ndarray, step: float, finish: int) -> list
 
 
 def place_direct(search, i: int) -> bool:
-    """Make late robot ``i`` direct (with the smallest delay certified); True on success.
+    """Make late robot ``i`` direct (with the smallest delay certified), or else
+    :mod:`.polyline` fast along its own simplified path; True on success.
 
-    When no delay is certified, the neighbour that blocked most of the tries
-    (:attr:`.localcheck.LocalCheck.blockers`) folds first, or else moves directly, if
-    that is certified, and robot ``i`` tries again (up to :data:`BLOCKER_ROUNDS`
-    neighbours). Neighbours moved for nothing are put back.
+    When no move is certified, the neighbour that blocked most of the tries
+    (:attr:`.localcheck.LocalCheck.blockers`) folds first, or else moves directly or
+    along its simplified path, if that is certified, and robot ``i`` tries again (up
+    to :data:`BLOCKER_ROUNDS` neighbours). Neighbours moved for nothing are put back.
+    A robot whose neighbourhood has not changed since its last failure is not tried
+    again (``search.unchanged``).
 
     ``search`` is the shortcut search (:class:`.shortcut._Search`): its view, step,
-    goal, check, counters and ``out_of_time``.
+    goal, check, counters, ``write`` and ``out_of_time``.
     """
+    if search.unchanged("direct", i):
+        return False
     saved: dict[int, np.ndarray] = {}
     for _ in range(BLOCKER_ROUNDS + 1):
         blockers = _direct(search, i)
         if blockers is None:
             return True
+        more = _polyline(search, i)
+        if more is None:
+            return True
+        blockers.update(more)
         moved = False
         for j, _count in blockers.most_common():
             if j in saved or not search.online[j] or search.out_of_time():
@@ -122,38 +144,80 @@ def place_direct(search, i: int) -> bool:
         if not moved:
             break
     for j, old in saved.items():  # moving the neighbours did not help: put them back
-        search.view[:, j] = old
+        search.write(j, 0, old)
+    search.failed("direct", i)
+    return False
+
+
+def _polyline(search, i: int, starts=(0,)) -> Counter | None:
+    """Robot ``i`` along its simplified path at full speed (:mod:`.polyline`) from
+    the first of ``starts`` (plan samples) where one is certified, the fastest first;
+    None when one was accepted, else how often each neighbour blocked the tries."""
+    r = search.view[:, i]
+    f = search.finish(i)
+    blockers: Counter = Counter()
+    for a in starts:
+        if a >= f:
+            break
+        for move in polyline_candidates(r[a : f + 1], search.step, f - a):
+            if search.out_of_time():
+                return blockers
+            col = _column(search, r[a], move, r[f], a)
+            if col is None:
+                continue
+            if search._try(i, a + 1, col):
+                return None
+            blockers.update(search.check.blockers)
+    return blockers
+
+
+def place_polyline_tail(search, i: int) -> bool:
+    """Robot ``i`` follows its plan to one of :data:`POLYLINE_STARTS` (after 0), then its
+    simplified path at full speed; True when one was accepted (not tried again while
+    its neighbourhood and its own motion are unchanged)."""
+    if search.unchanged("polyline", i, own=True):
+        return False
+    if _polyline(search, i, POLYLINE_STARTS[1:]) is None:
+        return True
+    search.failed("polyline", i, own=True)
     return False
 
 
 def _move_aside(search, j: int) -> bool:
-    """Neighbour ``j`` folds first, or else moves directly, if certified."""
+    """Neighbour ``j`` folds first, or else moves directly, or along its simplified
+    path (ending earlier than it does), if certified."""
     r = search.view[:, j]
     f = search.finish(j)
-    for move in (
+    moves = [
         fold_first(r[0], r[f], search.step, search.goal),
         delayed(r[0], r[f], search.step, (0, 0)),
-    ):
+        *polyline_candidates(r[: f + 1], search.step, f),
+    ]
+    for move in moves:
+        if search.out_of_time():
+            return False
         col = _column(search, r[0], move, r[f])
         if col is not None and not np.array_equal(col, r[1:]) and search._try(j, 1, col):
             return True
     return False
 
 
-def _column(search, p0, move: np.ndarray, p1):
-    """Robot column from sample 1 on: ``move``, then holding ``p1``; None if too long."""
-    K = len(search.view)
-    if len(move) > K - 1:
+def _column(search, p0, move: np.ndarray, p1, start: int = 0):
+    """Robot column from sample ``start + 1`` on: ``move``, then holding ``p1``; None
+    if too long."""
+    n = len(search.view) - 1 - start
+    if len(move) > n:
         return None
-    return np.concatenate([move, np.repeat(p1[None], K - 1 - len(move), axis=0)])
+    return np.concatenate([move, np.repeat(p1[None], n - len(move), axis=0)])
 
 
 def _direct(search, i: int) -> Counter | None:
     """The fastest certified delayed move of robot ``i``; None when one was accepted,
     else how often each neighbour blocked the tries.
 
-    Lags are scanned every ``COARSE`` options from the shortest; below the first
-    certified one the search bisects, taking certification as monotone there.
+    Lags are scanned at doubling indices from the shortest (:func:`coarse_lags`);
+    below the first certified one the search bisects, taking certification as
+    monotone there.
     """
     r = search.view[:, i]
     f = search.finish(i)
@@ -172,10 +236,11 @@ def _direct(search, i: int) -> Counter | None:
             return ok[k]
 
         # coarse scan from the shortest lag, then bisect back into the last gap
-        hit = next((k for k in range(0, len(lags), COARSE) if good(k)), None)
-        if hit is None:
+        coarse = coarse_lags(len(lags))
+        n_hit = next((n for n, k in enumerate(coarse) if good(k)), None)
+        if n_hit is None:
             continue
-        lo, hi = max(hit - COARSE, -1), hit
+        lo, hi = (coarse[n_hit - 1] if n_hit else -1), coarse[n_hit]
         while hi - lo > 1 and not search.out_of_time():
             mid = (lo + hi) // 2
             lo, hi = (lo, mid) if good(mid) else (mid, hi)
@@ -184,6 +249,6 @@ def _direct(search, i: int) -> Counter | None:
             best = (end, cols[hi])
     if best is None:
         return blockers
-    search.view[1:, i] = best[1]
+    search.write(i, 1, best[1])
     search.accepted += 1
     return None

@@ -35,7 +35,8 @@ from astrobot_mnf import seeds
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.trajectories.localcheck import LocalCheck
-from astrobot_mnf.trajectories.profiles import place_direct
+from astrobot_mnf.trajectories.polyline import straight
+from astrobot_mnf.trajectories.profiles import place_direct, place_polyline_tail
 from astrobot_mnf.validation import integer, positive
 
 #: Joint moves below this (rad) count as standing still.
@@ -117,25 +118,6 @@ def parked_field(model: CollisionModel, paths) -> np.ndarray:
     if model.online.all():
         return p
     return np.where(model.online[None, :, None], p, model.arrays.parked[None])
-
-
-def straight(p0: np.ndarray, p1: np.ndarray, step: float, independent: bool) -> np.ndarray:
-    """Samples (excluding ``p0``, ending exactly at ``p1``) of a full-speed move.
-
-    ``independent``: each joint moves ``step`` per sample until it arrives (both
-    start together); otherwise the straight joint-space line, both joints arriving
-    together at the speed of the longer one. Either takes ``ceil(max |p1 - p0| / step)``
-    samples, so no joint moves more than ``step`` per sample.
-    """
-    d = p1 - p0
-    n = max(int(np.ceil(np.abs(d).max() / step - 1e-9)), 1)
-    k = np.arange(1, n + 1)[:, None]
-    if independent:
-        out = p0 + np.sign(d) * np.minimum(k * step, np.abs(d))
-    else:
-        out = p0 + d * (k / n)
-    out[-1] = p1
-    return out
 
 
 def _moving(traj: np.ndarray) -> np.ndarray:
@@ -230,6 +212,8 @@ class _Search:
         self.rng = seeds.generator(cfg.seed)
         self.online = model.online
         self.tried = self.accepted = 0
+        self.version = np.zeros(view.shape[1], dtype=int)  # accepted changes per robot
+        self._failed: dict[tuple, tuple] = {}
 
     def out_of_time(self) -> bool:
         """The search's budget is spent (tries, or the wall-time safety net)."""
@@ -238,30 +222,49 @@ class _Search:
         return time.perf_counter() - self.t0 > self.cfg.budget_s
 
     def run(self) -> None:
-        """Passes over the late robots, latest first, until the budget is spent: the
-        first pass tries direct moves only (cheap, and they pay most), the others every
-        repair."""
-        for p in range(self.cfg.passes + 1):
+        """Work on the robot that sets the motion time (the latest), until it is on
+        time, cannot be made earlier, or the budget is spent. Every late robot first
+        gets a direct move, latest first (cheap, and they pay most); then only the
+        latest robot gets every repair: the budget goes where the motion time is set."""
+        f = finish_steps(self.view)
+        ok = int(np.ceil(self.goal * (1 + self.cfg.slack)))
+        for i in np.argsort(-f, kind="stable"):
+            if f[i] <= ok or self.out_of_time():
+                break
+            if self.online[i]:
+                place_direct(self, int(i))
+        while not self.out_of_time():
             f = finish_steps(self.view)
-            ok = int(np.ceil(self.goal * (1 + self.cfg.slack)))
-            late = [i for i in np.argsort(-f, kind="stable") if f[i] > ok and self.online[i]]
-            if not late:
+            i = int(np.argmax(np.where(self.online, f, -1)))
+            if f[i] <= ok:
                 return
-            for i in late:
-                if self.out_of_time():
-                    return
-                before = self.finish(int(i))
-                if p == 0:
-                    place_direct(self, int(i))
-                    continue
-                self.improve(int(i))
-                if self.finish(int(i)) >= before and before >= f.max():
-                    return  # the last robot stays last: no other change shortens the motion
+            self.improve(i)
+            if self.finish(i) >= f[i]:
+                return  # the last robot stays last: no other change shortens the motion
+
+    def write(self, i: int, start: int, column: np.ndarray) -> None:
+        """Robot ``i`` follows ``column`` from sample ``start`` on (already certified)."""
+        self.view[start:, i] = column
+        self.version[i] += 1
+
+    def _key(self, i: int, own: bool) -> tuple:
+        # a move from the start to the end depends on the neighbours' motion only
+        key = self.version[self.check.partners(i)].tolist()
+        return tuple([*key, int(self.version[i])] if own else key)
+
+    def unchanged(self, what: str, i: int, own: bool = False) -> bool:
+        """Whether ``what`` failed for robot ``i`` with its neighbourhood (and, with
+        ``own``, its own motion) as it is now."""
+        return self._failed.get((what, i)) == self._key(i, own)
+
+    def failed(self, what: str, i: int, own: bool = False) -> None:
+        """Remember that ``what`` failed for robot ``i`` in its present neighbourhood."""
+        self._failed[(what, i)] = self._key(i, own)
 
     def _try(self, i: int, start: int, column: np.ndarray) -> bool:
         self.tried += 1
         if self.check.ok(i, start, column):
-            self.view[start:, i] = column
+            self.write(i, start, column)
             self.accepted += 1
             return True
         return False
@@ -278,14 +281,14 @@ class _Search:
         return np.concatenate([col, pad])
 
     def improve(self, i: int) -> None:
-        """Make late robot ``i`` earlier: a direct move (:func:`.profiles.place_direct`),
-        else its own tails and windows, then its neighbours'."""
-        if place_direct(self, i) and self.finish(i) <= self.goal:
-            return
-        if self._tails(i) and self.finish(i) <= self.goal:
+        """Make late robot ``i`` earlier, stopping at the first gain: a direct move or
+        one along its simplified path (:func:`.profiles.place_direct`), else its own
+        tails and windows, then its neighbours' tails."""
+        before = self.finish(i)
+        if place_direct(self, i) or place_polyline_tail(self, i) or self._tails(i):
             return
         self._windows(i)
-        if self.finish(i) <= self.goal:
+        if self.finish(i) < before:
             return
         # blocked: bring its neighbours to their end sooner (in this view every robot
         # ends folded or parked, so a neighbour that gets there earlier frees room)
