@@ -283,12 +283,9 @@ class _Search:
     def improve(self, i: int) -> None:
         """Make late robot ``i`` earlier, stopping at the first gain: a direct move or
         one along its simplified path (:func:`.profiles.place_direct`), else its own
-        tails and windows, then its neighbours' tails."""
+        tails and windows; else its neighbours' tails, and all of it again."""
         before = self.finish(i)
-        if place_direct(self, i) or place_polyline_tail(self, i) or self._tails(i):
-            return
-        self._windows(i)
-        if self.finish(i) < before:
+        if self._own(i) or self.finish(i) < before:
             return
         # blocked: bring its neighbours to their end sooner (in this view every robot
         # ends folded or parked, so a neighbour that gets there earlier frees room)
@@ -297,8 +294,15 @@ class _Search:
                 return
             if self.online[j]:
                 self._tails(int(j))
-        self._tails(i)
+        self._own(i)
+
+    def _own(self, i: int) -> bool:
+        """Robot ``i``'s own repairs, cheapest first; True on a gain."""
+        before = self.finish(i)
+        if place_direct(self, i) or place_polyline_tail(self, i) or self._tails(i):
+            return True
         self._windows(i)
+        return self.finish(i) < before
 
     @staticmethod
     def finish_of(column: np.ndarray) -> int:
