@@ -14,6 +14,7 @@ from astrobot_mnf.collision import verify
 from astrobot_mnf.collision.pairs import robots_in_collision
 from astrobot_mnf.coordination import RunConfig
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.layout.model import JointRegion
 from astrobot_mnf.trajectories import (
     build_trajectories,
     check_timing,
@@ -23,6 +24,7 @@ from astrobot_mnf.trajectories import (
     sample_knots,
     shorten,
 )
+from astrobot_mnf.trajectories.polyline import path_corners, polyline_move
 from astrobot_mnf.trajectories.profiles import delayed, fold_first, lag_orders
 from astrobot_mnf.trajectories.timing import grid_times
 from tests.conftest import run_cli
@@ -190,3 +192,48 @@ def test_cli_plots_the_executed_motion(tmp_path):
     r = json.loads(proc.stdout)["trajectories"]
     assert r["written"] and r["export_wall_s"] > 0 and png.stat().st_size > 0
     assert r["ratio"] <= r["raw_ratio"] + 1e-12 and r["points_per_joint"]["median"] <= 10
+
+
+def _wiggling_path(k: int = 601) -> np.ndarray:
+    """(k, 2) deg: alpha 0 -> 150 forward 0.9, back 0.4 deg per step in turn; beta
+    dips from 180 to 160 deg while alpha passes 35-115 deg (around a region)."""
+    alpha = np.zeros(k)
+    alpha[1:] = np.cumsum(np.where(np.arange(k - 1) % 2 == 0, 0.9, -0.4))
+    alpha *= 150.0 / alpha[-1]
+    dip = np.clip(np.minimum(alpha - 35.0, 115.0 - alpha) / 25.0, 0.0, 1.0)
+    return np.stack([alpha, 180.0 - 20.0 * dip], axis=1)
+
+
+def test_path_corners_drop_the_wiggles_and_keep_the_detour():
+    path = np.radians(_wiggling_path())
+    idx = path_corners(path, np.radians(5.0))
+    assert idx[0] == 0 and idx[-1] == len(path) - 1 and 4 <= len(idx) <= 8
+    assert np.degrees(path[idx, 1]).min() == pytest.approx(160.0)  # the dip is kept
+    assert len(path_corners(path, np.radians(25.0))) == 2  # the dip is within 25 deg
+    move = polyline_move(path, idx, STEP, False)
+    full = np.vstack([path[:1], move])
+    assert np.array_equal(move[-1], path[-1])
+    assert np.abs(np.diff(full, axis=0)).max() <= STEP * (1 + 1e-9)
+    assert len(move) <= 150 + len(idx)  # full speed: the travel, not the 600 steps
+    with pytest.raises(InputError, match="tol"):
+        path_corners(path, -1.0)
+
+
+def test_shorten_takes_a_wiggling_robot_along_its_simplified_path():
+    """No direct move passes the region across robot 0's straight way; its wiggling,
+    crawling plan around it becomes a full-speed move near the lower bound."""
+    layout = am.load_layout("demo-19")
+    fa, fb = np.degrees(layout.robots[0].fold)
+    assert fb == pytest.approx(180.0)
+    box = ((65.0, 170.0), (85.0, 170.0), (85.0, 200.0), (65.0, 200.0))
+    region = JointRegion(polygon=tuple((np.radians(fa + a), np.radians(b)) for a, b in box))
+    robots = (dataclasses.replace(layout.robots[0], forbidden=(region,)), *layout.robots[1:])
+    model = am.collision_model(dataclasses.replace(layout, robots=robots))
+    fold = model.arrays.parked.copy()
+    paths = np.repeat(fold[None], 601, axis=0)
+    paths[:, 0] = np.radians(_wiggling_path() + [fa, 0.0])
+    assert verify(model, paths).ok
+    s = shorten(model, paths, STEP, 1 / 30)
+    assert s.goal_steps == 150 and s.steps_after <= 155 < s.steps_before
+    assert s.tried <= 40  # tails and windows alone need about 200 tries here
+    assert verify(model, s.paths).ok

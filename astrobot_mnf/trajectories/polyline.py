@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from astrobot_mnf.validation import positive
+
 #: Joint-space tolerances (deg) of the simplified paths, tried largest first.
 TOLERANCES_DEG = (20.0, 10.0, 5.0, 2.5)
 
@@ -36,6 +38,7 @@ def path_corners(pts: np.ndarray, tol: float) -> np.ndarray:
     ndarray of int
         Sorted, first and last included.
     """
+    positive("tol", tol, strict=False)
     n = len(pts)
     keep = np.zeros(n, dtype=bool)
     keep[[0, -1]] = True
