@@ -37,6 +37,7 @@ from astrobot_mnf.errors import InputError
 from astrobot_mnf.trajectories.localcheck import LocalCheck
 from astrobot_mnf.trajectories.polyline import straight
 from astrobot_mnf.trajectories.profiles import place_direct, place_polyline_tail
+from astrobot_mnf.trajectories.timing import abs_steps
 from astrobot_mnf.validation import integer, positive
 
 #: Joint moves below this (rad) count as standing still.
@@ -113,18 +114,18 @@ class Shortened:
 
 def parked_field(model: CollisionModel, paths) -> np.ndarray:
     """``paths`` (float) with offline robots at their parked angles; no copy when every
-    robot is online (a 5000-robot field is 30 MB per copy)."""
+    robot is online or the offline ones are parked already (a 5000-robot field is 30 MB
+    per copy)."""
     p = np.asarray(paths, dtype=float)
-    if model.online.all():
+    off = ~model.online
+    if not off.any() or (p[:, off] == model.arrays.parked[off]).all():
         return p
     return np.where(model.online[None, :, None], p, model.arrays.parked[None])
 
 
 def _moving(traj: np.ndarray) -> np.ndarray:
     """(K-1, N): whether each robot moves in each step (one temporary of the field's size)."""
-    d = np.diff(traj, axis=0)
-    np.abs(d, out=d)
-    return (d > STILL).any(axis=2)
+    return (abs_steps(traj) > STILL).any(axis=2)
 
 
 def finish_steps(traj: np.ndarray) -> np.ndarray:
@@ -178,7 +179,7 @@ def shorten(
     p = np.asarray(paths, dtype=float)
     if p.ndim != 3 or p.shape[1:] != (model.n_robots, 2) or len(p) < 1:
         raise InputError(f"paths: expected shape (T+1, {model.n_robots}, 2), got {p.shape}")
-    if np.abs(np.diff(p, axis=0)).max(initial=0.0) > step_rad * (1 + 1e-9):
+    if abs_steps(p).max(initial=0.0) > step_rad * (1 + 1e-9):
         raise InputError("paths: a joint moves more than step_rad in one step")
     t0 = time.perf_counter()
     p = parked_field(model, p)

@@ -85,6 +85,13 @@ def joint_limits(speed_deg_s, n: int) -> np.ndarray:
         raise InputError(f"speed_deg_s: expected one speed or ({n}, 2), got {v.shape}") from None
 
 
+def abs_steps(grid: np.ndarray) -> np.ndarray:
+    """``|grid[k+1] - grid[k]|`` with a single temporary of the field's size (a
+    5000-robot field is 30 MB per copy)."""
+    d = np.diff(grid, axis=0)
+    return np.abs(d, out=d)
+
+
 def grid_times(
     grid: np.ndarray, dt: float, speed_deg_s, plan_speed_deg_s: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -116,11 +123,13 @@ def grid_times(
         The samples of ``grid`` those times belong to.
     """
     limits = joint_limits(speed_deg_s, grid.shape[1])
-    step = np.abs(np.diff(grid, axis=0)).max(initial=0.0)
-    if len(grid) < 2 or step == 0 or (limits == plan_speed_deg_s).all():
+    if len(grid) < 2 or (limits == plan_speed_deg_s).all():
         return np.arange(len(grid)) * dt, np.arange(len(grid))
-    v = np.radians(limits)
-    need = (np.abs(np.diff(grid, axis=0)) / v).max(axis=(1, 2))  # (K-1,)
+    d = abs_steps(grid)
+    if d.max(initial=0.0) == 0:
+        return np.arange(len(grid)) * dt, np.arange(len(grid))
+    d /= np.radians(limits)
+    need = d.max(axis=(1, 2))  # (K-1,)
     keep = np.r_[0, np.flatnonzero(need > 0) + 1]
     return np.r_[0.0, np.cumsum(need[keep[1:] - 1])], keep
 
