@@ -25,7 +25,7 @@ from astrobot_mnf.trajectories import (
     shorten,
 )
 from astrobot_mnf.trajectories.polyline import path_corners, polyline_move
-from astrobot_mnf.trajectories.profiles import delayed, fold_first, lag_orders
+from astrobot_mnf.trajectories.profiles import coarse_lags, delayed, fold_first, lag_orders
 from astrobot_mnf.trajectories.timing import grid_times
 from tests.conftest import run_cli
 
@@ -57,6 +57,11 @@ def test_fold_first_and_lag_orders():
     for lags in orders:  # every option ends before the finish, fastest first
         ends = [len(delayed(p0, p1, STEP, d)) for d in lags]
         assert max(ends) < 160 and ends == sorted(ends)
+
+
+def test_coarse_lags_double_and_end_at_the_longest():
+    assert coarse_lags(0) == [] and coarse_lags(1) == [0] and coarse_lags(2) == [0, 1]
+    assert coarse_lags(20) == [0, 1, 2, 4, 8, 16, 19]
 
 
 def test_shorten_makes_a_crawling_robot_direct():

@@ -181,7 +181,7 @@ def test_shorten_bad_input(demo_field):
     with pytest.raises(InputError):
         shorten(model, res.paths * 10, np.radians(1.0), 0.1)  # faster than the step
     with pytest.raises(InputError):
-        ShortenConfig(passes=0)
+        ShortenConfig(max_tries=-1)
 
 
 def test_build_export_round_trip(demo_field, tmp_path):

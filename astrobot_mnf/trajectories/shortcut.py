@@ -9,14 +9,18 @@ the few robots that finish last. :func:`shorten` works on those robots only:
    and finish one by one (a reverse plan played backwards ends together, so it is
    read from the end), and drops steps in which no robot moves.
 2. For each robot that finishes after the goal horizon (the lower bound, rounded
-   up to a whole step), latest first, it tries replacements of its own motion:
-   *direct tails* (follow the plan to sample ``a``, then a straight joint-space
-   line at full joint speed to the end) and *window shortcuts* (a straight line at
-   full speed between samples ``a < b`` of its path, the rest of its path moved
-   earlier by the time saved). Waits and slow steps inside a replaced part vanish.
+   up to a whole step), latest first, it tries a direct move (:mod:`.profiles`);
+   then, for the latest robot only (it sets the motion time) until it cannot be
+   made earlier: moves along its simplified path (:mod:`.polyline`), its blocking
+   neighbours moved aside, and replacements of its own motion: *direct tails*
+   (follow the plan to sample ``a``, then a straight joint-space line at full joint
+   speed to the end) and *window shortcuts* (a straight line at full speed between
+   samples ``a < b`` of its path, the rest of its path moved earlier by the time
+   saved). Waits and slow steps inside a replaced part vanish.
 3. A change is kept only when :class:`~astrobot_mnf.trajectories.localcheck.LocalCheck`
    certifies every pair of that robot collision-free over the changed samples and
-   between them; the other robots are never touched.
+   between them; a neighbour is changed only to get it out of the way (and put back
+   when that did not help).
 
 All motion stays on the plan's time grid (``dt`` per step, at most ``step`` per joint
 per step), so joint speeds stay within the limit and the result is a sampled field
@@ -54,9 +58,6 @@ class ShortenConfig:
         Direct tails are tried from every ``tail_every``-th sample of a robot's path.
     windows : int
         Random window shortcuts tried per robot and pass.
-    passes : int
-        Passes over the late robots with every repair, after one pass of direct moves
-        only (a pass stops early when all are on time).
     margin_mm : float
         Clearance every accepted change keeps from every neighbour (mm).
     max_tries : int
@@ -74,7 +75,6 @@ class ShortenConfig:
 
     tail_every: int = 6
     windows: int = 40
-    passes: int = 3
     margin_mm: float = 0.0
     max_tries: int = 400
     budget_s: float = 20.0
@@ -84,7 +84,6 @@ class ShortenConfig:
     def __post_init__(self):
         integer("tail_every", self.tail_every, 1)
         integer("windows", self.windows, 0)
-        integer("passes", self.passes, 1)
         integer("seed", self.seed, 0)
         integer("max_tries", self.max_tries, 0)
         positive("margin_mm", self.margin_mm, strict=False)
