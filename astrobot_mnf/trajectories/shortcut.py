@@ -9,14 +9,18 @@ the few robots that finish last. :func:`shorten` works on those robots only:
    and finish one by one (a reverse plan played backwards ends together, so it is
    read from the end), and drops steps in which no robot moves.
 2. For each robot that finishes after the goal horizon (the lower bound, rounded
-   up to a whole step), latest first, it tries replacements of its own motion:
-   *direct tails* (follow the plan to sample ``a``, then a straight joint-space
-   line at full joint speed to the end) and *window shortcuts* (a straight line at
-   full speed between samples ``a < b`` of its path, the rest of its path moved
-   earlier by the time saved). Waits and slow steps inside a replaced part vanish.
+   up to a whole step), latest first, it tries a direct move (:mod:`.profiles`);
+   then, for the latest robot only (it sets the motion time) until it cannot be
+   made earlier: moves along its simplified path (:mod:`.polyline`), its blocking
+   neighbours moved aside, and replacements of its own motion: *direct tails*
+   (follow the plan to sample ``a``, then a straight joint-space line at full joint
+   speed to the end) and *window shortcuts* (a straight line at full speed between
+   samples ``a < b`` of its path, the rest of its path moved earlier by the time
+   saved). Waits and slow steps inside a replaced part vanish.
 3. A change is kept only when :class:`~astrobot_mnf.trajectories.localcheck.LocalCheck`
    certifies every pair of that robot collision-free over the changed samples and
-   between them; the other robots are never touched.
+   between them; a neighbour is changed only to get it out of the way (and put back
+   when that did not help).
 
 All motion stays on the plan's time grid (``dt`` per step, at most ``step`` per joint
 per step), so joint speeds stay within the limit and the result is a sampled field
@@ -35,7 +39,9 @@ from astrobot_mnf import seeds
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.trajectories.localcheck import LocalCheck
-from astrobot_mnf.trajectories.profiles import place_direct
+from astrobot_mnf.trajectories.polyline import straight
+from astrobot_mnf.trajectories.profiles import place_direct, place_polyline_tail
+from astrobot_mnf.trajectories.timing import abs_steps
 from astrobot_mnf.validation import integer, positive
 
 #: Joint moves below this (rad) count as standing still.
@@ -52,9 +58,6 @@ class ShortenConfig:
         Direct tails are tried from every ``tail_every``-th sample of a robot's path.
     windows : int
         Random window shortcuts tried per robot and pass.
-    passes : int
-        Passes over the late robots with every repair, after one pass of direct moves
-        only (a pass stops early when all are on time).
     margin_mm : float
         Clearance every accepted change keeps from every neighbour (mm).
     max_tries : int
@@ -72,7 +75,6 @@ class ShortenConfig:
 
     tail_every: int = 6
     windows: int = 40
-    passes: int = 3
     margin_mm: float = 0.0
     max_tries: int = 400
     budget_s: float = 20.0
@@ -82,7 +84,6 @@ class ShortenConfig:
     def __post_init__(self):
         integer("tail_every", self.tail_every, 1)
         integer("windows", self.windows, 0)
-        integer("passes", self.passes, 1)
         integer("seed", self.seed, 0)
         integer("max_tries", self.max_tries, 0)
         positive("margin_mm", self.margin_mm, strict=False)
@@ -112,37 +113,18 @@ class Shortened:
 
 def parked_field(model: CollisionModel, paths) -> np.ndarray:
     """``paths`` (float) with offline robots at their parked angles; no copy when every
-    robot is online (a 5000-robot field is 30 MB per copy)."""
+    robot is online or the offline ones are parked already (a 5000-robot field is 30 MB
+    per copy)."""
     p = np.asarray(paths, dtype=float)
-    if model.online.all():
+    off = ~model.online
+    if not off.any() or (p[:, off] == model.arrays.parked[off]).all():
         return p
     return np.where(model.online[None, :, None], p, model.arrays.parked[None])
 
 
-def straight(p0: np.ndarray, p1: np.ndarray, step: float, independent: bool) -> np.ndarray:
-    """Samples (excluding ``p0``, ending exactly at ``p1``) of a full-speed move.
-
-    ``independent``: each joint moves ``step`` per sample until it arrives (both
-    start together); otherwise the straight joint-space line, both joints arriving
-    together at the speed of the longer one. Either takes ``ceil(max |p1 - p0| / step)``
-    samples, so no joint moves more than ``step`` per sample.
-    """
-    d = p1 - p0
-    n = max(int(np.ceil(np.abs(d).max() / step - 1e-9)), 1)
-    k = np.arange(1, n + 1)[:, None]
-    if independent:
-        out = p0 + np.sign(d) * np.minimum(k * step, np.abs(d))
-    else:
-        out = p0 + d * (k / n)
-    out[-1] = p1
-    return out
-
-
 def _moving(traj: np.ndarray) -> np.ndarray:
     """(K-1, N): whether each robot moves in each step (one temporary of the field's size)."""
-    d = np.diff(traj, axis=0)
-    np.abs(d, out=d)
-    return (d > STILL).any(axis=2)
+    return (abs_steps(traj) > STILL).any(axis=2)
 
 
 def finish_steps(traj: np.ndarray) -> np.ndarray:
@@ -196,7 +178,7 @@ def shorten(
     p = np.asarray(paths, dtype=float)
     if p.ndim != 3 or p.shape[1:] != (model.n_robots, 2) or len(p) < 1:
         raise InputError(f"paths: expected shape (T+1, {model.n_robots}, 2), got {p.shape}")
-    if np.abs(np.diff(p, axis=0)).max(initial=0.0) > step_rad * (1 + 1e-9):
+    if abs_steps(p).max(initial=0.0) > step_rad * (1 + 1e-9):
         raise InputError("paths: a joint moves more than step_rad in one step")
     t0 = time.perf_counter()
     p = parked_field(model, p)
@@ -230,6 +212,8 @@ class _Search:
         self.rng = seeds.generator(cfg.seed)
         self.online = model.online
         self.tried = self.accepted = 0
+        self.version = np.zeros(view.shape[1], dtype=int)  # accepted changes per robot
+        self._failed: dict[tuple, tuple] = {}
 
     def out_of_time(self) -> bool:
         """The search's budget is spent (tries, or the wall-time safety net)."""
@@ -238,30 +222,49 @@ class _Search:
         return time.perf_counter() - self.t0 > self.cfg.budget_s
 
     def run(self) -> None:
-        """Passes over the late robots, latest first, until the budget is spent: the
-        first pass tries direct moves only (cheap, and they pay most), the others every
-        repair."""
-        for p in range(self.cfg.passes + 1):
+        """Work on the robot that sets the motion time (the latest), until it is on
+        time, cannot be made earlier, or the budget is spent. Every late robot first
+        gets a direct move, latest first (cheap, and they pay most); then only the
+        latest robot gets every repair: the budget goes where the motion time is set."""
+        f = finish_steps(self.view)
+        ok = int(np.ceil(self.goal * (1 + self.cfg.slack)))
+        for i in np.argsort(-f, kind="stable"):
+            if f[i] <= ok or self.out_of_time():
+                break
+            if self.online[i]:
+                place_direct(self, int(i))
+        while not self.out_of_time():
             f = finish_steps(self.view)
-            ok = int(np.ceil(self.goal * (1 + self.cfg.slack)))
-            late = [i for i in np.argsort(-f, kind="stable") if f[i] > ok and self.online[i]]
-            if not late:
+            i = int(np.argmax(np.where(self.online, f, -1)))
+            if f[i] <= ok:
                 return
-            for i in late:
-                if self.out_of_time():
-                    return
-                before = self.finish(int(i))
-                if p == 0:
-                    place_direct(self, int(i))
-                    continue
-                self.improve(int(i))
-                if self.finish(int(i)) >= before and before >= f.max():
-                    return  # the last robot stays last: no other change shortens the motion
+            self.improve(i)
+            if self.finish(i) >= f[i]:
+                return  # the last robot stays last: no other change shortens the motion
+
+    def write(self, i: int, start: int, column: np.ndarray) -> None:
+        """Robot ``i`` follows ``column`` from sample ``start`` on (already certified)."""
+        self.view[start:, i] = column
+        self.version[i] += 1
+
+    def _key(self, i: int, own: bool) -> tuple:
+        # a move from the start to the end depends on the neighbours' motion only
+        key = self.version[self.check.partners(i)].tolist()
+        return tuple([*key, int(self.version[i])] if own else key)
+
+    def unchanged(self, what: str, i: int, own: bool = False) -> bool:
+        """Whether ``what`` failed for robot ``i`` with its neighbourhood (and, with
+        ``own``, its own motion) as it is now."""
+        return self._failed.get((what, i)) == self._key(i, own)
+
+    def failed(self, what: str, i: int, own: bool = False) -> None:
+        """Remember that ``what`` failed for robot ``i`` in its present neighbourhood."""
+        self._failed[(what, i)] = self._key(i, own)
 
     def _try(self, i: int, start: int, column: np.ndarray) -> bool:
         self.tried += 1
         if self.check.ok(i, start, column):
-            self.view[start:, i] = column
+            self.write(i, start, column)
             self.accepted += 1
             return True
         return False
@@ -278,14 +281,11 @@ class _Search:
         return np.concatenate([col, pad])
 
     def improve(self, i: int) -> None:
-        """Make late robot ``i`` earlier: a direct move (:func:`.profiles.place_direct`),
-        else its own tails and windows, then its neighbours'."""
-        if place_direct(self, i) and self.finish(i) <= self.goal:
-            return
-        if self._tails(i) and self.finish(i) <= self.goal:
-            return
-        self._windows(i)
-        if self.finish(i) <= self.goal:
+        """Make late robot ``i`` earlier, stopping at the first gain: a direct move or
+        one along its simplified path (:func:`.profiles.place_direct`), else its own
+        tails and windows; else its neighbours' tails, and all of it again."""
+        before = self.finish(i)
+        if self._own(i) or self.finish(i) < before:
             return
         # blocked: bring its neighbours to their end sooner (in this view every robot
         # ends folded or parked, so a neighbour that gets there earlier frees room)
@@ -294,8 +294,15 @@ class _Search:
                 return
             if self.online[j]:
                 self._tails(int(j))
-        self._tails(i)
+        self._own(i)
+
+    def _own(self, i: int) -> bool:
+        """Robot ``i``'s own repairs, cheapest first; True on a gain."""
+        before = self.finish(i)
+        if place_direct(self, i) or place_polyline_tail(self, i) or self._tails(i):
+            return True
         self._windows(i)
+        return self.finish(i) < before
 
     @staticmethod
     def finish_of(column: np.ndarray) -> int:
