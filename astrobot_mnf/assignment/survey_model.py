@@ -18,7 +18,7 @@ A requirement ``g`` is a target type (``sky``, ``standard``) and a set of robots
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -188,3 +188,25 @@ def build_model(problem: Problem, req: Requirements, allowed: np.ndarray) -> Sur
         rhs.append(-np.tile([float(g.need) for g in groups], k))
     a_ub = vstack(rows, format="csr")
     return SurveyModel(problem, cols, k, targets, groups, a_ub, np.concatenate(rhs))
+
+
+def averaged_model(problem: Problem, req: Requirements) -> SurveyModel:
+    """One exposure standing for the mean of the K: the joint LP relaxation, K times smaller.
+
+    The joint program (no forbidden or fixed candidates) is symmetric in its
+    exposures: permuting them maps solutions to solutions of the same weight. So
+    its LP relaxation has an optimum with every exposure equal (average any
+    optimum over the K! permutations: the LP is convex), and its value is that of
+    the LP over one exposure ``xbar`` with the completion rows
+    ``(v_t / K) z_t - sum_{a: t(a)=t} xbar_a <= 0``. Same bound, a third of the
+    columns on three exposures (measured on the sdss-v-wok acceptance field:
+    4.6 s against 22 s for the top class, the same value to 1e-12). Use it for
+    LP bounds only: its integer solutions are not assignments of K exposures.
+    """
+    from scipy.sparse import diags_array
+
+    model = build_model(problem, replace(req, exposures=1), problem.usable)
+    scale = np.ones(model.n_vars)
+    scale[model.z_slice()] = 1.0 / req.exposures
+    model.a_ub = (model.a_ub @ diags_array(scale)).tocsr()
+    return model

@@ -12,10 +12,16 @@ seconds (three exposures of 3,000 targets on sdss-v-wok: no useful incumbent in
    target once started keeps its candidate (fixed) until all its visits are
    observed, so every started target completes. The calibration minimums hold
    in every exposure; idle robots then take free calibration targets.
-2. **A proven bound.** Per class, highest first, the LP relaxation of the joint
+2. **Exposure by exposure again** (:func:`improve_exposures`): each exposure in
+   turn is re-solved by the exact lexicographic program of the joint completion
+   with the other exposures held as they are; a re-solve is kept only when it is
+   lexicographically better, so the answer never gets worse (on the acceptance
+   field one pass raised the classes from 1130 / 463 / 452 to 1133 / 536 / 458).
+3. **A proven bound.** Per class, highest first, the LP relaxation of the joint
    program with every higher class held at the answer's weight bounds what any
    K-exposure assignment could complete in that class; the reported gap is
-   against it.
+   against it. It is solved as the exposure-averaged LP
+   (:func:`~.survey_model.averaged_model`): the same value, K times fewer columns.
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ import numpy as np
 from astrobot_mnf.assignment.greedy import fill_choice
 from astrobot_mnf.assignment.problem import Problem
 from astrobot_mnf.assignment.survey import HOLD_TOL, SurveySolution, _bounds, solve_survey
-from astrobot_mnf.assignment.survey_model import Requirements, build_model
+from astrobot_mnf.assignment.survey_model import Requirements, averaged_model
 
 
 def completed_targets(problem: Problem, choices: list) -> np.ndarray:
@@ -83,12 +89,53 @@ def sequential_exposures(problem: Problem, req: Requirements, time_limit: float)
     return choices
 
 
-def solve_exposures(problem: Problem, req: Requirements, time_limit: float) -> SurveySolution:
-    """K exposures: the committed sequence and its gap per class to the joint LP bound."""
+def improve_exposures(
+    problem: Problem, req: Requirements, choices: list, time_limit: float, passes: int = 1
+) -> list:
+    """Part 2 of the module docstring: ``passes`` rounds of one exact re-solve per exposure.
+
+    Exposure ``e`` is re-solved by :func:`~.survey.solve_survey` over the joint
+    program with every other exposure's candidates fixed and the rest of theirs
+    forbidden (HiGHS's presolve then leaves one exposure's columns), so a target
+    seen elsewhere is completed by ``e`` when that is worth it. Kept only when the
+    class weights, highest class first, compare better than before.
+    """
+    k, n_c = req.exposures, len(problem.cands)
+    c, calib = problem.cands, problem.catalog.calibration
+    choices = list(choices)
+    for _ in range(passes):
+        for e in range(k):
+            forbidden = np.zeros((k, n_c), bool)
+            fixed = []
+            for j in range(k):
+                fixed.append(np.zeros(0, np.intp) if j == e else choices[j])
+                if j != e:
+                    forbidden[j] = ~np.isin(np.arange(n_c), choices[j])
+            sol = solve_survey(problem, req, time_limit, forbidden, fixed, raise_unmet=False)
+            if sol.status not in ("optimal", "time_limit") or len(sol.choices) != k:
+                continue
+            mine = fill_choice(problem, sol.choices[e], problem.usable & calib[c.target])
+            trial = [mine if j == e else choices[j] for j in range(k)]
+            if _lex(class_weights(problem, trial)) > _lex(class_weights(problem, choices)):
+                choices = trial
+    return choices
+
+
+def _lex(weights: dict) -> tuple:
+    """Class weights, highest class first, rounded so that float noise never counts."""
+    return tuple(round(w, 6) for w in weights.values())
+
+
+def solve_exposures(
+    problem: Problem, req: Requirements, time_limit: float, passes: int = 1
+) -> SurveySolution:
+    """K exposures: the committed sequence, ``passes`` rounds of :func:`improve_exposures`,
+    and the gap per class to the joint LP bound."""
     t0 = time.perf_counter()
     choices = sequential_exposures(problem, req, time_limit)
+    choices = improve_exposures(problem, req, choices, time_limit, passes)
     weights = class_weights(problem, choices)
-    model = build_model(problem, req, problem.usable)
+    model = averaged_model(problem, req)  # the joint LP's value, a K-th of its size
     lb, ub = _bounds(model, None, None, relaxed=False)
     held: list = []
     classes = []
