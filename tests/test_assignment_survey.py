@@ -23,7 +23,12 @@ from astrobot_mnf.assignment import (
 from astrobot_mnf.assignment.mock import survey_catalog
 from astrobot_mnf.assignment.survey import CalibrationError, solve_survey
 from astrobot_mnf.assignment.survey_model import Requirements
-from astrobot_mnf.assignment.survey_multi import class_weights, completed_targets, solve_exposures
+from astrobot_mnf.assignment.survey_multi import (
+    class_weights,
+    completed_targets,
+    sequential_exposures,
+    solve_exposures,
+)
 from astrobot_mnf.assignment.survey_run import assign_survey, calibration_counts
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.errors import InputError
@@ -237,9 +242,10 @@ def test_the_exposure_sequence_is_valid_and_below_its_bound(demo):
         assert s["weight"] <= s["upper_bound"] + 1e-9
         assert e["weight"] <= s["upper_bound"] + 1e-6  # the LP bound holds for the optimum
     assert seq.classes[0]["weight"] <= exact.classes[0]["weight"] + 1e-9
-    # a started multi-visit target is always completed
+    # in the committed sequence a started multi-visit target is always completed (the
+    # second pass may drop a visit: that costs a fiber, never weight)
     seen = np.zeros(len(cat), int)
-    for ch in seq.choices:
+    for ch in sequential_exposures(p, req, 10.0):
         np.add.at(seen, p.cands.target[ch], 1)
     started = (seen > 0) & (cat.type == "science") & (seen < cat.visits)
     assert not started.any()
