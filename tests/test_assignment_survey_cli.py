@@ -49,6 +49,23 @@ def test_exposures_write_one_targets_file_each_and_a_summary(tmp_path, survey_cs
     assert rc == 0, err
 
 
+def test_moves_between_exposures_are_planned_directly(tmp_path, survey_csv, capsys):
+    plan = tmp_path / "plan"
+    rc, out, err = cli(
+        capsys, "assign", "demo-19", survey_csv, "-o", plan, "--exposures", "3", "--moves",
+        "--json",
+    )  # fmt: skip
+    assert rc == 0, err
+    moves = json.loads(out)["moves"]
+    assert [(m["from"], m["to"]) for m in moves] == [(1, 2), (2, 3)]
+    for m in moves:
+        assert m["collisions"] == 0 and m["reached"] == m["assigned"]
+        assert 0 < m["lower_bound_s"] <= m["direct_motion_s"] + 1e-9
+        assert m["via_fold_motion_s"] > 0
+    rc, out, _ = cli(capsys, "assign", "demo-19", survey_csv, "-o", plan, "--exposures", "3")
+    assert rc == 0 and "move 1->2" not in out  # only asked for
+
+
 def test_unmet_minimum_exits_2_naming_the_shortfall(tmp_path, survey_csv, capsys):
     rc, _, err = cli(
         capsys, "assign", "demo-19", survey_csv, "-o", tmp_path / "t.csv", "--min-sky", "40"
@@ -68,6 +85,7 @@ def test_unmet_minimum_exits_2_naming_the_shortfall(tmp_path, survey_csv, capsys
     [
         (["--min-sky", "-1"], "--min-sky: must be >= 0"),
         (["--exposures", "0"], "--exposures: must be >= 1"),
+        (["--moves"], "--moves: needs --exposures 2 or more"),
         (["--min-sky-per-region", "1"], "no region"),
         (["--center", "10", "20"], "not RA/Dec"),
     ],

@@ -23,7 +23,7 @@ from astrobot_mnf.targets import load_targets, parse_csv
 from tests.hardening_support import REPO, cli
 
 #: The modules that write CSV files; a new writer's file must be added to ``every_csv``.
-WRITERS = ["assignment/catalog.py", "targets/io.py"]
+WRITERS = ["assignment/catalog_io.py", "targets/io.py"]
 
 
 def test_the_csv_writers_are_the_ones_tested_here():

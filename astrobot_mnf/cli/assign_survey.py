@@ -35,6 +35,12 @@ def add_survey_options(p) -> None:
             help=f"least {what} targets in each region of the layout, every exposure",
         )
     g.add_argument(
+        "--moves",
+        action="store_true",
+        help="also plan the moves between consecutive exposures directly (run --direct's "
+        "planner) and report their motion time",
+    )
+    g.add_argument(
         "--best-effort",
         action="store_true",
         help="assign even when a calibration minimum cannot be met (least shortfall)",
@@ -69,6 +75,8 @@ def requirements(args):
         value, least = getattr(args, opt), 1 if opt == "exposures" else 0
         if value < least:
             raise InputError(f"--{opt.replace('_', '-')}: must be >= {least}, got {value}")
+    if args.moves and args.exposures < 2:
+        raise InputError(f"--moves: needs --exposures 2 or more, got {args.exposures}")
     return Requirements(
         exposures=args.exposures,
         min_sky=args.min_sky,
@@ -151,6 +159,13 @@ def run_survey(args, model, catalog, req, config, run_config) -> int:
         )
     result = assign_survey(model, catalog, req, config, run_config)
     s = result.summary()
+    if args.moves and len(result.loops) > 1:
+        from astrobot_mnf import progress
+        from astrobot_mnf.assignment.survey_moves import plan_moves
+        from astrobot_mnf.coordination import RunConfig
+
+        progress.stage("planning the moves between the exposures (direct, no fold)")
+        s["moves"] = plan_moves(result, run_config or RunConfig())
     if req.exposures > 1:
         paths = write_plan(result, args.output, _finite(s))
     else:
@@ -200,6 +215,12 @@ def _print(layout, s: dict, output: str, req) -> None:
         print(
             f"exposure {e['exposure']:<2} {e['assigned']} assigned ({e['sky']} sky, "
             f"{e['standard']} standard), {plan}"
+        )
+    for m in s.get("moves", []):
+        print(
+            f"move {m['from']}->{m['to']}    direct {m['direct_motion_s']:.1f} s (via the fold "
+            f"{m['via_fold_motion_s']:.1f} s, lower bound {m['lower_bound_s']:.1f} s), "
+            f"{m['reached']}/{m['assigned']} reached, {m['collisions']} collisions"
         )
     print(f"wall time   {s['wall_s']:.2f} s")
     print(f"plan        {output}")

@@ -30,8 +30,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from astrobot_mnf import seeds
 from astrobot_mnf.collision import CollisionModel
@@ -99,6 +97,10 @@ def _components(model: CollisionModel, robots: np.ndarray) -> list[np.ndarray]:
     inside[robots] = True
     rr = model.rr_pairs[inside[model.rr_pairs].all(axis=1)]
     n = model.n_robots
+    # imported here: scipy.sparse loads scipy.linalg, which the first kernel load avoids
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
     graph = coo_matrix((np.ones(len(rr)), (rr[:, 0], rr[:, 1])), shape=(n, n))
     _, label = connected_components(graph, directed=False)
     groups: dict[int, list[int]] = {}
