@@ -15,6 +15,7 @@ region lacks how many targets of which type.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -157,7 +158,7 @@ def solve_survey(
             status = status or f"status_{res.status}"
             return SurveySolution([np.zeros(0, np.intp)] * model.k, [], shortfall, status,
                                   time.perf_counter() - t0)  # fmt: skip
-        weight = float(obj @ res.x)
+        weight = math.fsum(obj * res.x)  # exact: the same on every CPU
         dual = getattr(res, "mip_dual_bound", None)
         bound = max(weight, -float(dual)) if dual is not None and np.isfinite(dual) else weight
         held.append((-obj, -(weight * (1 - HOLD_TOL)) + HOLD_TOL))
@@ -188,7 +189,7 @@ def _relax(model: SurveyModel, forbidden, fixed, time_limit):
     res = _milp(model, obj, lb, ub, [], time_limit)
     if res.x is None:
         return float("inf"), None, lb, ub, []
-    short = float(-(obj @ res.x))
+    short = -math.fsum(obj * res.x)
     return short, res.x[model.s_slice()], lb, ub, [(-obj, short + 1e-6)]
 
 

@@ -206,10 +206,9 @@ def averaged_model(problem: Problem, req: Requirements) -> SurveyModel:
     4.6 s against 22 s for the top class, the same value to 1e-12). Use it for
     LP bounds only: its integer solutions are not assignments of K exposures.
     """
-    from scipy.sparse import diags_array
 
     model = build_model(problem, replace(req, exposures=1), problem.usable)
     scale = np.ones(model.n_vars)
     scale[model.z_slice()] = 1.0 / req.exposures
-    model.a_ub = (model.a_ub @ diags_array(scale)).tocsr()
+    model.a_ub = model.a_ub.multiply(scale[None, :]).tocsr()  # column scaling, exact
     return model

@@ -233,7 +233,7 @@ def _print_summary(layout, s: dict, targets_src: str, out, plot) -> None:
                     f"(proven on a {cert['resolution_deg']:g} deg lattice)"
                 )
             print(f"            robot {rid}: {info['reason']}{by}")
-    local = s["strategy"].get("local")
+    local = s.get("strategy", {}).get("local")
     if local:
         print(
             f"local       {s['local_solved']} solved locally, {s['n_unreachable']} proven "
