@@ -26,7 +26,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from astrobot_mnf import numerics as nm
 from astrobot_mnf.collision.cluster import ClusterSpace
@@ -158,6 +157,8 @@ class Lattice:
         sp = self.space
         free = np.all(sp.clearances(mid) - sp.bounds(half) > 0, axis=1).reshape(ng)
         self.group_free = free
+        from scipy import ndimage  # here: a plan that needs no certificate never loads it
+
         self.group_labels, _ = ndimage.label(free)
         self._fine: tuple | None = None
 
@@ -191,6 +192,8 @@ class Lattice:
             c = sp.clearances((self.lo + (idx + 0.5) * w)[:, None])
             # blocked by a row: its clearance stays below zero all over the closed cell
             hits[idx[:, 0], idx[:, 1]] = c + sp.bounds((w / 2)[None, None])[0] < 0
+        from scipy import ndimage
+
         labels, _ = ndimage.label(~hits.any(axis=2))  # 4-connectivity (default structure)
         k = self._cells(self.fold)
         return hits, labels, labels[k[0], k[1]][0]
