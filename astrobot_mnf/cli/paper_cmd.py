@@ -40,6 +40,34 @@ def _table(which: int):
     return run
 
 
+def _sweep(args) -> int:
+    from astrobot_mnf import progress
+    from astrobot_mnf.cli.outputs import check_output, check_output_dir
+    from astrobot_mnf.paper.sweep import check_alphas, run_sweep
+    from astrobot_mnf.paper.sweep_report import figure, format_sweep
+
+    check_output_dir(args.out, "--out")
+    options = {
+        "max_steps": _positive_int("max-steps", args.max_steps),
+        "alphas": list(check_alphas(args.alphas)),
+    }
+    seeds = _positive_int("seeds", args.seeds)
+    workers = _positive_int("workers", args.workers)
+    if args.figure is not None:
+        # an existing PNG is another run's figure: replaced only with --force
+        check_output(args.figure, "--figure", (".png",), force=args.force,
+                     replaceable=lambda p: False)  # fmt: skip
+    progress.stage("sweep: loading the scenarios")
+    try:
+        data = run_sweep(seeds, workers, args.out, options)
+    finally:
+        progress.end_stages()
+    if args.figure is not None:
+        figure(data, args.figure)
+    sys.stdout.write((json.dumps(data) if args.json else format_sweep(data)) + "\n")
+    return 0
+
+
 def _figures(args) -> int:
     from astrobot_mnf import progress
     from astrobot_mnf.cli.outputs import check_output_dir
@@ -57,7 +85,7 @@ def _figures(args) -> int:
 
 
 def register(subparsers) -> None:
-    """Add the ``paper`` subcommand (table1, table2, figures)."""
+    """Add the ``paper`` subcommand (table1, table2, sweep, figures)."""
     parser = subparsers.add_parser("paper", help="reproduce the seed paper's simulations")
     sub = parser.add_subparsers(dest="paper_command", metavar="WHAT", required=True)
     for which in (1, 2):
@@ -79,6 +107,19 @@ def register(subparsers) -> None:
             help="seeds that also run the S_i-resolved alpha (Table 1)",
         )
         p.set_defaults(func=_table(which))
+    p = sub.add_parser("sweep", help="Table 1's MNF against alpha (paper's, fixed, solved)")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--seeds", type=int, default=2, help="random scenarios per column")
+    p.add_argument("--workers", type=int, default=1, help="worker processes")
+    p.add_argument("--out", default="paper-results", help="folder of per-seed JSON results")
+    p.add_argument("--max-steps", type=int, default=4000, help="Algorithm 1 step limit")
+    p.add_argument(
+        "--alphas", type=float, nargs="+", default=[1.01, 2, 5, 8, 16, 64, 256, 1024],
+        help="fixed alphas (each > 1) besides the paper's and the per-agent solve",
+    )  # fmt: skip
+    p.add_argument("--figure", help="also draw completeness, contacts and kappa vs alpha (PNG)")
+    p.add_argument("--force", action="store_true", help="replace an existing --figure")
+    p.set_defaults(func=_sweep)
     p = sub.add_parser("figures", help="trajectory and potential figures (6 agents)")
     p.add_argument("-o", "--output", required=True, help="output directory")
     p.set_defaults(func=_figures)

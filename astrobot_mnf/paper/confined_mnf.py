@@ -18,9 +18,11 @@ Table 1). :class:`ConfinedMNF` offers three ways to choose that S_i:
     S_i(0), the library's behaviour (kept to measure the difference).
 
 The critical-point search runs on one shared fine grid of the scene
-(:class:`~astrobot_mnf.potentials.scene_grid.SceneGrid`) and each agent's search
-range is capped by a contact check
-(:func:`~astrobot_mnf.potentials.confinement.contact_cap`).
+(:class:`~astrobot_mnf.potentials.scene_grid.SceneGrid`) and goes up to
+``alpha_max`` (1024). A contact check
+(:func:`~astrobot_mnf.potentials.confinement.contact_cap`) can cap each agent's
+search range when a stopping ``clearance`` is given; the paper tables give none
+(``scenarios.CONTACT_CLEARANCE = None``): their steps are clearance-limited instead.
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
 """A small parallel, resumable runner for the paper tables: one JSON file per seed.
 
 ``run_seeds(table, seeds, workers, out)`` writes ``out/table{T}/seed_{S:04d}.json``
+(``out/sweep/...`` for the alpha sweep, :mod:`astrobot_mnf.paper.sweep`)
 for every seed not already there (written atomically: a killed run leaves no
 half file, and a rerun picks up where it stopped). The seeds run on the batch
 engine's process pool (:mod:`astrobot_mnf.batch.pool`), each worker limited to one
@@ -20,17 +21,27 @@ from astrobot_mnf.atomic import write_text_atomic
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.threads import limit_threads
 
+#: The runs this engine knows: Table 1, Table 2 and the alpha sweep.
+TABLES = (1, 2, "sweep")
 
-def seed_path(out: str | Path, table: int, seed: int) -> Path:
+
+def seed_path(out: str | Path, table: int | str, seed: int) -> Path:
     """Where one seed's result lives."""
-    return Path(out) / f"table{table}" / f"seed_{seed:04d}.json"
+    folder = f"table{table}" if isinstance(table, int) else str(table)
+    return Path(out) / folder / f"seed_{seed:04d}.json"
 
 
-def _task(table: int, seed: int, options: dict, path: str) -> int:
-    from astrobot_mnf.paper.experiment import run_seed
+def _task(table: int | str, seed: int, options: dict, path: str) -> int:
+    if table == "sweep":
+        from astrobot_mnf.paper.sweep import sweep_seed as run
+    else:
+        from astrobot_mnf.paper.experiment import run_seed
+
+        def run(seed, options):
+            return run_seed(table, seed, options)
 
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(path, json.dumps(run_seed(table, seed, options)))
+    write_text_atomic(path, json.dumps(run(seed, options)))
     return seed
 
 
@@ -51,7 +62,7 @@ def _read_current(path: Path, options: dict | None) -> dict | None:
     return data if options is None or data.get("options") == options else None
 
 
-def pending(table: int, seeds, out, options: dict | None = None) -> list[int]:
+def pending(table: int | str, seeds, out, options: dict | None = None) -> list[int]:
     """The seeds of ``seeds`` without a result file in ``out`` made with ``options``.
 
     ``options=None`` accepts any existing file.
@@ -60,14 +71,14 @@ def pending(table: int, seeds, out, options: dict | None = None) -> list[int]:
 
 
 def run_seeds(
-    table: int, seeds, workers: int, out, options: dict, log=None, task=None
+    table: int | str, seeds, workers: int, out, options: dict, log=None, task=None
 ) -> list[int]:
     """Run every pending seed; returns the seeds run now.
 
     Parameters
     ----------
-    table : int
-        1 or 2.
+    table : int or str
+        1, 2 or ``"sweep"``.
     seeds : iterable of int
     workers : int
         Worker processes (1 runs in this process).
@@ -85,8 +96,8 @@ def run_seeds(
         module-level function (tests use a cheap one). Default: the paper's seed run.
     """
     task = task or _task
-    if table not in (1, 2):
-        raise InputError(f"table: expected 1 or 2, got {table!r}")
+    if table not in TABLES:
+        raise InputError(f"table: expected one of {TABLES}, got {table!r}")
     seeds = list(seeds)
     _results_folder(out, table)  # before any work: a worker would only raise there
     todo = pending(table, seeds, out, options)
@@ -104,13 +115,18 @@ def run_seeds(
     with contextlib.closing(finished):
         for k, s in enumerate(finished):
             if log is not None:
-                log.write(f"table {table}: seed {s} done ({k + 1}/{len(todo)}, "
+                log.write(f"{_name(table)}: seed {s} done ({k + 1}/{len(todo)}, "
                           f"{time.perf_counter() - t0:.0f} s)\n")  # fmt: skip
             _announce(table, todo, k + 1, workers, len(seeds) - len(todo))
     return todo
 
 
-def _results_folder(out, table: int) -> Path:
+def _name(table: int | str) -> str:
+    """``table 1``, ``table 2`` or ``sweep``, for progress lines."""
+    return f"table {table}" if isinstance(table, int) else str(table)
+
+
+def _results_folder(out, table: int | str) -> Path:
     """Create ``out/table{T}`` (``mkdir -p``) or refuse in one line; the folder.
 
     Raises
@@ -131,26 +147,27 @@ def _results_folder(out, table: int) -> Path:
     return folder
 
 
-def _announce(table: int, todo: list, done: int, workers: int, kept: int) -> None:
+def _announce(table: int | str, todo: list, done: int, workers: int, kept: int) -> None:
     """The stage line of a table run: the seed running (one worker) or the count done."""
+    table = _name(table)
     if done >= len(todo):
         if todo:
-            progress.stage("table %d: %d/%d seeds done, aggregating", table, done, len(todo))
+            progress.stage("%s: %d/%d seeds done, aggregating", table, done, len(todo))
         return
     resumed = f", {kept} already done" if kept else ""
     if workers == 1:
         progress.stage(
-            "table %d: seed %d running (%d/%d seeds done%s)",
+            "%s: seed %d running (%d/%d seeds done%s)",
             table, todo[done], done, len(todo), resumed,
         )  # fmt: skip
     else:
         progress.stage(
-            "table %d: %d/%d seeds done on %d workers%s",
+            "%s: %d/%d seeds done on %d workers%s",
             table, done, len(todo), workers, resumed,
         )  # fmt: skip
 
 
-def load(table: int, seeds, out, options: dict | None = None) -> list[dict]:
+def load(table: int | str, seeds, out, options: dict | None = None) -> list[dict]:
     """The result files of ``seeds`` that exist (made with ``options``), in seed order."""
     rows = (_read_current(seed_path(out, table, s), options) for s in seeds)
     return [r for r in rows if r is not None]

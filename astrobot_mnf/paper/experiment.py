@@ -30,7 +30,11 @@ TABLE2_SWARM_SEED = 5000
 
 
 def confined_mnf(setup: sc.Setup, peer_mode: str = "zero", solution=None) -> ConfinedMNF:
-    """The tables' MNF for one column: alpha solved on the fine grid with the contact cap."""
+    """The tables' MNF for one column: alpha solved per agent on the fine grid, S_i = 0.
+
+    Searched up to alpha = 1024 with no contact cap (``sc.CONTACT_CLEARANCE`` is None):
+    the tables' clearance-limited steps keep the runs contact-free instead.
+    """
     return ConfinedMNF(
         sc.mnf_params(setup),
         association(setup),

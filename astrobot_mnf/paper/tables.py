@@ -12,8 +12,33 @@ from astrobot_mnf.paper.metrics import mean_ci
 DEFAULT_OPTIONS = {"max_steps": 4000, "flow_max_steps": 20000, "ablation_seeds": 3}
 
 
-def _convention(entries: list[dict]) -> dict:
-    """Summary of one column under one convention over the seeds' entries."""
+def budget_censored(summary: dict, budget: int | None) -> bool:
+    """Whether a run was stopped by its step budget with an agent still on its way.
+
+    Both runners stop early once every agent has arrived or is deadlocked, so a run
+    that used the whole budget without bringing every agent home still had an agent
+    moving: its unreached agents are censored (arrival later than the run's end, or
+    never), not failures. ``budget`` None (older seed files) counts none.
+    """
+    return budget is not None and summary["steps"] >= budget and summary["completeness"] < 1.0
+
+
+def _censoring(entries: list[dict], method: str, budget: int | None) -> dict:
+    """Runs stopped by the step budget, and completeness over the runs that finished."""
+    cut = [budget_censored(e[method], budget) for e in entries]
+    return {
+        f"{method}_budget_censored": int(sum(cut)),
+        f"{method}_completeness_finished": mean_ci(
+            [e[method]["completeness"] for e, c in zip(entries, cut, strict=True) if not c]
+        ),
+    }
+
+
+def _convention(entries: list[dict], budget: int | None = None) -> dict:
+    """Summary of one column under one convention over the seeds' entries.
+
+    ``budget`` is that convention's step limit (censoring, :func:`budget_censored`).
+    """
     kinds = [e["kappa_paper"]["kind"] for e in entries]
     exact = [e["kappa_paper"]["value"] for e in entries if e["kappa_paper"]["kind"] == "exact"]
     upper = [e["kappa_paper"]["value"] for e in entries if e["kappa_paper"]["kind"] == "upper"]
@@ -30,11 +55,23 @@ def _convention(entries: list[dict]) -> dict:
         "kappa_common_agents": mean_ci([e["kappa_common_agents"] for e in entries]),
         "mnf_t_max": mean_ci([e["mnf"]["t_max"] for e in entries]),
         "dnf_t_max_reached": mean_ci([e["dnf"]["t_max"] for e in entries]),
+        **_censoring(entries, "mnf", budget),
+        **_censoring(entries, "dnf", budget),
     }
 
 
-def summarize_column(entries: list[dict], setup: sc.Setup, paper: tuple) -> dict:
-    """One table column: setup, the paper's values, alpha-dagger and both conventions."""
+#: The option holding each convention's step budget.
+BUDGET_OPTION = {"normalized": "max_steps", "gradient": "flow_max_steps"}
+
+
+def summarize_column(
+    entries: list[dict], setup: sc.Setup, paper: tuple, options: dict | None = None
+) -> dict:
+    """One table column: setup, the paper's values, alpha-dagger and both conventions.
+
+    ``options`` (the seeds' run options) give the step budgets of the censoring counts.
+    """
+    budgets = {c: (options or {}).get(BUDGET_OPTION[c]) for c in sc.CONVENTIONS}
     alpha = [e["alpha"] for e in entries]
     return {
         "agents": setup.agents,
@@ -54,7 +91,8 @@ def summarize_column(entries: list[dict], setup: sc.Setup, paper: tuple) -> dict
         "alpha_dagger_capped": float(np.mean([a["capped"] for a in alpha])),
         "solve_s": float(np.mean([e["solve_s"] for e in entries])),
         "conventions": {
-            conv: _convention([e["runs"][conv] for e in entries]) for conv in sc.CONVENTIONS
+            conv: _convention([e["runs"][conv] for e in entries], budgets[conv])
+            for conv in sc.CONVENTIONS
         },
     }
 
@@ -62,19 +100,20 @@ def summarize_column(entries: list[dict], setup: sc.Setup, paper: tuple) -> dict
 def aggregate(table: int, rows: list[dict]) -> dict:
     """Columns (and Table 2's control, Table 1's S-resolved ablation) from seed results."""
     data = {"table": table, "seeds": [r["seed"] for r in rows], "columns": []}
+    opts = rows[0].get("options") if rows else None  # equal in every row (engine.load)
     if table == 1:
         for c, setup in enumerate(sc.TABLE1):
             col = [r["columns"][c] for r in rows]
-            data["columns"].append(summarize_column(col, setup, sc.TABLE1_PAPER[c]))
+            data["columns"].append(summarize_column(col, setup, sc.TABLE1_PAPER[c], opts))
         data["resolved"] = []
         for c, setup in enumerate(sc.TABLE1):
             col = [r["columns"][c]["resolved"] for r in rows if "resolved" in r["columns"][c]]
             if col:
-                data["resolved"].append(summarize_column(col, setup, sc.TABLE1_PAPER[c]))
+                data["resolved"].append(summarize_column(col, setup, sc.TABLE1_PAPER[c], opts))
         return data
     for key, setups in (("columns", sc.TABLE2), ("control", sc.TABLE2_CONTROL)):
         data[key] = [
-            summarize_column([r[key][c] for r in rows], s, (sc.TABLE2_PAPER[c], None))
+            summarize_column([r[key][c] for r in rows], s, (sc.TABLE2_PAPER[c], None), opts)
             for c, s in enumerate(setups)
         ]
     return data
@@ -133,6 +172,10 @@ def _ci(s: dict, digits: int = 3) -> str:
     return f"{s['mean']:.{digits}f} [{s['lo']:.{digits}f}, {s['hi']:.{digits}f}]"
 
 
+def _mean(s: dict) -> str:
+    return "n/a" if s["mean"] is None else f"{s['mean']:.4f}"
+
+
 def _label(table: int, col: dict) -> str:
     if table == 2:
         return f"K={col['coalitions']}"
@@ -147,7 +190,7 @@ def format_columns(table: int, columns: list[dict], title: str) -> list[str]:
         lines.append(
             f"  {'column':>8} {'kappa (paper def.) 95% CI':>27} {'n':>3} {'paper':>6} "
             f"{'compl MNF':>9} {'compl DNF':>9} {'kappa common':>13} {'coll':>5} "
-            f"{'alpha-dag':>9} {'verif':>5}"
+            f"{'alpha-dag':>9} {'verif':>5} {'budget-censored M/D':>19}"
         )
         for col in columns:
             v = col["conventions"][conv]
@@ -158,7 +201,8 @@ def format_columns(table: int, columns: list[dict], title: str) -> list[str]:
                 f"{v['mnf_completeness']['mean']:>9.4f} {v['dnf_completeness']['mean']:>9.4f} "
                 f"{common:>13} "
                 f"{v['collisions_mnf'] + v['collisions_dnf']:>5} "
-                f"{col['alpha_dagger_median']:>9.1f} {col['alpha_dagger_verified']['mean']:>5.2f}"
+                f"{col['alpha_dagger_median']:>9.1f} {col['alpha_dagger_verified']['mean']:>5.2f} "
+                f"{v['mnf_budget_censored']:>9} / {v['dnf_budget_censored']:<7}"
             )
     return lines
 
@@ -176,7 +220,9 @@ def format_table(data: dict) -> str:
         )
     lines.append(
         "kappa (paper def.) = max_i T_MNF / max_i T_DNF over all agents, on the seeds where "
-        "both complete (n); 'kappa common' is the earlier variant over agents reached by both."
+        "both complete (n); 'kappa common' is the earlier variant over agents reached by both; "
+        "budget-censored: runs stopped by the step limit with an agent still moving (censored, "
+        "not failed)."
     )
     return "\n".join(lines)
 
@@ -186,8 +232,10 @@ def markdown_columns(table: int, columns: list[dict]) -> str:
     head = (
         "| column | paper kappa | convention | kappa (paper def.), mean [95% CI] | seeds both "
         "complete | kappa kinds exact/upper/lower/undef. | completeness MNF / DNF | "
-        "kappa over common agents | collisions MNF / DNF | alpha-dagger median (verified) |\n"
-        "|---|---|---|---|---|---|---|---|---|---|"
+        "kappa over common agents | collisions MNF / DNF | alpha-dagger median (verified) | "
+        "runs stopped by the step budget (censored) MNF / DNF | completeness of the other "
+        "runs MNF / DNF |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|"
     )
     rows = [head]
     for col in columns:
@@ -201,6 +249,9 @@ def markdown_columns(table: int, columns: list[dict]) -> str:
                 f"{v['mnf_completeness']['mean']:.4f} / {v['dnf_completeness']['mean']:.4f} | "
                 f"{_ci(v['kappa_common_agents'])} | "
                 f"{v['collisions_mnf']} / {v['collisions_dnf']} | "
-                f"{col['alpha_dagger_median']:.1f} ({col['alpha_dagger_verified']['mean']:.2f}) |"
+                f"{col['alpha_dagger_median']:.1f} ({col['alpha_dagger_verified']['mean']:.2f}) | "
+                f"{v['mnf_budget_censored']} / {v['dnf_budget_censored']} | "
+                f"{_mean(v['mnf_completeness_finished'])} / "
+                f"{_mean(v['dnf_completeness_finished'])} |"
             )
     return "\n".join(rows)
