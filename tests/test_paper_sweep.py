@@ -53,6 +53,8 @@ def test_sweep_numbers_are_the_codes(capsys, monkeypatch, tmp_path):
             compl, kappa, plain = _direct(setup, c, alpha, 0)
             s = got[key]
             assert s["completeness"]["mean"] == compl
+            diff = compl - col["dnf_completeness"]["mean"]  # one seed: the paired difference
+            assert s["completeness_minus_dnf"]["mean"] == pytest.approx(diff, abs=1e-15)
             assert s["kappa_paper"]["n"] == (kappa["kind"] == "exact")
             assert s["kappa_kinds"][kappa["kind"]] == 1
             if kappa["kind"] == "exact":

@@ -110,20 +110,31 @@ def sweep_seed(seed: int, options: dict) -> dict:
     }
 
 
-def _setting_summary(entries: list[dict]) -> dict:
-    """One (column, setting) over the seeds."""
+def _setting_summary(entries: list[dict], dnf: list[float]) -> dict:
+    """One (column, setting) over the seeds; ``dnf`` the DNF's completeness per seed."""
     kinds = [e["kappa_paper"]["kind"] for e in entries]
     exact = [e["kappa_paper"]["value"] for e in entries if e["kappa_paper"]["kind"] == "exact"]
+
+    def bound(kind):
+        vals = [e["kappa_paper"]["value"] for e in entries if e["kappa_paper"]["kind"] == kind]
+        vals = [v for v in vals if v is not None]
+        return float(np.median(vals)) if vals else None
+
+    mnf = [e["mnf"]["completeness"] for e in entries]
     return {
         "setting": entries[0]["setting"],
         "alpha_median": float(np.median([e["alpha_median"] for e in entries])),
-        "completeness": mean_ci([e["mnf"]["completeness"] for e in entries]),
+        "completeness": mean_ci(mnf),
+        # paired by seed (same scenario): the MNF's lead in completeness over the DNF
+        "completeness_minus_dnf": mean_ci([m - d for m, d in zip(mnf, dnf, strict=True)]),
         "complete_seeds": sum(e["mnf"]["completeness"] == 1.0 for e in entries),
         "collisions": int(sum(e["mnf"]["collisions"] for e in entries)),
         "plain_collisions": int(sum(e["plain"]["collisions"] for e in entries)),
         "plain_completeness": mean_ci([e["plain"]["completeness"] for e in entries]),
         "kappa_paper": mean_ci(exact),
         "kappa_kinds": {k: kinds.count(k) for k in ("exact", "upper", "lower", "undefined")},
+        "kappa_upper_bound_median": bound("upper"),
+        "kappa_lower_bound_median": bound("lower"),
         "t_max": mean_ci([e["mnf"]["t_max"] for e in entries]),
     }
 
@@ -144,7 +155,9 @@ def aggregate(rows: list[dict]) -> dict:
                 "dnf_completeness": mean_ci([e["dnf"]["completeness"] for e in col]),
                 "dnf_complete_seeds": sum(e["dnf"]["completeness"] == 1.0 for e in col),
                 "settings": [
-                    _setting_summary([e["settings"][k] for e in col])
+                    _setting_summary(
+                        [e["settings"][k] for e in col], [e["dnf"]["completeness"] for e in col]
+                    )
                     for k in range(len(col[0]["settings"]))
                 ],
             }

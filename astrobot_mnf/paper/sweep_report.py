@@ -17,6 +17,10 @@ def setting_label(setting, paper_alpha: float) -> str:
     return "solved (per agent)" if setting == "solved" else f"{setting:g}"
 
 
+def _num(x) -> str:
+    return "-" if x is None else f"{x:.3f}"
+
+
 def _kinds(k: dict) -> str:
     return f"{k['exact']}/{k['upper']}/{k['lower']}/{k['undefined']}"
 
@@ -24,18 +28,21 @@ def _kinds(k: dict) -> str:
 def markdown(data: dict) -> str:
     """One Markdown table: a row per column and alpha setting, as in docs/paper-reproduction.md."""
     rows = [
-        "| column | alpha | alpha median | completeness MNF, mean [95% CI] | seeds complete "
-        "MNF / DNF | kappa (paper def.), mean [95% CI] | kappa kinds exact/upper/lower/undef. "
-        "| contacts, limited / plain steps | completeness, plain steps |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| column | alpha | alpha median | completeness MNF, mean [95% CI] | MNF - DNF "
+        "completeness, paired, mean [95% CI] | seeds complete MNF / DNF | kappa (paper def.), "
+        "mean [95% CI] | kappa kinds exact/upper/lower/undef. | kappa bound medians "
+        "upper / lower | contacts, limited / plain steps | completeness, plain steps |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for col in data["columns"]:
         for s in col["settings"]:
             rows.append(
                 f"| {col['label']} | {setting_label(s['setting'], col['paper_alpha_dagger'])} | "
                 f"{s['alpha_median']:.1f} | {_ci(s['completeness'], 4)} | "
+                f"{_ci(s['completeness_minus_dnf'], 4)} | "
                 f"{s['complete_seeds']} / {col['dnf_complete_seeds']} of {col['seeds']} | "
                 f"{_ci(s['kappa_paper'])} | {_kinds(s['kappa_kinds'])} | "
+                f"{_num(s['kappa_upper_bound_median'])} / {_num(s['kappa_lower_bound_median'])} | "
                 f"{s['collisions']} / {s['plain_collisions']} | "
                 f"{s['plain_completeness']['mean']:.4f} |"
             )
@@ -76,7 +83,8 @@ def figure(data: dict, path: str | Path) -> Path:
     """Completeness, plain-step contacts and kappa against alpha, a line per column.
 
     The fixed alphas are the line; the paper's alpha-dagger (square) and the
-    per-agent solve (star, at its median alpha) are marked apart.
+    per-agent solve (star, at its median alpha) are marked apart; dashed: the
+    column's DNF completeness.
     """
     fig = Figure(figsize=(12, 3.8))
     axes = fig.subplots(1, 3)
@@ -92,6 +100,8 @@ def figure(data: dict, path: str | Path) -> Path:
             ys = [get(s) for s in fixed]
             ys = [float("nan") if y is None else y for y in ys]
             (line,) = ax.plot(xs, ys, "o-", ms=3, label=col["label"])
+            if title.startswith("completeness"):  # the column's DNF, for comparison
+                ax.axhline(col["dnf_completeness"]["mean"], ls="--", lw=0.8, color=line.get_color())
             for s in col["settings"]:
                 if s["setting"] in ("paper", "solved") and get(s) is not None:
                     marker = "s" if s["setting"] == "paper" else "*"
@@ -102,7 +112,7 @@ def figure(data: dict, path: str | Path) -> Path:
         ax.set_title(title, fontsize=9)
         if title.startswith("contact"):
             ax.set_yscale("symlog")
-    axes[0].legend(fontsize=7, title="column (square: paper alpha, star: solved)",
+    axes[0].legend(fontsize=7, title="column (square: paper alpha, star: solved, dashed: DNF)",
                    title_fontsize=6)  # fmt: skip
     fig.suptitle(f"Table 1 MNF against alpha, normalized convention, {len(data['seeds'])} seeds")
     fig.tight_layout()
