@@ -43,8 +43,9 @@ def _table(which: int):
 def _sweep(args) -> int:
     from astrobot_mnf import progress
     from astrobot_mnf.cli.outputs import check_output, check_output_dir
-    from astrobot_mnf.paper.sweep import check_alphas, run_sweep
+    from astrobot_mnf.paper.sweep import check_alphas
     from astrobot_mnf.paper.sweep_report import figure, format_sweep
+    from astrobot_mnf.paper.tables import run_sweep
 
     check_output_dir(args.out, "--out")
     options = {

@@ -17,7 +17,8 @@ kappa against the column's DNF run, contacts) and with plain clipped steps
 (``clearance_fraction=None``: the contacts the potential alone lets happen). The DNF
 runs once per column, as in the tables (:func:`astrobot_mnf.paper.experiment.run_once`).
 The seeds run on the tables' engine (:func:`astrobot_mnf.paper.engine.run_seeds`,
-results in ``out/sweep/seed_NNNN.json``).
+results in ``out/sweep/seed_NNNN.json``) through
+:func:`astrobot_mnf.paper.tables.run_sweep`.
 """
 
 from __future__ import annotations
@@ -163,15 +164,3 @@ def aggregate(rows: list[dict]) -> dict:
             }
         )
     return data
-
-
-def run_sweep(seeds: int = 2, workers: int = 1, out="paper-results", options=None) -> dict:
-    """Run (or resume) seeds ``0 .. seeds-1`` of the sweep and aggregate them."""
-    from astrobot_mnf.paper.engine import load, run_seeds
-    from astrobot_mnf.paper.tables import DEFAULT_OPTIONS, method_settings
-
-    opts = {"max_steps": DEFAULT_OPTIONS["max_steps"], "alphas": list(ALPHAS)}
-    opts.update(options or {}, **method_settings())
-    opts["alphas"] = list(check_alphas(opts["alphas"]))
-    run_seeds(SWEEP, range(seeds), workers, out, opts)
-    return aggregate(load(SWEEP, range(seeds), out, opts))

@@ -50,7 +50,7 @@ def markdown(data: dict) -> str:
 
 
 def format_sweep(data: dict) -> str:
-    """Plain-text rendering of :func:`astrobot_mnf.paper.sweep.run_sweep` output."""
+    """Plain-text rendering of :func:`astrobot_mnf.paper.tables.run_sweep` output."""
     lines = [f"alpha sweep, Table 1 columns, normalized convention ({len(data['seeds'])} seeds)"]
     head = (
         f"  {'column':>7} {'alpha':>18} {'a med':>7} {'compl MNF':>9} {'all home':>9} "

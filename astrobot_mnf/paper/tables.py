@@ -149,6 +149,21 @@ def run_table(
     return aggregate(which, load(which, range(seeds), out, opts))
 
 
+def run_sweep(seeds: int = 2, workers: int = 1, out="paper-results", options=None) -> dict:
+    """Run (or resume) seeds ``0 .. seeds-1`` of the alpha sweep and aggregate them.
+
+    See :mod:`astrobot_mnf.paper.sweep`; ``options`` may set ``max_steps`` and
+    ``alphas`` (the fixed alphas, each > 1).
+    """
+    from astrobot_mnf.paper import sweep
+
+    opts = {"max_steps": DEFAULT_OPTIONS["max_steps"], "alphas": list(sweep.ALPHAS)}
+    opts.update(options or {}, **method_settings())
+    opts["alphas"] = list(sweep.check_alphas(opts["alphas"]))
+    run_seeds(sweep.SWEEP, range(seeds), workers, out, opts)
+    return sweep.aggregate(load(sweep.SWEEP, range(seeds), out, opts))
+
+
 def method_settings() -> dict:
     """The scenario settings a seed's result depends on besides its options.
 
