@@ -242,3 +242,12 @@ def test_shorten_takes_a_wiggling_robot_along_its_simplified_path():
     assert s.goal_steps == 150 and s.steps_after <= 155 < s.steps_before
     assert s.tried <= 40  # tails and windows alone need about 200 tries here
     assert verify(model, s.paths).ok
+
+
+def test_a_path_of_one_sample_gives_no_polyline_move():
+    # a robot that stands still (one sample left of its path) has nothing to simplify
+    from astrobot_mnf.trajectories.polyline import polyline_candidates, polyline_move
+
+    one = np.zeros((1, 2))
+    assert polyline_move(one, np.array([0]), 0.01, False).shape == (0, 2)
+    assert polyline_candidates(one, 0.01, 10) == []

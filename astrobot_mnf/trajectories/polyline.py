@@ -83,6 +83,8 @@ def polyline_move(pts: np.ndarray, idx: np.ndarray, step: float, independent: bo
     """Samples (excluding ``pts[idx[0]]``, ending exactly at ``pts[idx[-1]]``) of a
     full-speed move through the corners ``pts[idx]``, each segment a
     :func:`straight` move (no joint moves more than ``step`` per sample)."""
+    if len(idx) < 2:  # a path of one corner: nothing to move
+        return np.zeros((0, pts.shape[1]))
     ends = zip(idx[:-1], idx[1:], strict=True)
     return np.concatenate([straight(pts[a], pts[b], step, independent) for a, b in ends])
 
@@ -100,6 +102,6 @@ def polyline_candidates(path: np.ndarray, step: float, finish: int) -> list[np.n
             continue
         seen.add(key)
         move = polyline_move(path, idx, step, False)
-        if len(move) < finish:
+        if 0 < len(move) < finish:
             out.append(move)
     return out
