@@ -80,39 +80,23 @@ def catalog_files(tmp_path):
     return tmp_path
 
 
-def test_assign_infinite_bound_reads_n_a(catalog_files, capsys):
+def test_weights_whose_sum_overflows_are_refused(catalog_files, capsys):
+    # every weight is finite, their sum is not: the bound and the gap could not be told
     t = catalog_files
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # the catalog's own overflow
+    for extra in ((), ("--json",)):
         rc, out, err = cli(
-            capsys, "assign", "demo-19", t / "big.csv", "-o", t / "a.csv", "--no-plan"
+            capsys, "assign", "demo-19", t / "big.csv", "-o", t / "a.csv", "--no-plan", *extra
         )
-    assert rc == 0, err
-    line = next(ln for ln in out.splitlines() if ln.startswith("assigned"))
-    assert "upper bound n/a, gap n/a" in line and "inf" not in line and "0.00%" not in line
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        rc, out, _ = cli(
-            capsys, "assign", "demo-19", t / "big.csv", "-o", t / "a.csv", "--no-plan", "--json"
-        )
-    s = json.loads(out)  # strict JSON: no Infinity / NaN
-    assert rc == 0 and s["weight_upper_bound"] is None and s["gap"] is None
-    assert s["solver_gap"] is None
+        assert_one_line_error(rc, err, "big.csv", "weights sum to more than a float holds")
+        assert not (t / "a.csv").exists()
 
 
-def test_assign_summary_gap_is_nan_for_an_infinite_bound(catalog_files):
+def test_the_catalog_reader_refuses_an_overflowing_weight_sum(catalog_files):
     import astrobot_mnf.assignment as asn
-    from astrobot_mnf.collision import CollisionModel
+    from astrobot_mnf.errors import InputError
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        cat = asn.load_catalog(catalog_files / "big.csv")
-        res = asn.assign_catalog(
-            CollisionModel(preset_layout("demo-19")), cat, asn.AssignConfig(plan=False)
-        )
-        s = res.summary()
-    assert math.isinf(s["weight_upper_bound"]) and math.isnan(s["gap"])
-    assert math.isnan(s["solver_gap"])
+    with pytest.raises(InputError, match="priority classes"):
+        asn.load_catalog(catalog_files / "big.csv")
 
 
 def test_assign_finite_bound_unchanged(catalog_files, capsys):

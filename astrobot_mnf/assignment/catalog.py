@@ -19,6 +19,7 @@ raises :class:`CatalogError` naming the file, the line (or JSON path) and the fi
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -179,6 +180,15 @@ class Catalog:
             if bad.any():
                 k = int(np.argmax(bad))
                 raise self.error(k, f"{fname}: {what}, got {self._value(fname, k)!r}")
+        try:  # exact, and raises where the float sum would silently become inf
+            math.fsum(self.weight)
+        except OverflowError:
+            raise CatalogError(
+                f"weight: the weights sum to more than a float holds (largest "
+                f"{float(self.weight.max())!r}); scale them down, or give orders of "
+                "importance as priority classes",
+                self.source,
+            ) from None
         _, first, counts = np.unique(self.ids.astype(str), return_index=True, return_counts=True)
         if (counts > 1).any():
             dup = first[counts > 1].min()
