@@ -87,11 +87,7 @@ class AssignResult:
         out = self.loop.outcome if self.loop else None
         idle = {r: int((self.idle == r).sum()) for r in IDLE_REASONS if (self.idle == r).any()}
         return {
-            "catalog": len(p.catalog),
-            "reachable": int(len(np.unique(c.target[p.usable]))),
-            "candidates": int(len(c)),
-            "usable_candidates": int(p.usable.sum()),
-            "conflicts": int(len(p.conflicts)),
+            **p.counts(),
             "fold_hits": int(len(p.fold_hits)),
             "method": self.config.method,
             "status": sol.status,

@@ -82,6 +82,18 @@ class Problem:
         mask[e[sel[e[:, 1]], 0]] = True
         return mask
 
+    def counts(self) -> dict:
+        """The sizes every assignment report starts with: catalog, reachable targets,
+        candidates, usable candidates, conflicts."""
+        c = self.cands
+        return {
+            "catalog": len(self.catalog),
+            "reachable": int(len(np.unique(c.target[self.usable]))),
+            "candidates": int(len(c)),
+            "usable_candidates": int(self.usable.sum()),
+            "conflicts": int(len(self.conflicts)),
+        }
+
     def weight_of(self, choice: np.ndarray) -> float:
         """Total weight of a choice."""
         return float(self.cands.weight[choice].sum())

@@ -99,11 +99,7 @@ class SurveyResult:
                 }
             )
         return {
-            "catalog": len(p.catalog),
-            "reachable": int(len(np.unique(c.target[p.usable]))),
-            "candidates": int(len(c)),
-            "usable_candidates": int(p.usable.sum()),
-            "conflicts": int(len(p.conflicts)),
+            **p.counts(),
             "robots": int(p.n_robots),
             "exposures_planned": self.req.exposures,
             "requirements": asdict(self.req),

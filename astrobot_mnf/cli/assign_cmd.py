@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 
 from astrobot_mnf.cli.assign_survey import (
     add_survey_options,
@@ -85,7 +84,7 @@ def add_solve_options(p) -> None:
 
 def _assign(args: argparse.Namespace) -> int:
     from astrobot_mnf.assignment import AssignConfig, assign_catalog, load_catalog, write_targets
-    from astrobot_mnf.cli.common import count, print_json, read_layout
+    from astrobot_mnf.cli.common import count, finite_json, number_or_na, print_json, read_layout
     from astrobot_mnf.collision import CollisionModel
     from astrobot_mnf.coordination import RunConfig
 
@@ -115,19 +114,20 @@ def _assign(args: argparse.Namespace) -> int:
     s = result.summary()
     s["output"] = args.output
     if args.json:
-        print_json(_finite(s))  # JSON has no inf / NaN: an undefined value is null
+        print_json(finite_json(s))  # JSON has no inf / NaN: an undefined value is null
         return 0
     comp = s["planned_completeness"]
     print(f"layout      {layout.name or '?'}: {s['robots']} robots")
     print(f"catalog     {s['catalog']} targets, {s['reachable']} reachable")
     print(
-        f"assigned    {s['assigned']} (weight {_num(s['weight'], 'g')}, upper bound "
-        f"{_num(s['weight_upper_bound'], '.6g')}, gap {_num(s['gap'], '.2%')} to the "
+        f"assigned    {s['assigned']} (weight {number_or_na(s['weight'], 'g')}, upper bound "
+        f"{number_or_na(s['weight_upper_bound'], '.6g')}, "
+        f"gap {number_or_na(s['gap'], '.2%')} to the "
         f"{_bound_name(s['method'])}, {s['method']}: {s['status']})"
     )
     if s["planned"]:
         print(
-            f"planned     {_num(comp, '.2%')} in {s['rounds']} round(s), "
+            f"planned     {number_or_na(comp, '.2%')} in {s['rounds']} round(s), "
             f"{s['collisions']} collisions, {len(s['given_up'])} target(s) given up"
         )
     idle = ", ".join(f"{k} {v}" for k, v in s["idle"].items()) or "none"
@@ -137,24 +137,6 @@ def _assign(args: argparse.Namespace) -> int:
     if args.plot:
         print(f"plot        {args.plot}")
     return 0
-
-
-def _num(value, spec: str) -> str:
-    """``value`` formatted with ``spec``, or ``n/a`` for None, an infinite value or NaN."""
-    if value is None or not math.isfinite(value):
-        return "n/a"
-    return format(value, spec)
-
-
-def _finite(obj):
-    """``obj`` with every infinite or NaN float replaced by None (for JSON)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
-    return obj
 
 
 def _bound_name(method: str) -> str:

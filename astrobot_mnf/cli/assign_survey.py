@@ -7,7 +7,6 @@ visits, or a minimum or several exposures are asked for (``docs/survey.md``).
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 from astrobot_mnf.errors import InputError
@@ -151,7 +150,7 @@ def run_survey(args, model, catalog, req, config, run_config) -> int:
     from astrobot_mnf.assignment.output import write_targets
     from astrobot_mnf.assignment.survey import CalibrationError
     from astrobot_mnf.assignment.survey_run import assign_survey, write_plan
-    from astrobot_mnf.cli.common import print_json
+    from astrobot_mnf.cli.common import finite_json, print_json
 
     if args.plot:
         raise InputError(
@@ -167,13 +166,13 @@ def run_survey(args, model, catalog, req, config, run_config) -> int:
         progress.stage("planning the moves between the exposures (direct, no fold)")
         s["moves"] = plan_moves(result, run_config or RunConfig())
     if req.exposures > 1:
-        paths = write_plan(result, args.output, _finite(s))
+        paths = write_plan(result, args.output, finite_json(s))
     else:
         write_targets(result.problem, result.choices[0], args.output)
         paths = [Path(args.output)]
     s["output"] = [str(p) for p in paths]
     if args.json:
-        print_json(_finite(s))
+        print_json(finite_json(s))
     else:
         _print(model.layout, s, args.output, req)
     unmet = s["unmet"]
@@ -192,10 +191,12 @@ def _lack(r: dict, k: int) -> str:
 
 
 def _print(layout, s: dict, output: str, req) -> None:
+    from astrobot_mnf.cli.common import number_or_na
+
     print(f"layout      {layout.name or '?'}: {s['robots']} robots")
     print(f"catalog     {s['catalog']} targets, {s['reachable']} reachable")
     for c in s["classes"]:
-        gap, bound = _num(c["gap"], ".2%"), _num(c["upper_bound"], ".6g")
+        gap, bound = number_or_na(c["gap"], ".2%"), number_or_na(c["upper_bound"], ".6g")
         print(
             f"class {c['priority']:<5} completed weight {c['weight']:g} "
             f"(bound {bound}, gap {gap}, {c['status']})"
@@ -224,18 +225,3 @@ def _print(layout, s: dict, output: str, req) -> None:
         )
     print(f"wall time   {s['wall_s']:.2f} s")
     print(f"plan        {output}")
-
-
-def _num(value, spec: str) -> str:
-    """``value`` in ``spec``, or ``n/a`` for None or a non-finite value (no bound in time)."""
-    return "n/a" if value is None or not math.isfinite(value) else format(value, spec)
-
-
-def _finite(obj):
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
-    return obj

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 
 from astrobot_mnf.layout import Layout, load_layout
@@ -17,6 +18,24 @@ def read_layout(spec: str | None) -> Layout:
 def count(n: int, noun: str) -> str:
     """``"1 robot"``, ``"2 robots"``: a count and its noun in the right number."""
     return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
+def finite_json(obj):
+    """``obj`` with every infinite or NaN float replaced by None (JSON has neither)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: finite_json(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [finite_json(v) for v in obj]
+    return obj
+
+
+def number_or_na(value, spec: str) -> str:
+    """``value`` formatted with ``spec``, or ``n/a`` for None, an infinite value or NaN."""
+    if value is None or not math.isfinite(value):
+        return "n/a"
+    return format(value, spec)
 
 
 def print_json(obj) -> None:
