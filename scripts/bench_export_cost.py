@@ -23,15 +23,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench_trajectories import seed_list  # scripts/ is on the path when run
+
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _seeds(spec: str) -> list[int]:
-    out = []
-    for part in spec.split(","):
-        a, _, b = part.partition("-")
-        out.extend(range(int(a), int(b or a) + 1))
-    return out
 
 
 def _run(root: Path, layout: str, seed: int, traj: str | None) -> tuple[float, dict]:
@@ -94,7 +88,7 @@ def main(argv=None) -> int:
     )
     with tempfile.TemporaryDirectory() as tmp:
         for layout in args.layouts.split(","):
-            for seed in _seeds(args.seeds):
+            for seed in seed_list(args.seeds):
                 r = bench(layout, seed, tmp, args.before)
                 rows.append(r)
                 line = (

@@ -26,19 +26,12 @@ import statistics
 import time
 
 import numpy as np
+from bench_trajectories import seed_list  # scripts/ is on the path when run
 
 import astrobot_mnf as am
 from astrobot_mnf.collision import verify
 from astrobot_mnf.layout.model import JointRegion
 from astrobot_mnf.trajectories import build_trajectories
-
-
-def _seeds(spec: str) -> list[int]:
-    out = []
-    for part in spec.split(","):
-        a, _, b = part.partition("-")
-        out.extend(range(int(a), int(b or a) + 1))
-    return out
 
 
 def squares_across(layout, plain, size_deg: float):
@@ -135,7 +128,7 @@ def main(argv=None) -> int:
     ap.add_argument("--watch", action="store_true", help="the wok with and without the watch")
     args = ap.parse_args(argv)
     if args.watch:
-        _write(args.json, compare_watch(_seeds(args.seeds)))
+        _write(args.json, compare_watch(seed_list(args.seeds)))
         return 0
     layout = am.load_layout(args.layout)
     head = "| seed | robots | regions | plain crossed | plain done % | done % | collisions | "
@@ -143,7 +136,7 @@ def main(argv=None) -> int:
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
     rows = []
-    for seed in _seeds(args.seeds):
+    for seed in seed_list(args.seeds):
         r = bench_field(layout, seed, args.size)
         rows.append(r)
         print(

@@ -20,7 +20,8 @@ import astrobot_mnf as am
 from astrobot_mnf.trajectories import TOLERANCE_DEG, build_trajectories
 
 
-def _seeds(spec: str) -> list[int]:
+def seed_list(spec: str) -> list[int]:
+    """``"0-19"`` or ``"0-4,7"`` -> the seeds (the benchmarks' ``--seeds`` option)."""
     out = []
     for part in spec.split(","):
         a, _, b = part.partition("-")
@@ -71,7 +72,7 @@ def main(argv=None) -> int:
     head += "min clear mm | tightened | late | plan s | export s |"
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
-    for seed in _seeds(args.seeds):
+    for seed in seed_list(args.seeds):
         r = bench_field(layout, seed, args.tolerance, not args.no_shorten)
         rows.append(r)
         print(
