@@ -71,7 +71,7 @@ def _blocking(model: CollisionModel, q: np.ndarray, robots: np.ndarray) -> np.nd
 RETRY_VARIANTS = ({"beta_weight": 3.0}, {"mnf.lambda2": 3.0}, {"max_escapes": 12})
 
 
-def _descend_with_retries(model, q0, goals, active, config: RunConfig, rng):
+def descend_with_retries(model, q0, goals, active, config: RunConfig, rng):
     """:class:`GuardedDescent`, tried again with :data:`RETRY_VARIANTS` while robots deadlock.
 
     Returns the descent with the fewest deadlocked robots (the first on ties) and
@@ -198,7 +198,7 @@ def _plan_reverse(model: CollisionModel, assignment: Assignment, config: RunConf
         keep = _drop_displaced(model, targets, fold, keep, failure)
         log.info("planning round %d: %d robots", rounds, int(keep.sum()))
         q0 = np.where(keep[:, None], targets, fold)
-        res, tries = _descend_with_retries(model, q0, fold, keep, config, rng)
+        res, tries = descend_with_retries(model, q0, fold, keep, config, rng)
         retries += tries
         escapes += res.strategy["escapes"]
         dead = res.failure == Failure.DEADLOCK
@@ -230,7 +230,7 @@ def _plan_forward(model: CollisionModel, assignment: Assignment, config: RunConf
     """Fold (or ``rest``) -> targets directly; robots that stall stay where they stopped."""
     has = assignment.has_target
     log.info("planning forward: %d robots", int(has.sum()))
-    res, retries = _descend_with_retries(
+    res, retries = descend_with_retries(
         model, np.array(rest, dtype=float), assignment.angles, has, config, rng
     )
     reached = has & res.reached

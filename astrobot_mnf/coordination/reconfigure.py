@@ -37,7 +37,7 @@ from astrobot_mnf import seeds
 from astrobot_mnf.collision import CollisionModel, verify
 from astrobot_mnf.collision.pairs import robots_in_collision
 from astrobot_mnf.coordination.config import RunConfig
-from astrobot_mnf.coordination.field import _descend_with_retries, plan_field
+from astrobot_mnf.coordination.field import descend_with_retries, plan_field
 from astrobot_mnf.coordination.guarded import last_move_step
 from astrobot_mnf.coordination.outcome import FieldOutcome
 from astrobot_mnf.coordination.planner import Problem, check_agents
@@ -115,7 +115,7 @@ def _check_start(model: CollisionModel, start) -> np.ndarray:
 def _one_round(model, start, goal, config, fold_mask, goal_only, rng):
     """Leg 1 (start -> waypoints) and leg 2 (waypoints -> targets) of one round."""
     w = waypoints(model, start, goal, fold_mask, goal_only)
-    leg1, _ = _descend_with_retries(model, start, w, model.online.copy(), config, rng)
+    leg1, _ = descend_with_retries(model, start, w, model.online.copy(), config, rng)
     q1 = leg1.paths[-1]
     leg2 = plan_field(model, goal, config, verify_result=False, rest=q1)
     return leg1, leg2, w
