@@ -73,7 +73,7 @@ def export_trajectories(args, result, model):
         accel_deg_s2=args.accel,
     )
     traj.report["file"] = str(args.trajectories)
-    traj.report["written"] = bool(traj.report["verified"])
+    traj.report["written"] = bool(traj.report["verified"] and traj.report["within_speed_limits"])
     if traj.report["written"]:
         guarded_write(args.trajectories, lambda: write_json(args.trajectories, traj))
     return traj
@@ -93,6 +93,12 @@ def refusal(args, traj) -> str | None:
     if traj is None or traj.report["written"]:
         return None
     r = traj.report
+    if not r["within_speed_limits"]:
+        return (
+            f"{args.trajectories}: not written: a joint of the exported motion is faster than "
+            f"its speed limit ({r['timing']['max_speed_fraction']:.4f}x); the plan itself is "
+            "verified (--out stores it without the trajectories)"
+        )
     accel = f" with --accel {args.accel:g}" if getattr(args, "accel", None) else ""
     return (
         f"{args.trajectories}: not written: the exported motion{accel} is not "

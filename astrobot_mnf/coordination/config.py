@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass, field, fields
 
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.layout.parts import SPEED_RANGE_DEG_S
 from astrobot_mnf.potentials.params import DNFParams, MNFParams
 from astrobot_mnf.validation import integer, positive
 
@@ -30,9 +31,6 @@ LEGACY_NAMES = {
     "dnf_sensing_mm": "dnf.sensing_radius",
 }
 
-#: Physically meaningful joint speeds (deg/s): a 1e-300 deg/s speed would report a
-#: motion time of 300 digits, 1e300 deg/s one of zero.
-SPEED_RANGE_DEG_S = (1e-3, 1e4)
 #: Largest joint move per step (deg): below 1e-3 deg a field needs millions of steps,
 #: above 10 deg the step would jump over a capsule.
 STEP_RANGE_DEG = (1e-3, 10.0)

@@ -25,7 +25,7 @@ from astrobot_mnf.layout.json_values import (
 )
 from astrobot_mnf.layout.model import Capsule, Layout, Robot
 from astrobot_mnf.layout.obstacles import obstacle_from_json
-from astrobot_mnf.layout.parts import MAX_COORD_MM, MAX_LENGTH_MM
+from astrobot_mnf.layout.parts import MAX_COORD_MM, MAX_LENGTH_MM, MOTION_LIMITS
 from astrobot_mnf.layout.regions import regions_from_json, regions_to_json
 from astrobot_mnf.validation import parse_json, read_text
 
@@ -69,6 +69,7 @@ _ROBOT_KEYS = {
     "fibers",
     "region",
     "forbidden",
+    *MOTION_LIMITS,
 }
 _DEFAULT_KEYS = _ROBOT_KEYS - {"id", "hole", "x", "y"}
 _REQUIRED_ROBOT = (
@@ -92,6 +93,7 @@ _OPTIONAL_DEFAULTS: dict[str, Any] = {
     "fibers": None,
     "region": None,
     "forbidden": None,
+    **dict.fromkeys(MOTION_LIMITS),
 }
 
 
@@ -228,6 +230,7 @@ def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> R
     if alpha_cap is not None:
         alpha_cap = read("alpha_collision", _capsule)
     fibers, forbidden = read("fibers", _fibers), read("forbidden", regions_from_json)
+    limits = {k: read(k, number) for k in MOTION_LIMITS if merged[k] is not None}
     try:
         return Robot(
             id=rid,
@@ -247,6 +250,7 @@ def _robot(entry: Any, defaults: dict, path: str, memo: dict | None = None) -> R
             fibers=fibers,
             region=merged["region"],
             forbidden=forbidden,
+            **limits,
         )
     except LayoutError as exc:
         key = exc.detail.split(":", 1)[0]
@@ -368,6 +372,7 @@ def _robot_dict(r: Robot) -> dict:
     )
     if r.forbidden:  # absent means none: only the robots with regions carry the key
         d["forbidden"] = regions_to_json(r.forbidden)
+    d.update({k: getattr(r, k) for k in MOTION_LIMITS if getattr(r, k) is not None})
     return d
 
 

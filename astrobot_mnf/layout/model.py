@@ -66,6 +66,8 @@ class RobotArrays:
     has_alpha_capsule: np.ndarray  # (N,) bool
     offline: np.ndarray  # (N,) bool
     parked: np.ndarray  # (N, 2) rad: fold, or offline_angles for offline robots
+    joint_speeds: np.ndarray  # (N, 2) deg/s: the robot's own limits; nan: the run's
+    accel: np.ndarray  # (N,) deg/s^2: the robot's own limit; nan: the run's
 
     @property
     def limits(self) -> np.ndarray:
@@ -243,6 +245,10 @@ class Layout:
             has_alpha_capsule=np.array([r.alpha_collision is not None for r in rs]),
             offline=np.array([r.offline for r in rs], dtype=bool),
             parked=np.array([r.parked_angles for r in rs], dtype=float),
+            joint_speeds=np.array(
+                [(r.speed_alpha_deg_s, r.speed_beta_deg_s) for r in rs], dtype=float
+            ).reshape(-1, 2),
+            accel=np.array([r.accel_deg_s2 for r in rs], dtype=float),
         )
 
     @cached_property

@@ -22,6 +22,11 @@ TWO_PI = 2.0 * math.pi
 MAX_COORD_MM = 1e5
 #: Largest arm, capsule or fiber length (mm): 10 m.
 MAX_LENGTH_MM = 1e4
+#: Physically meaningful joint speeds (deg/s): a 1e-300 deg/s speed would report a
+#: motion time of 300 digits, 1e300 deg/s one of zero.
+SPEED_RANGE_DEG_S = (1e-3, 1e4)
+#: The hardware limits a robot may carry (``Robot``): joint speeds and acceleration.
+MOTION_LIMITS = ("speed_alpha_deg_s", "speed_beta_deg_s", "accel_deg_s2")
 
 
 @dataclass(frozen=True)
@@ -101,6 +106,13 @@ class Robot:
         Regions of ``(alpha, beta)`` the robot must never enter
         (:mod:`astrobot_mnf.layout.regions`); the fold and the offline angles lie
         outside them.
+    speed_alpha_deg_s, speed_beta_deg_s : float or None
+        This robot's hardware joint speed limits (deg/s, from 1e-3 to 1e4:
+        :data:`SPEED_RANGE_DEG_S`) for exported trajectories; ``None``: the run's
+        (``RunConfig.joint_speeds_deg_s``). The plan itself is made at one speed.
+    accel_deg_s2 : float or None
+        This robot's joint acceleration limit (deg/s^2, > 0) for exported
+        trajectories; ``None``: the run's (``--accel``, ``RunConfig.accel_deg_s2``).
     """
 
     id: int
@@ -120,6 +132,9 @@ class Robot:
     fibers: tuple[tuple[str, float, float], ...] = ()
     region: str | None = None
     forbidden: tuple[JointRegion, ...] = ()
+    speed_alpha_deg_s: float | None = None
+    speed_beta_deg_s: float | None = None
+    accel_deg_s2: float | None = None
 
     def __post_init__(self):
         _id(self.id)
@@ -152,6 +167,21 @@ class Robot:
                 raise LayoutError(f"{name}: ({a!r}, {b!r}) is outside the joint limits")
         object.__setattr__(self, "fibers", _check_fibers(self.fibers))
         self._check_forbidden()
+        self._check_motion_limits()
+
+    def _check_motion_limits(self) -> None:
+        lo, hi = SPEED_RANGE_DEG_S
+        for name in MOTION_LIMITS:
+            value = getattr(self, name)
+            if value is None:
+                continue
+            _finite(value, name)
+            if name == "accel_deg_s2" and not value > 0:
+                raise LayoutError(f"{name}: must be > 0 deg/s^2 (robot {self.id}), got {value!r}")
+            if name != "accel_deg_s2" and not lo <= value <= hi:
+                raise LayoutError(
+                    f"{name}: must be from {lo:g} to {hi:g} deg/s (robot {self.id}), got {value!r}"
+                )
 
     def _check_forbidden(self) -> None:
         if not isinstance(self.forbidden, tuple | list) or not all(

@@ -25,8 +25,9 @@ from astrobot_mnf.trajectories.simplify import TOLERANCE_DEG, simplify_field
 from astrobot_mnf.trajectories.timing import (
     check_timing,
     grid_times,
-    joint_limits,
     lower_bound_s,
+    robot_limits,
+    within_speed_limits,
 )
 from astrobot_mnf.validation import positive
 
@@ -59,7 +60,9 @@ def build_trajectories(
     accel_deg_s2 : float, optional
         Joint acceleration limit: checked with the blend model of :mod:`.timing`,
         and verification adds the largest blend deviation to the collision buffer;
-        default the config's ``accel_deg_s2``.
+        default the config's ``accel_deg_s2``. A robot of the layout with its own
+        ``accel_deg_s2`` (or joint speeds) is timed and checked with those
+        (:func:`.timing.robot_limits`).
     shorten_config : ShortenConfig, optional
 
     Returns
@@ -77,7 +80,7 @@ def build_trajectories(
     step, dt = np.radians(cfg.step_deg), float(outcome.dt)
     if accel_deg_s2 is None:
         accel_deg_s2 = cfg.accel_deg_s2
-    speeds = joint_limits(cfg.joint_speeds_deg_s, model.n_robots)
+    speeds, accel_deg_s2 = robot_limits(model.layout, cfg.joint_speeds_deg_s, accel_deg_s2)
     raw = parked_field(model, outcome.paths)
     info = {}
     grids = [raw]
@@ -170,4 +173,5 @@ def _report(knots, online, rep, tol, tolerance_deg, motion, lb, raw_motion) -> d
         "extra_buffer_mm": float(rep["extra_buffer"]),
         "samples_verified": int(v.n_steps),
         "timing": timing.to_dict(),
+        "within_speed_limits": within_speed_limits(timing),
     }

@@ -47,7 +47,7 @@ class TimingReport:
         return asdict(self)
 
 
-def lower_bound_s(start, goal, speed_deg_s, accel_deg_s2: float | None = None) -> float:
+def lower_bound_s(start, goal, speed_deg_s, accel_deg_s2=None) -> float:
     """The shortest motion time any trajectory can have: the slowest robot joint's (s).
 
     Each joint needs at least its travel at full speed (with an acceleration limit:
@@ -59,15 +59,15 @@ def lower_bound_s(start, goal, speed_deg_s, accel_deg_s2: float | None = None) -
         Joint angles (rad) at the start (the fold) and the end.
     speed_deg_s : float or array_like, shape (N, 2)
         Joint speed limit(s), one for all or per robot and joint.
-    accel_deg_s2 : float, optional
-        Joint acceleration limit.
+    accel_deg_s2 : float or array_like, shape (N,), optional
+        Joint acceleration limit, one for all or per robot (``inf``: none).
     """
-    v = joint_limits(speed_deg_s, np.shape(start)[0])
+    n = np.shape(start)[0]
+    v = joint_limits(speed_deg_s, n)
     travel = np.degrees(np.abs(np.asarray(goal, float) - np.asarray(start, float)))
     t = travel / v
     if accel_deg_s2 is not None:
-        positive("accel_deg_s2", accel_deg_s2)
-        a = float(accel_deg_s2)
+        a = accel_limits(accel_deg_s2, n)[:, None]
         t = np.where(travel >= v * v / a, t + v / a, 2 * np.sqrt(travel / a))
     return float(t.max(initial=0.0))
 
@@ -83,6 +83,53 @@ def joint_limits(speed_deg_s, n: int) -> np.ndarray:
         return np.broadcast_to(v, (n, 2))
     except ValueError:
         raise InputError(f"speed_deg_s: expected one speed or ({n}, 2), got {v.shape}") from None
+
+
+def accel_limits(accel_deg_s2, n: int) -> np.ndarray:
+    """Acceleration limits as an (n,) array (deg/s^2), each > 0 (``inf``: no limit)."""
+    a = np.asarray(accel_deg_s2, dtype=float)
+    if a.ndim == 0:
+        positive("accel_deg_s2", float(a))
+    elif not (a > 0).all() or np.isnan(a).any():
+        raise InputError("accel_deg_s2: every acceleration limit must be a number > 0")
+    try:
+        return np.broadcast_to(a, (n,))
+    except ValueError:
+        raise InputError(f"accel_deg_s2: expected one limit or ({n},), got {a.shape}") from None
+
+
+def robot_limits(layout, speeds_deg_s, accel_deg_s2: float | None):
+    """Each robot's joint speed and acceleration limits: its own, else the run's.
+
+    Parameters
+    ----------
+    layout : Layout
+        Its robots' ``speed_alpha_deg_s``, ``speed_beta_deg_s`` and ``accel_deg_s2``
+        override the run's values where given.
+    speeds_deg_s : (float, float)
+        The run's (alpha, beta) speed limits (``RunConfig.joint_speeds_deg_s``).
+    accel_deg_s2 : float or None
+        The run's acceleration limit; ``None``: none.
+
+    Returns
+    -------
+    speeds : ndarray, shape (N, 2)
+        Deg/s.
+    accel : float, ndarray of shape (N,) or None
+        The run's value unchanged when no robot has its own (so that a layout without
+        limits times its trajectories exactly as before); else per robot, ``inf``
+        where there is none.
+    """
+    arr = layout.arrays
+    own = ~np.isnan(arr.joint_speeds)
+    speeds = joint_limits(speeds_deg_s, layout.n_robots)
+    if own.any():
+        speeds = np.where(own, arr.joint_speeds, speeds)
+    own_a = ~np.isnan(arr.accel)
+    if not own_a.any():
+        return speeds, accel_deg_s2
+    run = np.inf if accel_deg_s2 is None else float(accel_deg_s2)
+    return speeds, np.where(own_a, arr.accel, run)
 
 
 def abs_steps(grid: np.ndarray) -> np.ndarray:
@@ -152,7 +199,7 @@ def blend_deviation(k: np.ndarray, accel: float) -> tuple[float, bool]:
     return float((dv**2).max(initial=0.0) / (8 * accel)), fit
 
 
-def check_timing(knots, speed_deg_s, accel_deg_s2: float | None = None) -> TimingReport:
+def check_timing(knots, speed_deg_s, accel_deg_s2=None) -> TimingReport:
     """Check every joint's points against the timing model (module docstring).
 
     Parameters
@@ -161,20 +208,21 @@ def check_timing(knots, speed_deg_s, accel_deg_s2: float | None = None) -> Timin
         Arrays (n, 2) of ``(time_s, angle_rad)``.
     speed_deg_s : float or array_like, shape (N, 2)
         Joint speed limit, one for all or per robot (of ``knots``) and joint.
-    accel_deg_s2 : float, optional
-        Joint acceleration limit; None checks speeds only.
+    accel_deg_s2 : float or array_like, shape (N,), optional
+        Joint acceleration limit, one for all or per robot (``inf``: none for that
+        robot); None checks speeds only.
 
     Returns
     -------
     TimingReport
         ``speed_limit_deg_s`` is the largest limit; ``max_speed_fraction`` the largest
-        speed of any joint as a fraction of its own limit (at most 1 when ``ok``).
+        speed of any joint as a fraction of its own limit (at most 1 when ``ok``);
+        ``accel_limit_deg_s2`` the smallest acceleration limit.
     """
     limits = joint_limits(speed_deg_s, len(knots))
-    if accel_deg_s2 is not None:
-        positive("accel_deg_s2", accel_deg_s2)
+    acc = None if accel_deg_s2 is None else accel_limits(accel_deg_s2, len(knots))
     mono, vmax, frac, fit, dev = True, 0.0, 0.0, True, 0.0
-    for robot, lim in zip(knots, limits, strict=True):
+    for i, (robot, lim) in enumerate(zip(knots, limits, strict=True)):
         for k, limit in zip(robot, lim, strict=True):
             k = np.asarray(k, dtype=float)
             if len(k) < 2:
@@ -185,9 +233,23 @@ def check_timing(knots, speed_deg_s, accel_deg_s2: float | None = None) -> Timin
                 continue
             v = float(np.degrees(np.abs(np.diff(k[:, 1])) / dtk).max())
             vmax, frac = max(vmax, v), max(frac, v / limit)
-            if accel_deg_s2 is not None:
-                d, f = blend_deviation(k, np.radians(accel_deg_s2))
+            if acc is not None:
+                d, f = blend_deviation(k, np.radians(acc[i]))
                 dev, fit = max(dev, d), fit and f
     ok = mono and frac <= 1 + SPEED_RTOL and fit
     top = float(limits.max(initial=0.0))
-    return TimingReport(ok, mono, vmax, top, accel_deg_s2, fit, float(np.degrees(dev)), float(frac))
+    a_min = _smallest(accel_deg_s2)
+    return TimingReport(ok, mono, vmax, top, a_min, fit, float(np.degrees(dev)), float(frac))
+
+
+def within_speed_limits(report: TimingReport) -> bool:
+    """Times monotone and no joint of any robot faster than its own speed limit."""
+    return bool(report.monotone and report.max_speed_fraction <= 1 + SPEED_RTOL)
+
+
+def _smallest(accel_deg_s2) -> float | None:
+    """The report's acceleration limit: the one given, or the smallest finite one."""
+    if accel_deg_s2 is None or np.ndim(accel_deg_s2) == 0:
+        return accel_deg_s2
+    a = np.asarray(accel_deg_s2, dtype=float)
+    return float(a.min()) if np.isfinite(a).any() else None
