@@ -26,6 +26,8 @@ def check_spec(spec) -> None:
     """
     if spec.assign:
         raise InputError("assign: assignment settings given to a field batch")
+    if spec.export:
+        raise InputError("export: trajectory settings given to a batch without --trajectories")
 
 
 def record_from_result(res, job, keep_paths: bool) -> FieldRecord:
@@ -79,14 +81,17 @@ def solve_field(model, spec, job, config) -> FieldRecord:
     -------
     FieldRecord
     """
+    return record_from_result(plan_job(model, spec, job, config), job, spec.keep_paths)
+
+
+def plan_job(model, spec, job, config):
+    """The ``FieldOutcome`` of one field job (:func:`solve_field`'s parameters)."""
     solver = importlib.import_module(spec.solver)
     if job.targets:
         from astrobot_mnf.targets import assign_targets, load_targets
 
-        res = solver.plan_field(model, assign_targets(model, load_targets(job.targets)), config)
-    else:
-        res = solver.run_random_field(model, job.seed, config)
-    return record_from_result(res, job, spec.keep_paths)
+        return solver.plan_field(model, assign_targets(model, load_targets(job.targets)), config)
+    return solver.run_random_field(model, job.seed, config)
 
 
 KIND = register(

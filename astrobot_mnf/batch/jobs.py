@@ -86,6 +86,9 @@ class BatchSpec:
     assign : dict
         Assignment settings besides the method (``AssignConfig`` fields), for
         assignment batches.
+    export : dict
+        Trajectory export settings of a ``"trajectories"`` batch (``tolerance_deg``,
+        ``shorten``, ``accel_deg_s2``; :mod:`astrobot_mnf.batch.trajectory_job`).
     """
 
     layout: dict
@@ -98,6 +101,7 @@ class BatchSpec:
     solver: str = DEFAULT_SOLVER
     kind: str = kinds.DEFAULT
     assign: dict = field(default_factory=dict)
+    export: dict = field(default_factory=dict)
 
     def __post_init__(self):
         if isinstance(self.fields, bool) or not isinstance(self.fields, int) or self.fields < 1:
@@ -177,6 +181,7 @@ class BatchSpec:
             "solver": self.solver,
             "kind": self.kind,
             "assign": self.assign,
+            **({"export": self.export} if self.export else {}),
             "seed_rule": "numpy.random.SeedSequence([seed, field]).generate_state(1)[0]",
             "field_streams": FIELD_RULE,
         }

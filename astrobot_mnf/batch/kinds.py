@@ -28,6 +28,7 @@ PROVIDERS = {
     "field": "astrobot_mnf.batch.field_job",
     "assignment": "astrobot_mnf.assignment.batch_job",
     "transition": "astrobot_mnf.batch.transition_job",
+    "trajectories": "astrobot_mnf.batch.trajectory_job",
 }
 
 
@@ -77,7 +78,10 @@ class JobKind:
 
     def identity(self, spec) -> dict:
         """The entries this kind adds to ``spec.identity()``."""
-        return {"kind": self.name, "assign": spec.assign} if self.in_identity else {}
+        out = {"kind": self.name, "assign": spec.assign} if self.in_identity else {}
+        if getattr(spec, "export", None):  # only an exporting kind: older identities unchanged
+            out["export"] = spec.export
+        return out
 
     def report_section(self):
         """The module drawing this kind's report (see :attr:`report`)."""

@@ -68,6 +68,7 @@ def register(sub) -> None:
     p.add_argument(
         "--keep-paths", action="store_true", help="store every field's joint paths (compressed)"
     )
+    add_export_options(p)
     add_force_option(p)
     p.add_argument(
         "--json",
@@ -97,6 +98,54 @@ def batch_json(out, outcome) -> dict:
         "wall_s": outcome.wall_s,
         "summary": columns,
     }
+
+
+def add_export_options(p) -> None:
+    """``--trajectories`` (a flag here) and the export settings it takes."""
+    p.add_argument(
+        "--trajectories",
+        action="store_true",
+        help="also export and verify each field's hardware trajectories in the worker: "
+        "executed motion time, lower bound, ratio, export wall time and points per joint "
+        "in the summary, a motion-time panel in the report",
+    )
+    p.add_argument(
+        "--tolerance",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="with --trajectories: largest joint deviation of the exported points (default 0.1)",
+    )
+    p.add_argument(
+        "--shorten",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="with --trajectories: shorten the motion before export (default on)",
+    )
+    p.add_argument(
+        "--accel",
+        type=float,
+        default=None,
+        metavar="DEG_S2",
+        help="with --trajectories: joint acceleration limit of the export (default: none)",
+    )
+
+
+def _export(args) -> dict:
+    """``BatchSpec.export`` of the options: empty without ``--trajectories``."""
+    from astrobot_mnf.batch.trajectory_job import export_settings
+
+    given = [
+        f"--{n}" for n in ("tolerance", "shorten", "accel") if getattr(args, n, None) is not None
+    ]
+    if not getattr(args, "trajectories", False):
+        if given:
+            raise InputError(f"{given[0]}: only with --trajectories")
+        return {}
+    if getattr(args, "transitions", False):
+        raise InputError("--trajectories: not with --transitions")
+    shorten = True if args.shorten is None else args.shorten
+    return export_settings(args.tolerance, shorten, args.accel)
 
 
 def add_engine_options(p) -> None:
@@ -130,6 +179,7 @@ def spec_from_args(args: argparse.Namespace) -> BatchSpec:
     targets = tuple(target_files(args.targets_dir)) if args.targets_dir else ()
     if getattr(args, "transitions", False) and targets:
         raise InputError("--transitions: draws its own field pairs; drop --targets-dir")
+    export = _export(args)
     fields = args.fields
     if fields is None:
         if not targets:
@@ -144,6 +194,7 @@ def spec_from_args(args: argparse.Namespace) -> BatchSpec:
         targets=targets[:fields],
         keep_paths=args.keep_paths,
         **({"kind": "transition"} if getattr(args, "transitions", False) else {}),
+        **({"kind": "trajectories", "export": export} if export else {}),
     )
 
 

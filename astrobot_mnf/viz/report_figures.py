@@ -191,6 +191,52 @@ def sweep_figure(name: str, values: list, masks: list, completeness) -> Figure:
     return fig
 
 
+def motion_figure(summary: dict) -> Figure:
+    """Exported motion of a trajectories batch, per field: motion / lower bound
+    (histogram, the raw plan's outlined), exported motion time vs the lower bound, and
+    the export's wall time vs the planning's."""
+    fig = Figure(figsize=(15, 4))
+    a1, a2, a3 = fig.subplots(1, 3)
+    ratio, raw = _finite(summary["executed_ratio"]), _finite(summary["raw_ratio"])
+    both = np.r_[ratio, raw]
+    lo, hi = (float(both.min()), float(both.max())) if both.size else (1.0, 1.1)
+    bins = np.linspace(lo, max(hi, lo + 1e-3), 25)
+    a1.hist(raw, bins=bins, histtype="step", color="0.4", lw=1.5, label="raw plan")
+    a1.hist(ratio, bins=bins, color="tab:green", alpha=0.8, edgecolor="white", label="exported")
+    a1.yaxis.set_major_locator(MaxNLocator(integer=True))
+    a1.set_xlabel("motion time / lower bound")
+    a1.set_ylabel("fields")
+    a1.set_title("Motion time over its lower bound")
+    a1.legend(loc="best", fontsize=8)
+    ok = np.asarray(summary["export_verified"], dtype=bool)
+    lb = np.asarray(summary["lower_bound_s"], dtype=float)
+    _pairs(a2, lb, np.asarray(summary["executed_motion_s"], dtype=float), ok, "= lower bound")
+    a2.set_xlabel("lower bound (s)")
+    a2.set_ylabel("exported motion time (s)")
+    a2.set_title("Exported motion time vs lower bound")
+    plan = np.asarray(summary["wall_s"], dtype=float)
+    _pairs(a3, plan, np.asarray(summary["export_wall_s"], dtype=float), ok, "= planning time")
+    a3.set_xlabel("planning wall time (s)")
+    a3.set_ylabel("export wall time (s)")
+    a3.set_title("Cost of the export per field")
+    return fig
+
+
+def _pairs(ax, x, y, ok, diagonal: str) -> None:
+    """One point per field (red: export not verified) and the line ``y = x``."""
+    ax.scatter(x[ok], y[ok], s=14, color="tab:green", label="verified")
+    if (~ok).any():
+        ax.scatter(x[~ok], y[~ok], s=26, color=BAD, label="not verified", zorder=3)
+    span = _finite(np.r_[x, y])
+    lo, hi = (float(span.min()), float(span.max())) if span.size else (0.0, 1.0)
+    pad = max(hi - lo, 1e-3 * max(hi, 1.0)) * 0.08
+    lo, hi = max(lo - pad, 0.0), hi + pad
+    ax.plot([lo, hi], [lo, hi], color="0.5", lw=1, label=diagonal)
+    ax.set_xlim(lo, hi)
+    ax.set_ylim(lo, hi)
+    ax.legend(loc="upper left", fontsize=8)
+
+
 def failures_figure(failures: dict) -> Figure:
     """Failure reasons, robots summed over fields (integer ticks)."""
     fig = Figure(figsize=(6, 3))
