@@ -144,8 +144,13 @@ def test_a_second_kind_of_the_same_name_is_refused():
 def test_an_unknown_kind_is_one_clear_line(demo_layout, name):
     with pytest.raises(InputError) as exc:
         kinds.get(name, "x.h5")
-    assert str(exc.value) == f"x.h5: kind: expected field or assignment or transition or trajectories, got {name!r}"
-    with pytest.raises(InputError, match="^kind: expected field or assignment or transition or trajectories"):
+    assert (
+        str(exc.value)
+        == f"x.h5: kind: expected field or assignment or transition or trajectory, got {name!r}"
+    )
+    with pytest.raises(
+        InputError, match="^kind: expected field or assignment or transition or trajectory"
+    ):
         BatchSpec(layout=layout_to_dict(demo_layout), fields=1, kind=name)
 
 
@@ -164,6 +169,8 @@ def test_report_of_a_file_of_unknown_kind_exits_2(capsys, demo_layout, tmp_path)
         f.attrs["kind"] = "bogus"
     rc, _, err = cli(capsys, "report", out, "-o", tmp_path / "rep")
     assert_one_line_error(
-        rc, err, f"{out}: kind: expected field or assignment or transition or trajectories, got 'bogus'"
+        rc,
+        err,
+        f"{out}: kind: expected field or assignment or transition or trajectory, got 'bogus'",
     )
     assert not (tmp_path / "rep" / "report.json").exists()

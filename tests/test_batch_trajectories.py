@@ -44,7 +44,7 @@ def test_rows_hold_the_exported_motion(batch):
         assert 2 <= s["points_per_joint"][k] <= s["points_per_joint_max"][k]
         assert s["export_wall_s"][k] > 0 and s["export_min_clearance"][k] > 0
     with h5py.File(out) as f:
-        assert f.attrs["kind"] == "trajectories"
+        assert f.attrs["kind"] == "trajectory"
         assert json.loads(f.attrs["spec_json"])["export"]["tolerance_deg"] == 0.1
         names = f["summary"].dtype.names
     assert names == tuple(n for n, _ in (*SUMMARY_COLUMNS, *EXPORT_COLUMNS))

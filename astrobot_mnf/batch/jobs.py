@@ -87,7 +87,7 @@ class BatchSpec:
         Assignment settings besides the method (``AssignConfig`` fields), for
         assignment batches.
     export : dict
-        Trajectory export settings of a ``"trajectories"`` batch (``tolerance_deg``,
+        Trajectory export settings of a ``"trajectory"`` batch (``tolerance_deg``,
         ``shorten``, ``accel_deg_s2``; :mod:`astrobot_mnf.batch.trajectory_job`).
     """
 

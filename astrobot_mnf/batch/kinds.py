@@ -28,7 +28,7 @@ PROVIDERS = {
     "field": "astrobot_mnf.batch.field_job",
     "assignment": "astrobot_mnf.assignment.batch_job",
     "transition": "astrobot_mnf.batch.transition_job",
-    "trajectories": "astrobot_mnf.batch.trajectory_job",
+    "trajectory": "astrobot_mnf.batch.trajectory_job",
 }
 
 

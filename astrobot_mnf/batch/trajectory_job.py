@@ -1,4 +1,4 @@
-"""The trajectories kind of batch job: plan a field, then export and verify its motion.
+"""The trajectory kind of batch job: plan a field, then export and verify its motion.
 
 ``astrobot-mnf batch LAYOUT --trajectories``: each job plans its field exactly as the
 field kind does (:func:`~astrobot_mnf.batch.field_job.plan_job`), then builds the
@@ -58,7 +58,7 @@ def export_settings(tolerance_deg=None, shorten=True, accel_deg_s2=None) -> dict
 
 
 def check_spec(spec) -> None:
-    """Validate a trajectories batch: no assignment settings, known export settings."""
+    """Validate a trajectory batch: no assignment settings, known export settings."""
     if spec.assign:
         raise InputError("assign: assignment settings given to a field batch")
     extra = sorted(set(spec.export) - set(EXPORT_DEFAULTS))
@@ -108,7 +108,7 @@ def solve_trajectories(model, spec, job, config) -> FieldRecord:
 
 KIND = register(
     JobKind(
-        name="trajectories",
+        name="trajectory",
         check=check_spec,
         solve=solve_trajectories,
         columns=(*SUMMARY_COLUMNS, *EXPORT_COLUMNS),

@@ -194,7 +194,7 @@ def spec_from_args(args: argparse.Namespace) -> BatchSpec:
         targets=targets[:fields],
         keep_paths=args.keep_paths,
         **({"kind": "transition"} if getattr(args, "transitions", False) else {}),
-        **({"kind": "trajectories", "export": export} if export else {}),
+        **({"kind": "trajectory", "export": export} if export else {}),
     )
 
 

@@ -192,7 +192,7 @@ def sweep_figure(name: str, values: list, masks: list, completeness) -> Figure:
 
 
 def motion_figure(summary: dict) -> Figure:
-    """Exported motion of a trajectories batch, per field: motion / lower bound
+    """Exported motion of a trajectory batch, per field: motion / lower bound
     (histogram, the raw plan's outlined), exported motion time vs the lower bound, and
     the export's wall time vs the planning's."""
     fig = Figure(figsize=(15, 4))

@@ -1,4 +1,4 @@
-"""The report section of a trajectories batch (``batch --trajectories``).
+"""The report section of a trajectory batch (``batch --trajectories``).
 
 The field report (:mod:`astrobot_mnf.viz.report`), plus a ``motion`` entry, a Markdown
 and HTML section and the figure ``motion.png``: per field, the exported (executed)
@@ -25,7 +25,7 @@ FIGURE = "motion.png"
 
 
 def motion_facts(summary) -> dict:
-    """Exported-motion statistics of a trajectories batch's summary table."""
+    """Exported-motion statistics of a trajectory batch's summary table."""
     s = summary
     ratio = np.asarray(s["executed_ratio"], dtype=float)
     finite = np.isfinite(ratio)
@@ -105,7 +105,7 @@ def draw(batch, batch_path, out: Path) -> dict:
 
 
 def headline(report: dict, outdir) -> str:
-    """The line ``astrobot-mnf report`` prints about a trajectories batch's report."""
+    """The line ``astrobot-mnf report`` prints about a trajectory batch's report."""
     m = report["motion"]
     ratio = m["executed_ratio"].get("median")
     shown = f"{ratio:.3f}" if ratio is not None else "n/a"
