@@ -9,7 +9,6 @@ were verified.
 
 from __future__ import annotations
 
-from html import escape
 from pathlib import Path
 
 import numpy as np
@@ -89,7 +88,9 @@ def _html(r: dict, outdir) -> str:
         "<h2>Exported motion (hardware trajectories)</h2>"
         + html_table(("quantity", "value"), motion_rows(r["motion"]))
         + rc.html_img(Path(outdir) / FIGURE)
-        + f"<p class='note'>{escape('Lower bound: every joint its travel at its own speed.')}</p>"
+        + "<p class='note'>Lower bound: every joint its travel at its own robot's speed "
+        "limit; the raw plan is the planner's dense path, the exported motion what the "
+        "hardware executes.</p>"
     )
     page = html_report(r, outdir)
     return page.replace("\n</body>", "\n" + section + "\n</body>", 1)
