@@ -332,6 +332,7 @@ def run_batch(
     workers: int | None = None,
     keep_paths: bool = False,
     quiet: bool = True,
+    trajectories: bool = False,
 ) -> BatchOutcome:
     """Plan ``fields`` random fields (times every sweep combination) into a batch file.
 
@@ -356,6 +357,8 @@ def run_batch(
         Store every field's joint paths.
     quiet : bool
         No progress output.
+    trajectories : bool
+        Also export and verify every field's trajectories (``batch --trajectories``).
 
     Returns
     -------
@@ -363,6 +366,7 @@ def run_batch(
     """
     from astrobot_mnf.batch import BatchSpec
     from astrobot_mnf.batch import run_batch as _run
+    from astrobot_mnf.batch.trajectory_job import KIND, export_settings
     from astrobot_mnf.coordination import RunConfig
     from astrobot_mnf.layout import layout_to_dict
 
@@ -373,6 +377,7 @@ def run_batch(
         config=(config or RunConfig()).to_dict(),
         sweep=tuple((k, tuple(v)) for k, v in (sweep or {}).items()),
         keep_paths=keep_paths,
+        **({"kind": KIND.name, "export": export_settings()} if trajectories else {}),
     )
     return _run(spec, out, workers=workers, quiet=quiet)
 

@@ -106,3 +106,12 @@ def test_the_default_batch_is_unchanged(capsys, tmp_path):
     assert "export" not in spec and "export" not in ident and "kind" not in ident
     default = BatchSpec(layout={"robots": []}, fields=1)
     assert "export" not in default.to_dict() and "export" not in default.identity()
+
+
+def test_the_api_runs_a_trajectory_batch(tmp_path):
+    import astrobot_mnf as am
+
+    out = tmp_path / "api.h5"
+    am.run_batch(am.load_layout("demo-19"), out, fields=1, workers=1, trajectories=True)
+    s = am.load_batch(out).summary()
+    assert s["export_verified"].tolist() == [True] and s["executed_ratio"][0] >= 1.0
