@@ -38,6 +38,7 @@ import numpy as np
 from astrobot_mnf import seeds
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.trajectories.group import place_with_held_neighbour
 from astrobot_mnf.trajectories.localcheck import LocalCheck
 from astrobot_mnf.trajectories.polyline import straight
 from astrobot_mnf.trajectories.profiles import place_direct, place_polyline_tail
@@ -283,7 +284,9 @@ class _Search:
     def improve(self, i: int) -> None:
         """Make late robot ``i`` earlier, stopping at the first gain: a direct move or
         one along its simplified path (:func:`.profiles.place_direct`), else its own
-        tails and windows; else its neighbours' tails, and all of it again."""
+        tails and windows; else its neighbours' tails, and all of it again; else, last,
+        a group move: a shorter direct lag with a blocking neighbour held back
+        (:func:`.group.place_with_held_neighbour`)."""
         before = self.finish(i)
         if self._own(i) or self.finish(i) < before:
             return
@@ -294,7 +297,8 @@ class _Search:
                 return
             if self.online[j]:
                 self._tails(int(j))
-        self._own(i)
+        if not self._own(i) and self.finish(i) >= before:
+            place_with_held_neighbour(self, i)
 
     def _own(self, i: int) -> bool:
         """Robot ``i``'s own repairs, cheapest first; True on a gain."""

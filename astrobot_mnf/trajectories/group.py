@@ -1,0 +1,144 @@
+"""Group moves: the late robot direct while a blocking neighbour is held back, certified together.
+
+On the fields where the robot that sets the motion time is the one whose travel *is*
+the lower bound (an alpha swing of nearly 360 deg), that robot starts, in the view of
+:mod:`.shortcut`, with its beta arm out among its neighbours: its alpha may swing only
+after a lag, and every lag shorter than the plan's collides with one neighbour that
+swings the same way at full speed. That neighbour has time to spare (it finishes long
+before the goal horizon), so it can *wait*: hold its start pose for ``w`` samples and
+then follow its own path unchanged (:func:`held`). In time order that is the neighbour
+arriving at its target earlier and standing there while the late robot swings past.
+
+Neither change is certified alone: the held neighbour collides with the late robot's
+old motion (which was fitted to the neighbour's old motion), and the faster late robot
+collides with the neighbour's old motion. :func:`certify_group` certifies several
+robots' new motions together with :class:`~astrobot_mnf.trajectories.localcheck.LocalCheck`:
+each robot of the group is checked with the other members already at their new motion,
+so every pair with a changed end is measured over every changed step (see its
+docstring). :func:`place_with_held_neighbour` searches the late robot's lags (shortest
+first, doubling, then bisected) and, for the neighbour that blocks each lag, its holds
+(shortest first).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from astrobot_mnf.trajectories.profiles import coarse_lags, delayed, lag_orders
+
+#: Holds of a blocking neighbour are tried every ``HOLD_STRIDE`` samples.
+HOLD_STRIDE = 8
+
+
+def held(path: np.ndarray, finish: int, wait: int, n: int) -> np.ndarray | None:
+    """Samples ``1 .. n`` of a robot that holds ``path[0]`` for ``wait`` samples, then
+    follows ``path[1 : finish + 1]``, then holds ``path[finish]``; None if too long.
+
+    Joint speeds are those of ``path`` (holding is standing still).
+    """
+    if wait + finish > n:
+        return None
+    col = np.concatenate([np.repeat(path[:1], wait, axis=0), path[1 : finish + 1]])
+    return np.concatenate([col, np.repeat(path[finish : finish + 1], n - len(col), axis=0)])
+
+
+def certify_group(search, cols: dict[int, np.ndarray]) -> bool:
+    """Whether robots ``cols`` (index -> new samples from 1 on) may move together.
+
+    Each member ``m`` is checked by ``search.check.ok(m, 1, cols[m])`` against the field
+    with the *other* members already at their new motion (written tentatively into
+    ``search.view`` and put back). That covers every pair: a pair of ``m`` and a robot
+    outside the group at every step in which ``m`` changed (elsewhere neither changed);
+    a pair of two members at every step in which either changed, with the other at its
+    new motion. The field is left as it was; ``search.check.blockers`` holds the first
+    failing member's blockers.
+    """
+    view = search.view
+    old = {m: view[1:, m].copy() for m in cols}
+    try:
+        for m in cols:
+            for o in cols:
+                view[1:, o] = old[o] if o == m else cols[o]
+            if not search.check.ok(m, 1, cols[m]):
+                return False
+        return True
+    finally:
+        for m, col in old.items():
+            view[1:, m] = col
+
+
+def _holds(search, j: int, finish: int) -> list[np.ndarray]:
+    """Columns of neighbour ``j`` held ``HOLD_STRIDE, 2 HOLD_STRIDE, ...`` samples, all
+    ending before sample ``finish`` (the late robot's new finish)."""
+    r = search.view[:, j]
+    fj = search.finish(j)
+    n = len(search.view) - 1
+    out = []
+    for w in range(HOLD_STRIDE, finish - fj, HOLD_STRIDE):
+        col = held(r, fj, w, n)
+        if col is not None:
+            out.append(col)
+    return out
+
+
+def _with_held(search, i: int, col: np.ndarray, finish: int) -> dict[int, np.ndarray] | None:
+    """Robot ``i`` on ``col`` (just rejected) with the neighbour that blocked it first
+    held back, the shortest certified hold; the group's new columns, else None."""
+    blockers = [j for j in search.check.blockers if search.online[j]]
+    if len(blockers) != 1:
+        return None  # an obstacle, the boundary or two robots at once: no single wait frees it
+    j = blockers[0]
+    for cj in _holds(search, j, finish):
+        if search.out_of_time():
+            return None
+        search.tried += 1
+        if certify_group(search, {i: col, j: cj}):
+            return {i: col, j: cj}
+    return None
+
+
+def place_with_held_neighbour(search, i: int) -> bool:
+    """Make late robot ``i`` direct with a shorter lag than it has, holding back the
+    neighbours that block it (see the module docstring); True when a group move was
+    accepted (not tried again while the neighbourhood is unchanged).
+
+    ``search`` is the shortcut search (:class:`.shortcut._Search`).
+    """
+    if search.unchanged("group", i, own=True):
+        return False
+    r = search.view[:, i]
+    f = search.finish(i)
+    n = len(search.view) - 1
+    best = None
+    for lags in lag_orders(r[0], r[f], search.step, f):
+        moves = [delayed(r[0], r[f], search.step, d) for d in lags]
+        found: dict[int, dict | None] = {}
+
+        def group_at(k, moves=moves, found=found):
+            if k not in found:
+                m = moves[k]
+                col = np.concatenate([m, np.repeat(r[f : f + 1], n - len(m), axis=0)])
+                search.tried += 1
+                if search.check.ok(i, 1, col):
+                    found[k] = {i: col}
+                else:
+                    found[k] = None if search.out_of_time() else _with_held(search, i, col, len(m))
+            return found[k]
+
+        coarse = coarse_lags(len(lags))
+        n_hit = next((c for c, k in enumerate(coarse) if group_at(k)), None)
+        if n_hit is None:
+            continue
+        lo, hi = (coarse[n_hit - 1] if n_hit else -1), coarse[n_hit]
+        while hi - lo > 1 and not search.out_of_time():
+            mid = (lo + hi) // 2
+            lo, hi = (lo, mid) if group_at(mid) else (mid, hi)
+        if best is None or len(moves[hi]) < best[0]:
+            best = (len(moves[hi]), found[hi])
+    if best is None:
+        search.failed("group", i, own=True)
+        return False
+    for m, col in best[1].items():
+        search.write(m, 1, col)
+    search.accepted += 1
+    return True
