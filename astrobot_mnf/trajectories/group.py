@@ -25,9 +25,16 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf.trajectories.profiles import coarse_lags, delayed, lag_orders
+from astrobot_mnf.trajectories.timing import moving_steps
 
 #: Holds of a blocking neighbour are tried every ``HOLD_STRIDE`` samples.
 HOLD_STRIDE = 8
+
+#: Common waits shorter than this (samples) are not taken out by :func:`start_waiting_earlier`.
+MIN_SHIFT = 8
+
+#: Robots dropped from the shifted group (those whose certificate failed) before giving up.
+SHIFT_ROUNDS = 4
 
 
 def held(path: np.ndarray, finish: int, wait: int, n: int) -> np.ndarray | None:
@@ -142,3 +149,60 @@ def place_with_held_neighbour(search, i: int) -> bool:
         search.write(m, 1, col)
     search.accepted += 1
     return True
+
+
+def _leads(view: np.ndarray) -> np.ndarray:
+    """Per robot, the first step in which it moves (``len(view) - 1`` if it never does)."""
+    moving = moving_steps(view)
+    return np.where(moving.any(axis=0), np.argmax(moving, axis=0), len(moving))
+
+
+def _shifted(column: np.ndarray, w: int) -> np.ndarray:
+    """``column`` (all samples) ``w`` samples earlier, holding its last sample."""
+    return np.concatenate([column[w:], np.repeat(column[-1:], w, axis=0)])
+
+
+def start_waiting_earlier(search, late: np.ndarray) -> bool:
+    """Take out a wait that every late robot shares at the start of the view.
+
+    A plan made in phases (a residual cluster solved while every other robot waits)
+    makes every robot of the later phase late by the length of the earlier one. All
+    robots that wait at least ``w`` samples at the start (``w`` the shortest wait of
+    the ``late`` robots, a mask) start ``w`` samples earlier together: a pair of two of
+    them keeps its relative motion, which was certified, so only the members with a
+    neighbour outside the group are checked (:func:`certify_group`'s argument, with the
+    others at their new motion). A member whose check fails keeps its old motion and
+    the rest try again (:data:`SHIFT_ROUNDS` times). True when a shift was accepted.
+    """
+    view = search.view
+    lead = _leads(view)
+    if not late.any():
+        return False
+    w = int(lead[late].min())
+    if w < MIN_SHIFT:
+        return False
+    group = lead >= w
+    pairs = search.check.model.rr_pairs
+    for _ in range(SHIFT_ROUNDS):
+        moved = np.flatnonzero(group & (lead < len(view) - 1))  # a still robot stays
+        if not moved.size:
+            return False
+        cross = group[pairs[:, 0]] != group[pairs[:, 1]]
+        edge = np.intersect1d(pairs[cross][group[pairs[cross]]], moved)
+        old = view[:, moved].copy()
+        view[:, moved] = _shifted(old, w)
+        bad = []
+        for m in edge.tolist():
+            new = view[1:, m].copy()
+            view[1:, m] = old[1:, np.searchsorted(moved, m)]
+            search.tried += 1
+            if not search.check.ok(m, 1, new):
+                bad.append(m)
+            view[1:, m] = new
+        if not bad:
+            search.version[moved] += 1
+            search.accepted += 1
+            return True
+        view[:, moved] = old
+        group[bad] = False
+    return False

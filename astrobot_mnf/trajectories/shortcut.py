@@ -38,15 +38,12 @@ import numpy as np
 from astrobot_mnf import seeds
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.errors import InputError
-from astrobot_mnf.trajectories.group import place_with_held_neighbour
+from astrobot_mnf.trajectories.group import place_with_held_neighbour, start_waiting_earlier
 from astrobot_mnf.trajectories.localcheck import LocalCheck
 from astrobot_mnf.trajectories.polyline import straight
 from astrobot_mnf.trajectories.profiles import place_direct, place_polyline_tail
-from astrobot_mnf.trajectories.timing import abs_steps
+from astrobot_mnf.trajectories.timing import abs_steps, moving_steps
 from astrobot_mnf.validation import integer, positive
-
-#: Joint moves below this (rad) count as standing still.
-STILL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -123,28 +120,23 @@ def parked_field(model: CollisionModel, paths) -> np.ndarray:
     return np.where(model.online[None, :, None], p, model.arrays.parked[None])
 
 
-def _moving(traj: np.ndarray) -> np.ndarray:
-    """(K-1, N): whether each robot moves in each step (one temporary of the field's size)."""
-    return (abs_steps(traj) > STILL).any(axis=2)
-
-
 def finish_steps(traj: np.ndarray) -> np.ndarray:
     """Per robot, the first sample after which it no longer moves."""
-    moving = _moving(traj)  # (K-1, N)
+    moving = moving_steps(traj)  # (K-1, N)
     last = len(moving) - 1 - np.argmax(moving[::-1], axis=0)
     return np.where(moving.any(axis=0), last + 1, 0)
 
 
 def _view(traj: np.ndarray) -> tuple[np.ndarray, bool]:
     """The time direction in which robots start together; common waits dropped."""
-    moving = _moving(traj)
+    moving = moving_steps(traj)
     if not moving.any():
         return traj[:1].copy(), False
     lead = np.argmax(moving, axis=0)[moving.any(axis=0)]
     trail = (len(moving) - 1 - np.argmax(moving[::-1], axis=0))[moving.any(axis=0)]
     flip = lead.sum() > (len(moving) - 1 - trail).sum()
     view = traj[::-1] if flip else traj
-    keep = np.r_[True, _moving(view).any(axis=1)]
+    keep = np.r_[True, moving_steps(view).any(axis=1)]
     return np.ascontiguousarray(view[keep], dtype=float), bool(flip)
 
 
@@ -224,11 +216,15 @@ class _Search:
 
     def run(self) -> None:
         """Work on the robot that sets the motion time (the latest), until it is on
-        time, cannot be made earlier, or the budget is spent. Every late robot first
-        gets a direct move, latest first (cheap, and they pay most); then only the
-        latest robot gets every repair: the budget goes where the motion time is set."""
+        time, cannot be made earlier, or the budget is spent. A wait that every late
+        robot shares at the start goes first (:func:`.group.start_waiting_earlier`);
+        every late robot then gets a direct move, latest first (cheap, and they pay
+        most); then only the latest robot gets every repair: the budget goes where the
+        motion time is set."""
         f = finish_steps(self.view)
         ok = int(np.ceil(self.goal * (1 + self.cfg.slack)))
+        if start_waiting_earlier(self, self.online & (f > ok)):
+            f = finish_steps(self.view)
         for i in np.argsort(-f, kind="stable"):
             if f[i] <= ok or self.out_of_time():
                 break

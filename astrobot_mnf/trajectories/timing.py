@@ -28,6 +28,9 @@ from astrobot_mnf.validation import positive
 #: Relative slack of the speed check (float rounding of times and angles).
 SPEED_RTOL = 1e-9
 
+#: Joint moves below this (rad) count as standing still.
+STILL = 1e-12
+
 
 @dataclass
 class TimingReport:
@@ -90,6 +93,12 @@ def abs_steps(grid: np.ndarray) -> np.ndarray:
     5000-robot field is 30 MB per copy)."""
     d = np.diff(grid, axis=0)
     return np.abs(d, out=d)
+
+
+def moving_steps(grid: np.ndarray) -> np.ndarray:
+    """(K-1, N): whether each robot moves in each step of ``grid`` (K, N, 2) (one
+    temporary of the field's size)."""
+    return (abs_steps(grid) > STILL).any(axis=2)
 
 
 def grid_times(
