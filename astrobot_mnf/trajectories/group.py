@@ -95,7 +95,14 @@ def _with_held(search, i: int, col: np.ndarray, finish: int) -> dict[int, np.nda
     if len(blockers) != 1:
         return None  # an obstacle, the boundary or two robots at once: no single wait frees it
     j = blockers[0]
-    for cj in _holds(search, j, finish):
+    holds = _holds(search, j, finish)
+    if not holds:
+        return None
+    # the pair itself at the samples first, every hold at once: most holds fail there
+    aj = np.concatenate(holds)
+    ai = np.tile(col, (len(holds), 1))
+    c = search.check.pair_clearances(i, j, ai, aj).reshape(len(holds), -1)
+    for cj in (h for h, free in zip(holds, c.min(axis=1) >= search.check.margin) if free):
         if search.out_of_time():
             return None
         search.tried += 1

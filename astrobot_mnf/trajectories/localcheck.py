@@ -23,6 +23,10 @@ from astrobot_mnf.collision.model import Geometry
 #: Bisection depth for an uncertified interval before the change is rejected.
 MAX_DEPTH = 10
 
+#: Robots whose partners' geometry :class:`LocalCheck` keeps (a group move checks its
+#: members in turn).
+CACHED_ROBOTS = 4
+
 #: Step offsets (from the first changed step) of the chunks :meth:`LocalCheck.ok` checks
 #: in turn.
 CHUNKS = (0, 16, 64, 256, 2**62)
@@ -51,7 +55,7 @@ class LocalCheck:
         #: (its first contact; empty when an obstacle or the boundary failed it)
         self.blockers: list[int] = []
         self._robot = -1
-        self._cache: tuple | None = None
+        self._caches: dict[int, tuple] = {}  # robot -> its partners' geometry
 
     def _select(self, i: int) -> None:
         """The pairs of robot ``i``: columns rr (partner, i first?), then rf, then bd."""
@@ -70,24 +74,38 @@ class LocalCheck:
         self._select(i)
         return self.other.copy()
 
+    def pair_clearances(self, i: int, j: int, ai: np.ndarray, aj: np.ndarray) -> np.ndarray:
+        """Clearances (mm) of neighbours ``i`` and ``j`` at angles ``ai`` and ``aj``
+        (M, 2) each: at those configurations only, nothing certified between them (a
+        cheap filter before :meth:`ok`); ``inf`` when they are not neighbours."""
+        self._select(i)
+        k = np.flatnonzero(self.other == j)
+        if not k.size:
+            return np.full(len(ai), np.inf)
+        return self._eval(i, np.full(len(ai), int(k[0])), ai, aj)
+
     def _field(self, c: np.ndarray, rows: np.ndarray) -> Geometry:
         """Geometry of the rr partners ``c`` (column indices) at samples ``rows`` of the
-        field, from a cache of every partner at every sample; the columns of partners
-        whose motion has changed since are recomputed."""
+        field, from a cache of every partner at every sample (kept for the last
+        :data:`CACHED_ROBOTS` robots checked); the columns of partners whose motion has
+        changed since are recomputed."""
         cols = self.traj[:, self.other]  # (K, n_rr, 2)
-        if self._cache is None or self._cache[0] != self._robot:
+        cache = self._caches.pop(self._robot, None)
+        if cache is None:
             stale = np.arange(len(self.other))
             K, n = cols.shape[:2]
-            self._cache = (
-                self._robot,
+            cache = (
                 np.full_like(cols, np.nan),
                 np.empty((K, n, 2, 2, 2)),
                 np.empty((K, n, 2)),
                 np.empty((K, n, 2)),
             )
         else:
-            stale = np.flatnonzero((cols != self._cache[1]).any(axis=(0, 2)))
-        _, ang, seg, base, elbow = self._cache
+            stale = np.flatnonzero((cols != cache[0]).any(axis=(0, 2)))
+        self._caches[self._robot] = cache  # most recently used last
+        while len(self._caches) > CACHED_ROBOTS:
+            self._caches.pop(next(iter(self._caches)))
+        ang, seg, base, elbow = cache
         for k in stale.tolist():  # only partners that moved since the last check
             g = self.model.geometry(np.full(len(cols), self.other[k]), cols[:, k])
             ang[:, k], seg[:, k], base[:, k], elbow[:, k] = cols[:, k], g.seg, g.base, g.elbow
