@@ -102,7 +102,8 @@ def _with_held(search, i: int, col: np.ndarray, finish: int) -> dict[int, np.nda
     aj = np.concatenate(holds)
     ai = np.tile(col, (len(holds), 1))
     c = search.check.pair_clearances(i, j, ai, aj).reshape(len(holds), -1)
-    for cj in (h for h, free in zip(holds, c.min(axis=1) >= search.check.margin) if free):
+    free = np.flatnonzero(c.min(axis=1) >= search.check.margin)
+    for cj in (holds[k] for k in free.tolist()):
         if search.out_of_time():
             return None
         search.tried += 1
