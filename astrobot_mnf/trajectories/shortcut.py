@@ -16,7 +16,9 @@ the few robots that finish last. :func:`shorten` works on those robots only:
    (follow the plan to sample ``a``, then a straight joint-space line at full joint
    speed to the end) and *window shortcuts* (a straight line at full speed between
    samples ``a < b`` of its path, the rest of its path moved earlier by the time
-   saved). Waits and slow steps inside a replaced part vanish.
+   saved). Waits and slow steps inside a replaced part vanish; last, a group move:
+   a shorter lag with the blocking neighbour held back (:mod:`.group`). A wait that
+   every late robot shares at the start (a plan made in phases) is taken out first.
 3. A change is kept only when :class:`~astrobot_mnf.trajectories.localcheck.LocalCheck`
    certifies every pair of that robot collision-free over the changed samples and
    between them; a neighbour is changed only to get it out of the way (and put back
