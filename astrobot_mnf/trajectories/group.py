@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from astrobot_mnf.trajectories.profiles import coarse_lags, delayed, lag_orders
+from astrobot_mnf.trajectories.profiles import coarse_lags, delayed, joint_steps, lag_orders
 from astrobot_mnf.trajectories.timing import moving_steps
 
 #: Holds of a blocking neighbour are tried every ``HOLD_STRIDE`` samples.
@@ -75,22 +75,26 @@ def certify_group(search, cols: dict[int, np.ndarray]) -> bool:
 
 
 def _holds(search, j: int, finish: int) -> list[np.ndarray]:
-    """Columns of neighbour ``j`` held ``HOLD_STRIDE, 2 HOLD_STRIDE, ...`` samples, all
-    ending before sample ``finish`` (the late robot's new finish)."""
+    """Columns of neighbour ``j`` that end before sample ``finish`` (the late robot's
+    new finish): held ``HOLD_STRIDE, 2 HOLD_STRIDE, ...`` samples on its own path,
+    then folding first (:func:`.profiles.delayed`: beta at once, alpha after
+    ``0, HOLD_STRIDE, ...`` samples), each family shortest first."""
     r = search.view[:, j]
     fj = search.finish(j)
     n = len(search.view) - 1
-    out = []
-    for w in range(HOLD_STRIDE, finish - fj, HOLD_STRIDE):
-        col = held(r, fj, w, n)
-        if col is not None:
-            out.append(col)
-    return out
+    out = [held(r, fj, w, n) for w in range(HOLD_STRIDE, finish - fj, HOLD_STRIDE)]
+    sa, sb = joint_steps(r[0], r[fj], search.step)
+    for w in range(0, finish - max(sa, sb), HOLD_STRIDE):
+        move = delayed(r[0], r[fj], search.step, (w, 0))
+        if len(move) <= n:
+            out.append(np.concatenate([move, np.repeat(r[fj : fj + 1], n - len(move), 0)]))
+    return [c for c in out if c is not None and not np.array_equal(c, r[1:])]
 
 
 def _with_held(search, i: int, col: np.ndarray, finish: int) -> dict[int, np.ndarray] | None:
     """Robot ``i`` on ``col`` (just rejected) with the neighbour that blocked it first
-    held back, the shortest certified hold; the group's new columns, else None."""
+    held back or folding first (:func:`_holds`, the first certified); the group's new
+    columns, else None."""
     blockers = [j for j in search.check.blockers if search.online[j]]
     if len(blockers) != 1:
         return None  # an obstacle, the boundary or two robots at once: no single wait frees it
