@@ -25,10 +25,14 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf.trajectories.profiles import coarse_lags, delayed, joint_steps, lag_orders
-from astrobot_mnf.trajectories.timing import moving_steps
+from astrobot_mnf.trajectories.timing import STILL, moving_steps
 
 #: Holds of a blocking neighbour are tried every ``HOLD_STRIDE`` samples.
 HOLD_STRIDE = 8
+
+#: The filter before a group's certificate looks at every ``FILTER_EVERY``-th sample
+#: of the neighbour's new motion (a contact with a third robot lasts longer).
+FILTER_EVERY = 4
 
 #: Common waits shorter than this (samples) are not taken out by :func:`start_waiting_earlier`.
 MIN_SHIFT = 8
@@ -99,6 +103,9 @@ def _with_held(search, i: int, col: np.ndarray, finish: int) -> dict[int, np.nda
     if len(blockers) != 1:
         return None  # an obstacle, the boundary or two robots at once: no single wait frees it
     j = blockers[0]
+    c, partners = search.check.sample_clearances(i, col)
+    if (c[:, partners != j] < search.check.margin).any():
+        return None  # another robot (or an obstacle) is in the way too: holding j is not enough
     holds = _holds(search, j, finish)
     if not holds:
         return None
@@ -110,6 +117,9 @@ def _with_held(search, i: int, col: np.ndarray, finish: int) -> dict[int, np.nda
     for cj in (holds[k] for k in free.tolist()):
         if search.out_of_time():
             return None
+        cn, others = search.check.sample_clearances(j, cj, FILTER_EVERY)
+        if (cn[:, others != i] < search.check.margin).any():
+            continue  # j's new motion meets a third robot (or an obstacle) at a sample
         search.tried += 1
         if certify_group(search, {i: col, j: cj}):
             return {i: col, j: cj}
@@ -117,9 +127,10 @@ def _with_held(search, i: int, col: np.ndarray, finish: int) -> dict[int, np.nda
 
 
 def place_with_held_neighbour(search, i: int) -> bool:
-    """Make late robot ``i`` direct with a shorter lag than it has, holding back the
-    neighbours that block it (see the module docstring); True when a group move was
-    accepted (not tried again while the neighbourhood is unchanged).
+    """Make late robot ``i`` direct with a shorter lag than it has (of the joint that
+    starts later now), holding back the neighbour that blocks it (see the module
+    docstring); True when a group move was accepted (not tried again while the
+    neighbourhood is unchanged).
 
     ``search`` is the shortcut search (:class:`.shortcut._Search`).
     """
@@ -129,7 +140,13 @@ def place_with_held_neighbour(search, i: int) -> bool:
     f = search.finish(i)
     n = len(search.view) - 1
     best = None
+    # only the joint that lags now may lag less (the other one lagging is a different
+    # motion, one place_direct has tried already)
+    moving = np.abs(np.diff(r[: f + 1], axis=0)) > STILL
+    late = int(np.argmax(np.where(moving.any(axis=0), np.argmax(moving, axis=0), 0)))
     for lags in lag_orders(r[0], r[f], search.step, f):
+        if not all(d[1 - late] == 0 for d in lags):
+            continue
         moves = [delayed(r[0], r[f], search.step, d) for d in lags]
         found: dict[int, dict | None] = {}
 

@@ -84,6 +84,28 @@ class LocalCheck:
             return np.full(len(ai), np.inf)
         return self._eval(i, np.full(len(ai), int(k[0])), ai, aj)
 
+    def sample_clearances(
+        self, i: int, column: np.ndarray, every: int = 1
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Clearances (mm) of robot ``i`` at ``column`` (its samples ``1 .. K-1``) from
+        each of its pairs as the field stands at those samples, at every ``every``-th
+        sample only and nothing certified between them (a cheap filter before
+        :meth:`ok`).
+
+        Returns
+        -------
+        clearances : ndarray, shape (ceil((K - 1) / every), n_pairs)
+        partners : ndarray of int, shape (n_pairs,)
+            The robot of each rr column, -1 for obstacles and the boundary.
+        """
+        self._select(i)
+        at = np.arange(0, len(column), every)
+        n, m = self.n_cols, len(at)
+        cols = np.tile(np.arange(n), m)
+        rep = np.repeat(np.arange(m), n)
+        c = self._eval(i, cols, column[at], None, 1 + at[rep], rep).reshape(m, n)
+        return c, np.r_[self.other, np.full(n - len(self.rr), -1)]
+
     def _field(self, c: np.ndarray, rows: np.ndarray) -> Geometry:
         """Geometry of the rr partners ``c`` (column indices) at samples ``rows`` of the
         field, from a cache of every partner at every sample (kept for the last
