@@ -204,12 +204,12 @@ def start_waiting_earlier(search, late: np.ndarray) -> bool:
     the rest try again (:data:`SHIFT_ROUNDS` times). True when a shift was accepted.
     """
     view = search.view
-    lead = _leads(view)
     if not late.any():
         return False
-    w = int(lead[late].min())
+    w = int(_leads(view[:, late]).min())  # the late robots first: usually no wait at all
     if w < MIN_SHIFT:
         return False
+    lead = _leads(view)
     group = lead >= w
     pairs = search.check.model.rr_pairs
     for _ in range(SHIFT_ROUNDS):
