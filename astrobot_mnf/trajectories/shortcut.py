@@ -16,7 +16,9 @@ the few robots that finish last. :func:`shorten` works on those robots only:
    (follow the plan to sample ``a``, then a straight joint-space line at full joint
    speed to the end) and *window shortcuts* (a straight line at full speed between
    samples ``a < b`` of its path, the rest of its path moved earlier by the time
-   saved). Waits and slow steps inside a replaced part vanish.
+   saved). Waits and slow steps inside a replaced part vanish; last, a group move:
+   a shorter lag with the blocking neighbour held back (:mod:`.group`). A wait that
+   every late robot shares at the start (a plan made in phases) is taken out first.
 3. A change is kept only when :class:`~astrobot_mnf.trajectories.localcheck.LocalCheck`
    certifies every pair of that robot collision-free over the changed samples and
    between them; a neighbour is changed only to get it out of the way (and put back
@@ -38,14 +40,12 @@ import numpy as np
 from astrobot_mnf import seeds
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.trajectories.group import place_with_held_neighbour, start_waiting_earlier
 from astrobot_mnf.trajectories.localcheck import LocalCheck
 from astrobot_mnf.trajectories.polyline import straight
 from astrobot_mnf.trajectories.profiles import place_direct, place_polyline_tail
-from astrobot_mnf.trajectories.timing import abs_steps
+from astrobot_mnf.trajectories.timing import abs_steps, moving_steps
 from astrobot_mnf.validation import integer, positive
-
-#: Joint moves below this (rad) count as standing still.
-STILL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -122,28 +122,23 @@ def parked_field(model: CollisionModel, paths) -> np.ndarray:
     return np.where(model.online[None, :, None], p, model.arrays.parked[None])
 
 
-def _moving(traj: np.ndarray) -> np.ndarray:
-    """(K-1, N): whether each robot moves in each step (one temporary of the field's size)."""
-    return (abs_steps(traj) > STILL).any(axis=2)
-
-
 def finish_steps(traj: np.ndarray) -> np.ndarray:
     """Per robot, the first sample after which it no longer moves."""
-    moving = _moving(traj)  # (K-1, N)
+    moving = moving_steps(traj)  # (K-1, N)
     last = len(moving) - 1 - np.argmax(moving[::-1], axis=0)
     return np.where(moving.any(axis=0), last + 1, 0)
 
 
 def _view(traj: np.ndarray) -> tuple[np.ndarray, bool]:
     """The time direction in which robots start together; common waits dropped."""
-    moving = _moving(traj)
+    moving = moving_steps(traj)
     if not moving.any():
         return traj[:1].copy(), False
     lead = np.argmax(moving, axis=0)[moving.any(axis=0)]
     trail = (len(moving) - 1 - np.argmax(moving[::-1], axis=0))[moving.any(axis=0)]
     flip = lead.sum() > (len(moving) - 1 - trail).sum()
     view = traj[::-1] if flip else traj
-    keep = np.r_[True, _moving(view).any(axis=1)]
+    keep = np.r_[True, moving_steps(view).any(axis=1)]
     return np.ascontiguousarray(view[keep], dtype=float), bool(flip)
 
 
@@ -223,11 +218,15 @@ class _Search:
 
     def run(self) -> None:
         """Work on the robot that sets the motion time (the latest), until it is on
-        time, cannot be made earlier, or the budget is spent. Every late robot first
-        gets a direct move, latest first (cheap, and they pay most); then only the
-        latest robot gets every repair: the budget goes where the motion time is set."""
+        time, cannot be made earlier, or the budget is spent. A wait that every late
+        robot shares at the start goes first (:func:`.group.start_waiting_earlier`);
+        every late robot then gets a direct move, latest first (cheap, and they pay
+        most); then only the latest robot gets every repair: the budget goes where the
+        motion time is set."""
         f = finish_steps(self.view)
         ok = int(np.ceil(self.goal * (1 + self.cfg.slack)))
+        if start_waiting_earlier(self, self.online & (f > ok)):
+            f = finish_steps(self.view)
         for i in np.argsort(-f, kind="stable"):
             if f[i] <= ok or self.out_of_time():
                 break
@@ -283,7 +282,9 @@ class _Search:
     def improve(self, i: int) -> None:
         """Make late robot ``i`` earlier, stopping at the first gain: a direct move or
         one along its simplified path (:func:`.profiles.place_direct`), else its own
-        tails and windows; else its neighbours' tails, and all of it again."""
+        tails and windows; else its neighbours' tails, and all of it again; else, last,
+        a group move: a shorter direct lag with a blocking neighbour held back
+        (:func:`.group.place_with_held_neighbour`)."""
         before = self.finish(i)
         if self._own(i) or self.finish(i) < before:
             return
@@ -294,7 +295,8 @@ class _Search:
                 return
             if self.online[j]:
                 self._tails(int(j))
-        self._own(i)
+        if not self._own(i) and self.finish(i) >= before:
+            place_with_held_neighbour(self, i)
 
     def _own(self, i: int) -> bool:
         """Robot ``i``'s own repairs, cheapest first; True on a gain."""
