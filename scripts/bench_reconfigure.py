@@ -69,6 +69,9 @@ def transition_row(model, s: int, config: RunConfig) -> dict:
         "trajectories_verified": bool(traj.report["verified"]),
         "trajectories_motion_s": traj.report["motion_time_s"],
         "via_completeness": v.completeness,
+        # plan_transition starts the robots its fold -> A plan cannot place folded
+        "via_start_reached": v.strategy["start_reached"],
+        "via_start_targets": v.strategy["start_targets"],
         "via_collisions": v.collisions,
         "via_motion_s": v.motion_time_s,
         "via_trajectories_motion_s": via_traj.report["motion_time_s"],

@@ -73,6 +73,25 @@ def test_waypoints_fold_beta_in_line_and_are_free(demo):
     np.testing.assert_array_equal(every, fold)
 
 
+def test_budget_moves_only_the_slow_robots_toward_their_fastest_waypoint():
+    deg = np.radians
+    # robot 0: (59, 13) -> (358, 145) deg through alpha 0 travels 167 + 358 deg, at
+    # best 299 deg (alpha >= 226); robot 1 is fast already and keeps its alpha
+    start = deg(np.array([[59.0, 13.0], [100.0, 150.0]]))
+    goal = deg(np.array([[358.0, 145.0], [110.0, 160.0]]))
+    beta = deg(np.array([180.0, 180.0]))
+    limits = deg(np.array([[0.0, 360.0], [0.0, 360.0]]))
+    alpha = deg(np.array([0.0, 70.0]))
+    out = rc.within_budget(alpha, start, goal, beta, limits, slack=0.0)
+    travel = rc._own_time(out, start, goal, beta)
+    assert travel[0] == pytest.approx(deg(299.0))
+    assert out[1] == alpha[1] and travel[1] <= travel[0]
+    assert np.all((out >= limits[:, 0]) & (out <= limits[:, 1]))
+    # a generous budget keeps every alpha
+    kept = rc.within_budget(alpha, start, goal, beta, limits, slack=1.0)
+    np.testing.assert_array_equal(kept, alpha)
+
+
 def test_overlap_without_offset_is_the_two_legs_in_turn(demo):
     _, model = demo
     a, b = _pair(model, 3)
@@ -228,6 +247,7 @@ def test_transition_job_row(demo):
     assert s["collisions"] == 0 and s["via_collisions"] == 0 and s["completeness"] == 1.0
     assert s["time_ratio"] == pytest.approx(s["motion_time_s"] / s["via_motion_time_s"])
     assert 0 < s["lower_bound_s"] <= s["motion_time_s"]
+    assert s["via_start_completeness"] == 1.0
 
 
 @pytest.mark.slow
@@ -244,8 +264,11 @@ def test_batch_transitions_rows_and_report(tmp_path, capsys):
     code, _, err = run("report", out, "--out", rep, capsys=capsys)
     assert code == 0, err
     assert "## Transitions: direct vs A -> fold -> B" in (rep / "report.md").read_text()
-    facts = json.loads((rep / "report.json").read_text())["transitions"]
+    report = json.loads((rep / "report.json").read_text())
+    facts = report["transitions"]
     assert facts["pairs"] == 2 and facts["direct_collisions"] == 0
+    assert "transitions.png" in report["figures"] and (rep / "transitions.png").stat().st_size
+    assert "transitions.png" in (rep / "report.md").read_text()
     assert run("targets", "random", "demo-19", "-o", tmp_path / "t.csv", capsys=capsys)[0] == 0
     code, _, err = run("batch", "demo-19", "--transitions", "--targets-dir", tmp_path, "--out",
                        tmp_path / "x.h5", capsys=capsys)  # fmt: skip
@@ -259,3 +282,19 @@ def test_plan_field_rest_defaults_to_the_fold(demo):
     one = plan_field(model, a, cfg, verify_result=False)
     two = plan_field(model, a, cfg, verify_result=False, rest=model.arrays.parked)
     np.testing.assert_array_equal(one.paths, two.paths)
+
+
+def test_transition_figure_draws_incomplete_pairs_apart():
+    from astrobot_mnf.viz.report_transition import transition_figure
+
+    summary = {
+        "motion_time_s": np.array([15.0, 20.0, 18.0]),
+        "via_motion_time_s": np.array([26.0, 27.0, 25.0]),
+        "lower_bound_s": np.array([11.5, 11.7, 11.2]),
+        "completeness": np.array([1.0, 0.99, 1.0]),
+    }
+    fig = transition_figure(summary)
+    left = fig.axes[0]
+    sizes = [len(c.get_offsets()) for c in left.collections]
+    assert sizes == [2, 1]  # complete pairs, incomplete pairs
+    assert left.get_xlim()[1] > 27.0

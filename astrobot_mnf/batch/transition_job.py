@@ -4,7 +4,8 @@
 ``seeds.field_seed(S, 0)`` and field B from ``seeds.field_seed(S, 1)``; the job plans
 A -> B directly (:func:`~astrobot_mnf.coordination.reconfigure.plan_direct`, the
 record's datasets and field columns) and A -> fold -> B
-(:func:`~astrobot_mnf.coordination.plan_transition`, the ``via_*`` columns).
+(:func:`~astrobot_mnf.coordination.plan_transition`, the ``via_*`` columns; its
+completeness refers to B, ``via_start_completeness`` to A).
 """
 
 from __future__ import annotations
@@ -20,12 +21,24 @@ from astrobot_mnf.store.batch_file import SUMMARY_COLUMNS, FieldRecord
 TRANSITION_COLUMNS = (
     *SUMMARY_COLUMNS,
     ("via_completeness", "f8"),
+    ("via_start_completeness", "f8"),
     ("via_motion_time_s", "f8"),
     ("via_collisions", "i8"),
     ("lower_bound_s", "f8"),
     ("time_ratio", "f8"),
     ("direct_round", "str"),
 )
+
+
+def start_completeness(via) -> float:
+    """Fraction of field A's targeted robots that the A -> fold -> B plan starts on A.
+
+    ``plan_transition`` plans fold -> A as a field and starts the robots it could not
+    place on A folded: where this is below 1 the via-fold plan began from an easier
+    configuration than the direct one (which starts every robot on A).
+    """
+    n = via.strategy["start_targets"]
+    return via.strategy["start_reached"] / n if n else 1.0
 
 
 def solve_transition(model, spec, job, config) -> FieldRecord:
@@ -46,6 +59,7 @@ def solve_transition(model, spec, job, config) -> FieldRecord:
     rec.summary.update(
         {
             "via_completeness": vs["completeness"],
+            "via_start_completeness": start_completeness(via),
             "via_motion_time_s": vs["motion_time_s"],
             "via_collisions": vs["collisions"],
             "lower_bound_s": lower_bound_s(a.angles, b.angles, config.speed_deg_s),

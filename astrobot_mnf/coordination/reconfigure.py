@@ -49,7 +49,9 @@ log = logging.getLogger("astrobot_mnf")
 #: Waypoint kinds per round: in line (the beta arm folds back along itself); for the
 #: robots that missed their targets, in line with the goal only, then the fold; then
 #: the fold for every robot (the A -> fold -> B route).
-ROUNDS = ("in-line", "goal-in-line-missed", "fold-missed", "fold-all")
+ROUNDS = ("fast", "in-line", "goal-in-line-missed", "fold-missed", "fold-all")
+#: Budget slack of the "fast" round's waypoints (:func:`within_budget`).
+FAST_SLACK = 0.15
 #: Offsets of leg 2 tried between the earliest one and the end of leg 1 (verified).
 OVERLAPS = 6
 
@@ -60,6 +62,7 @@ def waypoints(
     goal: Assignment,
     fold: np.ndarray,
     goal_only: np.ndarray | bool = False,
+    slack: float | None = None,
 ) -> np.ndarray:
     """The waypoint of every robot: beta folded, alpha where both legs fold *in line*.
 
@@ -82,6 +85,8 @@ def waypoints(
     sums = goal.angles.sum(axis=1)
     inline = np.where(goal_only, sums, np.minimum(start.sum(axis=1), sums)) - beta
     alpha = np.clip(inline, arr.alpha_limits[:, 0], arr.alpha_limits[:, 1])
+    if slack is not None:
+        alpha = within_budget(alpha, start, goal.angles, beta, arr.alpha_limits, slack)
     mid = np.stack([alpha, beta], axis=1)
     # a robot already on its target waits there unless it is in the way
     at_goal = goal.has_target & np.all(start == goal.angles, axis=1)
@@ -93,6 +98,53 @@ def waypoints(
         if not bad.any():
             return w
         use_fold |= bad
+
+
+def _own_time(alpha, start, goal, beta):
+    """Each robot's travel through the waypoint ``(alpha, beta)``: leg 1 plus leg 2, each
+    the larger of its joints' travels (both joints move at once)."""
+    leg1 = np.maximum(np.abs(start[:, 0] - alpha), np.abs(start[:, 1] - beta))
+    leg2 = np.maximum(np.abs(goal[:, 0] - alpha), np.abs(goal[:, 1] - beta))
+    return leg1 + leg2
+
+
+def _fastest(start, goal, beta, lo, hi):
+    """Per robot the waypoint alpha in ``[lo, hi]`` of least travel, and that travel.
+
+    The travel (:func:`_own_time`) is convex and piecewise linear in alpha: its least
+    value on an interval is at a breakpoint or an end.
+    """
+    b1, b2 = np.abs(start[:, 1] - beta), np.abs(goal[:, 1] - beta)
+    a1, a2 = start[:, 0], goal[:, 0]
+    cand = np.stack([a1 - b1, a1 + b1, a2 - b2, a2 + b2, a1, a2, lo, hi], axis=1)
+    cand = np.clip(cand, lo[:, None], hi[:, None])
+    own = np.stack([_own_time(c, start, goal, beta) for c in cand.T], axis=1)
+    k = np.argmin(own, axis=1)
+    rows = np.arange(len(k))
+    return cand[rows, k], own[rows, k]
+
+
+def within_budget(alpha, start, goal, beta, limits, slack: float = 0.0) -> np.ndarray:
+    """Move each waypoint alpha from ``alpha`` toward its fastest one just far enough
+    that no robot's travel through its waypoint exceeds the budget.
+
+    The budget is the slowest robot's least travel through any waypoint alpha (times
+    ``1 + slack``): robots within it keep ``alpha`` (in line). The motion time of a
+    direct plan is about the slowest robot's travel through its waypoint, and the in-line
+    alpha, clipped at the alpha limits, can make a robot swing alpha the long way (from
+    59 deg to 0 and on to 358 deg). Capping the moved alphas so that leg 2 stays in
+    line (or leg 1) was tried too: on the measured pairs it changed nothing, the clipped
+    in-line alpha leaving no room (docs/reconfiguration.md).
+    """
+    lo, hi = limits[:, 0], limits[:, 1]
+    best, own = _fastest(start, goal, beta, lo, hi)
+    budget = own.max(initial=0.0) * (1.0 + slack)
+    frac = np.linspace(0.0, 1.0, 65)
+    trial = alpha[:, None] + frac[None, :] * (best - alpha)[:, None]
+    t = np.stack([_own_time(c, start, goal, beta) for c in trial.T], axis=1)
+    ok = t <= budget + 1e-12
+    ok[:, -1] = True  # the fastest alpha is within the budget by construction
+    return trial[np.arange(len(alpha)), np.argmax(ok, axis=1)]
 
 
 def _check_start(model: CollisionModel, start) -> np.ndarray:
@@ -112,9 +164,9 @@ def _check_start(model: CollisionModel, start) -> np.ndarray:
     return np.array(q, dtype=float)
 
 
-def _one_round(model, start, goal, config, fold_mask, goal_only, rng):
+def _one_round(model, start, goal, config, fold_mask, goal_only, rng, slack=None):
     """Leg 1 (start -> waypoints) and leg 2 (waypoints -> targets) of one round."""
-    w = waypoints(model, start, goal, fold_mask, goal_only)
+    w = waypoints(model, start, goal, fold_mask, goal_only, slack)
     leg1, _ = descend_with_retries(model, start, w, model.online.copy(), config, rng)
     q1 = leg1.paths[-1]
     leg2 = plan_field(model, goal, config, verify_result=False, rest=q1)
@@ -155,23 +207,37 @@ def plan_direct(
     rng = seeds.field_stream(config.seed, seeds.PLANNER)
     fold_mask = np.zeros(model.n_robots, bool)
     goal_only = np.zeros(model.n_robots, bool)
-    best = None
+    tried, complete = [], False
     for k, kind in enumerate(ROUNDS):
         log.info("direct round %d (%s)", k + 1, kind)
-        leg1, leg2, w = _one_round(model, q0, goal, config, fold_mask, goal_only, rng)
-        n = int((leg2.reached & leg2.has_target).sum())
-        if best is None or n > best[0]:
-            best = (n, k, leg1, leg2, w)
+        slack = FAST_SLACK if kind == "fast" else None
+        # the fast round draws its own stream: the other rounds plan as they did alone
+        own = seeds.field_stream(seeds.field_seed(config.seed, 1), seeds.PLANNER)
+        leg1, leg2, w = _one_round(
+            model, q0, goal, config, fold_mask, goal_only, own if slack else rng, slack
+        )
+        tried.append((int((leg2.reached & leg2.has_target).sum()), k, leg1, leg2, w))
         missed = leg2.has_target & ~leg2.reached
-        if not missed.any() or k + 1 == len(ROUNDS):
+        complete = complete or not missed.any()
+        if kind == "fast":
+            continue  # the in-line round is always planned too: the faster is kept
+        if not missed.any() or k + 1 == len(ROUNDS) or complete:
             break
         nxt = ROUNDS[k + 1]
         if nxt == "goal-in-line-missed":
             goal_only |= missed
         else:
             fold_mask |= True if nxt == "fold-all" else missed
-    _, k, leg1, leg2, w = best
-    return _combine(model, q0, goal, config, leg1, leg2, w, k, verify_result, t0)
+    most = max(t[0] for t in tried)
+    best = None
+    for n, k, leg1, leg2, w in tried:
+        if n < most:
+            continue
+        out = _combine(model, q0, goal, config, leg1, leg2, w, k, verify_result, t0)
+        if best is None or out.motion_time_s < best.motion_time_s:
+            best = out
+    best.wall_s = time.perf_counter() - t0
+    return best
 
 
 def overlapped(leg1: FieldOutcome, leg2: FieldOutcome, tau: int) -> np.ndarray:
