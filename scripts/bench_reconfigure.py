@@ -66,6 +66,7 @@ def transition_row(model, s: int, config: RunConfig) -> dict:
         "direct_collisions": d.collisions,
         "direct_motion_s": d.motion_time_s,
         "direct_round": d.strategy["round"],
+        "direct_tried": d.strategy["tried"],
         "trajectories_verified": bool(traj.report["verified"]),
         "trajectories_motion_s": traj.report["motion_time_s"],
         "via_completeness": v.completeness,
@@ -129,7 +130,10 @@ def main() -> int:
     for name in args.layouts:
         layout = am.load_layout(name)
         model = CollisionModel(layout, buffer=config.buffer_mm)
-        rows = [transition_row(model, s, config) for s in range(args.pairs)]
+        rows = []
+        for s in range(args.pairs):
+            rows.append(transition_row(model, s, config))
+            print(f"  {name} pair {s}:", json.dumps(rows[-1]), flush=True)  # progress
         recs = [recovery_row(layout, s, config) for s in range(args.runs)]
         out["layouts"][name] = {"transitions": rows, "recovery": recs}
         done = sum(r["direct_completeness"] >= 1.0 for r in rows)

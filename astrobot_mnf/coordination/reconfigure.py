@@ -199,8 +199,9 @@ def plan_direct(
     -------
     FieldOutcome
         Status and failures refer to ``goal``; ``strategy`` holds ``route`` (``direct``),
-        the ``round`` kept (:data:`ROUNDS`), ``waypoints_folded``, the legs' lengths and
-        the offset at which leg 2 starts (``leg2_offset_steps``).
+        the ``round`` kept (:data:`ROUNDS`), ``waypoints_folded``, the legs' lengths,
+        the offset at which leg 2 starts (``leg2_offset_steps``) and the rounds
+        ``tried`` (robots reached; motion time of those reaching the most).
     """
     t0 = time.perf_counter()
     q0 = _check_start(model, start)
@@ -229,14 +230,17 @@ def plan_direct(
         else:
             fold_mask |= True if nxt == "fold-all" else missed
     most = max(t[0] for t in tried)
-    best = None
+    best, notes = None, []
     for n, k, leg1, leg2, w in tried:
+        notes.append({"round": ROUNDS[k], "reached": n, "motion_time_s": None})
         if n < most:
             continue
         out = _combine(model, q0, goal, config, leg1, leg2, w, k, verify_result, t0)
+        notes[-1]["motion_time_s"] = out.motion_time_s
         if best is None or out.motion_time_s < best.motion_time_s:
             best = out
     best.wall_s = time.perf_counter() - t0
+    best.strategy["tried"] = notes
     return best
 
 
