@@ -17,10 +17,12 @@ collision-free and both legs are easy descents:
 3. leg 2 starts during leg 1, at the earliest offset whose whole path verifies.
 
 Robots whose waypoint collides (an obstacle, the boundary, a neighbour) take their
-fold as waypoint. Robots that miss their target are planned again with waypoints in
-line with the goal only, then with the fold; last, every robot goes through the fold
-(the A -> fold -> B route from this start, leg 1 a forward descent). The round that
-reaches most robots is kept (the earliest on ties). A plain descent straight from A
+fold as waypoint. A first round (``fast``) moves the waypoint alphas of the slowest
+robots toward their least travel (:func:`within_budget`); the in-line round is always
+planned too. If neither reaches every robot, those the in-line round missed are
+planned again with waypoints in line with the goal only, then with the fold; last,
+every robot goes through the fold (the A -> fold -> B route from this start, leg 1 a
+forward descent). Of the rounds reaching most robots the fastest is kept. A plain descent straight from A
 to B was measured first and left: a third of the robots of an sdss-v-like field
 deadlock (docs/reconfiguration.md).
 """
@@ -72,6 +74,10 @@ def waypoints(
     sweeps the arm across its neighbours). The waypoint's alpha is the smaller of
     the in-line alphas of the start and of the goal (``alpha + beta - beta_fold``),
     clipped to the alpha limits, so that both legs fold in line or better.
+
+    With ``slack`` (the fast round) the alphas of the robots whose travel through
+    their waypoint exceeds the budget are moved toward their least travel
+    (:func:`within_budget`).
 
     A robot already on its target stays there. Robots flagged in ``fold`` (boolean
     ``(N,)``), robots without a target, offline
