@@ -22,9 +22,9 @@ robots toward their least travel (:func:`within_budget`); the in-line round is a
 planned too. If neither reaches every robot, those the in-line round missed are
 planned again with waypoints in line with the goal only, then with the fold; last,
 every robot goes through the fold (the A -> fold -> B route from this start, leg 1 a
-forward descent). Of the rounds reaching most robots the fastest is kept. A plain descent straight from A
-to B was measured first and left: a third of the robots of an sdss-v-like field
-deadlock (docs/reconfiguration.md).
+forward descent). Of the rounds reaching most robots the fastest is kept. A plain
+descent straight from A to B was measured first and left: a third of the robots of an
+sdss-v-like field deadlock (docs/reconfiguration.md).
 """
 
 from __future__ import annotations
