@@ -171,11 +171,16 @@ def _check_start(model: CollisionModel, start) -> np.ndarray:
 
 
 def _one_round(model, start, goal, config, fold_mask, goal_only, rng, slack=None):
-    """Leg 1 (start -> waypoints) and leg 2 (waypoints -> targets) of one round."""
+    """Leg 1 (start -> waypoints) and leg 2 (waypoints -> targets) of one round.
+
+    Leg 2 is planned without the residual-cluster stage: the next round is usually
+    faster than the stage's appended phase (:func:`plan_direct` runs it last).
+    """
     w = waypoints(model, start, goal, fold_mask, goal_only, slack)
     leg1, _ = descend_with_retries(model, start, w, model.online.copy(), config, rng)
     q1 = leg1.paths[-1]
-    leg2 = plan_field(model, goal, config, verify_result=False, rest=q1)
+    no_local = dataclasses.replace(config, local_samples=0)
+    leg2 = plan_field(model, goal, no_local, verify_result=False, rest=q1)
     return leg1, leg2, w
 
 
@@ -236,9 +241,17 @@ def plan_direct(
         else:
             fold_mask |= True if nxt == "fold-all" else missed
     most = max(t[0] for t in tried)
+    if most < goal.has_target.sum() and config.local_samples:
+        # the residual-cluster stage on the first round reaching most (leg 2 re-planned
+        # with it: plan_field seeds its own streams, so the descent is the same)
+        _, k, leg1, _, w = next(t for t in tried if t[0] == most)
+        leg2 = plan_field(model, goal, config, verify_result=False, rest=leg1.paths[-1])
+        tried.append((int((leg2.reached & leg2.has_target).sum()), k, leg1, leg2, w))
+        most = max(most, tried[-1][0])
     best, notes = None, []
     for n, k, leg1, leg2, w in tried:
         notes.append({"round": ROUNDS[k], "reached": n, "motion_time_s": None})
+        notes[-1]["local"] = "local" in leg2.strategy
         if n < most:
             continue
         out = _combine(model, q0, goal, config, leg1, leg2, w, k, verify_result, t0)
