@@ -48,11 +48,20 @@ from astrobot_mnf.targets import Assignment
 
 log = logging.getLogger("astrobot_mnf")
 
-#: Waypoint kinds per round: in line (the beta arm folds back along itself); for the
-#: robots that missed their targets, in line with the goal only, then the fold; then
-#: the fold for every robot (the A -> fold -> B route).
-ROUNDS = ("fast", "in-line", "goal-in-line-missed", "fold-missed", "fold-all")
-#: Budget slack of the "fast" round's waypoints (:func:`within_budget`).
+#: Waypoint kinds per round (:func:`_rounds`): fast (the slowest robots' alphas moved,
+#: :func:`within_budget`), in line (the beta arm folds back along itself), fast with the
+#: robots the fast round missed in line with their goal; for the robots the in-line
+#: round missed, in line with the goal only, then the fold; then the fold for every
+#: robot (the A -> fold -> B route).
+ROUNDS = (
+    "fast",
+    "in-line",
+    "fast-goal-in-line-missed",
+    "goal-in-line-missed",
+    "fold-missed",
+    "fold-all",
+)
+#: Budget slack of the fast rounds' waypoints (:func:`within_budget`).
 FAST_SLACK = 0.15
 #: Offsets of leg 2 tried between the earliest one and the end of leg 1 (verified).
 OVERLAPS = 6
@@ -91,8 +100,9 @@ def waypoints(
     sums = goal.angles.sum(axis=1)
     inline = np.where(goal_only, sums, np.minimum(start.sum(axis=1), sums)) - beta
     alpha = np.clip(inline, arr.alpha_limits[:, 0], arr.alpha_limits[:, 1])
-    if slack is not None:
-        alpha = within_budget(alpha, start, goal.angles, beta, arr.alpha_limits, slack)
+    if slack is not None:  # robots in line with their goal only keep that alpha
+        fast = within_budget(alpha, start, goal.angles, beta, arr.alpha_limits, slack)
+        alpha = np.where(goal_only, alpha, fast)
     mid = np.stack([alpha, beta], axis=1)
     # a robot already on its target waits there unless it is in the way
     at_goal = goal.has_target & np.all(start == goal.angles, axis=1)
@@ -184,6 +194,41 @@ def _one_round(model, start, goal, config, fold_mask, goal_only, rng, slack=None
     return leg1, leg2, w
 
 
+def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
+    """Plan the rounds of :data:`ROUNDS` until one reaches every robot.
+
+    ``fast`` and ``in-line`` always; then the fast waypoints with the robots the fast
+    round missed in line with their goal; then, from the robots the in-line round
+    missed, goal-in-line, fold for the missed, fold for all. Each entry is ``(robots
+    reached, round index, leg 1, leg 2, waypoints)``.
+    """
+    rng = seeds.field_stream(config.seed, seeds.PLANNER)
+    tried: list = []
+
+    def run(k, fold_mask, goal_only):
+        log.info("direct round %d (%s)", k + 1, ROUNDS[k])
+        fast = ROUNDS[k].startswith("fast")
+        # the fast rounds draw their own streams: the others plan as they did alone
+        own = seeds.field_stream(seeds.field_seed(config.seed, k + 1), seeds.PLANNER)
+        slack = FAST_SLACK if fast else None
+        leg1, leg2, w = _one_round(
+            model, q0, goal, config, fold_mask, goal_only, own if fast else rng, slack
+        )
+        tried.append((int((leg2.reached & leg2.has_target).sum()), k, leg1, leg2, w))
+        return leg2.has_target & ~leg2.reached
+
+    none = np.zeros(model.n_robots, bool)
+    fast_missed = run(0, none, none)
+    missed = run(1, none, none)
+    if not (fast_missed.any() and missed.any()) or not run(2, none, fast_missed).any():
+        return tried
+    goal_only = missed
+    missed = run(3, none, goal_only)
+    if missed.any() and run(4, missed, goal_only).any():
+        run(5, np.ones(model.n_robots, bool), goal_only)
+    return tried
+
+
 def plan_direct(
     model: CollisionModel,
     start,
@@ -216,30 +261,7 @@ def plan_direct(
     """
     t0 = time.perf_counter()
     q0 = _check_start(model, start)
-    rng = seeds.field_stream(config.seed, seeds.PLANNER)
-    fold_mask = np.zeros(model.n_robots, bool)
-    goal_only = np.zeros(model.n_robots, bool)
-    tried, complete = [], False
-    for k, kind in enumerate(ROUNDS):
-        log.info("direct round %d (%s)", k + 1, kind)
-        slack = FAST_SLACK if kind == "fast" else None
-        # the fast round draws its own stream: the other rounds plan as they did alone
-        own = seeds.field_stream(seeds.field_seed(config.seed, 1), seeds.PLANNER)
-        leg1, leg2, w = _one_round(
-            model, q0, goal, config, fold_mask, goal_only, own if slack else rng, slack
-        )
-        tried.append((int((leg2.reached & leg2.has_target).sum()), k, leg1, leg2, w))
-        missed = leg2.has_target & ~leg2.reached
-        complete = complete or not missed.any()
-        if kind == "fast":
-            continue  # the in-line round is always planned too: the faster is kept
-        if not missed.any() or k + 1 == len(ROUNDS) or complete:
-            break
-        nxt = ROUNDS[k + 1]
-        if nxt == "goal-in-line-missed":
-            goal_only |= missed
-        else:
-            fold_mask |= True if nxt == "fold-all" else missed
+    tried = _rounds(model, q0, goal, config)
     most = max(t[0] for t in tried)
     if most < goal.has_target.sum() and config.local_samples:
         # the residual-cluster stage on the first round reaching most (leg 2 re-planned
