@@ -298,3 +298,22 @@ def test_transition_figure_draws_incomplete_pairs_apart():
     sizes = [len(c.get_offsets()) for c in left.collections]
     assert sizes == [2, 1]  # complete pairs, incomplete pairs
     assert left.get_xlim()[1] > 27.0
+
+
+def test_rounds_plan_leg2_without_the_residual_stage(demo, monkeypatch):
+    _, model = demo
+    seen = []
+    plan = rc.plan_field
+
+    def spy(model, goal, config, **kw):
+        seen.append(config.local_samples)
+        return plan(model, goal, config, **kw)
+
+    monkeypatch.setattr(rc, "plan_field", spy)
+    a, b = _pair(model, 1)
+    res = rc.plan_direct(model, a.angles, b, RunConfig(seed=1))
+    assert res.completeness == 1.0 and seen and set(seen) == {0}
+    tried = res.strategy["tried"]
+    assert [t["round"] for t in tried[:2]] == ["fast", "in-line"]
+    kept = [t["motion_time_s"] for t in tried if t["motion_time_s"] is not None]
+    assert res.motion_time_s == min(kept)
