@@ -17,12 +17,14 @@ collision-free and both legs are easy descents:
 3. leg 2 starts during leg 1, at the earliest offset whose whole path verifies.
 
 Robots whose waypoint collides (an obstacle, the boundary, a neighbour) take their
-fold as waypoint. Robots that miss their target are planned again with waypoints in
-line with the goal only, then with the fold; last, every robot goes through the fold
-(the A -> fold -> B route from this start, leg 1 a forward descent). The round that
-reaches most robots is kept (the earliest on ties). A plain descent straight from A
-to B was measured first and left: a third of the robots of an sdss-v-like field
-deadlock (docs/reconfiguration.md).
+fold as waypoint. A first round (``fast``) moves the waypoint alphas of the slowest
+robots toward their least travel (:func:`within_budget`); the in-line round is always
+planned too. If neither reaches every robot, those the in-line round missed are
+planned again with waypoints in line with the goal only, then with the fold; last,
+every robot goes through the fold (the A -> fold -> B route from this start, leg 1 a
+forward descent). Of the rounds reaching most robots the fastest is kept. A plain
+descent straight from A to B was measured first and left: a third of the robots of an
+sdss-v-like field deadlock (docs/reconfiguration.md).
 """
 
 from __future__ import annotations
@@ -46,10 +48,21 @@ from astrobot_mnf.targets import Assignment
 
 log = logging.getLogger("astrobot_mnf")
 
-#: Waypoint kinds per round: in line (the beta arm folds back along itself); for the
-#: robots that missed their targets, in line with the goal only, then the fold; then
-#: the fold for every robot (the A -> fold -> B route).
-ROUNDS = ("in-line", "goal-in-line-missed", "fold-missed", "fold-all")
+#: Waypoint kinds per round (:func:`_rounds`): fast (the slowest robots' alphas moved,
+#: :func:`within_budget`), in line (the beta arm folds back along itself), fast with the
+#: robots the fast round missed in line with their goal; for the robots the in-line
+#: round missed, in line with the goal only, then the fold; then the fold for every
+#: robot (the A -> fold -> B route).
+ROUNDS = (
+    "fast",
+    "in-line",
+    "fast-goal-in-line-missed",
+    "goal-in-line-missed",
+    "fold-missed",
+    "fold-all",
+)
+#: Budget slack of the fast rounds' waypoints (:func:`within_budget`).
+FAST_SLACK = 0.15
 #: Offsets of leg 2 tried between the earliest one and the end of leg 1 (verified).
 OVERLAPS = 6
 
@@ -60,6 +73,7 @@ def waypoints(
     goal: Assignment,
     fold: np.ndarray,
     goal_only: np.ndarray | bool = False,
+    slack: float | None = None,
 ) -> np.ndarray:
     """The waypoint of every robot: beta folded, alpha where both legs fold *in line*.
 
@@ -69,6 +83,10 @@ def waypoints(
     sweeps the arm across its neighbours). The waypoint's alpha is the smaller of
     the in-line alphas of the start and of the goal (``alpha + beta - beta_fold``),
     clipped to the alpha limits, so that both legs fold in line or better.
+
+    With ``slack`` (the fast round) the alphas of the robots whose travel through
+    their waypoint exceeds the budget are moved toward their least travel
+    (:func:`within_budget`).
 
     A robot already on its target stays there. Robots flagged in ``fold`` (boolean
     ``(N,)``), robots without a target, offline
@@ -82,6 +100,9 @@ def waypoints(
     sums = goal.angles.sum(axis=1)
     inline = np.where(goal_only, sums, np.minimum(start.sum(axis=1), sums)) - beta
     alpha = np.clip(inline, arr.alpha_limits[:, 0], arr.alpha_limits[:, 1])
+    if slack is not None:  # robots in line with their goal only keep that alpha
+        fast = within_budget(alpha, start, goal.angles, beta, arr.alpha_limits, slack)
+        alpha = np.where(goal_only, alpha, fast)
     mid = np.stack([alpha, beta], axis=1)
     # a robot already on its target waits there unless it is in the way
     at_goal = goal.has_target & np.all(start == goal.angles, axis=1)
@@ -93,6 +114,53 @@ def waypoints(
         if not bad.any():
             return w
         use_fold |= bad
+
+
+def _own_time(alpha, start, goal, beta):
+    """Each robot's travel through the waypoint ``(alpha, beta)``: leg 1 plus leg 2, each
+    the larger of its joints' travels (both joints move at once)."""
+    leg1 = np.maximum(np.abs(start[:, 0] - alpha), np.abs(start[:, 1] - beta))
+    leg2 = np.maximum(np.abs(goal[:, 0] - alpha), np.abs(goal[:, 1] - beta))
+    return leg1 + leg2
+
+
+def _fastest(start, goal, beta, lo, hi):
+    """Per robot the waypoint alpha in ``[lo, hi]`` of least travel, and that travel.
+
+    The travel (:func:`_own_time`) is convex and piecewise linear in alpha: its least
+    value on an interval is at a breakpoint or an end.
+    """
+    b1, b2 = np.abs(start[:, 1] - beta), np.abs(goal[:, 1] - beta)
+    a1, a2 = start[:, 0], goal[:, 0]
+    cand = np.stack([a1 - b1, a1 + b1, a2 - b2, a2 + b2, a1, a2, lo, hi], axis=1)
+    cand = np.clip(cand, lo[:, None], hi[:, None])
+    own = np.stack([_own_time(c, start, goal, beta) for c in cand.T], axis=1)
+    k = np.argmin(own, axis=1)
+    rows = np.arange(len(k))
+    return cand[rows, k], own[rows, k]
+
+
+def within_budget(alpha, start, goal, beta, limits, slack: float = 0.0) -> np.ndarray:
+    """Move each waypoint alpha from ``alpha`` toward its fastest one just far enough
+    that no robot's travel through its waypoint exceeds the budget.
+
+    The budget is the slowest robot's least travel through any waypoint alpha (times
+    ``1 + slack``): robots within it keep ``alpha`` (in line). The motion time of a
+    direct plan is about the slowest robot's travel through its waypoint, and the in-line
+    alpha, clipped at the alpha limits, can make a robot swing alpha the long way (from
+    59 deg to 0 and on to 358 deg). Capping the moved alphas so that leg 2 stays in
+    line (or leg 1) was tried too: on the measured pairs it changed nothing, the clipped
+    in-line alpha leaving no room (docs/reconfiguration.md).
+    """
+    lo, hi = limits[:, 0], limits[:, 1]
+    best, own = _fastest(start, goal, beta, lo, hi)
+    budget = own.max(initial=0.0) * (1.0 + slack)
+    frac = np.linspace(0.0, 1.0, 65)
+    trial = alpha[:, None] + frac[None, :] * (best - alpha)[:, None]
+    t = np.stack([_own_time(c, start, goal, beta) for c in trial.T], axis=1)
+    ok = t <= budget + 1e-12
+    ok[:, -1] = True  # the fastest alpha is within the budget by construction
+    return trial[np.arange(len(alpha)), np.argmax(ok, axis=1)]
 
 
 def _check_start(model: CollisionModel, start) -> np.ndarray:
@@ -112,13 +180,53 @@ def _check_start(model: CollisionModel, start) -> np.ndarray:
     return np.array(q, dtype=float)
 
 
-def _one_round(model, start, goal, config, fold_mask, goal_only, rng):
-    """Leg 1 (start -> waypoints) and leg 2 (waypoints -> targets) of one round."""
-    w = waypoints(model, start, goal, fold_mask, goal_only)
+def _one_round(model, start, goal, config, fold_mask, goal_only, rng, slack=None):
+    """Leg 1 (start -> waypoints) and leg 2 (waypoints -> targets) of one round.
+
+    Leg 2 is planned without the residual-cluster stage: the next round is usually
+    faster than the stage's appended phase (:func:`plan_direct` runs it last).
+    """
+    w = waypoints(model, start, goal, fold_mask, goal_only, slack)
     leg1, _ = descend_with_retries(model, start, w, model.online.copy(), config, rng)
     q1 = leg1.paths[-1]
-    leg2 = plan_field(model, goal, config, verify_result=False, rest=q1)
+    no_local = dataclasses.replace(config, local_samples=0)
+    leg2 = plan_field(model, goal, no_local, verify_result=False, rest=q1)
     return leg1, leg2, w
+
+
+def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
+    """Plan the rounds of :data:`ROUNDS` until one reaches every robot.
+
+    ``fast`` and ``in-line`` always; then the fast waypoints with the robots the fast
+    round missed in line with their goal; then, from the robots the in-line round
+    missed, goal-in-line, fold for the missed, fold for all. Each entry is ``(robots
+    reached, round index, leg 1, leg 2, waypoints)``.
+    """
+    rng = seeds.field_stream(config.seed, seeds.PLANNER)
+    tried: list = []
+
+    def run(k, fold_mask, goal_only):
+        log.info("direct round %d (%s)", k + 1, ROUNDS[k])
+        fast = ROUNDS[k].startswith("fast")
+        # the fast rounds draw their own streams: the others plan as they did alone
+        own = seeds.field_stream(seeds.field_seed(config.seed, k + 1), seeds.PLANNER)
+        slack = FAST_SLACK if fast else None
+        leg1, leg2, w = _one_round(
+            model, q0, goal, config, fold_mask, goal_only, own if fast else rng, slack
+        )
+        tried.append((int((leg2.reached & leg2.has_target).sum()), k, leg1, leg2, w))
+        return leg2.has_target & ~leg2.reached
+
+    none = np.zeros(model.n_robots, bool)
+    fast_missed = run(0, none, none)
+    missed = run(1, none, none)
+    if not (fast_missed.any() and missed.any()) or not run(2, none, fast_missed).any():
+        return tried
+    goal_only = missed
+    missed = run(3, none, goal_only)
+    if missed.any() and run(4, missed, goal_only).any():
+        run(5, np.ones(model.n_robots, bool), goal_only)
+    return tried
 
 
 def plan_direct(
@@ -147,31 +255,34 @@ def plan_direct(
     -------
     FieldOutcome
         Status and failures refer to ``goal``; ``strategy`` holds ``route`` (``direct``),
-        the ``round`` kept (:data:`ROUNDS`), ``waypoints_folded``, the legs' lengths and
-        the offset at which leg 2 starts (``leg2_offset_steps``).
+        the ``round`` kept (:data:`ROUNDS`), ``waypoints_folded``, the legs' lengths,
+        the offset at which leg 2 starts (``leg2_offset_steps``) and the rounds
+        ``tried`` (robots reached; motion time of those reaching the most).
     """
     t0 = time.perf_counter()
     q0 = _check_start(model, start)
-    rng = seeds.field_stream(config.seed, seeds.PLANNER)
-    fold_mask = np.zeros(model.n_robots, bool)
-    goal_only = np.zeros(model.n_robots, bool)
-    best = None
-    for k, kind in enumerate(ROUNDS):
-        log.info("direct round %d (%s)", k + 1, kind)
-        leg1, leg2, w = _one_round(model, q0, goal, config, fold_mask, goal_only, rng)
-        n = int((leg2.reached & leg2.has_target).sum())
-        if best is None or n > best[0]:
-            best = (n, k, leg1, leg2, w)
-        missed = leg2.has_target & ~leg2.reached
-        if not missed.any() or k + 1 == len(ROUNDS):
-            break
-        nxt = ROUNDS[k + 1]
-        if nxt == "goal-in-line-missed":
-            goal_only |= missed
-        else:
-            fold_mask |= True if nxt == "fold-all" else missed
-    _, k, leg1, leg2, w = best
-    return _combine(model, q0, goal, config, leg1, leg2, w, k, verify_result, t0)
+    tried = _rounds(model, q0, goal, config)
+    most = max(t[0] for t in tried)
+    if most < goal.has_target.sum() and config.local_samples:
+        # the residual-cluster stage on the first round reaching most (leg 2 re-planned
+        # with it: plan_field seeds its own streams, so the descent is the same)
+        _, k, leg1, _, w = next(t for t in tried if t[0] == most)
+        leg2 = plan_field(model, goal, config, verify_result=False, rest=leg1.paths[-1])
+        tried.append((int((leg2.reached & leg2.has_target).sum()), k, leg1, leg2, w))
+        most = max(most, tried[-1][0])
+    best, notes = None, []
+    for n, k, leg1, leg2, w in tried:
+        notes.append({"round": ROUNDS[k], "reached": n, "motion_time_s": None})
+        notes[-1]["local"] = "local" in leg2.strategy
+        if n < most:
+            continue
+        out = _combine(model, q0, goal, config, leg1, leg2, w, k, verify_result, t0)
+        notes[-1]["motion_time_s"] = out.motion_time_s
+        if best is None or out.motion_time_s < best.motion_time_s:
+            best = out
+    best.wall_s = time.perf_counter() - t0
+    best.strategy["tried"] = notes
+    return best
 
 
 def overlapped(leg1: FieldOutcome, leg2: FieldOutcome, tau: int) -> np.ndarray:
