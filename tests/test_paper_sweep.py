@@ -26,7 +26,8 @@ def _direct(setup, column, alpha, seed):
     if alpha is None:
         pot = ex.confined_mnf(setup)
     else:
-        pot = MNF(replace(sc.mnf_params(setup), alpha=alpha), ex.association(setup))
+        params = replace(sc.mnf_params(setup), alpha=alpha)
+        pot = MNF(params, ex.association(setup), walls=sc.MNF_WALLS)
     pot.prepare(scene, q0)
     run_m, _ = ex.run_once(scene, pot, q0, "normalized", OPTS)
     cfg = replace(sc.coordinator_config("MNF"), clearance_fraction=None)

@@ -69,6 +69,54 @@ def _sweep(args) -> int:
     return 0
 
 
+def _sensitivity(args) -> int:
+    from astrobot_mnf import progress
+    from astrobot_mnf.cli.outputs import check_output, check_output_dir
+    from astrobot_mnf.paper.sensitivity import check_columns, check_gammas
+    from astrobot_mnf.paper.sensitivity_report import figure, format_sensitivity
+    from astrobot_mnf.paper.tables import run_sensitivity
+
+    check_output_dir(args.out, "--out")
+    options = {
+        "max_steps": _positive_int("max-steps", args.max_steps),
+        "columns": list(check_columns(args.columns)),
+        "gammas": list(check_gammas(args.gammas)),
+    }
+    seeds = _positive_int("seeds", args.seeds)
+    workers = _positive_int("workers", args.workers)
+    if args.figure is not None:
+        check_output(args.figure, "--figure", (".png",), force=args.force,
+                     replaceable=lambda p: False)  # fmt: skip
+    progress.stage("sensitivity: loading the scenarios")
+    try:
+        data = run_sensitivity(seeds, workers, args.out, options)
+    finally:
+        progress.end_stages()
+    if args.figure is not None:
+        figure(data, args.figure)
+    sys.stdout.write((json.dumps(data) if args.json else format_sensitivity(data)) + "\n")
+    return 0
+
+
+def _tune(args) -> int:
+    from astrobot_mnf import progress
+    from astrobot_mnf.cli.outputs import check_output_dir
+    from astrobot_mnf.paper.tables import run_tuning
+    from astrobot_mnf.paper.tuning import format_tuning
+
+    check_output_dir(args.out, "--out")
+    options = {"max_steps": _positive_int("max-steps", args.max_steps)}
+    seeds = _positive_int("seeds", args.seeds)
+    workers = _positive_int("workers", args.workers)
+    progress.stage("tuning: loading the scenarios")
+    try:
+        data = run_tuning(seeds, workers, args.out, options)
+    finally:
+        progress.end_stages()
+    sys.stdout.write((json.dumps(data) if args.json else format_tuning(data)) + "\n")
+    return 0
+
+
 def _figures(args) -> int:
     from astrobot_mnf import progress
     from astrobot_mnf.cli.outputs import check_output_dir
@@ -86,7 +134,7 @@ def _figures(args) -> int:
 
 
 def register(subparsers) -> None:
-    """Add the ``paper`` subcommand (table1, table2, sweep, figures)."""
+    """Add the ``paper`` subcommand (table1, table2, sweep, tune, figures)."""
     parser = subparsers.add_parser("paper", help="reproduce the seed paper's simulations")
     sub = parser.add_subparsers(dest="paper_command", metavar="WHAT", required=True)
     for which in (1, 2):
@@ -121,6 +169,28 @@ def register(subparsers) -> None:
     p.add_argument("--figure", help="also draw completeness, contacts and kappa vs alpha (PNG)")
     p.add_argument("--force", action="store_true", help="replace an existing --figure")
     p.set_defaults(func=_sweep)
+    p = sub.add_parser("sensitivity", help="fixed step factor gamma, lambdas, beta, radii")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--seeds", type=int, default=3, help="random scenarios per column")
+    p.add_argument("--workers", type=int, default=1, help="worker processes")
+    p.add_argument("--out", default="paper-results", help="folder of per-seed JSON results")
+    p.add_argument("--max-steps", type=int, default=4000, help="Algorithm 1 step limit")
+    p.add_argument("--columns", type=int, nargs="+", default=[0, 1],
+                   help="Table 1 columns (0-3)")  # fmt: skip
+    p.add_argument(
+        "--gammas", type=float, nargs="+", default=[1e-3, 1e-2, 0.1, 1, 10, 100, 1e6],
+        help="step factors of the gamma sweep (each > 0; 1e6 = the normalized convention)",
+    )  # fmt: skip
+    p.add_argument("--figure", help="also draw the gamma sweep and the variations (PNG)")
+    p.add_argument("--force", action="store_true", help="replace an existing --figure")
+    p.set_defaults(func=_sensitivity)
+    p = sub.add_parser("tune", help="both methods' 9 candidate settings on tuning seeds 900+")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--seeds", type=int, default=3, help="tuning scenarios per column")
+    p.add_argument("--workers", type=int, default=1, help="worker processes")
+    p.add_argument("--out", default="paper-results", help="folder of per-seed JSON results")
+    p.add_argument("--max-steps", type=int, default=4000, help="Algorithm 1 step limit")
+    p.set_defaults(func=_tune)
     p = sub.add_parser("figures", help="trajectory and potential figures (6 agents)")
     p.add_argument("-o", "--output", required=True, help="output directory")
     p.set_defaults(func=_figures)

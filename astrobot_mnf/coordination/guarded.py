@@ -169,9 +169,10 @@ def potential_gradient(potential, scene: AstrobotScene):
     """``gradient(q, measurement)`` of the potential: compiled for the MNF, else numpy.
 
     Both give the same values bit for bit (``potentials.compiled``); the compiled one
-    skips the full pair arrays in which unmeasured pairs read as far.
+    skips the full pair arrays in which unmeasured pairs read as far. An MNF with
+    wall terms (``MNF(walls=True)``, the point scenes' option) has no compiled form.
     """
-    if isinstance(potential, MNF) and kernels.compiled():
+    if isinstance(potential, MNF) and not potential.walls and kernels.compiled():
         from astrobot_mnf.potentials.compiled import CompiledMNFGradient
 
         return CompiledMNFGradient(potential, scene.scale)

@@ -23,6 +23,8 @@ The critical-point search runs on one shared fine grid of the scene
 (:func:`~astrobot_mnf.potentials.confinement.contact_cap`) can cap each agent's
 search range when a stopping ``clearance`` is given; the paper tables give none
 (``scenarios.CONTACT_CLEARANCE = None``): their steps are clearance-limited instead.
+The tables' MNF treats the area's walls as obstacles (``walls=True``,
+``scenarios.MNF_WALLS``), as their DNF does.
 """
 
 from __future__ import annotations
@@ -63,6 +65,8 @@ class ConfinedMNF(MNF):
         searches up to ``alpha_max`` (for runs whose steps are clearance-limited).
     alpha_max : float
         Hard cap of the search.
+    walls : bool
+        The box walls are obstacles of psi and of the search (``MNF(walls=True)``).
     solution : ConfinedMNF, optional
         A solved ``"zero"``-mode MNF of the same scene, start and (lambda1, lambda2,
         d_floor): its alpha table is reused (with S_i = 0, alpha-dagger depends on
@@ -87,12 +91,13 @@ class ConfinedMNF(MNF):
         clearance: float | None = 0.15,
         alpha_max: float = 1024.0,
         solution: ConfinedMNF | None = None,
+        walls: bool = False,
     ):
         if peer_mode not in PEER_MODES:
             raise InputError(f"peer_mode: expected one of {PEER_MODES}, got {peer_mode!r}")
         if params.alpha is not None:
             raise InputError("alpha: ConfinedMNF solves alpha; pass MNFParams(alpha=None)")
-        super().__init__(params, association)
+        super().__init__(params, association, walls=walls)
         self.peer_mode = peer_mode
         self.spacing = float(spacing)
         self.clearance = None if clearance is None else float(clearance)
@@ -102,6 +107,7 @@ class ConfinedMNF(MNF):
                 getattr(solution.params, k) == getattr(params, k)
                 for k in ("lambda1", "lambda2", "d_floor")
             )
+            same = same and solution.walls == self.walls
             if not (same and peer_mode == solution.peer_mode == "zero"):
                 raise InputError("solution: only a 'zero'-mode solve with equal lambda1/2 reuses")
         self.solution = solution
@@ -130,7 +136,7 @@ class ConfinedMNF(MNF):
         peer0 = self.association.peer_sum(np.einsum("ij,ij->i", e0, e0))
         fractions = {"zero": (0.0,), "start": (1.0,), "resolved": LEVELS}[self.peer_mode]
         self.levels = peer0[:, None] * np.asarray(fractions)[None, :]
-        grid = SceneGrid(scene, self.spacing, self.params.d_floor)
+        grid = SceneGrid(scene, self.spacing, self.params.d_floor, walls=self.walls)
         coarse = grid.subsampled(2)
         self.solves = [
             self._solve_agent(scene, q0, (grid, coarse), i, peer0[i]) for i in range(len(q0))
@@ -157,7 +163,7 @@ class ConfinedMNF(MNF):
                 if self.clearance is None
                 else contact_cap(self.params, err, s_max, self.clearance, self.alpha_cap)
             )
-            field = agent_field(scene, i, q0, float(level), self.params)
+            field = agent_field(scene, i, q0, float(level), self.params, walls=self.walls)
             finder = GridCriticalPointFinder(field, grid)
             coarse = GridCriticalPointFinder(field, coarse_grid)
             row.append(

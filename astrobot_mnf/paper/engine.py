@@ -1,7 +1,8 @@
 """A small parallel, resumable runner for the paper tables: one JSON file per seed.
 
 ``run_seeds(table, seeds, workers, out)`` writes ``out/table{T}/seed_{S:04d}.json``
-(``out/sweep/...`` for the alpha sweep, :mod:`astrobot_mnf.paper.sweep`)
+(``out/sweep/...``, ``out/tuning/...``, ``out/sensitivity/...`` for the named runs
+of :data:`RUNS`)
 for every seed not already there (written atomically: a killed run leaves no
 half file, and a rerun picks up where it stopped). The seeds run on the batch
 engine's process pool (:mod:`astrobot_mnf.batch.pool`), each worker limited to one
@@ -21,8 +22,14 @@ from astrobot_mnf.atomic import write_text_atomic
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.threads import limit_threads
 
-#: The runs this engine knows: Table 1, Table 2 and the alpha sweep.
-TABLES = (1, 2, "sweep")
+#: The runs this engine knows: Table 1, Table 2, and the named runs below.
+TABLES = (1, 2, "sweep", "tuning", "sensitivity")
+#: The worker function of each named run (module, function), imported on first use.
+RUNS = {
+    "sweep": ("astrobot_mnf.paper.sweep", "sweep_seed"),
+    "tuning": ("astrobot_mnf.paper.tuning", "tuning_seed"),
+    "sensitivity": ("astrobot_mnf.paper.sensitivity", "sensitivity_seed"),
+}
 
 
 def seed_path(out: str | Path, table: int | str, seed: int) -> Path:
@@ -32,8 +39,11 @@ def seed_path(out: str | Path, table: int | str, seed: int) -> Path:
 
 
 def _task(table: int | str, seed: int, options: dict, path: str) -> int:
-    if table == "sweep":
-        from astrobot_mnf.paper.sweep import sweep_seed as run
+    if table in RUNS:
+        import importlib
+
+        module, name = RUNS[table]
+        run = getattr(importlib.import_module(module), name)
     else:
         from astrobot_mnf.paper.experiment import run_seed
 

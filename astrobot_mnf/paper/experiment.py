@@ -33,7 +33,8 @@ def confined_mnf(setup: sc.Setup, peer_mode: str = "zero", solution=None) -> Con
     """The tables' MNF for one column: alpha solved per agent on the fine grid, S_i = 0.
 
     Searched up to alpha = 1024 with no contact cap (``sc.CONTACT_CLEARANCE`` is None):
-    the tables' clearance-limited steps keep the runs contact-free instead.
+    the tables' clearance-limited steps keep the runs contact-free instead. The walls
+    are obstacles (``sc.MNF_WALLS``), as for the DNF.
     """
     return ConfinedMNF(
         sc.mnf_params(setup),
@@ -42,6 +43,7 @@ def confined_mnf(setup: sc.Setup, peer_mode: str = "zero", solution=None) -> Con
         spacing=sc.CP_SPACING,
         clearance=sc.CONTACT_CLEARANCE,
         solution=solution,
+        walls=sc.MNF_WALLS,
     )
 
 

@@ -90,14 +90,23 @@ def sample_points(
     return np.array(out).reshape(-1, 2)
 
 
-def make_scenario(setup: Setup, seed: int) -> tuple[PointScene, np.ndarray]:
-    """Scene and start configuration for one seeded random scenario."""
+def make_scenario(
+    setup: Setup,
+    seed: int,
+    agent_radius: float = AGENT_RADIUS,
+    obstacle_radius: float = OBSTACLE_RADIUS,
+) -> tuple[PointScene, np.ndarray]:
+    """Scene and start configuration for one seeded random scenario.
+
+    Other radii (the sensitivity study) keep the same centres: the draw does not
+    depend on them.
+    """
     rng = seeds.generator(seed)
     obstacles = sample_points(rng, setup.obstacles, setup.area, np.zeros((0, 2)))
     targets = sample_points(rng, setup.agents, setup.area, obstacles)
     starts = sample_points(rng, setup.agents, setup.area, obstacles, min_sep=MIN_SEPARATION)
     # Starts only need to avoid obstacles and each other; re-sample those on a target.
-    scene = PointScene(targets, obstacles, setup.area, AGENT_RADIUS, OBSTACLE_RADIUS)
+    scene = PointScene(targets, obstacles, setup.area, agent_radius, obstacle_radius)
     return scene, starts
 
 
@@ -114,6 +123,14 @@ def dnf_params() -> DNFParams:
 #: The DNF baseline of the tables (De Gennaro-Jadbabaie form), tuned by
 #: ``python -m astrobot_mnf.paper.tuning``; see docs/paper-reproduction.md.
 DNF_BASELINE = DecentralizedNFParams(k=32.0, sensing_radius=0.5, f_height=0.1, f_width=0.1)
+
+#: Both methods treat the four walls of the area as obstacles, as the paper does
+#: ("the boundary of their configuration space [is] considered as obstacles. We
+#: similarly take the same assumption into account for MNFs"): the DNF through its
+#: wall bumps (``DecentralizedNFParams.walls``), the MNF through one 1/d^2 term per
+#: wall in psi and in the alpha-dagger search (``MNF(walls=True)``). Before issue 27
+#: only the DNF had them.
+MNF_WALLS = True
 
 #: Time conventions: "normalized" is Algorithm 1 with every step clipped to the same
 #: length (constant speed); "gradient" is the pure gradient flow dq/dt = -grad phi with

@@ -63,7 +63,8 @@ def potential(setup: sc.Setup, column: int, setting):
     if setting == "solved":
         return ex.confined_mnf(setup)
     alpha = sc.TABLE1_PAPER[column][1] if setting == "paper" else float(setting)
-    return MNF(replace(sc.mnf_params(setup), alpha=alpha), ex.association(setup))
+    params = replace(sc.mnf_params(setup), alpha=alpha)
+    return MNF(params, ex.association(setup), walls=sc.MNF_WALLS)
 
 
 def plain_steps(scene, pot, q0, max_steps: int) -> dict:

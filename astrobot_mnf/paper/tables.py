@@ -164,6 +164,36 @@ def run_sweep(seeds: int = 2, workers: int = 1, out="paper-results", options=Non
     return sweep.aggregate(load(sweep.SWEEP, range(seeds), out, opts))
 
 
+def run_tuning(seeds: int = 3, workers: int = 1, out="paper-results", options=None) -> dict:
+    """Run (or resume) tuning seeds ``0 .. seeds-1`` (scene seeds 900+) and rank both methods.
+
+    See :mod:`astrobot_mnf.paper.tuning`; ``options`` may set ``max_steps``.
+    """
+    from astrobot_mnf.paper import tuning
+
+    opts = {"max_steps": DEFAULT_OPTIONS["max_steps"]}
+    opts.update(options or {}, **method_settings())
+    run_seeds(tuning.TUNING, range(seeds), workers, out, opts)
+    return tuning.aggregate(load(tuning.TUNING, range(seeds), out, opts))
+
+
+def run_sensitivity(seeds: int = 3, workers: int = 1, out="paper-results", options=None) -> dict:
+    """Run (or resume) seeds ``0 .. seeds-1`` of the sensitivity study and aggregate them.
+
+    See :mod:`astrobot_mnf.paper.sensitivity`; ``options`` may set ``max_steps``,
+    ``columns`` (Table 1 column indices) and ``gammas`` (step factors, each > 0).
+    """
+    from astrobot_mnf.paper import sensitivity as sens
+
+    opts = {"max_steps": DEFAULT_OPTIONS["max_steps"], "columns": list(sens.COLUMNS),
+            "gammas": list(sens.GAMMAS)}  # fmt: skip
+    opts.update(options or {}, **method_settings())
+    opts["columns"] = list(sens.check_columns(opts["columns"]))
+    opts["gammas"] = list(sens.check_gammas(opts["gammas"]))
+    run_seeds(sens.SENSITIVITY, range(seeds), workers, out, opts)
+    return sens.aggregate(load(sens.SENSITIVITY, range(seeds), out, opts))
+
+
 def method_settings() -> dict:
     """The scenario settings a seed's result depends on besides its options.
 
@@ -176,6 +206,7 @@ def method_settings() -> dict:
         "contact_eps": CONTACT_EPS,
         "contact_clearance": sc.CONTACT_CLEARANCE,
         "cp_spacing": sc.CP_SPACING,
+        "mnf_walls": sc.MNF_WALLS,
     }
 
 

@@ -47,6 +47,34 @@ def repulsion_sums(
     return per_agent_sums(n, pairs, obstacle_pairs, dist, vp, vo, sp, so)
 
 
+def wall_clearances(q: np.ndarray, lower, upper, inset: float) -> tuple[np.ndarray, np.ndarray]:
+    """Clearance of each point to the low and the high wall of its box, per dimension.
+
+    ``q`` (..., 2) against ``lower`` / ``upper`` (broadcast); ``inset`` is the agent's
+    radius (a disc touches a wall when its centre is ``inset`` away). Returns
+    ``(low, high)``, each of ``q``'s shape; their gradients w.r.t. q are +1 and -1.
+    The one wall geometry of the DNF's sensing bumps and of the MNF's wall term.
+    """
+    q = np.asarray(q, dtype=float)
+    return q - lower - inset, upper - q - inset
+
+
+def wall_repulsion(
+    q: np.ndarray, lower, upper, inset: float, d_floor: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sum of 1/d^2 over the four walls of the box and its gradient w.r.t. q.
+
+    The paper's boundary as an obstacle of the confined function (its "uniform
+    boundary maximality", as for DNFs): each wall adds one 1/d^2 term to the
+    repulsion sum, d floored at ``d_floor`` as for objects. Shapes: ``q`` (..., 2);
+    returns the sum (...,) and the gradient (..., 2).
+    """
+    low, high = wall_clearances(q, lower, upper, inset)
+    vl, sl = inverse_square(np.maximum(low, d_floor))
+    vh, sh = inverse_square(np.maximum(high, d_floor))
+    return np.sum(vl + vh, axis=-1), sl - sh
+
+
 def inverse_square(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(1/d^2, -2/d^3)``: the repulsion term of one clearance and its slope.
 

@@ -29,7 +29,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from astrobot_mnf import numerics as nm
-from astrobot_mnf.potentials.confined import inverse_square, psi_gradient, psi_value
+from astrobot_mnf.potentials.confined import (
+    inverse_square,
+    psi_gradient,
+    psi_value,
+    wall_clearances,
+    wall_repulsion,
+)
 from astrobot_mnf.potentials.params import MNFParams
 from astrobot_mnf.scenes.base import Scene
 
@@ -52,6 +58,8 @@ class AgentField:
     params : MNFParams
     lo, hi : ndarray, shape (2,)
         Search window (clipped to the agent's bounds).
+    walls : bool
+        Whether the walls of the agent's box are obstacles of psi (as ``MNF(walls=True)``).
     """
 
     scene: Scene
@@ -61,6 +69,7 @@ class AgentField:
     params: MNFParams
     lo: np.ndarray
     hi: np.ndarray
+    walls: bool = False
 
     def ingredients(self, qi: np.ndarray):
         """Error, repulsion sum and its gradient, and a free-space mask at (K, 2) points."""
@@ -70,6 +79,14 @@ class AgentField:
         rsum = np.sum(value, axis=1)
         rgrad = np.einsum("kn,knc->kc", slope, g)
         free = np.all(d > 0, axis=1)
+        if self.walls:
+            s = self.scene
+            lower, upper = s.lower[self.agent], s.upper[self.agent]
+            inset = float(getattr(s, "agent_radius", 0.0))
+            wsum, wgrad = wall_repulsion(qi, lower, upper, inset, self.params.d_floor)
+            rsum, rgrad = rsum + wsum, rgrad + wgrad
+            low, high = wall_clearances(qi, lower, upper, inset)
+            free &= np.all(low > 0, axis=1) & np.all(high > 0, axis=1)
         return qi - self.scene.targets[self.agent], rsum, rgrad, free
 
     def value_and_grad(self, x: np.ndarray, alpha: float) -> tuple[float, np.ndarray]:
@@ -82,19 +99,27 @@ class AgentField:
 
 
 def agent_field(
-    scene: Scene, i: int, q0: np.ndarray, peer: float, params: MNFParams, margin: float = 2.0
+    scene: Scene,
+    i: int,
+    q0: np.ndarray,
+    peer: float,
+    params: MNFParams,
+    margin: float = 2.0,
+    walls: bool = False,
 ) -> AgentField:
     """The field of agent ``i`` with a window covering its start and its target.
 
-    The window is a square centred on the target with half-width
-    ``max(|e_i(0)|, 3 r_i) + margin``, clipped to the agent's bounds.
+    ``walls``: the box walls are obstacles of psi (:class:`AgentField`). The window
+    is a square centred on the target with half-width ``max(|e_i(0)|, 3 r_i) +
+    margin``, clipped to the agent's bounds.
     """
     t = scene.targets[i]
     r = float(scene.confinement_radius()[i])
     h = max(float(nm.norm(q0[i] - t)), 3.0 * min(r, 1e6)) + margin
     lo = np.maximum(t - h, scene.lower[i])
     hi = np.minimum(t + h, scene.upper[i])
-    return AgentField(scene, i, np.asarray(scene.targets, float), float(peer), params, lo, hi)
+    env = np.asarray(scene.targets, float)
+    return AgentField(scene, i, env, float(peer), params, lo, hi, bool(walls))
 
 
 class CriticalPointFinder:

@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf import numerics as nm
+from astrobot_mnf.potentials.confined import wall_clearances
 from astrobot_mnf.potentials.params import DecentralizedNFParams, DNFParams
 from astrobot_mnf.potentials.sums import per_agent_sums
 from astrobot_mnf.scenes.base import Scene, SceneDistances
@@ -148,8 +149,8 @@ class DecentralizedNF:
         )  # fmt: skip
         if p.walls:
             # Clearance to the low and high wall in each dimension, (N, 2) each.
-            low = np.maximum(q - self.lower - self.inset, p.d_floor)
-            high = np.maximum(self.upper - q - self.inset, p.d_floor)
+            low, high = wall_clearances(q, self.lower, self.upper, self.inset)
+            low, high = np.maximum(low, p.d_floor), np.maximum(high, p.d_floor)
             sl, dsl = sigma(low, p.sensing_radius)
             sh, dsh = sigma(high, p.sensing_radius)
             logg = logg + np.sum(nm.log(sl) + nm.log(sh), axis=1)

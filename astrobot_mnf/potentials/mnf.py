@@ -6,7 +6,12 @@ import numpy as np
 
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.potentials.associations import Association
-from astrobot_mnf.potentials.confined import psi_gradient, psi_value, repulsion_sums
+from astrobot_mnf.potentials.confined import (
+    psi_gradient,
+    psi_value,
+    repulsion_sums,
+    wall_repulsion,
+)
 from astrobot_mnf.potentials.confinement import (
     AlphaDagger,
     CriticalPointFinder,
@@ -29,6 +34,11 @@ class MNF:
         Coalitions; default total association.
     grid : int
         Grid resolution of the critical-point search (per dimension).
+    walls : bool
+        Whether the walls of the configuration box are obstacles of psi (one 1/d^2
+        term per wall, :func:`~astrobot_mnf.potentials.confined.wall_repulsion`), as
+        the paper assumes for MNFs and DNFs alike; the alpha-dagger search sees them
+        too. Off by default (the astrobot scenes' boxes are joint limits, not walls).
 
     Attributes
     ----------
@@ -42,8 +52,15 @@ class MNF:
 
     name = "MNF"
 
-    def __init__(self, params: MNFParams, association: Association | None = None, grid: int = 41):
+    def __init__(
+        self,
+        params: MNFParams,
+        association: Association | None = None,
+        grid: int = 41,
+        walls: bool = False,
+    ):
         self.params = params
+        self.walls = bool(walls)
         self.association = association
         self.grid = grid
         self.alpha = None
@@ -72,6 +89,9 @@ class MNF:
                 f"targets: agent {bad}'s target touches an object (confinement radius {r[bad]:.3g})"
             )
         self.radius = r
+        self.lower = np.asarray(scene.lower, dtype=float)
+        self.upper = np.asarray(scene.upper, dtype=float)
+        self.inset = float(getattr(scene, "agent_radius", 0.0))
         if self.params.alpha is not None:
             self.alpha = np.full(n, float(self.params.alpha))
             self.solves = []
@@ -82,7 +102,8 @@ class MNF:
         self.solves = []
         for i in range(n):  # once per run, not in the per-step path
             finder = CriticalPointFinder(
-                agent_field(scene, i, q0, peer[i], self.params), grid=self.grid
+                agent_field(scene, i, q0, peer[i], self.params, walls=self.walls),
+                grid=self.grid,
             )
             self.solves.append(solve_alpha_dagger(finder, float(r[i])))
         self.alpha = np.array([s.alpha for s in self.solves])
@@ -93,6 +114,9 @@ class MNF:
         rsum, rgrad = repulsion_sums(
             len(e), self.scene.pairs, self.scene.obstacle_pairs, dist, self.params.d_floor
         )
+        if self.walls:
+            wsum, wgrad = wall_repulsion(q, self.lower, self.upper, self.inset, self.params.d_floor)
+            rsum, rgrad = rsum + wsum, rgrad + wgrad
         peer = self.association.peer_sum(en2)
         inside = np.sqrt(en2) < self.radius
         return e, rsum, rgrad, peer, inside

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from astrobot_mnf import numerics as nm
-from astrobot_mnf.potentials.confined import inverse_square
+from astrobot_mnf.potentials.confined import inverse_square, wall_clearances, wall_repulsion
 from astrobot_mnf.potentials.confinement import AgentField, CriticalPointFinder
 
 
@@ -31,9 +31,15 @@ class SceneGrid:
         Grid spacing (> 0); it should be a fraction of the narrowest gap.
     d_floor : float
         Clearance floor of the 1/d^2 terms (as in ``MNFParams.d_floor``).
+    walls : bool
+        Whether the four walls of the area are obstacles too (``MNF(walls=True)``):
+        their 1/d^2 terms join every agent's sum, and a point within an agent radius
+        of a wall is in contact.
     """
 
-    def __init__(self, scene, spacing: float, d_floor: float, chunk: int = 20000):
+    def __init__(
+        self, scene, spacing: float, d_floor: float, chunk: int = 20000, walls: bool = False
+    ):
         width, height = scene.area
         self.xs = np.linspace(0.0, width, int(np.ceil(width / spacing)) + 1)
         self.ys = np.linspace(0.0, height, int(np.ceil(height / spacing)) + 1)
@@ -56,6 +62,12 @@ class SceneGrid:
             d = np.sqrt((px - cx) ** 2 + (py - cy) ** 2) - self.radii
             rsum[s : s + chunk] = np.sum(inverse_square(np.maximum(d, self.d_floor))[0], axis=1)
             contact[s : s + chunk] = np.count_nonzero(d <= 0, axis=1)
+        if walls:
+            lower, upper = np.zeros(2), np.array([width, height])
+            wsum, _ = wall_repulsion(pts, lower, upper, scene.agent_radius, self.d_floor)
+            rsum += wsum
+            low, high = wall_clearances(pts, lower, upper, scene.agent_radius)
+            contact += np.count_nonzero(low <= 0, axis=1) + np.count_nonzero(high <= 0, axis=1)
         self.shape = (len(self.xs), len(self.ys))
         self.rsum = rsum.reshape(self.shape)
         self.contact = contact.reshape(self.shape)
