@@ -24,7 +24,7 @@ def _direct(setup, column, alpha, seed):
     scene, q0 = sc.make_scenario(setup, 1000 * (column + 1) + seed)
     run_d, _ = ex.run_once(scene, DecentralizedNF(sc.DNF_BASELINE), q0, "normalized", OPTS)
     if alpha is None:
-        pot = ex.confined_mnf(setup)
+        pot = ex.confined_mnf(setup, alpha="solved")
     else:
         params = replace(sc.mnf_params(setup), alpha=alpha)
         pot = MNF(params, ex.association(setup), walls=sc.MNF_WALLS)

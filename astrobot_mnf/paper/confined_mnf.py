@@ -37,6 +37,7 @@ from astrobot_mnf import numerics as nm
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.potentials import MNF
 from astrobot_mnf.potentials.confinement import (
+    ALPHA_MIN,
     agent_field,
     contact_cap,
     solve_alpha_dagger,
@@ -65,6 +66,10 @@ class ConfinedMNF(MNF):
         searches up to ``alpha_max`` (for runs whose steps are clearance-limited).
     alpha_max : float
         Hard cap of the search.
+    alpha_min : float
+        Lower end of the search. ``alpha_min == alpha_max`` gives every agent that
+        alpha, with its confinement still checked (``report()["verified"]``): the
+        tables' tuned fixed alpha.
     walls : bool
         The box walls are obstacles of psi and of the search (``MNF(walls=True)``).
     solution : ConfinedMNF, optional
@@ -92,6 +97,7 @@ class ConfinedMNF(MNF):
         alpha_max: float = 1024.0,
         solution: ConfinedMNF | None = None,
         walls: bool = False,
+        alpha_min: float = ALPHA_MIN,
     ):
         if peer_mode not in PEER_MODES:
             raise InputError(f"peer_mode: expected one of {PEER_MODES}, got {peer_mode!r}")
@@ -102,12 +108,19 @@ class ConfinedMNF(MNF):
         self.spacing = float(spacing)
         self.clearance = None if clearance is None else float(clearance)
         self.alpha_cap = float(alpha_max)
+        self.alpha_floor = float(alpha_min)
+        if not 1.0 < self.alpha_floor <= self.alpha_cap:
+            raise InputError(f"alpha_min: expected 1 < alpha_min <= alpha_max, got {alpha_min!r}")
         if solution is not None:
             same = all(
                 getattr(solution.params, k) == getattr(params, k)
                 for k in ("lambda1", "lambda2", "d_floor")
             )
             same = same and solution.walls == self.walls
+            same = same and (solution.alpha_floor, solution.alpha_cap) == (
+                self.alpha_floor,
+                self.alpha_cap,
+            )
             if not (same and peer_mode == solution.peer_mode == "zero"):
                 raise InputError("solution: only a 'zero'-mode solve with equal lambda1/2 reuses")
         self.solution = solution
@@ -167,7 +180,13 @@ class ConfinedMNF(MNF):
             finder = GridCriticalPointFinder(field, grid)
             coarse = GridCriticalPointFinder(field, coarse_grid)
             row.append(
-                solve_alpha_dagger(finder, float(self.radius[i]), alpha_max=cap, coarse=coarse)
+                solve_alpha_dagger(
+                    finder,
+                    float(self.radius[i]),
+                    alpha_min=min(self.alpha_floor, cap),
+                    alpha_max=cap,
+                    coarse=coarse,
+                )
             )
         return row
 

@@ -24,26 +24,36 @@ from astrobot_mnf.paper.metrics import (
     kappa_paper,
 )
 from astrobot_mnf.potentials import Association
+from astrobot_mnf.potentials.confinement import ALPHA_MIN
 from astrobot_mnf.potentials.dnf import DecentralizedNF
 
 TABLE2_SWARM_SEED = 5000
 
 
-def confined_mnf(setup: sc.Setup, peer_mode: str = "zero", solution=None) -> ConfinedMNF:
-    """The tables' MNF for one column: alpha solved per agent on the fine grid, S_i = 0.
+def confined_mnf(
+    setup: sc.Setup, peer_mode: str = "zero", solution=None, params=None, alpha=None
+) -> ConfinedMNF:
+    """The tables' MNF for one column: ``alpha`` (default ``sc.MNF_ALPHA``) for every agent.
 
-    Searched up to alpha = 1024 with no contact cap (``sc.CONTACT_CLEARANCE`` is None):
-    the tables' clearance-limited steps keep the runs contact-free instead. The walls
-    are obstacles (``sc.MNF_WALLS``), as for the DNF.
+    ``alpha`` is a number (the tuned fixed alpha, :mod:`astrobot_mnf.paper.tuning`;
+    each agent's confinement at it is still checked) or ``"solved"``: alpha solved
+    per agent on the fine grid with S_i = 0, up to ``sc.ALPHA_SEARCH_MAX`` (1024) with
+    no contact cap (``sc.CONTACT_CLEARANCE`` is None): the tables' clearance-limited
+    steps keep the runs contact-free instead. The walls are obstacles
+    (``sc.MNF_WALLS``), as for the DNF. ``params`` replaces the column's factors.
     """
+    alpha = sc.MNF_ALPHA if alpha is None else alpha
+    lo, hi = (ALPHA_MIN, sc.ALPHA_SEARCH_MAX) if alpha == "solved" else (alpha, alpha)
     return ConfinedMNF(
-        sc.mnf_params(setup),
+        params or sc.mnf_params(setup),
         association(setup),
         peer_mode=peer_mode,
         spacing=sc.CP_SPACING,
         clearance=sc.CONTACT_CLEARANCE,
         solution=solution,
         walls=sc.MNF_WALLS,
+        alpha_min=lo,
+        alpha_max=hi,
     )
 
 
@@ -160,7 +170,7 @@ def table1_seed(seed: int, options: dict) -> dict:
         entry["runs"] = compare(scene, mnf, dnf, q0, options)
         if seed < options.get("ablation_seeds", 0):
             t0 = time.perf_counter()
-            res = confined_mnf(setup, "resolved")
+            res = confined_mnf(setup, "resolved", alpha="solved")
             res.prepare(scene, q0)
             entry["resolved"] = {
                 "alpha": res.report(),

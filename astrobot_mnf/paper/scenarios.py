@@ -120,9 +120,10 @@ def dnf_params() -> DNFParams:
     return DNFParams(k=2.0, sensing_radius=1.5)
 
 
-#: The DNF baseline of the tables (De Gennaro-Jadbabaie form), tuned by
-#: ``python -m astrobot_mnf.paper.tuning``; see docs/paper-reproduction.md.
-DNF_BASELINE = DecentralizedNFParams(k=32.0, sensing_radius=0.5, f_height=0.1, f_width=0.1)
+#: The DNF baseline of the tables (De Gennaro-Jadbabaie form), chosen by ``paper tune``
+#: (the same 9-candidate budget as the MNF's alpha, seeds 900-902; was k 32, sensing
+#: radius 0.5 from an earlier DNF-only search); see docs/paper-reproduction.md.
+DNF_BASELINE = DecentralizedNFParams(k=32.0, sensing_radius=0.25, f_height=0.1, f_width=0.1)
 
 #: Both methods treat the four walls of the area as obstacles, as the paper does
 #: ("the boundary of their configuration space [is] considered as obstacles. We
@@ -131,6 +132,13 @@ DNF_BASELINE = DecentralizedNFParams(k=32.0, sensing_radius=0.5, f_height=0.1, f
 #: wall in psi and in the alpha-dagger search (``MNF(walls=True)``). Before issue 27
 #: only the DNF had them.
 MNF_WALLS = True
+
+#: The tables' MNF confinement factor, chosen by ``paper tune`` (both methods' 9
+#: candidates on tuning seeds 900-902, docs/paper-reproduction.md "Fair baselines"):
+#: a number gives every agent that alpha; "solved" the per-agent solve (S_i = 0, up to
+#: :data:`ALPHA_SEARCH_MAX`), the tables' MNF before issue 27.
+MNF_ALPHA: float | str = 1024.0
+ALPHA_SEARCH_MAX = 1024.0
 
 #: Time conventions: "normalized" is Algorithm 1 with every step clipped to the same
 #: length (constant speed); "gradient" is the pure gradient flow dq/dt = -grad phi with

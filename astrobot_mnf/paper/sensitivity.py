@@ -106,13 +106,12 @@ def _pair(scene, mnf, dnf_run, q0, cfg, budget) -> dict:
 
 
 def _mnf(setup: sc.Setup, what: str | None, value) -> ConfinedMNF:
+    """The tables' MNF, with one factor of the column scaled when ``what`` names one."""
     if what in ("lambda1", "lambda2", "lambda3", "beta"):
         params = sc.mnf_params(setup)
-        params = replace(params, **{what: getattr(params, what) * value})
-        return ConfinedMNF(
-            params, ex.association(setup), spacing=sc.CP_SPACING,
-            clearance=sc.CONTACT_CLEARANCE, walls=sc.MNF_WALLS,
-        )  # fmt: skip
+        return ex.confined_mnf(
+            setup, params=replace(params, **{what: getattr(params, what) * value})
+        )
     return ex.confined_mnf(setup)
 
 

@@ -10,7 +10,8 @@ One seed of the sweep runs every Table 1 column on the same scenario as Table 1
 a number
     that fixed alpha for every agent (``MNFParams(alpha=...)``);
 ``"solved"``
-    the tables' per-agent solve (:func:`astrobot_mnf.paper.experiment.confined_mnf`).
+    the per-agent solve (:func:`astrobot_mnf.paper.experiment.confined_mnf` with
+    ``alpha="solved"``; the tables' MNF before issue 27).
 
 Each setting runs twice: with the tables' clearance-limited steps (completeness,
 kappa against the column's DNF run, contacts) and with plain clipped steps
@@ -61,7 +62,7 @@ def check_alphas(alphas) -> tuple[float, ...]:
 def potential(setup: sc.Setup, column: int, setting):
     """The MNF of one column for one alpha setting (unprepared)."""
     if setting == "solved":
-        return ex.confined_mnf(setup)
+        return ex.confined_mnf(setup, alpha="solved")
     alpha = sc.TABLE1_PAPER[column][1] if setting == "paper" else float(setting)
     params = replace(sc.mnf_params(setup), alpha=alpha)
     return MNF(params, ex.association(setup), walls=sc.MNF_WALLS)

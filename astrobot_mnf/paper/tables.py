@@ -207,6 +207,8 @@ def method_settings() -> dict:
         "contact_clearance": sc.CONTACT_CLEARANCE,
         "cp_spacing": sc.CP_SPACING,
         "mnf_walls": sc.MNF_WALLS,
+        "mnf_alpha": sc.MNF_ALPHA,
+        "dnf": [sc.DNF_BASELINE.k, sc.DNF_BASELINE.sensing_radius],
     }
 
 
