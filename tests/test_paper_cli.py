@@ -2,9 +2,11 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from astrobot_mnf.cli.main import main
+from astrobot_mnf.paper import experiment as ex
 from astrobot_mnf.paper import scenarios as sc
 
 TINY = (sc.Setup(6, 3, (12.0, 8.0), 12.0, 0.001), sc.Setup(8, 4, (12.0, 8.0), 13.0, 0.0005))
@@ -49,5 +51,19 @@ def test_unknown_table_exits_2():
 
 
 def test_figures(tmp_path, capsys):
-    assert main(["paper", "figures", "-o", str(tmp_path)]) == 0
-    assert len(list(tmp_path.glob("*.png"))) == 4
+    assert main(["paper", "figures", "-o", str(tmp_path), "--skip-dense"]) == 0
+    names = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert names == ["potentials_partial.png", "potentials_total.png",
+                     "trajectories_partial.png", "trajectories_total.png"]  # fmt: skip
+
+
+def test_figures_run_the_tables_methods(monkeypatch, tmp_path):
+    from astrobot_mnf.paper import figures
+
+    runs = figures._runs(*figures.six_agent_scene(), figures.SIX)
+    assert set(runs) == {"MNF", "DNF"}
+    assert all(r.collisions == 0 for r in runs.values())
+    # the MNF is the tables' (walls, tuned alpha): its alpha is MNF_ALPHA for every agent
+    mnf = ex.confined_mnf(figures.SIX)
+    mnf.prepare(*figures.six_agent_scene())
+    assert mnf.walls and np.all(mnf.alpha == sc.MNF_ALPHA)

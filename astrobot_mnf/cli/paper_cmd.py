@@ -125,7 +125,7 @@ def _figures(args) -> int:
     check_output_dir(args.output, "-o")
     progress.stage("drawing the paper's figures into %s", args.output)
     try:
-        paths = make_figures(args.output)
+        paths = make_figures(args.output, dense=not args.skip_dense)
     finally:
         progress.end_stages()
     for p in paths:
@@ -191,6 +191,9 @@ def register(subparsers) -> None:
     p.add_argument("--out", default="paper-results", help="folder of per-seed JSON results")
     p.add_argument("--max-steps", type=int, default=4000, help="Algorithm 1 step limit")
     p.set_defaults(func=_tune)
-    p = sub.add_parser("figures", help="trajectory and potential figures (6 agents)")
+    p = sub.add_parser("figures", help="both methods' trajectories and potentials, a dense scene")
     p.add_argument("-o", "--output", required=True, help="output directory")
+    p.add_argument(
+        "--skip-dense", action="store_true", help="only the 6-agent figures (skip the dense scene)"
+    )
     p.set_defaults(func=_figures)

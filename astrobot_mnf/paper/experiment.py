@@ -31,7 +31,12 @@ TABLE2_SWARM_SEED = 5000
 
 
 def confined_mnf(
-    setup: sc.Setup, peer_mode: str = "zero", solution=None, params=None, alpha=None
+    setup: sc.Setup,
+    peer_mode: str = "zero",
+    solution=None,
+    params=None,
+    alpha=None,
+    coalitions=None,
 ) -> ConfinedMNF:
     """The tables' MNF for one column: ``alpha`` (default ``sc.MNF_ALPHA``) for every agent.
 
@@ -40,13 +45,14 @@ def confined_mnf(
     per agent on the fine grid with S_i = 0, up to ``sc.ALPHA_SEARCH_MAX`` (1024) with
     no contact cap (``sc.CONTACT_CLEARANCE`` is None): the tables' clearance-limited
     steps keep the runs contact-free instead. The walls are obstacles
-    (``sc.MNF_WALLS``), as for the DNF. ``params`` replaces the column's factors.
+    (``sc.MNF_WALLS``), as for the DNF. ``params`` replaces the column's factors,
+    ``coalitions`` its association (default :func:`association`).
     """
     alpha = sc.MNF_ALPHA if alpha is None else alpha
     lo, hi = (ALPHA_MIN, sc.ALPHA_SEARCH_MAX) if alpha == "solved" else (alpha, alpha)
     return ConfinedMNF(
         params or sc.mnf_params(setup),
-        association(setup),
+        coalitions or association(setup),
         peer_mode=peer_mode,
         spacing=sc.CP_SPACING,
         clearance=sc.CONTACT_CLEARANCE,
