@@ -75,3 +75,22 @@ def test_mean_ci_matches_a_hand_computation():
     assert s["n"] == 3 and s["mean"] == 2.0
     assert s["hi"] - s["mean"] == pytest.approx(4.302653 / np.sqrt(3), rel=1e-6)
     assert mean_ci([5.0])["lo"] is None and mean_ci([])["mean"] is None
+
+
+def test_arrival_quantiles_leave_out_the_censored():
+    from astrobot_mnf.paper.metrics import QUANTILES, arrival_quantiles
+
+    t = np.array([10.0, np.nan, 20.0, 30.0, 40.0, 50.0])
+    assert arrival_quantiles(t) == [float(v) for v in np.quantile(t[~np.isnan(t)], QUANTILES)]
+    assert arrival_quantiles(np.array([np.nan])) is None
+    assert arrival_quantiles(np.array([5.0]))[2] == 5.0
+
+
+def test_table_arrivals_average_per_quantile_and_skip_old_files():
+    from astrobot_mnf.paper.tables import _arrivals
+
+    entries = [{"mnf": {"t_quantiles": [1, 2, 3, 4, 5]}}, {"mnf": {"t_quantiles": [3, 4, 5, 6, 7]}},
+               {"mnf": {"t_quantiles": None}}, {"mnf": {}}]  # fmt: skip
+    q = _arrivals(entries, "mnf")["mnf_t_quantiles"]
+    assert [x["mean"] for x in q] == [2, 3, 4, 5, 6] and q[0]["n"] == 2
+    assert _arrivals([{"dnf": {}}], "dnf")["dnf_t_quantiles"][0]["n"] == 0

@@ -18,6 +18,7 @@ from astrobot_mnf.paper import scenarios as sc
 from astrobot_mnf.paper.confined_mnf import ConfinedMNF
 from astrobot_mnf.paper.flow import gradient_flow
 from astrobot_mnf.paper.metrics import (
+    arrival_quantiles,
     arrival_times,
     completeness,
     kappa_common_agents,
@@ -130,6 +131,7 @@ def run_once(scene, potential, q0, convention: str, options: dict):
         "agents": int(reached.size),
         "collisions": int(run.collisions),
         "t_max": float(np.nanmax(times)) if reached.any() else None,
+        "t_quantiles": arrival_quantiles(times),
         "t_end": t_end,
         "steps": int(run.steps),
         "censored_agents": int((~reached).sum()),

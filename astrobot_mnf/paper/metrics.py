@@ -21,6 +21,21 @@ def arrival_times(run) -> tuple[np.ndarray, float]:
     return times, float(run.motion_time_s)
 
 
+#: The quantiles of :func:`arrival_quantiles`.
+QUANTILES = (0.1, 0.25, 0.5, 0.75, 0.9)
+
+
+def arrival_quantiles(times: np.ndarray) -> list[float] | None:
+    """The 10/25/50/75/90 % quantiles of the arrival times of the agents that arrived.
+
+    The distribution, not only its maximum (kappa's): None when no agent arrived.
+    Censored agents (NaN) are left out, so read it beside the completeness.
+    """
+    t = np.asarray(times, dtype=float)
+    t = t[np.isfinite(t)]
+    return [float(v) for v in np.quantile(t, QUANTILES)] if t.size else None
+
+
 def completeness(run) -> float:
     """Fraction of agents that reached their target (computed from ``reached``)."""
     reached = np.asarray(run.reached, dtype=bool)

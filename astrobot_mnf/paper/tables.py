@@ -7,7 +7,7 @@ import numpy as np
 from astrobot_mnf.coordination.gradient import CONTACT_EPS
 from astrobot_mnf.paper import scenarios as sc
 from astrobot_mnf.paper.engine import load, run_seeds
-from astrobot_mnf.paper.metrics import mean_ci
+from astrobot_mnf.paper.metrics import QUANTILES, mean_ci
 
 DEFAULT_OPTIONS = {"max_steps": 4000, "flow_max_steps": 20000, "ablation_seeds": 3}
 
@@ -34,6 +34,14 @@ def _censoring(entries: list[dict], method: str, budget: int | None) -> dict:
     }
 
 
+def _arrivals(entries: list[dict], method: str) -> dict:
+    """The arrival-time quantiles (10/25/50/75/90 %) of one method, each averaged over
+    the seeds (seed files made before issue 27 have none: n = 0)."""
+    q = [e[method].get("t_quantiles") for e in entries]
+    q = [x for x in q if x is not None]
+    return {f"{method}_t_quantiles": [mean_ci([x[k] for x in q]) for k in range(len(QUANTILES))]}
+
+
 def _convention(entries: list[dict], budget: int | None = None) -> dict:
     """Summary of one column under one convention over the seeds' entries.
 
@@ -55,6 +63,8 @@ def _convention(entries: list[dict], budget: int | None = None) -> dict:
         "kappa_common_agents": mean_ci([e["kappa_common_agents"] for e in entries]),
         "mnf_t_max": mean_ci([e["mnf"]["t_max"] for e in entries]),
         "dnf_t_max_reached": mean_ci([e["dnf"]["t_max"] for e in entries]),
+        **_arrivals(entries, "mnf"),
+        **_arrivals(entries, "dnf"),
         **_censoring(entries, "mnf", budget),
         **_censoring(entries, "dnf", budget),
     }
@@ -266,6 +276,7 @@ def format_table(data: dict) -> str:
         lines += format_columns(
             t, data["resolved"], f"Ablation: alpha re-solved as S_i falls ({n} seeds)"
         )
+    lines += format_arrivals(t, data)
     lines.append(
         "kappa (paper def.) = max_i T_MNF / max_i T_DNF over all agents, on the seeds where "
         "both complete (n); 'kappa common' is the earlier variant over agents reached by both; "
@@ -273,6 +284,32 @@ def format_table(data: dict) -> str:
         "not failed)."
     )
     return "\n".join(lines)
+
+
+def _quantiles(qs: list[dict]) -> str:
+    return " / ".join("n/a" if q["mean"] is None else f"{q['mean']:.4g}" for q in qs)
+
+
+def format_arrivals(table: int, data: dict) -> list[str]:
+    """Arrival-time quantiles (10/25/50/75/90 %, seed means) per column, method and
+    convention, and for Table 2 the MNF's last arrival against K."""
+    lines = ["Arrival times of the agents that arrived, quantiles 10/25/50/75/90 % (seed means):"]
+    for col in data["columns"]:
+        for conv in sc.CONVENTIONS:
+            v = col["conventions"][conv]
+            lines.append(
+                f"  {_label(table, col):>8} {conv:>10}  MNF {_quantiles(v['mnf_t_quantiles'])}"
+                f"  DNF {_quantiles(v['dnf_t_quantiles'])}"
+            )
+    if table == 2:
+        for key in ("columns", "control"):
+            for conv in sc.CONVENTIONS:
+                last = ", ".join(
+                    f"K={c['coalitions']}: {_ci(c['conventions'][conv]['mnf_t_max'], 4)}"
+                    for c in data[key]
+                )
+                lines.append(f"  last MNF arrival against K ({key}, {conv}): {last}")
+    return lines
 
 
 def markdown_columns(table: int, columns: list[dict]) -> str:
