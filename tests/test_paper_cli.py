@@ -55,6 +55,9 @@ def test_figures(tmp_path, capsys):
     names = sorted(p.name for p in tmp_path.glob("*.png"))
     assert names == ["potentials_partial.png", "potentials_total.png",
                      "trajectories_partial.png", "trajectories_total.png"]  # fmt: skip
+    # another run's figures are not replaced without --force
+    assert main(["paper", "figures", "-o", str(tmp_path), "--skip-dense"]) == 2
+    assert "--force" in capsys.readouterr().err
 
 
 def test_figures_run_the_tables_methods(monkeypatch, tmp_path):

@@ -118,11 +118,17 @@ def _tune(args) -> int:
 
 
 def _figures(args) -> int:
+    from pathlib import Path
+
     from astrobot_mnf import progress
-    from astrobot_mnf.cli.outputs import check_output_dir
-    from astrobot_mnf.paper.figures import make_figures
+    from astrobot_mnf.cli.outputs import check_output, check_output_dir
+    from astrobot_mnf.paper.figures import NAMES, make_figures
 
     check_output_dir(args.output, "-o")
+    names = NAMES[:-1] if args.skip_dense else NAMES
+    for name in names:  # another run's figures are replaced only with --force
+        check_output(str(Path(args.output) / name), "-o", (".png",), force=args.force,
+                     replaceable=lambda p: False)  # fmt: skip
     progress.stage("drawing the paper's figures into %s", args.output)
     try:
         paths = make_figures(args.output, dense=not args.skip_dense)
@@ -196,4 +202,5 @@ def register(subparsers) -> None:
     p.add_argument(
         "--skip-dense", action="store_true", help="only the 6-agent figures (skip the dense scene)"
     )
+    p.add_argument("--force", action="store_true", help="replace existing figures")
     p.set_defaults(func=_figures)

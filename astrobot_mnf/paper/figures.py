@@ -34,6 +34,13 @@ OBSTACLES = np.array([[4.0, 3.0], [6.0, 5.5], [8.0, 2.5], [6.0, 1.2]])
 SIX = sc.Setup(6, 4, (12.0, 8.0), 12.0, 0.001)
 #: The dense scene: Table 1's 100/50 column, seed 0 (scene seed 4000).
 DENSE_COLUMN, DENSE_SEED = 3, 0
+#: Agents' colours: matplotlib's cycle without its red, which marks failed agents only.
+COLOURS = [f"C{k}" for k in range(10) if k != 3]
+#: The files :func:`make_figures` writes (the dense scene's last).
+NAMES = (
+    "trajectories_total.png", "potentials_total.png", "trajectories_partial.png",
+    "potentials_partial.png", "dense_failures.png",
+)  # fmt: skip
 
 
 def six_agent_scene() -> tuple[PointScene, np.ndarray]:
@@ -57,7 +64,7 @@ def _scene_panel(ax, scene, q0, run, title: str, lw: float = 1.0, legend: bool =
         ax.add_patch(Circle(o, r, color="0.45"))
     reached = np.asarray(run.reached, dtype=bool)
     for i in range(scene.n_agents):
-        colour = None if reached[i] else FAILED
+        colour = COLOURS[i % len(COLOURS)] if reached[i] else FAILED
         (line,) = ax.plot(run.paths[:, i, 0], run.paths[:, i, 1], lw=lw, color=colour,
                           label=f"agent {i + 1}" if legend else None)  # fmt: skip
         ax.plot(*q0[i], "o", ms=3, color=line.get_color())
@@ -88,7 +95,7 @@ def _six_agent_figures(out: Path) -> list[Path]:
         for ax, (method, run) in zip(fig.subplots(1, 2), runs.items(), strict=True):
             for i in range(6):
                 ax.plot(np.arange(run.steps + 1) * run.dt, run.potentials[:, i],
-                        label=f"agent {i + 1}")  # fmt: skip
+                        color=COLOURS[i], label=f"agent {i + 1}")  # fmt: skip
             ax.set_yscale("symlog", linthresh=1e-3)
             ax.set_xlabel("time (steps)")
             ax.set_ylabel("phi_i")
@@ -113,5 +120,5 @@ def make_figures(outdir: str | Path, dense: bool = True) -> list[Path]:
             _scene_panel(ax, scene, q0, run, f"{method}, Table 1 100/50 seed 0", 0.6, False)
         fig.suptitle("failed agents: red paths, final position boxed", fontsize=9)
         written.append(out / "dense_failures.png")
-        save_figure_atomic(fig, written[-1], dpi=110)
+        save_figure_atomic(fig, written[-1], dpi=90)
     return written
