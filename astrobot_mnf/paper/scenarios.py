@@ -111,7 +111,7 @@ def make_scenario(
 
 
 def mnf_params(setup: Setup) -> MNFParams:
-    """The paper's potential setup for one column (alpha solved per agent)."""
+    """The paper's potential setup for one column (alpha left to ``experiment.confined_mnf``)."""
     return MNFParams(lambda1=LAMBDA1, lambda2=setup.lambda2, lambda3=setup.lambda3, beta=BETA)
 
 

@@ -13,7 +13,7 @@ DNF
     Y = X = 0.1 fixed), 9 settings;
 MNF
     the confinement factor: the paper's alpha-dagger of the column, fixed
-    2 / 5 / 8 / 16 / 64 / 256 / 1024, and the tables' per-agent solve
+    2 / 5 / 8 / 16 / 64 / 256 / 1024, and the per-agent solve (the tables' before issue 27)
     (:mod:`astrobot_mnf.paper.sweep`'s settings), 9 settings; lambda1-3 and beta
     are the paper's and not tuned.
 
