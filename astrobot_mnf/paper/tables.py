@@ -305,7 +305,7 @@ def format_arrivals(table: int, data: dict) -> list[str]:
         for key in ("columns", "control"):
             for conv in sc.CONVENTIONS:
                 last = ", ".join(
-                    f"K={c['coalitions']}: {_ci(c['conventions'][conv]['mnf_t_max'], 4)}"
+                    f"K={c['coalitions']}: {_ci(c['conventions'][conv]['mnf_t_max'], 2)}"
                     for c in data[key]
                 )
                 lines.append(f"  last MNF arrival against K ({key}, {conv}): {last}")
