@@ -24,9 +24,10 @@ def _direct(setup, column, alpha, seed):
     scene, q0 = sc.make_scenario(setup, 1000 * (column + 1) + seed)
     run_d, _ = ex.run_once(scene, DecentralizedNF(sc.DNF_BASELINE), q0, "normalized", OPTS)
     if alpha is None:
-        pot = ex.confined_mnf(setup)
+        pot = ex.confined_mnf(setup, alpha="solved")
     else:
-        pot = MNF(replace(sc.mnf_params(setup), alpha=alpha), ex.association(setup))
+        params = replace(sc.mnf_params(setup), alpha=alpha)
+        pot = MNF(params, ex.association(setup), walls=sc.MNF_WALLS)
     pot.prepare(scene, q0)
     run_m, _ = ex.run_once(scene, pot, q0, "normalized", OPTS)
     cfg = replace(sc.coordinator_config("MNF"), clearance_fraction=None)

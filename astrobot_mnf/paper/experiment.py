@@ -18,30 +18,49 @@ from astrobot_mnf.paper import scenarios as sc
 from astrobot_mnf.paper.confined_mnf import ConfinedMNF
 from astrobot_mnf.paper.flow import gradient_flow
 from astrobot_mnf.paper.metrics import (
+    arrival_quantiles,
     arrival_times,
     completeness,
     kappa_common_agents,
     kappa_paper,
 )
 from astrobot_mnf.potentials import Association
+from astrobot_mnf.potentials.confinement import ALPHA_MIN
 from astrobot_mnf.potentials.dnf import DecentralizedNF
 
 TABLE2_SWARM_SEED = 5000
 
 
-def confined_mnf(setup: sc.Setup, peer_mode: str = "zero", solution=None) -> ConfinedMNF:
-    """The tables' MNF for one column: alpha solved per agent on the fine grid, S_i = 0.
+def confined_mnf(
+    setup: sc.Setup,
+    peer_mode: str = "zero",
+    solution=None,
+    params=None,
+    alpha=None,
+    coalitions=None,
+) -> ConfinedMNF:
+    """The tables' MNF for one column: ``alpha`` (default ``sc.MNF_ALPHA``) for every agent.
 
-    Searched up to alpha = 1024 with no contact cap (``sc.CONTACT_CLEARANCE`` is None):
-    the tables' clearance-limited steps keep the runs contact-free instead.
+    ``alpha`` is a number (the tuned fixed alpha, :mod:`astrobot_mnf.paper.tuning`;
+    each agent's confinement at it is still checked) or ``"solved"``: alpha solved
+    per agent on the fine grid with S_i = 0, up to ``sc.ALPHA_SEARCH_MAX`` (1024) with
+    no contact cap (``sc.CONTACT_CLEARANCE`` is None): the tables' clearance-limited
+    steps keep the runs contact-free instead. The walls are obstacles
+    (``sc.MNF_WALLS``), as for the DNF. ``params`` replaces the column's factors,
+    ``coalitions`` its association (default :func:`association`).
     """
+    alpha = sc.MNF_ALPHA if alpha is None else alpha
+    lo, hi = (ALPHA_MIN, sc.ALPHA_SEARCH_MAX) if alpha == "solved" else (alpha, alpha)
     return ConfinedMNF(
-        sc.mnf_params(setup),
-        association(setup),
+        params or sc.mnf_params(setup),
+        coalitions or association(setup),
         peer_mode=peer_mode,
         spacing=sc.CP_SPACING,
         clearance=sc.CONTACT_CLEARANCE,
         solution=solution,
+        walls=sc.MNF_WALLS,
+        alpha_min=lo,
+        alpha_max=hi,
     )
 
 
@@ -112,6 +131,7 @@ def run_once(scene, potential, q0, convention: str, options: dict):
         "agents": int(reached.size),
         "collisions": int(run.collisions),
         "t_max": float(np.nanmax(times)) if reached.any() else None,
+        "t_quantiles": arrival_quantiles(times),
         "t_end": t_end,
         "steps": int(run.steps),
         "censored_agents": int((~reached).sum()),
@@ -158,7 +178,7 @@ def table1_seed(seed: int, options: dict) -> dict:
         entry["runs"] = compare(scene, mnf, dnf, q0, options)
         if seed < options.get("ablation_seeds", 0):
             t0 = time.perf_counter()
-            res = confined_mnf(setup, "resolved")
+            res = confined_mnf(setup, "resolved", alpha="solved")
             res.prepare(scene, q0)
             entry["resolved"] = {
                 "alpha": res.report(),

@@ -7,7 +7,7 @@ import numpy as np
 from astrobot_mnf.coordination.gradient import CONTACT_EPS
 from astrobot_mnf.paper import scenarios as sc
 from astrobot_mnf.paper.engine import load, run_seeds
-from astrobot_mnf.paper.metrics import mean_ci
+from astrobot_mnf.paper.metrics import QUANTILES, mean_ci
 
 DEFAULT_OPTIONS = {"max_steps": 4000, "flow_max_steps": 20000, "ablation_seeds": 3}
 
@@ -34,6 +34,14 @@ def _censoring(entries: list[dict], method: str, budget: int | None) -> dict:
     }
 
 
+def _arrivals(entries: list[dict], method: str) -> dict:
+    """The arrival-time quantiles (10/25/50/75/90 %) of one method, each averaged over
+    the seeds (seed files made before issue 27 have none: n = 0)."""
+    q = [e[method].get("t_quantiles") for e in entries]
+    q = [x for x in q if x is not None]
+    return {f"{method}_t_quantiles": [mean_ci([x[k] for x in q]) for k in range(len(QUANTILES))]}
+
+
 def _convention(entries: list[dict], budget: int | None = None) -> dict:
     """Summary of one column under one convention over the seeds' entries.
 
@@ -55,6 +63,8 @@ def _convention(entries: list[dict], budget: int | None = None) -> dict:
         "kappa_common_agents": mean_ci([e["kappa_common_agents"] for e in entries]),
         "mnf_t_max": mean_ci([e["mnf"]["t_max"] for e in entries]),
         "dnf_t_max_reached": mean_ci([e["dnf"]["t_max"] for e in entries]),
+        **_arrivals(entries, "mnf"),
+        **_arrivals(entries, "dnf"),
         **_censoring(entries, "mnf", budget),
         **_censoring(entries, "dnf", budget),
     }
@@ -164,6 +174,36 @@ def run_sweep(seeds: int = 2, workers: int = 1, out="paper-results", options=Non
     return sweep.aggregate(load(sweep.SWEEP, range(seeds), out, opts))
 
 
+def run_tuning(seeds: int = 3, workers: int = 1, out="paper-results", options=None) -> dict:
+    """Run (or resume) tuning seeds ``0 .. seeds-1`` (scene seeds 900+) and rank both methods.
+
+    See :mod:`astrobot_mnf.paper.tuning`; ``options`` may set ``max_steps``.
+    """
+    from astrobot_mnf.paper import tuning
+
+    opts = {"max_steps": DEFAULT_OPTIONS["max_steps"]}
+    opts.update(options or {}, **method_settings())
+    run_seeds(tuning.TUNING, range(seeds), workers, out, opts)
+    return tuning.aggregate(load(tuning.TUNING, range(seeds), out, opts))
+
+
+def run_sensitivity(seeds: int = 3, workers: int = 1, out="paper-results", options=None) -> dict:
+    """Run (or resume) seeds ``0 .. seeds-1`` of the sensitivity study and aggregate them.
+
+    See :mod:`astrobot_mnf.paper.sensitivity`; ``options`` may set ``max_steps``,
+    ``columns`` (Table 1 column indices) and ``gammas`` (step factors, each > 0).
+    """
+    from astrobot_mnf.paper import sensitivity as sens
+
+    opts = {"max_steps": DEFAULT_OPTIONS["max_steps"], "columns": list(sens.COLUMNS),
+            "gammas": list(sens.GAMMAS)}  # fmt: skip
+    opts.update(options or {}, **method_settings())
+    opts["columns"] = list(sens.check_columns(opts["columns"]))
+    opts["gammas"] = list(sens.check_gammas(opts["gammas"]))
+    run_seeds(sens.SENSITIVITY, range(seeds), workers, out, opts)
+    return sens.aggregate(load(sens.SENSITIVITY, range(seeds), out, opts))
+
+
 def method_settings() -> dict:
     """The scenario settings a seed's result depends on besides its options.
 
@@ -176,6 +216,9 @@ def method_settings() -> dict:
         "contact_eps": CONTACT_EPS,
         "contact_clearance": sc.CONTACT_CLEARANCE,
         "cp_spacing": sc.CP_SPACING,
+        "mnf_walls": sc.MNF_WALLS,
+        "mnf_alpha": sc.MNF_ALPHA,
+        "dnf": [sc.DNF_BASELINE.k, sc.DNF_BASELINE.sensing_radius],
     }
 
 
@@ -233,6 +276,7 @@ def format_table(data: dict) -> str:
         lines += format_columns(
             t, data["resolved"], f"Ablation: alpha re-solved as S_i falls ({n} seeds)"
         )
+    lines += format_arrivals(t, data)
     lines.append(
         "kappa (paper def.) = max_i T_MNF / max_i T_DNF over all agents, on the seeds where "
         "both complete (n); 'kappa common' is the earlier variant over agents reached by both; "
@@ -240,6 +284,32 @@ def format_table(data: dict) -> str:
         "not failed)."
     )
     return "\n".join(lines)
+
+
+def _quantiles(qs: list[dict]) -> str:
+    return " / ".join("n/a" if q["mean"] is None else f"{q['mean']:.4g}" for q in qs)
+
+
+def format_arrivals(table: int, data: dict) -> list[str]:
+    """Arrival-time quantiles (10/25/50/75/90 %, seed means) per column, method and
+    convention, and for Table 2 the MNF's last arrival against K."""
+    lines = ["Arrival times of the agents that arrived, quantiles 10/25/50/75/90 % (seed means):"]
+    for col in data["columns"]:
+        for conv in sc.CONVENTIONS:
+            v = col["conventions"][conv]
+            lines.append(
+                f"  {_label(table, col):>8} {conv:>10}  MNF {_quantiles(v['mnf_t_quantiles'])}"
+                f"  DNF {_quantiles(v['dnf_t_quantiles'])}"
+            )
+    if table == 2:
+        for key in ("columns", "control"):
+            for conv in sc.CONVENTIONS:
+                last = ", ".join(
+                    f"K={c['coalitions']}: {_ci(c['conventions'][conv]['mnf_t_max'], 2)}"
+                    for c in data[key]
+                )
+                lines.append(f"  last MNF arrival against K ({key}, {conv}): {last}")
+    return lines
 
 
 def markdown_columns(table: int, columns: list[dict]) -> str:
