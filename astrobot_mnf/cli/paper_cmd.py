@@ -14,107 +14,81 @@ def _positive_int(name: str, value: int) -> int:
     return value
 
 
+def _seeded_run(args, label: str, options: dict, run, fmt, figure=None) -> int:
+    """The shared part of every seeded paper command: check the outputs, run the seeds
+    on the pool, draw the figure if asked, print the table (or ``--json``)."""
+    from astrobot_mnf import progress
+    from astrobot_mnf.cli.outputs import check_output, check_output_dir
+
+    # before any work: a file here would only fail inside a worker, at its write
+    check_output_dir(args.out, "--out")
+    seeds = _positive_int("seeds", args.seeds)
+    workers = _positive_int("workers", args.workers)
+    wants_figure = figure is not None and getattr(args, "figure", None) is not None
+    if wants_figure:
+        # an existing PNG is another run's figure: replaced only with --force
+        check_output(args.figure, "--figure", (".png",), force=args.force,
+                     replaceable=lambda p: False)  # fmt: skip
+    progress.stage("%s: loading the scenarios", label)
+    try:
+        data = run(seeds, workers, args.out, options)
+    finally:
+        progress.end_stages()
+    if wants_figure:
+        figure(data, args.figure)
+    sys.stdout.write((json.dumps(data) if args.json else fmt(data)) + "\n")
+    return 0
+
+
 def _table(which: int):
     def run(args) -> int:
-        from astrobot_mnf import progress
-        from astrobot_mnf.cli.outputs import check_output_dir
         from astrobot_mnf.paper.tables import format_table, run_table
 
-        # before any work: a file here would only fail inside a worker, at its write
-        check_output_dir(args.out, "--out")
         options = {
             "max_steps": _positive_int("max-steps", args.max_steps),
             "flow_max_steps": _positive_int("flow-max-steps", args.flow_max_steps),
             "ablation_seeds": max(0, args.ablation_seeds),
         }
-        seeds = _positive_int("seeds", args.seeds)
-        workers = _positive_int("workers", args.workers)
-        progress.stage("table %d: loading the scenarios", which)
-        try:
-            data = run_table(which, seeds, workers, args.out, options)
-        finally:
-            progress.end_stages()
-        sys.stdout.write((json.dumps(data) if args.json else format_table(data)) + "\n")
-        return 0
+
+        def solve(seeds, workers, out, opts):
+            return run_table(which, seeds, workers, out, opts)
+
+        return _seeded_run(args, f"table {which}", options, solve, format_table)
 
     return run
 
 
 def _sweep(args) -> int:
-    from astrobot_mnf import progress
-    from astrobot_mnf.cli.outputs import check_output, check_output_dir
     from astrobot_mnf.paper.sweep import check_alphas
     from astrobot_mnf.paper.sweep_report import figure, format_sweep
     from astrobot_mnf.paper.tables import run_sweep
 
-    check_output_dir(args.out, "--out")
     options = {
         "max_steps": _positive_int("max-steps", args.max_steps),
         "alphas": list(check_alphas(args.alphas)),
     }
-    seeds = _positive_int("seeds", args.seeds)
-    workers = _positive_int("workers", args.workers)
-    if args.figure is not None:
-        # an existing PNG is another run's figure: replaced only with --force
-        check_output(args.figure, "--figure", (".png",), force=args.force,
-                     replaceable=lambda p: False)  # fmt: skip
-    progress.stage("sweep: loading the scenarios")
-    try:
-        data = run_sweep(seeds, workers, args.out, options)
-    finally:
-        progress.end_stages()
-    if args.figure is not None:
-        figure(data, args.figure)
-    sys.stdout.write((json.dumps(data) if args.json else format_sweep(data)) + "\n")
-    return 0
+    return _seeded_run(args, "sweep", options, run_sweep, format_sweep, figure)
 
 
 def _sensitivity(args) -> int:
-    from astrobot_mnf import progress
-    from astrobot_mnf.cli.outputs import check_output, check_output_dir
     from astrobot_mnf.paper.sensitivity import check_columns, check_gammas
     from astrobot_mnf.paper.sensitivity_report import figure, format_sensitivity
     from astrobot_mnf.paper.tables import run_sensitivity
 
-    check_output_dir(args.out, "--out")
     options = {
         "max_steps": _positive_int("max-steps", args.max_steps),
         "columns": list(check_columns(args.columns)),
         "gammas": list(check_gammas(args.gammas)),
     }
-    seeds = _positive_int("seeds", args.seeds)
-    workers = _positive_int("workers", args.workers)
-    if args.figure is not None:
-        check_output(args.figure, "--figure", (".png",), force=args.force,
-                     replaceable=lambda p: False)  # fmt: skip
-    progress.stage("sensitivity: loading the scenarios")
-    try:
-        data = run_sensitivity(seeds, workers, args.out, options)
-    finally:
-        progress.end_stages()
-    if args.figure is not None:
-        figure(data, args.figure)
-    sys.stdout.write((json.dumps(data) if args.json else format_sensitivity(data)) + "\n")
-    return 0
+    return _seeded_run(args, "sensitivity", options, run_sensitivity, format_sensitivity, figure)
 
 
 def _tune(args) -> int:
-    from astrobot_mnf import progress
-    from astrobot_mnf.cli.outputs import check_output_dir
     from astrobot_mnf.paper.tables import run_tuning
     from astrobot_mnf.paper.tuning import format_tuning
 
-    check_output_dir(args.out, "--out")
     options = {"max_steps": _positive_int("max-steps", args.max_steps)}
-    seeds = _positive_int("seeds", args.seeds)
-    workers = _positive_int("workers", args.workers)
-    progress.stage("tuning: loading the scenarios")
-    try:
-        data = run_tuning(seeds, workers, args.out, options)
-    finally:
-        progress.end_stages()
-    sys.stdout.write((json.dumps(data) if args.json else format_tuning(data)) + "\n")
-    return 0
+    return _seeded_run(args, "tuning", options, run_tuning, format_tuning)
 
 
 def _figures(args) -> int:
