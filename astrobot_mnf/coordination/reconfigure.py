@@ -51,13 +51,17 @@ log = logging.getLogger("astrobot_mnf")
 #: Waypoint kinds per round (:func:`_rounds`): fast (the slowest robots' alphas moved,
 #: :func:`within_budget`), in line (the beta arm folds back along itself), fast with the
 #: robots the fast round missed in line with their goal; for the robots the in-line
-#: round missed, in line with the goal only, then the fold; then the fold for every
-#: robot (the A -> fold -> B route).
+#: round missed, in line with the goal only; fast with the robots the fast round missed
+#: or that deadlocked in its leg 1 folded, then with their neighbours folded too; for
+#: the robots the in-line round missed, the fold; then the fold for every robot (the
+#: A -> fold -> B route).
 ROUNDS = (
     "fast",
     "in-line",
     "fast-goal-in-line-missed",
     "goal-in-line-missed",
+    "fast-fold-missed",
+    "fast-fold-near-missed",
     "fold-missed",
     "fold-all",
 )
@@ -199,7 +203,9 @@ def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
 
     ``fast`` and ``in-line`` always; then the fast waypoints with the robots the fast
     round missed in line with their goal; then, from the robots the in-line round
-    missed, goal-in-line, fold for the missed, fold for all. Each entry is ``(robots
+    missed, goal-in-line; the fast waypoints with the robots the fast round missed or
+    stalled in leg 1 folded, then with their neighbours folded too; then fold for the
+    robots the in-line round missed, fold for all. Each entry is ``(robots
     reached, round index, leg 1, leg 2, waypoints)``.
     """
     rng = seeds.field_stream(config.seed, seeds.PLANNER)
@@ -224,9 +230,22 @@ def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
         return tried
     goal_only = missed
     missed = run(3, none, goal_only)
-    if missed.any() and run(4, missed, goal_only).any():
-        run(5, np.ones(model.n_robots, bool), goal_only)
+    # the fast waypoints for all but the robots the fast round missed or stalled in
+    # its leg 1, then their neighbours too: the other robots keep their fast travel
+    stuck = fast_missed.copy()
+    stuck[tried[0][2].failed] = True
+    if missed.any() and run(4, stuck, none).any() and run(5, _near(model, stuck), none).any():
+        if run(6, missed, goal_only).any():
+            run(7, np.ones(model.n_robots, bool), goal_only)
     return tried
+
+
+def _near(model: CollisionModel, robots: np.ndarray) -> np.ndarray:
+    """``robots`` (boolean ``(N,)``) and every robot within reach of one of them."""
+    rr = model.rr_pairs
+    out = robots.copy()
+    out[rr[robots[rr[:, 0]] | robots[rr[:, 1]]].ravel()] = True
+    return out
 
 
 def plan_direct(
