@@ -52,8 +52,9 @@ log = logging.getLogger("astrobot_mnf")
 #: :func:`within_budget`), in line (the beta arm folds back along itself), fast with the
 #: robots the fast round missed in line with their goal; for the robots the in-line
 #: round missed, in line with the goal only; fast with the robots the fast round missed
-#: or that deadlocked in its leg 1 folded, then with their neighbours folded too; for
-#: the robots the in-line round missed, the fold; then the fold for every robot (the
+#: or that deadlocked in its leg 1 folded, then with their neighbours folded too (these
+#: two with the shortest fold, :func:`_shortest_fold`), then so with the fold at alpha
+#: 0; for the robots the in-line round missed, the fold; then the fold for every robot (the
 #: A -> fold -> B route).
 ROUNDS = (
     "fast",
@@ -62,6 +63,7 @@ ROUNDS = (
     "goal-in-line-missed",
     "fast-fold-missed",
     "fast-fold-near-missed",
+    "fast-fold0-near-missed",
     "fold-missed",
     "fold-all",
 )
@@ -78,6 +80,7 @@ def waypoints(
     fold: np.ndarray,
     goal_only: np.ndarray | bool = False,
     slack: float | None = None,
+    turn_fold: bool = False,
 ) -> np.ndarray:
     """The waypoint of every robot: beta folded, alpha where both legs fold *in line*.
 
@@ -95,8 +98,9 @@ def waypoints(
     A robot already on its target stays there. Robots flagged in ``fold`` (boolean
     ``(N,)``), robots without a target, offline
     robots and robots whose waypoint collides with anything take their fold (parked)
-    angles; the layout check guarantees the all-folded configuration is free, so the
-    loop ends.
+    angles (with ``turn_fold``, alpha a full turn on where that is shorter,
+    :func:`_shortest_fold`); the layout check guarantees the all-folded configuration
+    is free, so the loop ends.
     """
     arr = model.arrays
     parked = arr.parked
@@ -112,12 +116,24 @@ def waypoints(
     at_goal = goal.has_target & np.all(start == goal.angles, axis=1)
     mid[at_goal] = start[at_goal]
     use_fold = np.asarray(fold, bool) | ~goal.has_target | ~model.online
+    if turn_fold:
+        parked = _shortest_fold(parked, start, goal.angles, arr.alpha_limits[:, 1])
     while True:
         w = np.where(use_fold[:, None], parked, mid)
         bad = robots_in_collision(model, w) & ~use_fold
         if not bad.any():
             return w
         use_fold |= bad
+
+
+def _shortest_fold(parked, start, goal, hi):
+    """The fold, its alpha turned by a full turn where the alpha range allows it and the
+    robot's travel through it (:func:`_own_time`) is shorter: the same pose, so as free
+    as the fold, but a robot from alpha 300 deg to 330 deg need not swing through 0."""
+    turned = parked[:, 0] + 2.0 * np.pi
+    own = _own_time(parked[:, 0], start, goal, parked[:, 1])
+    shorter = (turned <= hi) & (_own_time(turned, start, goal, parked[:, 1]) < own)
+    return np.stack([np.where(shorter, turned, parked[:, 0]), parked[:, 1]], axis=1)
 
 
 def _own_time(alpha, start, goal, beta):
@@ -184,13 +200,13 @@ def _check_start(model: CollisionModel, start) -> np.ndarray:
     return np.array(q, dtype=float)
 
 
-def _one_round(model, start, goal, config, fold_mask, goal_only, rng, slack=None):
+def _one_round(model, start, goal, config, fold_mask, goal_only, rng, slack=None, turn=False):
     """Leg 1 (start -> waypoints) and leg 2 (waypoints -> targets) of one round.
 
     Leg 2 is planned without the residual-cluster stage: the next round is usually
     faster than the stage's appended phase (:func:`plan_direct` runs it last).
     """
-    w = waypoints(model, start, goal, fold_mask, goal_only, slack)
+    w = waypoints(model, start, goal, fold_mask, goal_only, slack, turn)
     leg1, _ = descend_with_retries(model, start, w, model.online.copy(), config, rng)
     q1 = leg1.paths[-1]
     no_local = dataclasses.replace(config, local_samples=0)
@@ -204,7 +220,8 @@ def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
     ``fast`` and ``in-line`` always; then the fast waypoints with the robots the fast
     round missed in line with their goal; then, from the robots the in-line round
     missed, goal-in-line; the fast waypoints with the robots the fast round missed or
-    stalled in leg 1 folded, then with their neighbours folded too; then fold for the
+    stalled in leg 1 folded, then with their neighbours folded too (the shortest fold),
+    then so with the fold at alpha 0; then fold for the
     robots the in-line round missed, fold for all. Each entry is ``(robots
     reached, round index, leg 1, leg 2, waypoints)``.
     """
@@ -217,8 +234,9 @@ def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
         # the fast rounds draw their own streams: the others plan as they did alone
         own = seeds.field_stream(seeds.field_seed(config.seed, k + 1), seeds.PLANNER)
         slack = FAST_SLACK if fast else None
+        turn = ROUNDS[k] in ("fast-fold-missed", "fast-fold-near-missed")
         leg1, leg2, w = _one_round(
-            model, q0, goal, config, fold_mask, goal_only, own if fast else rng, slack
+            model, q0, goal, config, fold_mask, goal_only, own if fast else rng, slack, turn
         )
         tried.append((int((leg2.reached & leg2.has_target).sum()), k, leg1, leg2, w))
         return leg2.has_target & ~leg2.reached
@@ -234,9 +252,10 @@ def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
     # its leg 1, then their neighbours too: the other robots keep their fast travel
     stuck = fast_missed.copy()
     stuck[tried[0][2].failed] = True
-    if missed.any() and run(4, stuck, none).any() and run(5, _near(model, stuck), none).any():
-        if run(6, missed, goal_only).any():
-            run(7, np.ones(model.n_robots, bool), goal_only)
+    near = _near(model, stuck)
+    if missed.any() and run(4, stuck, none).any() and run(5, near, none).any():
+        if run(6, near, none).any() and run(7, missed, goal_only).any():
+            run(8, np.ones(model.n_robots, bool), goal_only)
     return tried
 
 
