@@ -317,3 +317,37 @@ def test_rounds_plan_leg2_without_the_residual_stage(demo, monkeypatch):
     assert [t["round"] for t in tried[:2]] == ["fast", "in-line"]
     kept = [t["motion_time_s"] for t in tried if t["motion_time_s"] is not None]
     assert res.motion_time_s == min(kept)
+
+
+def test_shortest_fold_turns_alpha_a_full_turn_only_where_shorter(demo):
+    deg = np.radians
+    parked = deg(np.array([[0.0, 180.0], [0.0, 180.0], [0.0, 180.0]]))
+    # robot 0: 300 -> 330 deg travels 630 deg through alpha 0, 90 through 360; robot 1:
+    # 20 -> 40 deg is shorter through 0; robot 2 would be shorter turned, but its
+    # alpha range ends at 300 deg
+    start = deg(np.array([[300.0, 170.0], [20.0, 170.0], [300.0, 170.0]]))
+    goal = deg(np.array([[330.0, 150.0], [40.0, 150.0], [290.0, 150.0]]))
+    hi = deg(np.array([360.0, 360.0, 300.0]))
+    out = rc._shortest_fold(parked, start, goal, hi)
+    np.testing.assert_allclose(np.degrees(out[:, 0]), [360.0, 0.0, 0.0])
+    np.testing.assert_array_equal(out[:, 1], parked[:, 1])
+    # the turned fold is the same pose: as free as the fold in waypoints()
+    _, model = demo
+    a, b = _pair(model, 2)
+    every = np.ones(model.n_robots, bool)
+    w = rc.waypoints(model, a.angles, b, every, turn_fold=True)
+    assert not robots_in_collision(model, w).any()
+    turned = w[:, 0] != model.arrays.parked[:, 0]
+    assert turned.any()
+    np.testing.assert_allclose(w[turned, 0], model.arrays.parked[turned, 0] + 2 * np.pi)
+
+
+def test_near_adds_the_robots_within_reach(demo):
+    _, model = demo
+    one = np.zeros(model.n_robots, bool)
+    one[0] = True
+    near = rc._near(model, one)
+    rr = model.rr_pairs
+    expect = set(rr[rr[:, 0] == 0, 1]) | set(rr[rr[:, 1] == 0, 0]) | {0}
+    assert set(np.flatnonzero(near)) == expect and len(expect) > 1
+    assert not rc._near(model, np.zeros(model.n_robots, bool)).any()

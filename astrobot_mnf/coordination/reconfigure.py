@@ -20,7 +20,9 @@ Robots whose waypoint collides (an obstacle, the boundary, a neighbour) take the
 fold as waypoint. A first round (``fast``) moves the waypoint alphas of the slowest
 robots toward their least travel (:func:`within_budget`); the in-line round is always
 planned too. If neither reaches every robot, those the in-line round missed are
-planned again with waypoints in line with the goal only, then with the fold; last,
+planned again with waypoints in line with the goal only; then repair rounds keep the
+fast waypoints and fold only the robots the fast round missed or stalled in leg 1
+(then their neighbours too); then the in-line round's missed take the fold; last,
 every robot goes through the fold (the A -> fold -> B route from this start, leg 1 a
 forward descent). Of the rounds reaching most robots the fastest is kept. A plain
 descent straight from A to B was measured first and left: a third of the robots of an
@@ -53,9 +55,9 @@ log = logging.getLogger("astrobot_mnf")
 #: robots the fast round missed in line with their goal; for the robots the in-line
 #: round missed, in line with the goal only; fast with the robots the fast round missed
 #: or that deadlocked in its leg 1 folded, then with their neighbours folded too (these
-#: two with the shortest fold, :func:`_shortest_fold`), then so with the fold at alpha
-#: 0; for the robots the in-line round missed, the fold; then the fold for every robot (the
-#: A -> fold -> B route).
+#: two with the shortest fold, :func:`_shortest_fold`); for the robots the in-line round
+#: missed, the fold; the neighbours' repair round with the fold at alpha 0; then the
+#: fold for every robot (the A -> fold -> B route).
 ROUNDS = (
     "fast",
     "in-line",
@@ -63,8 +65,8 @@ ROUNDS = (
     "goal-in-line-missed",
     "fast-fold-missed",
     "fast-fold-near-missed",
-    "fast-fold0-near-missed",
     "fold-missed",
+    "fast-fold0-near-missed",
     "fold-all",
 )
 #: Budget slack of the fast rounds' waypoints (:func:`within_budget`).
@@ -220,10 +222,10 @@ def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
     ``fast`` and ``in-line`` always; then the fast waypoints with the robots the fast
     round missed in line with their goal; then, from the robots the in-line round
     missed, goal-in-line; the fast waypoints with the robots the fast round missed or
-    stalled in leg 1 folded, then with their neighbours folded too (the shortest fold),
-    then so with the fold at alpha 0; then fold for the
-    robots the in-line round missed, fold for all. Each entry is ``(robots
-    reached, round index, leg 1, leg 2, waypoints)``.
+    stalled in leg 1 folded, then with their neighbours folded too (the shortest fold);
+    then fold for the robots the in-line round missed; the neighbours' round with the
+    fold at alpha 0; fold for all. Each entry is ``(robots reached, round index, leg 1,
+    leg 2, waypoints)``.
     """
     rng = seeds.field_stream(config.seed, seeds.PLANNER)
     tried: list = []
@@ -254,7 +256,7 @@ def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
     stuck[tried[0][2].failed] = True
     near = _near(model, stuck)
     if missed.any() and run(4, stuck, none).any() and run(5, near, none).any():
-        if run(6, near, none).any() and run(7, missed, goal_only).any():
+        if run(6, missed, goal_only).any() and run(7, near, none).any():
             run(8, np.ones(model.n_robots, bool), goal_only)
     return tried
 
