@@ -20,7 +20,9 @@ Robots whose waypoint collides (an obstacle, the boundary, a neighbour) take the
 fold as waypoint. A first round (``fast``) moves the waypoint alphas of the slowest
 robots toward their least travel (:func:`within_budget`); the in-line round is always
 planned too. If neither reaches every robot, those the in-line round missed are
-planned again with waypoints in line with the goal only, then with the fold; last,
+planned again with waypoints in line with the goal only; then repair rounds keep the
+fast waypoints and fold only the robots the fast round missed or stalled in leg 1
+(then their neighbours too); then the in-line round's missed take the fold; last,
 every robot goes through the fold (the A -> fold -> B route from this start, leg 1 a
 forward descent). Of the rounds reaching most robots the fastest is kept. A plain
 descent straight from A to B was measured first and left: a third of the robots of an
@@ -51,14 +53,20 @@ log = logging.getLogger("astrobot_mnf")
 #: Waypoint kinds per round (:func:`_rounds`): fast (the slowest robots' alphas moved,
 #: :func:`within_budget`), in line (the beta arm folds back along itself), fast with the
 #: robots the fast round missed in line with their goal; for the robots the in-line
-#: round missed, in line with the goal only, then the fold; then the fold for every
-#: robot (the A -> fold -> B route).
+#: round missed, in line with the goal only; fast with the robots the fast round missed
+#: or that deadlocked in its leg 1 folded, then with their neighbours folded too (these
+#: two with the shortest fold, :func:`_shortest_fold`); for the robots the in-line round
+#: missed, the fold; the neighbours' repair round with the fold at alpha 0; then the
+#: fold for every robot (the A -> fold -> B route).
 ROUNDS = (
     "fast",
     "in-line",
     "fast-goal-in-line-missed",
     "goal-in-line-missed",
+    "fast-fold-missed",
+    "fast-fold-near-missed",
     "fold-missed",
+    "fast-fold0-near-missed",
     "fold-all",
 )
 #: Budget slack of the fast rounds' waypoints (:func:`within_budget`).
@@ -74,6 +82,7 @@ def waypoints(
     fold: np.ndarray,
     goal_only: np.ndarray | bool = False,
     slack: float | None = None,
+    turn_fold: bool = False,
 ) -> np.ndarray:
     """The waypoint of every robot: beta folded, alpha where both legs fold *in line*.
 
@@ -91,8 +100,9 @@ def waypoints(
     A robot already on its target stays there. Robots flagged in ``fold`` (boolean
     ``(N,)``), robots without a target, offline
     robots and robots whose waypoint collides with anything take their fold (parked)
-    angles; the layout check guarantees the all-folded configuration is free, so the
-    loop ends.
+    angles (with ``turn_fold``, alpha a full turn on where that is shorter,
+    :func:`_shortest_fold`); the layout check guarantees the all-folded configuration
+    is free, so the loop ends.
     """
     arr = model.arrays
     parked = arr.parked
@@ -108,12 +118,24 @@ def waypoints(
     at_goal = goal.has_target & np.all(start == goal.angles, axis=1)
     mid[at_goal] = start[at_goal]
     use_fold = np.asarray(fold, bool) | ~goal.has_target | ~model.online
+    if turn_fold:
+        parked = _shortest_fold(parked, start, goal.angles, arr.alpha_limits[:, 1])
     while True:
         w = np.where(use_fold[:, None], parked, mid)
         bad = robots_in_collision(model, w) & ~use_fold
         if not bad.any():
             return w
         use_fold |= bad
+
+
+def _shortest_fold(parked, start, goal, hi):
+    """The fold, its alpha turned by a full turn where the alpha range allows it and the
+    robot's travel through it (:func:`_own_time`) is shorter: the same pose, so as free
+    as the fold, but a robot from alpha 300 deg to 330 deg need not swing through 0."""
+    turned = parked[:, 0] + 2.0 * np.pi
+    own = _own_time(parked[:, 0], start, goal, parked[:, 1])
+    shorter = (turned <= hi) & (_own_time(turned, start, goal, parked[:, 1]) < own)
+    return np.stack([np.where(shorter, turned, parked[:, 0]), parked[:, 1]], axis=1)
 
 
 def _own_time(alpha, start, goal, beta):
@@ -180,13 +202,13 @@ def _check_start(model: CollisionModel, start) -> np.ndarray:
     return np.array(q, dtype=float)
 
 
-def _one_round(model, start, goal, config, fold_mask, goal_only, rng, slack=None):
+def _one_round(model, start, goal, config, fold_mask, goal_only, rng, slack=None, turn=False):
     """Leg 1 (start -> waypoints) and leg 2 (waypoints -> targets) of one round.
 
     Leg 2 is planned without the residual-cluster stage: the next round is usually
     faster than the stage's appended phase (:func:`plan_direct` runs it last).
     """
-    w = waypoints(model, start, goal, fold_mask, goal_only, slack)
+    w = waypoints(model, start, goal, fold_mask, goal_only, slack, turn)
     leg1, _ = descend_with_retries(model, start, w, model.online.copy(), config, rng)
     q1 = leg1.paths[-1]
     no_local = dataclasses.replace(config, local_samples=0)
@@ -199,8 +221,11 @@ def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
 
     ``fast`` and ``in-line`` always; then the fast waypoints with the robots the fast
     round missed in line with their goal; then, from the robots the in-line round
-    missed, goal-in-line, fold for the missed, fold for all. Each entry is ``(robots
-    reached, round index, leg 1, leg 2, waypoints)``.
+    missed, goal-in-line; the fast waypoints with the robots the fast round missed or
+    stalled in leg 1 folded, then with their neighbours folded too (the shortest fold);
+    then fold for the robots the in-line round missed; the neighbours' round with the
+    fold at alpha 0; fold for all. Each entry is ``(robots reached, round index, leg 1,
+    leg 2, waypoints)``.
     """
     rng = seeds.field_stream(config.seed, seeds.PLANNER)
     tried: list = []
@@ -211,8 +236,9 @@ def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
         # the fast rounds draw their own streams: the others plan as they did alone
         own = seeds.field_stream(seeds.field_seed(config.seed, k + 1), seeds.PLANNER)
         slack = FAST_SLACK if fast else None
+        turn = ROUNDS[k] in ("fast-fold-missed", "fast-fold-near-missed")
         leg1, leg2, w = _one_round(
-            model, q0, goal, config, fold_mask, goal_only, own if fast else rng, slack
+            model, q0, goal, config, fold_mask, goal_only, own if fast else rng, slack, turn
         )
         tried.append((int((leg2.reached & leg2.has_target).sum()), k, leg1, leg2, w))
         return leg2.has_target & ~leg2.reached
@@ -224,9 +250,23 @@ def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
         return tried
     goal_only = missed
     missed = run(3, none, goal_only)
-    if missed.any() and run(4, missed, goal_only).any():
-        run(5, np.ones(model.n_robots, bool), goal_only)
+    # the fast waypoints for all but the robots the fast round missed or stalled in
+    # its leg 1, then their neighbours too: the other robots keep their fast travel
+    stuck = fast_missed.copy()
+    stuck[tried[0][2].failed] = True
+    near = _near(model, stuck)
+    if missed.any() and run(4, stuck, none).any() and run(5, near, none).any():
+        if run(6, missed, goal_only).any() and run(7, near, none).any():
+            run(8, np.ones(model.n_robots, bool), goal_only)
     return tried
+
+
+def _near(model: CollisionModel, robots: np.ndarray) -> np.ndarray:
+    """``robots`` (boolean ``(N,)``) and every robot within reach of one of them."""
+    rr = model.rr_pairs
+    out = robots.copy()
+    out[rr[robots[rr[:, 0]] | robots[rr[:, 1]]].ravel()] = True
+    return out
 
 
 def plan_direct(
