@@ -121,6 +121,16 @@ def test_direct_refuses_a_colliding_start(demo):
         rc.plan_direct(model, q, b, RunConfig())
 
 
+def test_direct_refuses_a_start_outside_the_joint_limits(demo):
+    _, model = demo
+    _, b = _pair(model, 1)
+    q = model.arrays.parked.copy()
+    q[3, 1] = model.arrays.beta_limits[3, 1] + 0.1  # beta past its upper limit
+    robot = int(model.arrays.ids[3])
+    with pytest.raises(InputError, match=f"robot {robot} is outside its joint limits"):
+        rc.plan_direct(model, q, b, RunConfig())
+
+
 def test_api_plan_with_start(demo):
     layout, model = demo
     ta, tb = (random_targets(model, seeds.field_seed(1, k)) for k in (0, 1))

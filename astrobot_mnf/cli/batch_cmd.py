@@ -109,26 +109,9 @@ def add_export_options(p) -> None:
         "executed motion time, lower bound, ratio, export wall time and points per joint "
         "in the summary, a motion-time panel in the report",
     )
-    p.add_argument(
-        "--tolerance",
-        type=float,
-        default=None,
-        metavar="DEG",
-        help="with --trajectories: largest joint deviation of the exported points (default 0.1)",
-    )
-    p.add_argument(
-        "--shorten",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="with --trajectories: shorten the motion before export (default on)",
-    )
-    p.add_argument(
-        "--accel",
-        type=float,
-        default=None,
-        metavar="DEG_S2",
-        help="with --trajectories: joint acceleration limit of the export (default: none)",
-    )
+    from astrobot_mnf.cli.trajectory_options import add_export_settings
+
+    add_export_settings(p, only_with="--trajectories")
 
 
 def _export(args) -> dict:

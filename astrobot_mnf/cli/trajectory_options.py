@@ -15,26 +15,43 @@ def add_trajectory_options(p: argparse.ArgumentParser) -> None:
         help="export per-joint [angle_deg, time_s] points per robot (the SDSS-V controller's "
         "JSON), verified collision-free as executed; also stored in --out",
     )
+    add_export_settings(p)
+
+
+def add_export_settings(p: argparse.ArgumentParser, only_with: str = "") -> None:
+    """Add ``--tolerance``, ``--shorten/--no-shorten`` and ``--accel``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    only_with : str, optional
+        The option these settings belong to (``batch``'s ``--trajectories`` flag): the
+        defaults are then None, so that a setting given without it can be refused, and
+        the help says so.
+    """
+    said = f"with {only_with}: " if only_with else ""
     p.add_argument(
         "--tolerance",
         type=float,
-        default=TOLERANCE_DEG,
+        default=None if only_with else TOLERANCE_DEG,
         metavar="DEG",
-        help=f"largest joint deviation of the exported points from the verified motion "
+        help=f"{said}largest joint deviation of the exported points from the verified motion "
         f"(default {TOLERANCE_DEG})",
     )
     p.add_argument(
         "--shorten",
         action=argparse.BooleanOptionalAction,
-        default=True,
-        help="re-time and shortcut the plan before export, every change verified (default on)",
+        default=None if only_with else True,
+        help=f"{said}re-time and shortcut the plan before export, every change verified "
+        "(default on)",
     )
     p.add_argument(
         "--accel",
         type=float,
         default=None,
         metavar="DEG_S2",
-        help="joint acceleration limit for the exported timing (default: none)",
+        help=f"{said}joint acceleration limit for the exported timing (default: none)",
     )
 
 

@@ -46,6 +46,7 @@ from astrobot_mnf.coordination.guarded import last_move_step
 from astrobot_mnf.coordination.outcome import FieldOutcome
 from astrobot_mnf.coordination.planner import Problem, check_agents
 from astrobot_mnf.errors import InputError
+from astrobot_mnf.kinematics import within_limits
 from astrobot_mnf.targets import Assignment
 
 log = logging.getLogger("astrobot_mnf")
@@ -190,10 +191,9 @@ def _check_start(model: CollisionModel, start) -> np.ndarray:
     check_agents(problem, model.n_robots)
     q = model.prepare(problem.start)
     arr = model.arrays
-    lim = arr.limits
-    out = (q < lim[:, :, 0] - 1e-9) | (q > lim[:, :, 1] + 1e-9)
+    out = ~within_limits(arr, q)
     if out.any():
-        i = int(np.argwhere(out)[0, 0])
+        i = int(np.flatnonzero(out)[0])
         raise InputError(f"start: robot {int(arr.ids[i])} is outside its joint limits")
     hit = robots_in_collision(model, q)
     if hit.any():
