@@ -33,7 +33,7 @@ def rows(table: str, prefix: str) -> list[str]:
 
 def test_the_document_has_both_blocks():
     assert len(rows(block("sensitivity-gammas"), "| 20/12 | 1e+06 |")) == 1
-    assert len(rows(block("sensitivity-variations"), "| 20/12 |")) == 13
+    assert len(rows(block("sensitivity-variations"), "| 20/12 |")) == 22
 
 
 @pytest.mark.slow

@@ -1,6 +1,7 @@
 """``paper sensitivity``: a fixed step factor gamma for both methods, one-at-a-time changes."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -32,7 +33,8 @@ def test_gamma_config_is_the_tables_but_gamma():
 @pytest.mark.slow
 def test_sensitivity_numbers_are_the_codes(capsys, monkeypatch, tmp_path):
     monkeypatch.setattr(sc, "TABLE1", TINY)  # in-process (one worker), so the patch holds
-    monkeypatch.setattr(sens, "VARIATIONS", sens.VARIATIONS[:2] + sens.VARIATIONS[-1:])
+    keep = ("base", "lambda1 x0.5", "obstacle radius 0.5", "beta x2, gamma 10")
+    monkeypatch.setattr(sens, "VARIATIONS", tuple(v for v in sens.VARIATIONS if v[0] in keep))
     fig = tmp_path / "s.png"
     args = ["paper", "sensitivity", "--json", "--seeds", "1", "--columns", "0", "--gammas",
             "0.01", "1e6", "--out", str(tmp_path / "r"), "--figure", str(fig)]  # fmt: skip
@@ -53,10 +55,20 @@ def test_sensitivity_numbers_are_the_codes(capsys, monkeypatch, tmp_path):
         assert row["kappa_kinds"][kind["kind"]] == 1
         if kind["kind"] == "exact":
             assert row["kappa_paper"]["mean"] == pytest.approx(kind["value"])
-    assert [v["name"] for v in col["variations"]] == ["base", "lambda1 x0.5",
-                                                      "obstacle radius 0.5"]  # fmt: skip
+    assert [v["name"] for v in col["variations"]] == list(keep)
     # base equals the gamma = 1e6 row (the normalized convention)
     assert col["variations"][0]["mnf"] == col["gammas"][1]["mnf"]
+    # a change at a fixed gamma: the MNF with beta x2 and the DNF, both at gamma 10
+    params = sc.mnf_params(TINY[0])
+    mnf2 = ex.confined_mnf(TINY[0], params=replace(params, beta=2 * params.beta))
+    mnf2.prepare(scene, q0)
+    cfg = sens.gamma_config(sens.FIXED_GAMMA, 4000)
+    run_m = coordinate(scene, mnf2, cfg, q0)
+    run_d = coordinate(scene, DecentralizedNF(sc.DNF_BASELINE), cfg, q0)
+    row = col["variations"][3]
+    assert row["mnf"]["completeness"]["mean"] == float(np.mean(run_m.reached))
+    assert row["dnf"]["completeness"]["mean"] == float(np.mean(run_d.reached))
+    assert row["kappa_kinds"][kappa_paper(run_m, run_d)["kind"]] == 1
 
 
 @pytest.mark.parametrize(

@@ -11,7 +11,11 @@ gamma sweep (both methods)
 one-at-a-time variations (normalized convention)
     lambda1, lambda2, lambda3 and beta of the MNF (alpha re-solved where it depends
     on them: lambda1, lambda2), and the agent and obstacle radii of the scene (both
-    methods rerun on the changed scene, the centres unchanged).
+    methods rerun on the changed scene, the centres unchanged);
+the same factor changes at a fixed gamma (:data:`FIXED_GAMMA`)
+    where the gradient's size is the speed (the normalized gain clips the kernel's
+    gradient ``beta e / |e|`` to the same step for any beta, so only a fixed gamma
+    can show beta); against the DNF at that gamma.
 
 kappa (the paper's definition) against the DNF run of the same scene and gamma.
 The seeds run on the tables' engine (``out/sensitivity/seed_NNNN.json``) through
@@ -37,9 +41,10 @@ from astrobot_mnf.potentials.dnf import DecentralizedNF
 SENSITIVITY = "sensitivity"
 #: Step factors of the gamma sweep; 1e6 is the tables' normalized gain.
 GAMMAS = (1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0, sc.NORMALIZED_GAIN)
-#: One-at-a-time variations: (name, what, value); "x" scales the paper's factor.
-VARIATIONS = (
-    ("base", None, None),
+#: The fixed step factor of the factor changes that only a fixed gamma can show
+#: (beta); 10 is where the shared-gamma kappa is nearest the paper's.
+FIXED_GAMMA = 10.0
+_FACTORS = (
     ("lambda1 x0.5", "lambda1", 0.5),
     ("lambda1 x2", "lambda1", 2.0),
     ("lambda2 x0.5", "lambda2", 0.5),
@@ -48,10 +53,18 @@ VARIATIONS = (
     ("lambda3 x2", "lambda3", 2.0),
     ("beta x0.5", "beta", 0.5),
     ("beta x2", "beta", 2.0),
-    ("agent radius 0.15", "agent_radius", 0.15),
-    ("agent radius 0.25", "agent_radius", 0.25),
-    ("obstacle radius 0.3", "obstacle_radius", 0.3),
-    ("obstacle radius 0.5", "obstacle_radius", 0.5),
+)
+#: One-at-a-time variations: (name, what, value, gamma); "x" scales the paper's
+#: factor; gamma None is the normalized convention.
+VARIATIONS = (
+    ("base", None, None, None),
+    *((name, what, value, None) for name, what, value in _FACTORS),
+    ("agent radius 0.15", "agent_radius", 0.15, None),
+    ("agent radius 0.25", "agent_radius", 0.25, None),
+    ("obstacle radius 0.3", "obstacle_radius", 0.3, None),
+    ("obstacle radius 0.5", "obstacle_radius", 0.5, None),
+    (f"base, gamma {FIXED_GAMMA:g}", None, None, FIXED_GAMMA),
+    *((f"{name}, gamma {FIXED_GAMMA:g}", what, v, FIXED_GAMMA) for name, what, v in _FACTORS),
 )
 COLUMNS = (0, 1)
 
@@ -115,38 +128,49 @@ def _mnf(setup: sc.Setup, what: str | None, value) -> ConfinedMNF:
     return ex.confined_mnf(setup)
 
 
-def column_entry(column: int, seed: int, options: dict) -> dict:
-    """The gamma sweep and every variation of one Table 1 column for ``seed``.
+class _Column:
+    """One column's scenario for one seed, with its DNF runs cached per (scene, gamma)."""
 
-    Long because it is the two studies' loops over one scenario, kept together so
-    that both reuse the column's scene, DNF runs and alpha solve.
-    """
-    setup = sc.TABLE1[column]
-    budget = options["max_steps"]
-    scene, q0 = sc.make_scenario(setup, 1000 * (column + 1) + seed)
-    ex.memoize_distances(scene)
-    base = ex.confined_mnf(setup)
-    base.prepare(scene, q0)
-    cfg = gamma_config(sc.NORMALIZED_GAIN, budget)
-    dnf_base = _run(scene, DecentralizedNF(sc.DNF_BASELINE), q0, cfg, budget)
-    gammas = []
-    for gamma in options["gammas"]:
-        gcfg = gamma_config(gamma, budget)
-        dnf = dnf_base if gcfg == cfg else _run(scene, DecentralizedNF(sc.DNF_BASELINE), q0,
-                                                gcfg, budget)  # fmt: skip
-        gammas.append({"gamma": float(gamma), **_pair(scene, base, dnf, q0, gcfg, budget)})
+    def __init__(self, column: int, seed: int, budget: int):
+        self.setup = sc.TABLE1[column]
+        self.seed = 1000 * (column + 1) + seed
+        self.budget = budget
+        self.scene, self.q0 = sc.make_scenario(self.setup, self.seed)
+        ex.memoize_distances(self.scene)
+        self.scenes = {None: self.scene}
+        self.dnf_runs = {}
+
+    def variant(self, what: str | None, value):
+        """The scene with one radius changed (``what``), or the column's own scene."""
+        key = (what, value) if what in ("agent_radius", "obstacle_radius") else None
+        if key not in self.scenes:
+            scene, _ = sc.make_scenario(self.setup, self.seed, **{what: value})
+            ex.memoize_distances(scene)
+            self.scenes[key] = scene
+        return key, self.scenes[key]
+
+    def pair(self, key, mnf, gamma: float) -> dict:
+        """The MNF on scene ``key`` at ``gamma`` against the DNF there (run once)."""
+        scene, cfg = self.scenes[key], gamma_config(gamma, self.budget)
+        if (key, cfg.gamma) not in self.dnf_runs:
+            dnf = DecentralizedNF(sc.DNF_BASELINE)
+            self.dnf_runs[(key, cfg.gamma)] = _run(scene, dnf, self.q0, cfg, self.budget)
+        return _pair(scene, mnf, self.dnf_runs[(key, cfg.gamma)], self.q0, cfg, self.budget)
+
+
+def column_entry(column: int, seed: int, options: dict) -> dict:
+    """The gamma sweep and every variation of one Table 1 column for ``seed``."""
+    col = _Column(column, seed, options["max_steps"])
+    base = ex.confined_mnf(col.setup)
+    base.prepare(col.scene, col.q0)
+    gammas = [{"gamma": float(g), **col.pair(None, base, g)} for g in options["gammas"]]
     variations = []
-    for name, what, value in VARIATIONS:
+    for name, what, value, gamma in VARIATIONS:
         t0 = time.perf_counter()
-        if what in ("agent_radius", "obstacle_radius"):
-            vscene, _ = sc.make_scenario(setup, 1000 * (column + 1) + seed, **{what: value})
-            ex.memoize_distances(vscene)
-            dnf = _run(vscene, DecentralizedNF(sc.DNF_BASELINE), q0, cfg, budget)
-        else:
-            vscene, dnf = scene, dnf_base
-        mnf = base if what is None else _mnf(setup, what, value)
-        mnf.prepare(vscene, q0)
-        entry = _pair(vscene, mnf, dnf, q0, cfg, budget)
+        key, scene = col.variant(what, value)
+        mnf = base if what is None else _mnf(col.setup, what, value)
+        mnf.prepare(scene, col.q0)
+        entry = col.pair(key, mnf, sc.NORMALIZED_GAIN if gamma is None else gamma)
         entry.update(name=name, alpha_median=float(np.median(mnf.alpha)),
                      wall_s=time.perf_counter() - t0)  # fmt: skip
         variations.append(entry)
@@ -193,6 +217,7 @@ def aggregate(rows: list[dict]) -> dict:
         data["columns"].append(
             {
                 "label": f"{setup.agents}/{setup.obstacles}",
+                "paper_kappa": sc.TABLE1_PAPER[first["column"]][0],
                 "seeds": len(col),
                 "gammas": [
                     dict(summarize([e["gammas"][j] for e in col]), gamma=g["gamma"])

@@ -23,18 +23,20 @@ def _method(s: dict, seeds: int) -> str:
     return f"{s['completeness']['mean']:.4f} ({s['complete_seeds']}/{seeds} all home{cens})"
 
 
-def _row(label: str, first: str, s: dict, seeds: int) -> str:
+def _row(col: dict, first: str, s: dict) -> str:
+    seeds = col["seeds"]
     return (
-        f"| {label} | {first} | {_method(s['mnf'], seeds)} | {_method(s['dnf'], seeds)} | "
-        f"{_ci(s['kappa_paper'])} | {_kinds(s['kappa_kinds'])} | "
+        f"| {col['label']} | {first} | {_method(s['mnf'], seeds)} | "
+        f"{_method(s['dnf'], seeds)} | {_ci(s['kappa_paper'])} | {col['paper_kappa']:.3f} | "
+        f"{_kinds(s['kappa_kinds'])} | "
         f"{s['mnf']['collisions']} / {s['dnf']['collisions']} |"
     )
 
 
 HEAD = (
     "| column | {what} | completeness MNF (seeds all home, budget-censored) | completeness "
-    "DNF (same) | kappa (paper def.), mean [95% CI] | kappa kinds exact/upper/lower/undef. | "
-    "contact-steps MNF / DNF |\n|---|---|---|---|---|---|---|"
+    "DNF (same) | kappa (paper def.), mean [95% CI] | kappa, the paper's Table 1 | kappa kinds "
+    "exact/upper/lower/undef. | contact-steps MNF / DNF |\n|---|---|---|---|---|---|---|---|"
 )
 
 
@@ -43,17 +45,20 @@ def markdown_gammas(data: dict) -> str:
     rows = [HEAD.format(what="gamma (step factor, both methods)")]
     for col in data["columns"]:
         for s in col["gammas"]:
-            rows.append(_row(col["label"], f"{s['gamma']:g}", s, col["seeds"]))
+            rows.append(_row(col, f"{s['gamma']:g}", s))
     return "\n".join(rows)
 
 
 def markdown_variations(data: dict) -> str:
-    """The one-at-a-time variations (normalized convention): one row per column and change."""
+    """The one-at-a-time variations: one row per column and change.
+
+    Normalized convention unless the change names a gamma.
+    """
     rows = [HEAD.format(what="change (alpha median)")]
     for col in data["columns"]:
         for s in col["variations"]:
             first = f"{s['name']} ({s['alpha_median']:.1f})"
-            rows.append(_row(col["label"], first, s, col["seeds"]))
+            rows.append(_row(col, first, s))
     return "\n".join(rows)
 
 
@@ -65,7 +70,7 @@ def format_sensitivity(data: dict) -> str:
             f"sensitivity, Table 1 columns, seeds {data['seeds']} ({n} seeds)",
             "gamma sweep (Algorithm 1, step -gamma grad phi clipped at 0.05, clearance-limited):",
             markdown_gammas(data),
-            "one-at-a-time changes (normalized convention):",
+            "one-at-a-time changes (normalized convention unless a gamma is named):",
             markdown_variations(data),
         ]
     )

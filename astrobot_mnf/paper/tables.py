@@ -200,6 +200,8 @@ def run_sensitivity(seeds: int = 3, workers: int = 1, out="paper-results", optio
     opts.update(options or {}, **method_settings())
     opts["columns"] = list(sens.check_columns(opts["columns"]))
     opts["gammas"] = list(sens.check_gammas(opts["gammas"]))
+    # a seed file made with another list of changes is rerun, not mixed in
+    opts["variations"] = [v[0] for v in sens.VARIATIONS]
     run_seeds(sens.SENSITIVITY, range(seeds), workers, out, opts)
     return sens.aggregate(load(sens.SENSITIVITY, range(seeds), out, opts))
 
