@@ -3,7 +3,10 @@
 
 **Transitions.** Pair ``S`` of a layout draws field A from ``seeds.field_seed(S, 0)``
 and field B from ``seeds.field_seed(S, 1)`` (the pairs of ``batch --transitions
---seed S``). Each pair is planned directly (``plan_direct``), its controller
+--seed S``). Both plans start where field A's plan from the fold ends (what the
+instrument stands in; a robot whose A target is boxed in stands elsewhere, and the
+direct plan from A's targets themselves is run too, ``raw_*``). Each pair is planned
+directly (``plan_direct``), its controller
 trajectories exported and verified (``build_trajectories``), and A -> fold -> B
 (``plan_transition``); the order of the two plans alternates from pair to pair.
 
@@ -33,7 +36,7 @@ from astrobot_mnf import seeds
 from astrobot_mnf.atomic import write_text_atomic
 from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.collision.pairs import robots_in_collision
-from astrobot_mnf.coordination import RunConfig, plan_field, plan_transition
+from astrobot_mnf.coordination import RunConfig, field_stance, plan_field, plan_transition
 from astrobot_mnf.coordination.reconfigure import plan_direct
 from astrobot_mnf.coordination.recovery import (
     configuration_at,
@@ -47,18 +50,32 @@ from astrobot_mnf.trajectories.timing import lower_bound_s
 
 
 def transition_row(model, s: int, config: RunConfig) -> dict:
-    """Direct and via-fold plans of pair ``s``, interleaved (order alternates)."""
+    """Direct and via-fold plans of pair ``s``, interleaved (order alternates).
+
+    Both start where the instrument stands in field A: the end of field A's plan from
+    the fold (a robot whose A target cannot be reached from the fold stands where
+    that plan leaves it; ``plan_transition`` starts it there too). Where that differs
+    from A's targets the direct plan from the targets themselves is run as well
+    (``raw_*``: its trapped robots are proven unreachable, ``start_boxed_in``).
+    """
     a, b = (assign_targets(model, random_targets(model, seeds.field_seed(s, k))) for k in (0, 1))
     cfg = RunConfig.from_dict({**config.to_dict(), "seed": s})
+    stand = field_stance(model, a, cfg)
     runs = {}
     for name in ("direct", "via")[:: 1 if s % 2 == 0 else -1]:
         t0 = time.perf_counter()
         if name == "direct":
-            runs[name] = plan_direct(model, a.angles, b, cfg)
+            runs[name] = plan_direct(model, stand, b, cfg)
         else:
             runs[name] = plan_transition(model, a, b, cfg)
         runs[name].wall_s = time.perf_counter() - t0
     d, v = runs["direct"], runs["via"]
+    raw = {}
+    if np.any(stand != a.angles):
+        r = plan_direct(model, a.angles, b, cfg)
+        raw = {"raw_completeness": r.completeness, "raw_collisions": r.collisions,
+               "raw_motion_s": r.motion_time_s,
+               "raw_start_boxed_in": sorted(r.strategy.get("start_boxed_in", {}))}  # fmt: skip
     traj, via_traj = build_trajectories(d, model), build_trajectories(v, model)
     return {
         "pair": s,
@@ -76,10 +93,12 @@ def transition_row(model, s: int, config: RunConfig) -> dict:
         "via_collisions": v.collisions,
         "via_motion_s": v.motion_time_s,
         "via_trajectories_motion_s": via_traj.report["motion_time_s"],
-        "lower_bound_s": lower_bound_s(a.angles, b.angles, cfg.speed_deg_s),
+        "lower_bound_s": lower_bound_s(stand, b.angles, cfg.speed_deg_s),
         "ratio": d.motion_time_s / v.motion_time_s,
         "direct_wall_s": d.wall_s,
         "via_wall_s": v.wall_s,
+        "start_is_targets": bool(np.all(stand == a.angles)),
+        **raw,
     }
 
 
@@ -137,6 +156,15 @@ def main() -> int:
         recs = [recovery_row(layout, s, config) for s in range(args.runs)]
         out["layouts"][name] = {"transitions": rows, "recovery": recs}
         done = sum(r["direct_completeness"] >= 1.0 for r in rows)
+        raw = [r for r in rows if not r["start_is_targets"]]
+        print(
+            f"{name}: from field A's targets themselves ({len(raw)} pairs differ): "
+            + ", ".join(
+                f"pair {r['pair']} {r['raw_completeness']:.4f} (proven trapped: "
+                f"{r['raw_start_boxed_in']})"
+                for r in raw
+            )  # fmt: skip
+        )
         print(
             f"{name}: direct complete {done}/{len(rows)}, collisions "
             f"{sum(r['direct_collisions'] for r in rows)}, trajectories verified "

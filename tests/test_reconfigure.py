@@ -13,6 +13,7 @@ from astrobot_mnf.cli.main import main
 from astrobot_mnf.collision import CollisionModel, verify
 from astrobot_mnf.collision.pairs import robots_in_collision
 from astrobot_mnf.coordination import RunConfig, plan_field, plan_transition
+from astrobot_mnf.coordination import direct_repair as dr
 from astrobot_mnf.coordination import reconfigure as rc
 from astrobot_mnf.coordination.recovery import configuration_at, plan_recovery, stall_robots
 from astrobot_mnf.errors import InputError
@@ -356,8 +357,8 @@ def test_near_adds_the_robots_within_reach(demo):
     _, model = demo
     one = np.zeros(model.n_robots, bool)
     one[0] = True
-    near = rc._near(model, one)
+    near = dr.near(model, one)
     rr = model.rr_pairs
     expect = set(rr[rr[:, 0] == 0, 1]) | set(rr[rr[:, 1] == 0, 0]) | {0}
     assert set(np.flatnonzero(near)) == expect and len(expect) > 1
-    assert not rc._near(model, np.zeros(model.n_robots, bool)).any()
+    assert not dr.near(model, np.zeros(model.n_robots, bool)).any()

@@ -5,7 +5,8 @@
 A -> B directly (:func:`~astrobot_mnf.coordination.reconfigure.plan_direct`, the
 record's datasets and field columns) and A -> fold -> B
 (:func:`~astrobot_mnf.coordination.plan_transition`, the ``via_*`` columns; its
-completeness refers to B, ``via_start_completeness`` to A).
+completeness refers to B, ``via_start_completeness`` to A). Both start where the
+instrument stands in field A (:func:`~astrobot_mnf.coordination.field_stance`).
 """
 
 from __future__ import annotations
@@ -34,8 +35,9 @@ def start_completeness(via) -> float:
     """Fraction of field A's targeted robots that the A -> fold -> B plan starts on A.
 
     ``plan_transition`` plans fold -> A as a field and starts the robots it could not
-    place on A folded: where this is below 1 the via-fold plan began from an easier
-    configuration than the direct one (which starts every robot on A).
+    place on A where its plan left them (folded): where this is below 1 some robot's A
+    target cannot be reached from the fold, and both plans start without it on A
+    (the direct plan from :func:`~astrobot_mnf.coordination.field_stance` too).
     """
     n = via.strategy["start_targets"]
     return via.strategy["start_reached"] / n if n else 1.0
@@ -43,7 +45,7 @@ def start_completeness(via) -> float:
 
 def solve_transition(model, spec, job, config) -> FieldRecord:
     """Plan the job's field pair both ways (the worker of this kind)."""
-    from astrobot_mnf.coordination import plan_transition
+    from astrobot_mnf.coordination import field_stance, plan_transition
     from astrobot_mnf.coordination.reconfigure import plan_direct
     from astrobot_mnf.targets import assign_targets, random_targets
     from astrobot_mnf.trajectories.timing import lower_bound_s
@@ -52,7 +54,8 @@ def solve_transition(model, spec, job, config) -> FieldRecord:
     a, b = (
         assign_targets(model, random_targets(model, seeds.field_seed(job.seed, k))) for k in (0, 1)
     )
-    direct = plan_direct(model, a.angles, b, config)
+    stand = field_stance(model, a, config)
+    direct = plan_direct(model, stand, b, config)
     via = plan_transition(model, a, b, config)
     rec = record_from_result(direct, job, spec.keep_paths)
     vs = via.summary()
@@ -62,7 +65,7 @@ def solve_transition(model, spec, job, config) -> FieldRecord:
             "via_start_completeness": start_completeness(via),
             "via_motion_time_s": vs["motion_time_s"],
             "via_collisions": vs["collisions"],
-            "lower_bound_s": lower_bound_s(a.angles, b.angles, config.speed_deg_s),
+            "lower_bound_s": lower_bound_s(stand, b.angles, config.speed_deg_s),
             "time_ratio": direct.motion_time_s / via.motion_time_s if via.steps else 1.0,
             "direct_round": direct.strategy["round"],
         }

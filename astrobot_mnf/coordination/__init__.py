@@ -14,7 +14,12 @@ planner: retries, bounded re-planning, fold to target or the reverse.
 """
 
 from astrobot_mnf.coordination.config import RunConfig
-from astrobot_mnf.coordination.field import plan_field, plan_transition, run_random_field
+from astrobot_mnf.coordination.field import (
+    field_stance,
+    plan_field,
+    plan_transition,
+    run_random_field,
+)
 from astrobot_mnf.coordination.gradient import Algorithm1, CoordinatorConfig, coordinate
 from astrobot_mnf.coordination.guard import Guard, MotionGuard, Unguarded
 from astrobot_mnf.coordination.guarded import GuardedDescent, descend
@@ -38,5 +43,6 @@ __all__ = [
     "descend",
     "plan_field",
     "plan_transition",
+    "field_stance",
     "run_random_field",
 ]

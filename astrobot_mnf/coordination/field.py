@@ -284,3 +284,14 @@ def plan_transition(
             "start_targets": int(leg_a.has_target.sum()),
         },
     )
+
+
+def field_stance(model: CollisionModel, assignment: Assignment, config: RunConfig) -> np.ndarray:
+    """Where the robots stand in a field: the end of its plan from the fold, ``(N, 2)``.
+
+    Every robot the plan brings home stands exactly on its target; one it cannot (a
+    target boxed in by fixed obstacles, a knot) stands where the plan leaves it, as
+    :func:`plan_transition` starts it. The start of a direct field-to-field plan
+    that the instrument can actually be in.
+    """
+    return plan_field(model, assignment, config, verify_result=False).paths[-1].copy()

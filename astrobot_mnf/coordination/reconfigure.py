@@ -41,9 +41,10 @@ from astrobot_mnf import seeds
 from astrobot_mnf.collision import CollisionModel, verify
 from astrobot_mnf.collision.pairs import robots_in_collision
 from astrobot_mnf.coordination.config import RunConfig
+from astrobot_mnf.coordination.direct_repair import boxed_in_starts, near, rescue_leg1
 from astrobot_mnf.coordination.field import descend_with_retries, plan_field
 from astrobot_mnf.coordination.guarded import last_move_step
-from astrobot_mnf.coordination.outcome import FieldOutcome
+from astrobot_mnf.coordination.outcome import Failure, FieldOutcome
 from astrobot_mnf.coordination.planner import Problem, check_agents
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.kinematics import within_limits
@@ -254,19 +255,11 @@ def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
     # its leg 1, then their neighbours too: the other robots keep their fast travel
     stuck = fast_missed.copy()
     stuck[tried[0][2].failed] = True
-    near = _near(model, stuck)
-    if missed.any() and run(4, stuck, none).any() and run(5, near, none).any():
-        if run(6, missed, goal_only).any() and run(7, near, none).any():
+    around = near(model, stuck)
+    if missed.any() and run(4, stuck, none).any() and run(5, around, none).any():
+        if run(6, missed, goal_only).any() and run(7, around, none).any():
             run(8, np.ones(model.n_robots, bool), goal_only)
     return tried
-
-
-def _near(model: CollisionModel, robots: np.ndarray) -> np.ndarray:
-    """``robots`` (boolean ``(N,)``) and every robot within reach of one of them."""
-    rr = model.rr_pairs
-    out = robots.copy()
-    out[rr[robots[rr[:, 0]] | robots[rr[:, 1]]].ravel()] = True
-    return out
 
 
 def plan_direct(
@@ -307,6 +300,8 @@ def plan_direct(
         # the residual-cluster stage on the first round reaching most (leg 2 re-planned
         # with it: plan_field seeds its own streams, so the descent is the same)
         _, k, leg1, _, w = next(t for t in tried if t[0] == most)
+        if leg1.failed.size:
+            leg1 = rescue_leg1(model, leg1, w, config)
         leg2 = plan_field(model, goal, config, verify_result=False, rest=leg1.paths[-1])
         tried.append((int((leg2.reached & leg2.has_target).sum()), k, leg1, leg2, w))
         most = max(most, tried[-1][0])
@@ -320,6 +315,11 @@ def plan_direct(
         notes[-1]["motion_time_s"] = out.motion_time_s
         if best is None or out.motion_time_s < best.motion_time_s:
             best = out
+    trapped = boxed_in_starts(model, q0, goal, best.failed)
+    if trapped:  # no plan can move these: say so, with the evidence
+        rows = np.isin(model.arrays.ids, [int(r) for r in trapped])
+        best.failure = np.where(rows, Failure.UNREACHABLE.value, best.failure)
+        best.strategy["start_boxed_in"] = trapped
     best.wall_s = time.perf_counter() - t0
     best.strategy["tried"] = notes
     return best
