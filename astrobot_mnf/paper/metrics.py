@@ -42,6 +42,35 @@ def completeness(run) -> float:
     return float(np.mean(reached)) if reached.size else 1.0
 
 
+#: The kinds of :func:`kappa_paper`, in the order the tables count them.
+KAPPA_KINDS = ("exact", "upper", "lower", "undefined")
+
+
+def kappa_over_seeds(entries: list[dict]) -> dict:
+    """kappa over the seeds' entries (each with ``kappa_paper``): the mean and 95 % CI
+    of the exact values (the seeds where both methods complete) and the count of each
+    kind (:data:`KAPPA_KINDS`)."""
+    kinds = [e["kappa_paper"]["kind"] for e in entries]
+    exact = [e["kappa_paper"]["value"] for e in entries if e["kappa_paper"]["kind"] == "exact"]
+    return {"kappa_paper": mean_ci(exact), "kappa_kinds": {k: kinds.count(k) for k in KAPPA_KINDS}}
+
+
+def kinds_text(kinds: dict) -> str:
+    """The kind counts as the tables print them: ``exact/upper/lower/undefined``."""
+    return "/".join(str(kinds[k]) for k in KAPPA_KINDS)
+
+
+def budget_censored(summary: dict, budget: int | None) -> bool:
+    """Whether a run was stopped by its step budget with an agent still on its way.
+
+    Both runners stop early once every agent has arrived or is deadlocked, so a run
+    that used the whole budget without bringing every agent home still had an agent
+    moving: its unreached agents are censored (arrival later than the run's end, or
+    never), not failures. ``budget`` None (older seed files) counts none.
+    """
+    return budget is not None and summary["steps"] >= budget and summary["completeness"] < 1.0
+
+
 def kappa_paper(run_mnf, run_dnf) -> dict:
     """The paper's convergence factor ``max_i T_MNF(i) / max_i T_DNF(i)`` over *all* agents.
 

@@ -35,7 +35,13 @@ from astrobot_mnf.errors import InputError
 from astrobot_mnf.paper import experiment as ex
 from astrobot_mnf.paper import scenarios as sc
 from astrobot_mnf.paper.confined_mnf import ConfinedMNF
-from astrobot_mnf.paper.metrics import arrival_times, kappa_paper, mean_ci
+from astrobot_mnf.paper.metrics import (
+    arrival_times,
+    budget_censored,
+    kappa_over_seeds,
+    kappa_paper,
+    mean_ci,
+)
 from astrobot_mnf.potentials.dnf import DecentralizedNF
 
 SENSITIVITY = "sensitivity"
@@ -102,14 +108,15 @@ def _run(scene, pot, q0, cfg, budget: int) -> tuple[object, dict]:
     run = coordinate(scene, ex.GradientOnly(pot), cfg, q0)
     times, t_end = arrival_times(run)
     reached = np.asarray(run.reached, dtype=bool)
-    return run, {
+    out = {
         "completeness": float(reached.mean()),
         "collisions": int(run.collisions),
         "t_max": float(np.nanmax(times)) if reached.all() else None,
         "t_end": t_end,
         "steps": int(run.steps),
-        "budget_censored": bool(run.steps >= budget and not reached.all()),
     }
+    out["budget_censored"] = budget_censored(out, budget)
+    return run, out
 
 
 def _pair(scene, mnf, dnf_run, q0, cfg, budget) -> dict:
@@ -192,10 +199,7 @@ def sensitivity_seed(seed: int, options: dict) -> dict:
 
 def summarize(entries: list[dict]) -> dict:
     """One (column, gamma or variation) over the seeds: completeness, censoring, kappa."""
-    kinds = [e["kappa_paper"]["kind"] for e in entries]
-    exact = [e["kappa_paper"]["value"] for e in entries if e["kappa_paper"]["kind"] == "exact"]
-    out = {"kappa_paper": mean_ci(exact)}
-    out["kappa_kinds"] = {k: kinds.count(k) for k in ("exact", "upper", "lower", "undefined")}
+    out = kappa_over_seeds(entries)
     for m in ("mnf", "dnf"):
         out[m] = {
             "completeness": mean_ci([e[m]["completeness"] for e in entries]),

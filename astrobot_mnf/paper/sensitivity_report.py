@@ -10,11 +10,8 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from astrobot_mnf.atomic import save_figure_atomic
+from astrobot_mnf.paper.metrics import kinds_text
 from astrobot_mnf.paper.tables import _ci
-
-
-def _kinds(k: dict) -> str:
-    return f"{k['exact']}/{k['upper']}/{k['lower']}/{k['undefined']}"
 
 
 def _method(s: dict, seeds: int) -> str:
@@ -28,7 +25,7 @@ def _row(col: dict, first: str, s: dict) -> str:
     return (
         f"| {col['label']} | {first} | {_method(s['mnf'], seeds)} | "
         f"{_method(s['dnf'], seeds)} | {_ci(s['kappa_paper'])} | {col['paper_kappa']:.3f} | "
-        f"{_kinds(s['kappa_kinds'])} | "
+        f"{kinds_text(s['kappa_kinds'])} | "
         f"{s['mnf']['collisions']} / {s['dnf']['collisions']} |"
     )
 

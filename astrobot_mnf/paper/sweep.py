@@ -33,7 +33,7 @@ from astrobot_mnf.coordination.gradient import coordinate
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.paper import experiment as ex
 from astrobot_mnf.paper import scenarios as sc
-from astrobot_mnf.paper.metrics import kappa_paper, mean_ci
+from astrobot_mnf.paper.metrics import kappa_over_seeds, kappa_paper, mean_ci
 from astrobot_mnf.potentials import MNF
 from astrobot_mnf.potentials.dnf import DecentralizedNF
 
@@ -115,8 +115,6 @@ def sweep_seed(seed: int, options: dict) -> dict:
 
 def _setting_summary(entries: list[dict], dnf: list[float]) -> dict:
     """One (column, setting) over the seeds; ``dnf`` the DNF's completeness per seed."""
-    kinds = [e["kappa_paper"]["kind"] for e in entries]
-    exact = [e["kappa_paper"]["value"] for e in entries if e["kappa_paper"]["kind"] == "exact"]
 
     def bound(kind):
         vals = [e["kappa_paper"]["value"] for e in entries if e["kappa_paper"]["kind"] == kind]
@@ -134,8 +132,7 @@ def _setting_summary(entries: list[dict], dnf: list[float]) -> dict:
         "collisions": int(sum(e["mnf"]["collisions"] for e in entries)),
         "plain_collisions": int(sum(e["plain"]["collisions"] for e in entries)),
         "plain_completeness": mean_ci([e["plain"]["completeness"] for e in entries]),
-        "kappa_paper": mean_ci(exact),
-        "kappa_kinds": {k: kinds.count(k) for k in ("exact", "upper", "lower", "undefined")},
+        **kappa_over_seeds(entries),
         "kappa_upper_bound_median": bound("upper"),
         "kappa_lower_bound_median": bound("lower"),
         "t_max": mean_ci([e["mnf"]["t_max"] for e in entries]),

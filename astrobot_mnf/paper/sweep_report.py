@@ -7,6 +7,7 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from astrobot_mnf.atomic import save_figure_atomic
+from astrobot_mnf.paper.metrics import kinds_text
 from astrobot_mnf.paper.tables import _ci
 
 
@@ -21,18 +22,15 @@ def _num(x) -> str:
     return "-" if x is None else f"{x:.3f}"
 
 
-def _kinds(k: dict) -> str:
-    return f"{k['exact']}/{k['upper']}/{k['lower']}/{k['undefined']}"
-
-
 def markdown(data: dict) -> str:
     """One Markdown table: a row per column and alpha setting, as in docs/paper-reproduction.md."""
     rows = [
         "| column | alpha | alpha median | completeness MNF, mean [95% CI] | MNF - DNF "
         "completeness, paired, mean [95% CI] | seeds complete MNF / DNF | kappa (paper def.), "
-        "mean [95% CI] | kappa kinds exact/upper/lower/undef. | kappa bound medians "
-        "upper / lower | contacts, limited / plain steps | completeness, plain steps |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "mean [95% CI] | kappa, the paper's Table 1 | kappa kinds exact/upper/lower/undef. | "
+        "kappa bound medians upper / lower | contacts, limited / plain steps | completeness, "
+        "plain steps |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for col in data["columns"]:
         for s in col["settings"]:
@@ -41,7 +39,8 @@ def markdown(data: dict) -> str:
                 f"{s['alpha_median']:.1f} | {_ci(s['completeness'], 4)} | "
                 f"{_ci(s['completeness_minus_dnf'], 4)} | "
                 f"{s['complete_seeds']} / {col['dnf_complete_seeds']} of {col['seeds']} | "
-                f"{_ci(s['kappa_paper'])} | {_kinds(s['kappa_kinds'])} | "
+                f"{_ci(s['kappa_paper'])} | {col['paper_kappa']:.3f} | "
+                f"{kinds_text(s['kappa_kinds'])} | "
                 f"{_num(s['kappa_upper_bound_median'])} / {_num(s['kappa_lower_bound_median'])} | "
                 f"{s['collisions']} / {s['plain_collisions']} | "
                 f"{s['plain_completeness']['mean']:.4f} |"

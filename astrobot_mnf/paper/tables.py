@@ -7,20 +7,15 @@ import numpy as np
 from astrobot_mnf.coordination.gradient import CONTACT_EPS
 from astrobot_mnf.paper import scenarios as sc
 from astrobot_mnf.paper.engine import load, run_seeds
-from astrobot_mnf.paper.metrics import QUANTILES, mean_ci
+from astrobot_mnf.paper.metrics import (
+    QUANTILES,
+    budget_censored,
+    kappa_over_seeds,
+    kinds_text,
+    mean_ci,
+)
 
 DEFAULT_OPTIONS = {"max_steps": 4000, "flow_max_steps": 20000, "ablation_seeds": 3}
-
-
-def budget_censored(summary: dict, budget: int | None) -> bool:
-    """Whether a run was stopped by its step budget with an agent still on its way.
-
-    Both runners stop early once every agent has arrived or is deadlocked, so a run
-    that used the whole budget without bringing every agent home still had an agent
-    moving: its unreached agents are censored (arrival later than the run's end, or
-    never), not failures. ``budget`` None (older seed files) counts none.
-    """
-    return budget is not None and summary["steps"] >= budget and summary["completeness"] < 1.0
 
 
 def _censoring(entries: list[dict], method: str, budget: int | None) -> dict:
@@ -47,8 +42,6 @@ def _convention(entries: list[dict], budget: int | None = None) -> dict:
 
     ``budget`` is that convention's step limit (censoring, :func:`budget_censored`).
     """
-    kinds = [e["kappa_paper"]["kind"] for e in entries]
-    exact = [e["kappa_paper"]["value"] for e in entries if e["kappa_paper"]["kind"] == "exact"]
     upper = [e["kappa_paper"]["value"] for e in entries if e["kappa_paper"]["kind"] == "upper"]
     return {
         "mnf_completeness": mean_ci([e["mnf"]["completeness"] for e in entries]),
@@ -57,8 +50,7 @@ def _convention(entries: list[dict], budget: int | None = None) -> dict:
         "dnf_complete_seeds": sum(e["dnf"]["completeness"] == 1.0 for e in entries),
         "collisions_mnf": int(sum(e["mnf"]["collisions"] for e in entries)),
         "collisions_dnf": int(sum(e["dnf"]["collisions"] for e in entries)),
-        "kappa_paper": mean_ci(exact),
-        "kappa_kinds": {k: kinds.count(k) for k in ("exact", "upper", "lower", "undefined")},
+        **kappa_over_seeds(entries),
         "kappa_upper_bound_median": float(np.median(upper)) if upper else None,
         "kappa_common_agents": mean_ci([e["kappa_common_agents"] for e in entries]),
         "mnf_t_max": mean_ci([e["mnf"]["t_max"] for e in entries]),
@@ -328,11 +320,10 @@ def markdown_columns(table: int, columns: list[dict]) -> str:
     for col in columns:
         for conv in sc.CONVENTIONS:
             v = col["conventions"][conv]
-            k = v["kappa_kinds"]
             rows.append(
                 f"| {_label(table, col)} | {col['paper_kappa']:.3f} | {conv} | "
                 f"{_ci(v['kappa_paper'])} | {v['kappa_paper']['n']}/{col['seeds']} | "
-                f"{k['exact']}/{k['upper']}/{k['lower']}/{k['undefined']} | "
+                f"{kinds_text(v['kappa_kinds'])} | "
                 f"{v['mnf_completeness']['mean']:.4f} / {v['dnf_completeness']['mean']:.4f} | "
                 f"{_ci(v['kappa_common_agents'])} | "
                 f"{v['collisions_mnf']} / {v['collisions_dnf']} | "
