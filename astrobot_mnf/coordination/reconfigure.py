@@ -24,7 +24,10 @@ planned again with waypoints in line with the goal only; then repair rounds keep
 fast waypoints and fold only the robots the fast round missed or stalled in leg 1
 (then their neighbours too); then the in-line round's missed take the fold; last,
 every robot goes through the fold (the A -> fold -> B route from this start, leg 1 a
-forward descent). Of the rounds reaching most robots the fastest is kept. A plain
+forward descent). Of the rounds reaching most robots the fastest is kept. If none
+reaches every robot, the first reaching most is planned again with its leg-1 stalled
+robots rescued and the residual-cluster stage in leg 2 (``direct_repair``), and robots
+whose start is proven boxed in away from their goal are reported ``unreachable``. A plain
 descent straight from A to B was measured first and left: a third of the robots of an
 sdss-v-like field deadlock (docs/reconfiguration.md).
 """
@@ -289,8 +292,9 @@ def plan_direct(
     FieldOutcome
         Status and failures refer to ``goal``; ``strategy`` holds ``route`` (``direct``),
         the ``round`` kept (:data:`ROUNDS`), ``waypoints_folded``, the legs' lengths,
-        the offset at which leg 2 starts (``leg2_offset_steps``) and the rounds
-        ``tried`` (robots reached; motion time of those reaching the most).
+        the offset at which leg 2 starts (``leg2_offset_steps``), the rounds
+        ``tried`` (robots reached; motion time of those reaching the most) and, where
+        a robot's start is proven trapped, ``start_boxed_in`` (id -> certificate).
     """
     t0 = time.perf_counter()
     q0 = _check_start(model, start)
