@@ -25,6 +25,19 @@ def positive(name: str, value, strict: bool = True) -> None:
         )
 
 
+def numbers_above(name: str, values, bound: float) -> tuple[float, ...]:
+    """``values``: at least one, each a finite real number ``> bound``; as floats."""
+    out = []
+    for v in values:
+        ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+        if not ok or v <= bound:
+            raise InputError(f"{name}: every value must be a finite number > {bound:g}, got {v!r}")
+        out.append(float(v))
+    if not out:
+        raise InputError(f"{name}: give at least one value")
+    return tuple(out)
+
+
 def integer(name: str, value, minimum: int) -> None:
     """``value`` is an integer ``>= minimum`` (booleans are not integers)."""
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:

@@ -17,7 +17,13 @@ import pytest
 from astrobot_mnf import csvfile
 from astrobot_mnf.errors import InputError
 from astrobot_mnf.layout.hexgrid import GEOMETRIES, MAX_RINGS, PITCHES, HexSpec
-from astrobot_mnf.validation import MAX_INPUT_BYTES, parse_json, read_bytes, read_text
+from astrobot_mnf.validation import (
+    MAX_INPUT_BYTES,
+    numbers_above,
+    parse_json,
+    read_bytes,
+    read_text,
+)
 from tests.hardening_support import assert_one_line_error, cli
 
 # --- item 6: --diameter is bounded like --rings ---------------------------------
@@ -182,3 +188,22 @@ def test_a_catalog_denser_than_any_pointing_is_refused_quickly(tmp_path, capsys,
     rc, _, err = cli(capsys, "assign", "demo-19", tmp_path / "c.csv", "-o", tmp_path / "o.csv")
     assert_one_line_error(rc, err, "more than 1,000 pairs of candidates", "thin it")
     assert not (tmp_path / "o.csv").exists()
+
+
+@pytest.mark.parametrize(
+    "values,bound,expect",
+    [([2, 3.5], 1.0, (2.0, 3.5)), ([1e-3], 0.0, (1e-3,))],
+)
+def test_numbers_above_accepts_finite_numbers_past_the_bound(values, bound, expect):
+    assert numbers_above("--x", values, bound) == expect
+
+
+@pytest.mark.parametrize(
+    "values,needle",
+    [([1.0], "got 1.0"), ([float("nan")], "got nan"), (["2"], "got '2'"), ([True], "got True"),
+     ([], "at least one")],
+)  # fmt: skip
+def test_numbers_above_names_the_option_and_the_bad_value(values, needle):
+    with pytest.raises(InputError, match="--alphas") as err:
+        numbers_above("--alphas", values, 1.0)
+    assert needle in str(err.value)

@@ -43,6 +43,7 @@ from astrobot_mnf.paper.metrics import (
     mean_ci,
 )
 from astrobot_mnf.potentials.dnf import DecentralizedNF
+from astrobot_mnf.validation import numbers_above
 
 SENSITIVITY = "sensitivity"
 #: Step factors of the gamma sweep; 1e6 is the tables' normalized gain.
@@ -89,14 +90,7 @@ def check_columns(columns) -> tuple[int, ...]:
 
 def check_gammas(gammas) -> tuple[float, ...]:
     """The step factors as floats, or InputError naming ``--gammas`` and the bad value."""
-    out = []
-    for g in gammas:
-        if not (np.isfinite(g) and g > 0):
-            raise InputError(f"--gammas: every gamma must be a finite number > 0, got {g!r}")
-        out.append(float(g))
-    if not out:
-        raise InputError("--gammas: give at least one gamma")
-    return tuple(out)
+    return numbers_above("--gammas", gammas, 0.0)
 
 
 def gamma_config(gamma: float, max_steps: int):

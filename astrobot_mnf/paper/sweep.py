@@ -30,12 +30,12 @@ from dataclasses import replace
 import numpy as np
 
 from astrobot_mnf.coordination.gradient import coordinate
-from astrobot_mnf.errors import InputError
 from astrobot_mnf.paper import experiment as ex
 from astrobot_mnf.paper import scenarios as sc
 from astrobot_mnf.paper.metrics import kappa_over_seeds, kappa_paper, mean_ci
 from astrobot_mnf.potentials import MNF
 from astrobot_mnf.potentials.dnf import DecentralizedNF
+from astrobot_mnf.validation import numbers_above
 
 #: The issue's fixed alphas; 1 itself is refused by ``MNFParams`` (alpha > 1), so 1.01.
 ALPHAS = (1.01, 2.0, 5.0, 8.0, 16.0, 64.0, 256.0, 1024.0)
@@ -49,14 +49,7 @@ def settings(alphas=ALPHAS) -> list:
 
 def check_alphas(alphas) -> tuple[float, ...]:
     """The fixed alphas as floats, or InputError naming ``--alphas`` and the bad value."""
-    out = []
-    for a in alphas:
-        if not (np.isfinite(a) and a > 1):
-            raise InputError(f"--alphas: every alpha must be a finite number > 1, got {a!r}")
-        out.append(float(a))
-    if not out:
-        raise InputError("--alphas: give at least one alpha")
-    return tuple(out)
+    return numbers_above("--alphas", alphas, 1.0)
 
 
 def potential(setup: sc.Setup, column: int, setting):
