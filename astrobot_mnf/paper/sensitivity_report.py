@@ -105,7 +105,7 @@ def figure(data: dict, path: str | Path) -> Path:
         ax.set_xlabel("gamma (step factor; 1e6 = normalized)")
     ax_c.set_title("completeness (mean)", fontsize=9)
     ax_k.set_title("kappa (paper def., mean where exact)", fontsize=9)
-    ax_v.set_title("one-at-a-time changes, normalized", fontsize=9)
+    ax_v.set_title("one-at-a-time changes (normalized unless a gamma is named)", fontsize=9)
     ax_v.invert_yaxis()
     ax_c.legend(fontsize=6)
     ax_v.legend(fontsize=6)
