@@ -93,6 +93,17 @@ def check_gammas(gammas) -> tuple[float, ...]:
     return numbers_above("--gammas", gammas, 0.0)
 
 
+def check_options(opts: dict) -> dict:
+    """The study's options checked (columns, gammas), with the list of changes: a seed
+    file made with another list is rerun, not mixed in."""
+    return {
+        **opts,
+        "columns": list(check_columns(opts["columns"])),
+        "gammas": list(check_gammas(opts["gammas"])),
+        "variations": [v[0] for v in VARIATIONS],
+    }
+
+
 def gamma_config(gamma: float, max_steps: int):
     """Algorithm 1 with step factor ``gamma``, otherwise the tables' settings."""
     return replace(sc.coordinator_config("MNF", "normalized", max_steps), gamma=float(gamma))

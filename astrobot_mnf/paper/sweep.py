@@ -52,6 +52,11 @@ def check_alphas(alphas) -> tuple[float, ...]:
     return numbers_above("--alphas", alphas, 1.0)
 
 
+def check_options(opts: dict) -> dict:
+    """The sweep's options with the alphas checked (:func:`check_alphas`)."""
+    return {**opts, "alphas": list(check_alphas(opts["alphas"]))}
+
+
 def potential(setup: sc.Setup, column: int, setting):
     """The MNF of one column for one alpha setting (unprepared)."""
     if setting == "solved":

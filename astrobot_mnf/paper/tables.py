@@ -151,6 +151,18 @@ def run_table(
     return aggregate(which, load(which, range(seeds), out, opts))
 
 
+def _run_study(module, name: str, seeds: int, workers: int, out, defaults: dict, options):
+    """Run (or resume) seeds ``0 .. seeds-1`` of a named study and aggregate them: its
+    ``defaults`` updated with ``options`` and :func:`method_settings`, checked by the
+    module's ``check_options`` where it has one, on the tables' engine."""
+    opts = dict(defaults)
+    opts.update(options or {}, **method_settings())
+    if hasattr(module, "check_options"):
+        opts = module.check_options(opts)
+    run_seeds(name, range(seeds), workers, out, opts)
+    return module.aggregate(load(name, range(seeds), out, opts))
+
+
 def run_sweep(seeds: int = 2, workers: int = 1, out="paper-results", options=None) -> dict:
     """Run (or resume) seeds ``0 .. seeds-1`` of the alpha sweep and aggregate them.
 
@@ -159,11 +171,8 @@ def run_sweep(seeds: int = 2, workers: int = 1, out="paper-results", options=Non
     """
     from astrobot_mnf.paper import sweep
 
-    opts = {"max_steps": DEFAULT_OPTIONS["max_steps"], "alphas": list(sweep.ALPHAS)}
-    opts.update(options or {}, **method_settings())
-    opts["alphas"] = list(sweep.check_alphas(opts["alphas"]))
-    run_seeds(sweep.SWEEP, range(seeds), workers, out, opts)
-    return sweep.aggregate(load(sweep.SWEEP, range(seeds), out, opts))
+    defaults = {"max_steps": DEFAULT_OPTIONS["max_steps"], "alphas": list(sweep.ALPHAS)}
+    return _run_study(sweep, sweep.SWEEP, seeds, workers, out, defaults, options)
 
 
 def run_tuning(seeds: int = 3, workers: int = 1, out="paper-results", options=None) -> dict:
@@ -173,10 +182,8 @@ def run_tuning(seeds: int = 3, workers: int = 1, out="paper-results", options=No
     """
     from astrobot_mnf.paper import tuning
 
-    opts = {"max_steps": DEFAULT_OPTIONS["max_steps"]}
-    opts.update(options or {}, **method_settings())
-    run_seeds(tuning.TUNING, range(seeds), workers, out, opts)
-    return tuning.aggregate(load(tuning.TUNING, range(seeds), out, opts))
+    defaults = {"max_steps": DEFAULT_OPTIONS["max_steps"]}
+    return _run_study(tuning, tuning.TUNING, seeds, workers, out, defaults, options)
 
 
 def run_sensitivity(seeds: int = 3, workers: int = 1, out="paper-results", options=None) -> dict:
@@ -187,15 +194,9 @@ def run_sensitivity(seeds: int = 3, workers: int = 1, out="paper-results", optio
     """
     from astrobot_mnf.paper import sensitivity as sens
 
-    opts = {"max_steps": DEFAULT_OPTIONS["max_steps"], "columns": list(sens.COLUMNS),
-            "gammas": list(sens.GAMMAS)}  # fmt: skip
-    opts.update(options or {}, **method_settings())
-    opts["columns"] = list(sens.check_columns(opts["columns"]))
-    opts["gammas"] = list(sens.check_gammas(opts["gammas"]))
-    # a seed file made with another list of changes is rerun, not mixed in
-    opts["variations"] = [v[0] for v in sens.VARIATIONS]
-    run_seeds(sens.SENSITIVITY, range(seeds), workers, out, opts)
-    return sens.aggregate(load(sens.SENSITIVITY, range(seeds), out, opts))
+    defaults = {"max_steps": DEFAULT_OPTIONS["max_steps"], "columns": list(sens.COLUMNS),
+                "gammas": list(sens.GAMMAS)}  # fmt: skip
+    return _run_study(sens, sens.SENSITIVITY, seeds, workers, out, defaults, options)
 
 
 def method_settings() -> dict:
