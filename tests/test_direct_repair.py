@@ -95,6 +95,9 @@ def test_a_start_boxed_in_away_from_the_goal_is_proven_unreachable():
     res = rc.plan_direct(model, TARGET[None], _goal(other_side), RunConfig(local_samples=50))
     assert not res.reached[0] and res.failure[0] == Failure.UNREACHABLE.value
     assert res.strategy["start_boxed_in"] == certs and res.collisions == 0
+    summary = res.summary()
+    assert summary["n_unreachable"] == 1
+    assert summary["failures"]["0"]["certificate"] == certs["0"]
 
 
 def test_no_certificate_where_the_goal_shares_the_pocket_or_the_start_is_free():

@@ -113,21 +113,33 @@ def _figures(args) -> int:
     return 0
 
 
+def _seeded_parser(sub, name: str, what: str, seeds_help: str = "random scenarios per column"):
+    """A seeded paper command's parser with the options every one of them takes (the
+    ones :func:`_seeded_run` reads)."""
+    p = sub.add_parser(name, help=what)
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--seeds", type=int, default=2, help=seeds_help)
+    p.add_argument("--workers", type=int, default=1, help="worker processes")
+    p.add_argument(
+        "--out",
+        default="paper-results",
+        help="folder of per-seed JSON results; finished seeds are not rerun",
+    )
+    p.add_argument("--max-steps", type=int, default=4000, help="Algorithm 1 step limit")
+    return p
+
+
+def _figure_options(p, what: str) -> None:
+    p.add_argument("--figure", help=what)
+    p.add_argument("--force", action="store_true", help="replace an existing --figure")
+
+
 def register(subparsers) -> None:
-    """Add the ``paper`` subcommand (table1, table2, sweep, tune, figures)."""
+    """Add the ``paper`` subcommand (table1, table2, sweep, sensitivity, tune, figures)."""
     parser = subparsers.add_parser("paper", help="reproduce the seed paper's simulations")
     sub = parser.add_subparsers(dest="paper_command", metavar="WHAT", required=True)
     for which in (1, 2):
-        p = sub.add_parser(f"table{which}", help=f"the paper's Table {which}")
-        p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-        p.add_argument("--seeds", type=int, default=2, help="random scenarios per column")
-        p.add_argument("--workers", type=int, default=1, help="worker processes")
-        p.add_argument(
-            "--out",
-            default="paper-results",
-            help="folder of per-seed JSON results; finished seeds are not rerun",
-        )
-        p.add_argument("--max-steps", type=int, default=4000, help="Algorithm 1 step limit")
+        p = _seeded_parser(sub, f"table{which}", f"the paper's Table {which}")
         p.add_argument("--flow-max-steps", type=int, default=20000, help="gradient-flow step limit")
         p.add_argument(
             "--ablation-seeds",
@@ -136,40 +148,24 @@ def register(subparsers) -> None:
             help="seeds that also run the S_i-resolved alpha (Table 1)",
         )
         p.set_defaults(func=_table(which))
-    p = sub.add_parser("sweep", help="Table 1's MNF against alpha (paper's, fixed, solved)")
-    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.add_argument("--seeds", type=int, default=2, help="random scenarios per column")
-    p.add_argument("--workers", type=int, default=1, help="worker processes")
-    p.add_argument("--out", default="paper-results", help="folder of per-seed JSON results")
-    p.add_argument("--max-steps", type=int, default=4000, help="Algorithm 1 step limit")
+    p = _seeded_parser(sub, "sweep", "Table 1's MNF against alpha (paper's, fixed, solved)")
     p.add_argument(
         "--alphas", type=float, nargs="+", default=[1.01, 2, 5, 8, 16, 64, 256, 1024],
         help="fixed alphas (each > 1) besides the paper's and the per-agent solve",
     )  # fmt: skip
-    p.add_argument("--figure", help="also draw completeness, contacts and kappa vs alpha (PNG)")
-    p.add_argument("--force", action="store_true", help="replace an existing --figure")
+    _figure_options(p, "also draw completeness, contacts and kappa vs alpha (PNG)")
     p.set_defaults(func=_sweep)
-    p = sub.add_parser("sensitivity", help="fixed step factor gamma, lambdas, beta, radii")
-    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.add_argument("--seeds", type=int, default=2, help="random scenarios per column")
-    p.add_argument("--workers", type=int, default=1, help="worker processes")
-    p.add_argument("--out", default="paper-results", help="folder of per-seed JSON results")
-    p.add_argument("--max-steps", type=int, default=4000, help="Algorithm 1 step limit")
+    p = _seeded_parser(sub, "sensitivity", "fixed step factor gamma, lambdas, beta, radii")
     p.add_argument("--columns", type=int, nargs="+", default=[0, 1],
                    help="Table 1 columns (0-3)")  # fmt: skip
     p.add_argument(
         "--gammas", type=float, nargs="+", default=[1e-3, 1e-2, 0.1, 1, 10, 100, 1e6],
         help="step factors of the gamma sweep (each > 0; 1e6 = the normalized convention)",
     )  # fmt: skip
-    p.add_argument("--figure", help="also draw the gamma sweep and the variations (PNG)")
-    p.add_argument("--force", action="store_true", help="replace an existing --figure")
+    _figure_options(p, "also draw the gamma sweep and the variations (PNG)")
     p.set_defaults(func=_sensitivity)
-    p = sub.add_parser("tune", help="both methods' 9 candidate settings on tuning seeds 900+")
-    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.add_argument("--seeds", type=int, default=2, help="tuning scenarios per column")
-    p.add_argument("--workers", type=int, default=1, help="worker processes")
-    p.add_argument("--out", default="paper-results", help="folder of per-seed JSON results")
-    p.add_argument("--max-steps", type=int, default=4000, help="Algorithm 1 step limit")
+    p = _seeded_parser(sub, "tune", "both methods' 9 candidate settings on tuning seeds 900+",
+                       seeds_help="tuning scenarios per column")  # fmt: skip
     p.set_defaults(func=_tune)
     p = sub.add_parser("figures", help="both methods' trajectories and potentials, a dense scene")
     p.add_argument("-o", "--output", required=True, help="output directory")

@@ -21,7 +21,8 @@ reports store):
     obstacles (fiducials, GFAs, offline robots, the boundary) that no joint path
     leaves, whatever its neighbours do (``collision/reachability.py``; the
     certificate, with its lattice resolution and region, is in
-    ``strategy["local"]["certificates"]`` and the summary's ``failures``).
+    ``strategy["local"]["certificates"]``, for a direct plan's start in
+    ``strategy["start_boxed_in"]``, and in the summary's ``failures``).
 ``round-limit``
     Re-planning stopped at ``RunConfig.max_rounds`` before every kept robot folded;
     the robots still in play wait folded.
@@ -205,7 +206,8 @@ class FieldOutcome:
         reasons = self.failure[failed]
         min_c = self.verification.get("min_clearance")
         local = self.strategy.get("local") or {}
-        certificates = local.get("certificates", {})
+        # proven at the target (the residual stage) or at the start (a direct plan)
+        certificates = {**local.get("certificates", {}), **self.strategy.get("start_boxed_in", {})}
         return {
             "method": self.method,
             "robots": int(len(ids)),

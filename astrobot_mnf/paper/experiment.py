@@ -168,7 +168,7 @@ def table1_seed(seed: int, options: dict) -> dict:
     """Every Table 1 column for one seed (plus the S_i-resolved ablation on early seeds)."""
     columns = []
     for c, setup in enumerate(sc.TABLE1):
-        scene, q0 = sc.make_scenario(setup, 1000 * (c + 1) + seed)
+        scene, q0 = sc.make_scenario(setup, sc.table1_scene_seed(c, seed))
         memoize_distances(scene)
         t0 = time.perf_counter()
         mnf = confined_mnf(setup)

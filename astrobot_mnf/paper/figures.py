@@ -113,7 +113,7 @@ def make_figures(outdir: str | Path, dense: bool = True) -> list[Path]:
     written = _six_agent_figures(out)
     if dense:
         setup = sc.TABLE1[DENSE_COLUMN]
-        scene, q0 = sc.make_scenario(setup, 1000 * (DENSE_COLUMN + 1) + DENSE_SEED)
+        scene, q0 = sc.make_scenario(setup, sc.table1_scene_seed(DENSE_COLUMN, DENSE_SEED))
         fig = Figure(figsize=(14, 5))
         for ax, (method, run) in zip(fig.subplots(1, 2), _runs(scene, q0, setup).items(),
                                      strict=True):  # fmt: skip

@@ -110,6 +110,13 @@ def make_scenario(
     return scene, starts
 
 
+def table1_scene_seed(column: int, seed: int) -> int:
+    """The scene seed of Table 1 column ``column``'s scenario ``seed``: ``1000 (column + 1)
+    + seed``, the same scenario in the tables, the sweep, the sensitivity study and the
+    figures (the tuning scenes, ``900 + seed``, are disjoint from it)."""
+    return 1000 * (int(column) + 1) + int(seed)
+
+
 def mnf_params(setup: Setup) -> MNFParams:
     """The paper's potential setup for one column (alpha left to ``experiment.confined_mnf``)."""
     return MNFParams(lambda1=LAMBDA1, lambda2=setup.lambda2, lambda3=setup.lambda3, beta=BETA)

@@ -145,7 +145,7 @@ class _Column:
 
     def __init__(self, column: int, seed: int, budget: int):
         self.setup = sc.TABLE1[column]
-        self.seed = 1000 * (column + 1) + seed
+        self.seed = sc.table1_scene_seed(column, seed)
         self.budget = budget
         self.scene, self.q0 = sc.make_scenario(self.setup, self.seed)
         ex.memoize_distances(self.scene)

@@ -76,7 +76,7 @@ def plain_steps(scene, pot, q0, max_steps: int) -> dict:
 def column_entry(column: int, seed: int, options: dict) -> dict:
     """Every alpha setting of one Table 1 column on its scenario for ``seed``."""
     setup = sc.TABLE1[column]
-    scene, q0 = sc.make_scenario(setup, 1000 * (column + 1) + seed)
+    scene, q0 = sc.make_scenario(setup, sc.table1_scene_seed(column, seed))
     ex.memoize_distances(scene)
     run_d, sum_d = ex.run_once(scene, DecentralizedNF(sc.DNF_BASELINE), q0, "normalized", options)
     entry = {"column": column, "dnf": sum_d, "settings": []}

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import itertools
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -50,10 +51,7 @@ def dnf_candidates() -> list[tuple[float, float]]:
 
 def dnf_params(k: float, radius: float) -> DecentralizedNFParams:
     """The tables' DNF with another k and sensing radius."""
-    return DecentralizedNFParams(
-        k=k, sensing_radius=radius, f_height=sc.DNF_BASELINE.f_height,
-        f_width=sc.DNF_BASELINE.f_width, walls=sc.DNF_BASELINE.walls,
-    )  # fmt: skip
+    return replace(sc.DNF_BASELINE, k=k, sensing_radius=radius)
 
 
 def _brief(summary: dict) -> dict:
