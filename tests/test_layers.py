@@ -37,6 +37,11 @@ LAYERS = [
     ),
     ("targets", "targets"),
     ("scenes and potentials", "scenes potentials"),
+    (
+        "motion shortening",
+        "trajectories.shortcut trajectories.localcheck trajectories.profiles "
+        "trajectories.polyline trajectories.group trajectories.timing",
+    ),
     ("planning", "coordination"),
     ("trajectories", "trajectories"),
     ("files", "store"),

@@ -14,6 +14,7 @@ from astrobot_mnf.collision import CollisionModel, verify
 from astrobot_mnf.collision.pairs import robots_in_collision
 from astrobot_mnf.coordination import RunConfig, plan_field, plan_transition
 from astrobot_mnf.coordination import direct_repair as dr
+from astrobot_mnf.coordination import direct_timing as dt
 from astrobot_mnf.coordination import reconfigure as rc
 from astrobot_mnf.coordination.recovery import configuration_at, plan_recovery, stall_robots
 from astrobot_mnf.errors import InputError
@@ -54,6 +55,8 @@ def test_direct_plan_is_verified_complete_and_faster_than_via_fold(demo, direct)
     np.testing.assert_array_equal(res.paths[-1][b.has_target], b.angles[b.has_target])
     assert verify(model, res.paths).n_collisions == 0  # checked again, independently
     assert res.strategy["route"] == "direct" and res.strategy["round"] in rc.ROUNDS
+    timing = res.strategy["timing"]
+    assert timing["steps_after"] <= timing["steps_before"]
     assert via.completeness == 1.0
     assert res.motion_time_s < 0.8 * via.motion_time_s
 
@@ -93,21 +96,66 @@ def test_budget_moves_only_the_slow_robots_toward_their_fastest_waypoint():
     np.testing.assert_array_equal(kept, alpha)
 
 
-def test_overlap_without_offset_is_the_two_legs_in_turn(demo):
-    _, model = demo
+def _legs(model, fold_all=False):
+    """Leg 1 and leg 2 of one round of demo pair 3 (every robot folded with
+    ``fold_all``): ``(config, leg1, leg2, waypoints)``."""
     a, b = _pair(model, 3)
     cfg, rng = RunConfig(), seeds.field_stream(3, seeds.PLANNER)
     none = np.zeros(model.n_robots, bool)
-    leg1, leg2, _ = rc._one_round(model, a.angles, b, cfg, none, none, rng)
-    seq = rc.overlapped(leg1, leg2, leg1.steps)
+    fold = ~none if fold_all else none
+    return (cfg, *rc._one_round(model, a.angles, b, cfg, fold, none, rng))
+
+
+def test_overlap_without_offset_is_the_two_legs_in_turn(demo):
+    _, model = demo
+    cfg, leg1, leg2, _ = _legs(model)
+    seq = dt.overlapped(leg1, leg2, leg1.steps)
     np.testing.assert_array_equal(seq, np.concatenate([leg1.paths, leg2.paths[1:]]))
-    tau = rc.earliest_overlap(leg1, leg2)
+    tau = dt.earliest_overlap(leg1, leg2)
     assert 0 <= tau <= leg1.steps
-    early = rc.overlapped(leg1, leg2, tau)
+    early = dt.overlapped(leg1, leg2, tau)
     assert len(early) <= len(seq)
     np.testing.assert_array_equal(early[-1], seq[-1])
     # every robot is on its waypoint when leg 2 moves it: no step jumps
     assert np.abs(np.diff(early, axis=0)).max() <= cfg.max_step_rad + 1e-12
+
+
+def test_retimed_legs_end_where_they_did_and_never_take_longer(demo):
+    _, model = demo
+    cfg, leg1, leg2, _ = _legs(model)
+    arrive, need = dt.arrivals_and_needs(leg1, leg2)
+    assert (arrive + need).max() - leg2.steps == dt.earliest_overlap(leg1, leg2)
+    new1, new2, info = dt.retime_legs(model, leg1, leg2, cfg.max_step_rad)
+    assert info["steps_before"] == (arrive + need).max()
+    assert info["steps_after"] <= info["steps_before"] and info["turns"] >= 1
+    for old, new in ((leg1, new1), (leg2, new2)):
+        np.testing.assert_array_equal(new.paths[0], old.paths[0])
+        np.testing.assert_array_equal(new.paths[-1], old.paths[-1])
+        assert np.abs(np.diff(new.paths, axis=0)).max() <= cfg.max_step_rad * (1 + 1e-9)
+        assert verify(model, new.paths).n_collisions == 0
+    tau, path, report = dt.overlap(model, new1, new2, True)
+    assert report["n_collisions"] == 0 and len(path) - 1 <= leg1.steps + leg2.steps
+    np.testing.assert_array_equal(path[-1], leg2.paths[-1])
+
+
+def test_bridges_take_folded_robots_past_their_fold(demo):
+    """Every robot through the fold (the fold-all round): the latest robots bridged past
+    their waypoints end the plan sooner, verified, from the same start to the same end."""
+    _, model = demo
+    cfg, leg1, leg2, w = _legs(model, fold_all=True)
+    np.testing.assert_array_equal(w, model.arrays.parked)
+    tau, path, report = dt.overlap(model, leg1, leg2, True)
+    out = dt.bridge(model, leg1, leg2, tau, cfg.max_step_rad)
+    assert out is not None
+    tau2, bridged, report2 = out
+    assert tau2 < tau and len(bridged) < len(path) and report2["n_collisions"] == 0
+    assert verify(model, bridged).n_collisions == 0  # checked again, independently
+    np.testing.assert_array_equal(bridged[0], path[0])
+    np.testing.assert_array_equal(bridged[-1], path[-1])
+    assert np.abs(np.diff(bridged, axis=0)).max() <= cfg.max_step_rad * (1 + 1e-9)
+    # a bridged robot skips its waypoint: it is never folded on the way
+    skipped = ~np.any(np.all(bridged == w, axis=2), axis=0) & np.any(path != path[0], axis=(0, 2))
+    assert skipped.any()
 
 
 def test_direct_refuses_a_colliding_start(demo):

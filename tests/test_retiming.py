@@ -77,6 +77,56 @@ def test_shorten_makes_a_crawling_robot_direct():
     assert verify(model, s.paths).ok
 
 
+def _two_crawlers():
+    """demo-19 folded, robot 0 crawling 150 deg and the robot farthest from it 100 deg,
+    both at half speed (0.5 deg per step): out of each other's reach."""
+    layout = am.load_layout("demo-19")
+    model = am.collision_model(layout)
+    xy = np.array([(r.x, r.y) for r in layout.robots])
+    far = int(np.argmax(np.hypot(*(xy - xy[0]).T)))
+    fold = model.arrays.parked.copy()
+    paths = np.repeat(fold[None], 301, axis=0)
+    paths[:, 0, 0] = fold[0, 0] + np.linspace(0, np.radians(150.0), 301)
+    paths[:201, far, 0] = fold[far, 0] + np.linspace(0, np.radians(100.0), 201)
+    paths[201:, far, 0] = paths[200, far, 0]
+    return model, paths, far
+
+
+def test_shorten_with_lags_works_on_the_latest_weighted_finish():
+    """With a lag the robot whose finish plus lag is latest is shortened, and a robot on
+    time in that sense is left alone; without lags both become direct moves."""
+    model, paths, far = _two_crawlers()
+    plain = shorten(model, paths, STEP, 1 / 30)
+    assert plain.steps_after == 150  # both direct: 150 and 100 steps
+    lag = np.zeros(model.n_robots, dtype=int)
+    lag[far] = 250  # the far robot needs 250 steps more after this plan
+    s = shorten(model, paths, STEP, 1 / 30, lag=lag, goal_steps=350)
+    finish = np.argmax(np.all(s.paths == s.paths[-1], axis=2), axis=0)
+    assert finish[far] == 100  # 100 + 250 = the goal
+    assert finish[0] == 300  # 300 + 0 is on time: still crawling
+    assert s.late_robots == 0 and verify(model, s.paths).ok
+
+
+@pytest.mark.parametrize(
+    "lag, match",
+    [(-1, "lag"), (0.5, "lag"), ("wrong shape", "lag")],
+)
+def test_shorten_refuses_bad_lags(lag, match):
+    model, paths, _ = _two_crawlers()
+    bad = np.full(model.n_robots, lag) if lag != "wrong shape" else np.zeros(3, dtype=int)
+    with pytest.raises(InputError, match=match):
+        shorten(model, paths, STEP, 1 / 30, lag=bad)
+    with pytest.raises(InputError, match="goal_steps"):
+        shorten(model, paths, STEP, 1 / 30, goal_steps=-2)
+
+
+def test_shorten_a_plan_in_which_nothing_moves():
+    model, paths, _ = _two_crawlers()
+    still = np.repeat(paths[:1], 5, axis=0)
+    s = shorten(model, still, STEP, 1 / 30)
+    assert s.steps_after == 0 and s.late_robots == 0
+
+
 def test_grid_times_common_clock():
     grid = np.zeros((5, 2, 2))
     grid[1:, 0, 0] = np.radians([1.0, 2.0, 2.0, 2.0])  # nothing moves in the last step

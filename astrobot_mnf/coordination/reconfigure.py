@@ -14,22 +14,26 @@ collision-free and both legs are easy descents:
 2. waypoints -> targets, planned like a field from the fold (``plan_field`` with
    ``rest`` = the end of leg 1, so in reverse by default: targets -> waypoints,
    played backwards) -- robots end exactly on their targets;
-3. leg 2 starts during leg 1, at the earliest offset whose whole path verifies.
+3. both legs are re-timed where the robots' sum of the two is largest, and leg 2
+   starts during leg 1, at the earliest offset whose whole path verifies; then the
+   latest robots are *bridged* past their waypoints where that ends the plan sooner
+   (``direct_timing``).
 
 Robots whose waypoint collides (an obstacle, the boundary, a neighbour) take their
 fold as waypoint. A first round (``fast``) moves the waypoint alphas of the slowest
 robots toward their least travel (:func:`within_budget`); the in-line round is always
-planned too. If neither reaches every robot, those the in-line round missed are
-planned again with waypoints in line with the goal only; then repair rounds keep the
-fast waypoints and fold only the robots the fast round missed or stalled in leg 1
-(then their neighbours too); then the in-line round's missed take the fold; last,
-every robot goes through the fold (the A -> fold -> B route from this start, leg 1 a
-forward descent). Of the rounds reaching most robots the fastest is kept. If none
-reaches every robot, the first reaching most is planned again with its leg-1 stalled
-robots rescued and the residual-cluster stage in leg 2 (``direct_repair``), and robots
-whose start is proven boxed in away from their goal are reported ``unreachable``. A plain
-descent straight from A to B was measured first and left: a third of the robots of an
-sdss-v-like field deadlock (docs/reconfiguration.md).
+planned too. If the fast round misses robots, it is planned again with those in line
+with their goal, the robots the in-line round missed (if any) with waypoints in line
+with the goal only; then repair rounds keep the fast waypoints and fold only the
+robots the fast round missed or stalled in leg 1 (then their neighbours too); then,
+if no in-line round reached every robot, the in-line round's missed take the fold;
+last, every robot goes through the fold (the A -> fold -> B route from this start,
+leg 1 a forward descent). Of the rounds reaching most robots the fastest is kept. If
+none reaches every robot, the first reaching most is planned again with its leg-1
+stalled robots rescued and the residual-cluster stage in leg 2 (``direct_repair``),
+and robots whose start is proven boxed in away from their goal are reported
+``unreachable``. A plain descent straight from A to B was measured first and left: a
+third of the robots of an sdss-v-like field deadlock (docs/reconfiguration.md).
 """
 
 from __future__ import annotations
@@ -41,10 +45,11 @@ import time
 import numpy as np
 
 from astrobot_mnf import seeds
-from astrobot_mnf.collision import CollisionModel, verify
+from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.collision.pairs import robots_in_collision
 from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.coordination.direct_repair import boxed_in_starts, near, rescue_leg1
+from astrobot_mnf.coordination.direct_timing import bridge, overlap, retime_legs
 from astrobot_mnf.coordination.field import descend_with_retries, plan_field
 from astrobot_mnf.coordination.guarded import last_move_step
 from astrobot_mnf.coordination.outcome import Failure, FieldOutcome
@@ -76,8 +81,6 @@ ROUNDS = (
 )
 #: Budget slack of the fast rounds' waypoints (:func:`within_budget`).
 FAST_SLACK = 0.15
-#: Offsets of leg 2 tried between the earliest one and the end of leg 1 (verified).
-OVERLAPS = 6
 
 
 def waypoints(
@@ -221,15 +224,15 @@ def _one_round(model, start, goal, config, fold_mask, goal_only, rng, slack=None
 
 
 def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
-    """Plan the rounds of :data:`ROUNDS` until one reaches every robot.
+    """Plan the rounds of :data:`ROUNDS` until a fast-waypoint round reaches every robot.
 
     ``fast`` and ``in-line`` always; then the fast waypoints with the robots the fast
     round missed in line with their goal; then, from the robots the in-line round
     missed, goal-in-line; the fast waypoints with the robots the fast round missed or
-    stalled in leg 1 folded, then with their neighbours folded too (the shortest fold);
-    then fold for the robots the in-line round missed; the neighbours' round with the
-    fold at alpha 0; fold for all. Each entry is ``(robots reached, round index, leg 1,
-    leg 2, waypoints)``.
+    stalled in leg 1 folded, then with their neighbours folded too (the shortest fold).
+    Only if no in-line round reached every robot: fold for the robots the in-line
+    round missed; the neighbours' round with the fold at alpha 0; fold for all. Each
+    entry is ``(robots reached, round index, leg 1, leg 2, waypoints)``.
     """
     rng = seeds.field_stream(config.seed, seeds.PLANNER)
     tried: list = []
@@ -250,16 +253,19 @@ def _rounds(model, q0, goal: Assignment, config: RunConfig) -> list:
     none = np.zeros(model.n_robots, bool)
     fast_missed = run(0, none, none)
     missed = run(1, none, none)
-    if not (fast_missed.any() and missed.any()) or not run(2, none, fast_missed).any():
+    # a complete in-line round does not end the search: the rounds keeping the fast
+    # waypoints are usually faster (the rounds that fold robots are not)
+    if not fast_missed.any() or not run(2, none, fast_missed).any():
         return tried
     goal_only = missed
-    missed = run(3, none, goal_only)
+    if missed.any():
+        missed = run(3, none, goal_only)
     # the fast waypoints for all but the robots the fast round missed or stalled in
     # its leg 1, then their neighbours too: the other robots keep their fast travel
     stuck = fast_missed.copy()
     stuck[tried[0][2].failed] = True
     around = near(model, stuck)
-    if missed.any() and run(4, stuck, none).any() and run(5, around, none).any():
+    if run(4, stuck, none).any() and run(5, around, none).any() and missed.any():
         if run(6, missed, goal_only).any() and run(7, around, none).any():
             run(8, np.ones(model.n_robots, bool), goal_only)
     return tried
@@ -329,48 +335,15 @@ def plan_direct(
     return best
 
 
-def overlapped(leg1: FieldOutcome, leg2: FieldOutcome, tau: int) -> np.ndarray:
-    """Leg 2 started ``tau`` steps into leg 1: each robot leaves its waypoint when leg 2
-    moves it, if it has arrived there (``tau >= earliest_overlap``)."""
-    t1, t2 = leg1.steps, leg2.steps
-    leave = np.where(leg2.start_step < 0, t2, leg2.start_step)
-    g = np.arange(max(tau + t2, t1) + 1)
-    in_leg2 = (g - tau)[:, None] > leave[None, :]
-    a = leg1.paths[np.minimum(g, t1)]
-    b = leg2.paths[np.clip(g - tau, 0, t2)]
-    return np.where(in_leg2[:, :, None], b, a)
-
-
-def earliest_overlap(leg1: FieldOutcome, leg2: FieldOutcome) -> int:
-    """Least offset at which every robot is on its waypoint before leg 2 moves it."""
-    arrive = last_move_step(leg1.paths, np.ones(len(leg1.robot_ids), bool))
-    leave = np.where(leg2.start_step < 0, leg2.steps, leg2.start_step)
-    return int(np.clip((arrive - leave).max(initial=0), 0, leg1.steps))
-
-
-def _overlap(model, leg1, leg2, verify_result: bool):
-    """The earliest verified offset of leg 2 (of :data:`OVERLAPS` tried) and its path.
-
-    Each leg is collision-free on its own, but a robot still folding in leg 1 and one
-    already unfolding in leg 2 were never planned together: verification decides.
-    Without overlap (``tau`` = the length of leg 1) the plan is the two legs one after
-    the other, collision-free by construction.
-    """
-    t1 = leg1.steps
-    if verify_result:
-        tried = np.unique(np.linspace(earliest_overlap(leg1, leg2), t1, OVERLAPS).astype(int))
-        for tau in tried[:-1]:
-            path = overlapped(leg1, leg2, int(tau))
-            report = verify(model, path).to_dict()
-            if report["n_collisions"] == 0:
-                return int(tau), path, report
-    path = overlapped(leg1, leg2, t1)
-    return t1, path, (verify(model, path).to_dict() if verify_result else {})
-
-
 def _combine(model, q0, goal, config, leg1, leg2, w, k, verify_result, t0) -> FieldOutcome:
-    """One outcome of the two legs: the overlapped path, its verification, the strategy."""
-    tau, path, report = _overlap(model, leg1, leg2, verify_result)
+    """One outcome of the two legs: re-timed, overlapped, bridged (``direct_timing``),
+    verified."""
+    leg1, leg2, timing = retime_legs(model, leg1, leg2, config.max_step_rad)
+    tau, path, report = overlap(model, leg1, leg2, verify_result)
+    bridged = bridge(model, leg1, leg2, tau, config.max_step_rad) if verify_result else None
+    timing["bridged"] = bridged is not None
+    if bridged is not None:
+        tau, path, report = bridged
     reached = leg2.reached
     return dataclasses.replace(
         leg2,
@@ -386,6 +359,7 @@ def _combine(model, q0, goal, config, leg1, leg2, w, k, verify_result, t0) -> Fi
             "leg1_steps": leg1.steps,
             "leg1_deadlocked": int(leg1.failed.size),
             "leg2_offset_steps": tau,
+            "timing": timing,
             "leg2": leg2.strategy,
         },
     )

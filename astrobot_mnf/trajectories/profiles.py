@@ -189,7 +189,7 @@ def _move_aside(search, j: int) -> bool:
     r = search.view[:, j]
     f = search.finish(j)
     moves = [
-        fold_first(r[0], r[f], search.step, search.goal),
+        fold_first(r[0], r[f], search.step, search.goal_of(j)),
         delayed(r[0], r[f], search.step, (0, 0)),
         *polyline_candidates(r[: f + 1], search.step, f),
     ]

@@ -24,6 +24,10 @@ the few robots that finish last. :func:`shorten` works on those robots only:
    between them; a neighbour is changed only to get it out of the way (and put back
    when that did not help).
 
+With ``lag`` a robot's finish counts ``lag`` steps later (a plan in parts: the time a
+robot still needs after this part), and the search works on the latest weighted finish;
+the direct field-to-field plan re-times its two legs so (``coordination.direct_timing``).
+
 All motion stays on the plan's time grid (``dt`` per step, at most ``step`` per joint
 per step), so joint speeds stay within the limit and the result is a sampled field
 that :func:`astrobot_mnf.collision.verify` reads directly. The result is never
@@ -125,18 +129,21 @@ def parked_field(model: CollisionModel, paths) -> np.ndarray:
 def finish_steps(traj: np.ndarray) -> np.ndarray:
     """Per robot, the first sample after which it no longer moves."""
     moving = moving_steps(traj)  # (K-1, N)
+    if not len(moving):  # a single sample: nothing moves
+        return np.zeros(traj.shape[1], dtype=int)
     last = len(moving) - 1 - np.argmax(moving[::-1], axis=0)
     return np.where(moving.any(axis=0), last + 1, 0)
 
 
-def _view(traj: np.ndarray) -> tuple[np.ndarray, bool]:
-    """The time direction in which robots start together; common waits dropped."""
+def _view(traj: np.ndarray, reverse: bool | None = None) -> tuple[np.ndarray, bool]:
+    """The time direction in which robots start together (or the one ``reverse``
+    names); common waits dropped."""
     moving = moving_steps(traj)
     if not moving.any():
         return traj[:1].copy(), False
     lead = np.argmax(moving, axis=0)[moving.any(axis=0)]
     trail = (len(moving) - 1 - np.argmax(moving[::-1], axis=0))[moving.any(axis=0)]
-    flip = lead.sum() > (len(moving) - 1 - trail).sum()
+    flip = lead.sum() > (len(moving) - 1 - trail).sum() if reverse is None else reverse
     view = traj[::-1] if flip else traj
     keep = np.r_[True, moving_steps(view).any(axis=1)]
     return np.ascontiguousarray(view[keep], dtype=float), bool(flip)
@@ -148,6 +155,10 @@ def shorten(
     step_rad: float,
     dt: float,
     config: ShortenConfig | None = None,
+    *,
+    lag=None,
+    goal_steps: int | None = None,
+    reverse: bool | None = None,
 ) -> Shortened:
     """Re-time and shortcut a dense collision-free plan (see the module docstring).
 
@@ -162,6 +173,15 @@ def shorten(
     dt : float
         Seconds per step.
     config : ShortenConfig, optional
+    lag : array_like of int, shape (N,), optional
+        Steps each robot still needs after this plan (>= 0): the search minimises the
+        latest ``finish + lag`` (read in the view's time direction). Default: none.
+    goal_steps : int, optional
+        The goal horizon of ``finish + lag`` in steps; default: the largest joint
+        travel of any robot over the plan (the lower bound), rounded up.
+    reverse : bool, optional
+        Read the plan from its end (True) or its start (False); default: the
+        direction in which the robots start together.
 
     Returns
     -------
@@ -176,15 +196,21 @@ def shorten(
     if abs_steps(p).max(initial=0.0) > step_rad * (1 + 1e-9):
         raise InputError("paths: a joint moves more than step_rad in one step")
     t0 = time.perf_counter()
+    lags = np.zeros(model.n_robots, dtype=int) if lag is None else np.asarray(lag)
+    if lags.shape != (model.n_robots,) or lags.dtype.kind not in "iu" or (lags < 0).any():
+        raise InputError(f"lag: expected {model.n_robots} integers >= 0 (steps)")
     p = parked_field(model, p)
-    view, flip = _view(p)
+    view, flip = _view(p, reverse)
     travel = np.abs(view[-1] - view[0]).max(axis=1)
     goal = int(np.ceil(travel.max(initial=0.0) / step_rad - 1e-9))
-    search = _Search(model, view, step_rad, goal, cfg, t0)
+    if goal_steps is not None:
+        integer("goal_steps", goal_steps, 0)
+        goal = goal_steps
+    search = _Search(model, view, step_rad, goal, cfg, t0, lags)
     search.run()
     out = view[: max(int(finish_steps(view).max(initial=0)), 0) + 1]
     out = out[::-1] if flip else out
-    late = int((finish_steps(view) > goal).sum())
+    late = int((finish_steps(view) + lags > goal).sum())
     return Shortened(
         np.ascontiguousarray(out),
         dt,
@@ -201,8 +227,9 @@ def shorten(
 class _Search:
     """The per-robot shortcut search on a view whose robots start together."""
 
-    def __init__(self, model, view, step, goal, cfg: ShortenConfig, t0: float):
+    def __init__(self, model, view, step, goal, cfg: ShortenConfig, t0: float, lag):
         self.view, self.step, self.goal, self.cfg, self.t0 = view, step, goal, cfg, t0
+        self.lag = lag
         self.check = LocalCheck(model, view, cfg.margin_mm)
         self.rng = seeds.generator(cfg.seed)
         self.online = model.online
@@ -223,23 +250,31 @@ class _Search:
         every late robot then gets a direct move, latest first (cheap, and they pay
         most); then only the latest robot gets every repair: the budget goes where the
         motion time is set."""
-        f = finish_steps(self.view)
+        f = self.weighted()
         ok = int(np.ceil(self.goal * (1 + self.cfg.slack)))
         if start_waiting_earlier(self, self.online & (f > ok)):
-            f = finish_steps(self.view)
+            f = self.weighted()
         for i in np.argsort(-f, kind="stable"):
             if f[i] <= ok or self.out_of_time():
                 break
             if self.online[i]:
                 place_direct(self, int(i))
         while not self.out_of_time():
-            f = finish_steps(self.view)
+            f = self.weighted()
             i = int(np.argmax(np.where(self.online, f, -1)))
             if f[i] <= ok:
                 return
             self.improve(i)
-            if self.finish(i) >= f[i]:
+            if self.finish(i) + self.lag[i] >= f[i]:
                 return  # the last robot stays last: no other change shortens the motion
+
+    def weighted(self) -> np.ndarray:
+        """Per robot, its finish plus its lag: what the search minimises the latest of."""
+        return finish_steps(self.view) + self.lag
+
+    def goal_of(self, i: int) -> int:
+        """Robot ``i``'s own goal horizon: the goal less its lag."""
+        return self.goal - int(self.lag[i])
 
     def write(self, i: int, start: int, column: np.ndarray) -> None:
         """Robot ``i`` follows ``column`` from sample ``start`` on (already certified)."""
@@ -317,14 +352,14 @@ class _Search:
     def _tails(self, i: int) -> bool:
         """Direct tails of robot ``i``: the smallest change that meets the goal first,
         then the largest gain. True when one was accepted."""
-        f = self.finish(i)
+        f, goal = self.finish(i), self.goal_of(i)
         r = self.view[:, i]
         cands = []
         for a in range(0, f, self.cfg.tail_every):
             for indep in (True, False):
                 mid = straight(r[a], r[f], self.step, indep)
                 if a + len(mid) < f:
-                    cands.append((a + len(mid) > self.goal, a + len(mid), -a, a, mid))
+                    cands.append((a + len(mid) > goal, a + len(mid), -a, a, mid))
         # meeting the goal: latest start (least change) first; otherwise: earliest finish
         cands.sort(key=lambda c: (c[0], c[2] if not c[0] else c[1]))
         for *_, a, mid in cands:
@@ -338,7 +373,7 @@ class _Search:
     def _windows(self, i: int) -> None:
         for _ in range(self.cfg.windows):
             f = int(finish_steps(self.view[:, i : i + 1])[0])
-            if f <= self.goal or f < 3 or self.out_of_time():
+            if f <= self.goal_of(i) or f < 3 or self.out_of_time():
                 return
             r = self.view[:, i]
             a, b = sorted(self.rng.choice(f + 1, size=2, replace=False).tolist())
