@@ -43,7 +43,7 @@ TIMING_TRIES = 400
 BRIDGE_POINTS = 6
 #: How many of the latest robots :func:`bridge` tries to bridge at once: it doubles
 #: while every one of them is bridged.
-BRIDGE_COUNTS = (1, 2, 4, 8, 16, 32, 64)
+BRIDGE_COUNTS = (2, 4, 8, 16, 32, 64)
 #: Verifications of a bridged path after which the robots of colliding pairs are
 #: bridged too.
 BRIDGE_REPAIRS = 3
@@ -161,7 +161,7 @@ def bridge(model: CollisionModel, leg1: FieldOutcome, leg2: FieldOutcome, tau: i
     beside one already unfolding: the legs were never planned together) are bridged
     too, :data:`BRIDGE_REPAIRS` times at most. ``k`` doubles (:data:`BRIDGE_COUNTS`)
     while that works, then is bisected between the last count that worked and the
-    first that did not.
+    first that did not, to within an eighth (each try plans and verifies a path).
     """
     arrive, need = arrivals_and_needs(leg1, leg2)
     order = np.argsort(-(arrive + need), kind="stable")
@@ -171,7 +171,7 @@ def bridge(model: CollisionModel, leg1: FieldOutcome, leg2: FieldOutcome, tau: i
         if t >= tau:
             return "same"
         got = _bridged(model, leg1, leg2, t, order[:k], step_rad)
-        return None if got is None else (t, *got)
+        return None if got is None else (t, got)
 
     best, good, bad = None, 0, None
     for k in BRIDGE_COUNTS:
@@ -182,19 +182,22 @@ def bridge(model: CollisionModel, leg1: FieldOutcome, leg2: FieldOutcome, tau: i
             bad = k
             break
         good, best = k, (best if got == "same" else got)
-    while bad is not None and bad - good > 1:
+    while bad is not None and bad - good > max(1, good // 8):  # to within 1/8
         k = (good + bad) // 2
         got = attempt(k)
         if got is None:
             bad = k
         else:
             good, best = k, (best if got == "same" else got)
-    return best
+    if best is None:
+        return None
+    report = verify(model, best[1]).to_dict()  # the whole path, the plan's certificate
+    return (*best, report) if report["n_collisions"] == 0 else None
 
 
 def _bridged(model, leg1, leg2, tau, robots, step_rad):
-    """The verified path at offset ``tau`` with ``robots`` bridged (latest first) and
-    then the robots of colliding pairs: ``(path, verification)``, or None."""
+    """The path at offset ``tau`` with ``robots`` bridged (latest first) and then the
+    robots of colliding pairs, verified where the legs overlap; or None."""
     t2 = leg2.steps
     path = overlapped(leg1, leg2, tau)[: tau + t2 + 1].copy()
     arrive, need = arrivals_and_needs(leg1, leg2)
@@ -213,11 +216,15 @@ def _bridged(model, leg1, leg2, tau, robots, step_rad):
     late = arrive > tau + t2 - need
     if not all(one(int(i)) for i in robots if late[i]):
         return None
+    # only while a robot is still in leg 1 and another already in leg 2 can a pair
+    # meet in a state the legs never had: from the offset until the last robot left
+    # unbridged arrives (bridged robots are certified over the whole path)
+    window = slice(tau, max(int(arrive[~late].max(initial=0)), tau) + 1)
     index = {int(r): k for k, r in enumerate(model.arrays.ids)}
     for _ in range(BRIDGE_REPAIRS + 1):
-        report = verify(model, path)
+        report = verify(model, path[window])
         if report.ok:
-            return path, report.to_dict()
+            return path
         for c in report.collisions:
             pair = [index[c.robot]] + ([index[c.other]] if c.kind == "robot-robot" else [])
             if any(done[pair]):
