@@ -6,6 +6,7 @@ whose message names the field and the bad value.
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import os
@@ -142,7 +143,12 @@ def parse_json(text: str, source: str, error: type[InputError] = InputError):
 
     Raises ``error`` naming ``source`` and, for syntax errors, the line and column;
     also for a document nested too deeply for the parser (``RecursionError``).
+    The cyclic garbage collector is off while the parser runs: a collection at the
+    parser's deepest recursion would run other objects' finalizers with no stack left
+    (their errors then reached stderr beside the one-line message).
     """
+    collecting = gc.isenabled()
+    gc.disable()
     try:
         return json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
@@ -155,6 +161,9 @@ def parse_json(text: str, source: str, error: type[InputError] = InputError):
         raise error(
             f"not usable JSON: nested deeper than {sys.getrecursionlimit()} levels", source
         ) from None
+    finally:
+        if collecting:
+            gc.enable()
 
 
 def target_list_document(doc, fmt: str, version: int, keys: set, units: dict, error):

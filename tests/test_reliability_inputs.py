@@ -6,6 +6,8 @@ without reading what a device or a huge file would give.
 
 from __future__ import annotations
 
+import gc
+import json
 import math
 import os
 import time
@@ -126,6 +128,46 @@ def test_deeply_nested_json_is_one_line(tmp_path, capsys):
         assert_one_line_error(rc, err, "nested deeper")
     with pytest.raises(InputError, match="nested deeper"):
         parse_json('{"a":' * 50_000 + "1" + "}" * 50_000, "x")
+
+
+def test_no_garbage_collection_at_the_parsers_deepest_recursion(monkeypatch):
+    """A collection while the parser is nested deepest would run other objects'
+    finalizers with no stack left; their errors reached stderr beside the one-line
+    message (seen once in a full test run). The parser runs with the collector off,
+    and leaves it as it found it."""
+    phases, inside = [], []
+    loads = json.loads
+
+    def parsing(*args, **kwargs):
+        inside.append(True)
+        try:
+            return loads(*args, **kwargs)
+        finally:
+            inside.pop()
+
+    def seen(phase, info):
+        if inside:
+            phases.append(phase)
+
+    monkeypatch.setattr(json, "loads", parsing)
+
+    threshold = gc.get_threshold()
+    gc.callbacks.append(seen)
+    gc.set_threshold(1)  # a collection at every allocation, were the collector on
+    try:
+        with pytest.raises(InputError, match="nested deeper"):
+            parse_json("[" * 100_000 + "]" * 100_000, "x")
+        assert parse_json("[[1], {}]", "x") == [[1], {}]
+    finally:
+        gc.set_threshold(*threshold)
+        gc.callbacks.remove(seen)
+    assert phases == [] and gc.isenabled()
+    gc.disable()
+    try:
+        parse_json("[]", "x")
+        assert not gc.isenabled()  # off stays off
+    finally:
+        gc.enable()
 
 
 def test_very_long_csv_cell_is_one_line(tmp_path, capsys):
