@@ -49,12 +49,23 @@ BRIDGE_COUNTS = (2, 4, 8, 16, 32, 64)
 BRIDGE_REPAIRS = 3
 
 
+def travel_through(start: np.ndarray, waypoint: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """Each robot's joint travel (rad) from ``start`` through ``waypoint`` to ``goal``,
+    ``(N, 2)`` each: per leg the larger of its joints' travels (both move at once)."""
+    return np.abs(start - waypoint).max(axis=1) + np.abs(goal - waypoint).max(axis=1)
+
+
+def _leaves(leg2: FieldOutcome) -> np.ndarray:
+    """Per robot, the step of leg 2 at which it leaves its waypoint (the leg's end for
+    robots leg 2 does not move)."""
+    return np.where(leg2.start_step < 0, leg2.steps, leg2.start_step)
+
+
 def arrivals_and_needs(leg1: FieldOutcome, leg2: FieldOutcome) -> tuple[np.ndarray, np.ndarray]:
     """Per robot, the step it arrives on its waypoint in leg 1 and the steps it moves
     in leg 2 (from leaving its waypoint to the end of the leg)."""
     arrive = last_move_step(leg1.paths, np.ones(len(leg1.robot_ids), bool))
-    leave = np.where(leg2.start_step < 0, leg2.steps, leg2.start_step)
-    return arrive, leg2.steps - leave
+    return arrive, leg2.steps - _leaves(leg2)
 
 
 def retime_legs(model: CollisionModel, leg1: FieldOutcome, leg2: FieldOutcome, step_rad: float):
@@ -75,13 +86,12 @@ def retime_legs(model: CollisionModel, leg1: FieldOutcome, leg2: FieldOutcome, s
         ``steps_before`` / ``steps_after`` (that maximum), ``turns``, ``tried``,
         ``accepted``.
     """
-    w = leg1.paths[-1]
-    own = np.abs(leg1.paths[0] - w).max(axis=1) + np.abs(leg2.paths[-1] - w).max(axis=1)
+    own = travel_through(leg1.paths[0], leg1.paths[-1], leg2.paths[-1])
     goal = int(np.ceil(own.max(initial=0.0) / step_rad - 1e-9))
     cfg = ShortenConfig(max_tries=TIMING_TRIES)
     arrive, need = arrivals_and_needs(leg1, leg2)
-    info = {"steps_before": int((arrive + need).max(initial=0)), "turns": 0}
-    info.update(tried=0, accepted=0)
+    info = {"steps_before": int((arrive + need).max(initial=0)), "turns": 0, "tried": 0}
+    info["accepted"] = 0
     for _ in range(TIMING_TURNS):
         accepted = 0
         for k in (1, 2):
@@ -93,10 +103,8 @@ def retime_legs(model: CollisionModel, leg1: FieldOutcome, leg2: FieldOutcome, s
             info["tried"] += sh.tried
             accepted += sh.accepted
             if sh.accepted:
-                new = dataclasses.replace(leg, paths=sh.paths)
-                new.convergence_step = np.where(
-                    new.reached, last_move_step(new.paths, new.reached), -1
-                )
+                conv = np.where(leg.reached, last_move_step(sh.paths, leg.reached), -1)
+                new = dataclasses.replace(leg, paths=sh.paths, convergence_step=conv)
                 leg1, leg2 = (new, leg2) if k == 1 else (leg1, new)
         info["turns"] += 1
         info["accepted"] += accepted
@@ -111,7 +119,7 @@ def overlapped(leg1: FieldOutcome, leg2: FieldOutcome, tau: int) -> np.ndarray:
     """Leg 2 started ``tau`` steps into leg 1: each robot leaves its waypoint when leg 2
     moves it, if it has arrived there (``tau >= earliest_overlap``)."""
     t1, t2 = leg1.steps, leg2.steps
-    leave = np.where(leg2.start_step < 0, t2, leg2.start_step)
+    leave = _leaves(leg2)
     g = np.arange(max(tau + t2, t1) + 1)
     in_leg2 = (g - tau)[:, None] > leave[None, :]
     a = leg1.paths[np.minimum(g, t1)]
@@ -165,42 +173,44 @@ def bridge(model: CollisionModel, leg1: FieldOutcome, leg2: FieldOutcome, tau: i
     """
     arrive, need = arrivals_and_needs(leg1, leg2)
     order = np.argsort(-(arrive + need), kind="stable")
+    best = None
 
-    def attempt(k):
+    def works(k) -> bool:
+        """Bridge the ``k`` latest robots (keeping the path in ``best``); True on success
+        or when that count would not end the plan sooner than ``tau`` anyway."""
+        nonlocal best
         t = max(int(arrive[order[k]] + need[order[k]]) - leg2.steps, 0)  # the offset then
         if t >= tau:
-            return "same"
-        got = _bridged(model, leg1, leg2, t, order[:k], step_rad)
-        return None if got is None else (t, got)
+            return True
+        path = _bridged(model, leg1, leg2, (arrive, need), t, order[:k], step_rad)
+        if path is not None:
+            best = t, path
+        return path is not None
 
-    best, good, bad = None, 0, None
+    good, bad = 0, None
     for k in BRIDGE_COUNTS:
         if k >= len(order):
             break
-        got = attempt(k)
-        if got is None:
+        if not works(k):
             bad = k
             break
-        good, best = k, (best if got == "same" else got)
+        good = k
     while bad is not None and bad - good > max(1, good // 8):  # to within 1/8
         k = (good + bad) // 2
-        got = attempt(k)
-        if got is None:
-            bad = k
-        else:
-            good, best = k, (best if got == "same" else got)
+        good, bad = (k, bad) if works(k) else (good, k)
     if best is None:
         return None
     report = verify(model, best[1]).to_dict()  # the whole path, the plan's certificate
     return (*best, report) if report["n_collisions"] == 0 else None
 
 
-def _bridged(model, leg1, leg2, tau, robots, step_rad):
+def _bridged(model, leg1, leg2, arrive_need, tau, robots, step_rad):
     """The path at offset ``tau`` with ``robots`` bridged (latest first) and then the
-    robots of colliding pairs, verified where the legs overlap; or None."""
+    robots of colliding pairs, verified where the legs overlap; or None.
+    ``arrive_need`` is :func:`arrivals_and_needs` of the legs."""
     t2 = leg2.steps
-    path = overlapped(leg1, leg2, tau)[: tau + t2 + 1].copy()
-    arrive, need = arrivals_and_needs(leg1, leg2)
+    path = overlapped(leg1, leg2, tau)[: tau + t2 + 1]  # a new array: written in place
+    arrive, need = arrive_need
     check = LocalCheck(model, path)
     done = np.zeros(len(arrive), bool)
 

@@ -49,7 +49,7 @@ from astrobot_mnf.collision import CollisionModel
 from astrobot_mnf.collision.pairs import robots_in_collision
 from astrobot_mnf.coordination.config import RunConfig
 from astrobot_mnf.coordination.direct_repair import boxed_in_starts, near, rescue_leg1
-from astrobot_mnf.coordination.direct_timing import bridge, overlap, retime_legs
+from astrobot_mnf.coordination.direct_timing import bridge, overlap, retime_legs, travel_through
 from astrobot_mnf.coordination.field import descend_with_retries, plan_field
 from astrobot_mnf.coordination.guarded import last_move_step
 from astrobot_mnf.coordination.outcome import Failure, FieldOutcome
@@ -147,11 +147,9 @@ def _shortest_fold(parked, start, goal, hi):
 
 
 def _own_time(alpha, start, goal, beta):
-    """Each robot's travel through the waypoint ``(alpha, beta)``: leg 1 plus leg 2, each
-    the larger of its joints' travels (both joints move at once)."""
-    leg1 = np.maximum(np.abs(start[:, 0] - alpha), np.abs(start[:, 1] - beta))
-    leg2 = np.maximum(np.abs(goal[:, 0] - alpha), np.abs(goal[:, 1] - beta))
-    return leg1 + leg2
+    """Each robot's travel through the waypoint ``(alpha, beta)``
+    (:func:`~astrobot_mnf.coordination.direct_timing.travel_through`)."""
+    return travel_through(start, np.stack([alpha, beta], axis=1), goal)
 
 
 def _fastest(start, goal, beta, lo, hi):
